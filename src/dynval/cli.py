@@ -1,0 +1,97 @@
+"""The command line: ``dynval paper ...``. Thin: parse, call the library, print, map errors to exit codes.
+
+Exit codes: 0 success; 2 bad input (a DynvalError or a bad option: one line on stderr, no traceback);
+1 an unexpected error (a bug: a short message and a hint; the traceback only with ``--debug``);
+130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Sequence
+
+from .errors import DynvalError, SettingsError
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a usage error as one line (exit 2)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise SettingsError(f"{self.prog}: {message}")
+
+
+def _csv_list(text: str) -> list[str]:
+    return [t.strip() for t in text.split(",") if t.strip()]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="dynval", description="Check dynamics methods against exact rigid-body dynamics.")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks of unexpected errors")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
+
+    p = sub.add_parser("paper", help="the paper's 2R arm on the paper's path: every method against every reference")
+    p.add_argument("--out", required=True, help="report folder to write (created atomically)")
+    p.add_argument("--model", default="literal", help="literal (the paper's printed inertias) or uniform (m*L^2/12)")
+    p.add_argument("--cg", default="1", help="gravity switch: 1 (vertical plane) or 0 (horizontal)")
+    p.add_argument("--rt", default=None, help="technological resistance RT at C, N (default: the paper's 500)")
+    p.add_argument("--trajectory", default="paper-path", help="paper-path")
+    p.add_argument("--methods", type=_csv_list, default=None, help="comma-separated method ids (default: all)")
+    p.add_argument("--references", type=_csv_list, default=None, help="comma-separated reference ids (default: all)")
+    p.add_argument("--force", action="store_true", help="replace an existing dynval report in --out")
+    p.add_argument("--debug", action="store_true", help=argparse.SUPPRESS)
+    return parser
+
+
+def _number(text: str | None, name: str) -> float | None:
+    if text is None:
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise SettingsError(f"--{name} must be a number, got {text!r}") from None
+    if value != value or value in (float("inf"), float("-inf")):
+        raise SettingsError(f"--{name} must be finite, got {text!r}")
+    return value
+
+
+def _cmd_paper(args: argparse.Namespace) -> int:
+    from .paper.study import paper_study
+    from .report import write_report
+    from .report.files import check_target
+    from pathlib import Path
+
+    if args.cg not in ("0", "1"):
+        raise SettingsError(f"--cg must be 0 or 1, got {args.cg!r}")
+    out = Path(args.out)
+    check_target(out, force=args.force)  # fail before computing anything
+    study = paper_study(model=args.model, cg=int(args.cg), rt=_number(args.rt, "rt"), trajectory=args.trajectory,
+                        methods=args.methods, references=args.references)
+    path = write_report(study, out, force=args.force)
+    counts = {v: sum(r.verdict == v for r in study.rows) for v in ("pass", "fail", "undefined")}
+    print(f"{len(study.rows)} rows: {counts['pass']} pass, {counts['fail']} fail, {counts['undefined']} undefined")
+    print(f"report: {path / 'report.md'}")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv
+    try:
+        args = build_parser().parse_args(argv)
+        if args.command is None:
+            build_parser().print_help()
+            return 2
+        return {"paper": _cmd_paper}[args.command](args)
+    except DynvalError as exc:
+        print(f"dynval: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("dynval: interrupted; nothing was written", file=sys.stderr)
+        return 130
+    except Exception as exc:  # a bug: say so briefly
+        if debug:
+            raise
+        print(f"dynval: internal error: {type(exc).__name__}: {' '.join(str(exc).split())} "
+              "(this is a bug in dynval; rerun with --debug and report it)", file=sys.stderr)
+        return 1

@@ -1,0 +1,62 @@
+"""One exception hierarchy for everything a user can get wrong.
+
+Every error a user can cause is a :class:`DynvalError` subclass that carries the offending data
+(file, element, joint, sample index ``k``) as attributes, so a program can react to it and the CLI
+can print it as one line (exit code 2). Anything else that escapes is a bug in dynval.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+class DynvalError(Exception):
+    """Base class of every error dynval raises on bad input.
+
+    ``str(error)`` is one line that names the problem; ``error.data`` holds the offending data.
+    """
+
+    def __init__(self, message: str, **data: Any) -> None:
+        super().__init__(message)
+        self.message = message
+        self.data = data
+        for key, value in data.items():
+            setattr(self, key, value)
+
+    def __str__(self) -> str:  # one line, always
+        return " ".join(self.message.split())
+
+
+class ModelError(DynvalError):
+    """A robot description (URDF, closure file, robot name) cannot be used.
+
+    Carries ``path`` and, where known, ``element`` (a link or joint name).
+    """
+
+
+class UnknownRobotError(ModelError):
+    """A robot name that is neither a file nor a known example-robot-data name."""
+
+
+class UnsafeFileError(ModelError):
+    """A file was refused before any parser saw it (XML entities, escaping mesh paths...)."""
+
+
+class TrajectoryError(DynvalError):
+    """A trajectory spec or its samples cannot be used (carries ``k`` or ``joint`` where known)."""
+
+
+class UnreachableError(TrajectoryError):
+    """A path point that the arm cannot reach; ``k`` is the sample index, ``point`` the target (m)."""
+
+
+class SettingsError(DynvalError):
+    """An option or setting out of its domain (unknown model, cg not 0/1, unknown method...)."""
+
+
+class OutputError(DynvalError):
+    """The output folder cannot be written safely (``path``)."""
+
+
+class NotApplicableError(DynvalError):
+    """A method that does not apply to the given robot (e.g. the paper's planar 2R formulas)."""

@@ -1,0 +1,32 @@
+"""The methods under test: one module per method, one registry line each.
+
+A method is ``run(robot, samples, *, variant, settings) -> list[Series]``; its variants are the
+names of one implementation's parameters (REPORT-SCHEMA.md spells them). ``sampling`` names the
+samples a method is fed: the paper's methods take the paper's backward differences (``paper-fd``),
+as printed; references are then run on every sampling so that formula and differencing errors
+come apart.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+from . import kinetostatics
+
+
+@dataclass(frozen=True)
+class MethodSpec:
+    """A registered method: id (the ``source`` of its series), variants, entry point, input sampling."""
+
+    id: str
+    variants: tuple[str, ...]
+    run: Callable
+    sampling: str = "paper-fd"
+    title: str = ""
+
+
+METHODS: dict[str, MethodSpec] = {
+    "kinetostatics": MethodSpec("kinetostatics", kinetostatics.VARIANTS, kinetostatics.run,
+                                title="Kinetostatics (Appendix A step 6): motor moments M1, M2 and joint forces"),
+}

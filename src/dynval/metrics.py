@@ -1,0 +1,196 @@
+"""Series (one quantity over samples), Row (one comparison), Tolerance, and ``compare``.
+
+A :class:`Series` is exactly one block of ``series.csv``; a :class:`Row` is exactly one row of
+``metrics.json`` (see REPORT-SCHEMA.md). Undefined samples (a division by a zero speed, an impulse,
+a singular matrix) are carried by a boolean mask, never as NaN: a row that meets one says
+``verdict: undefined`` and lists the samples in ``undefined_at``; its error numbers are then
+computed over the samples where both sides exist (``samples_compared`` says how many).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Iterable
+
+import numpy as np
+
+#: Units as REPORT-SCHEMA.md spells them.
+UNITS = {"torque": "N*m", "force": "N", "inertia": "kg*m^2", "speed": "rad/s", "acceleration": "rad/s^2",
+         "length": "m", "energy": "J"}
+
+
+@dataclass(frozen=True, eq=False)
+class Series:
+    """One quantity over the samples of one trajectory.
+
+    Attributes:
+        quantity, unit, source, variant, sampling, coordinates: the columns of series.csv.
+            A reference's own series has ``variant == ""``.
+        k: sample indices (int, (N,)); t: times (s, (N,)).
+        values: the values, float (N,); entries where ``defined`` is False are meaningless.
+        defined: bool (N,), False where the quantity does not exist.
+        applies_to: for a reference series, the method ids it is a reference for (None: any method
+            with the same quantity and coordinates). A method's premise uses this.
+        why_undefined: a short reason for the undefined samples, for the report.
+    """
+
+    quantity: str
+    unit: str
+    source: str
+    variant: str
+    sampling: str
+    coordinates: str
+    k: np.ndarray
+    t: np.ndarray
+    values: np.ndarray
+    defined: np.ndarray | None = None
+    applies_to: tuple[str, ...] | None = None
+    why_undefined: str = ""
+
+    def __post_init__(self) -> None:
+        values = np.asarray(self.values, dtype=float)
+        defined = np.ones(len(values), dtype=bool) if self.defined is None else np.asarray(self.defined, bool)
+        defined = defined & np.isfinite(values)  # a non-finite number is never passed on as a value
+        object.__setattr__(self, "values", values)
+        object.__setattr__(self, "defined", defined)
+        object.__setattr__(self, "k", np.asarray(self.k, dtype=int))
+        object.__setattr__(self, "t", np.asarray(self.t, dtype=float))
+        if not (len(self.k) == len(self.t) == len(values) == len(defined)):
+            raise ValueError(f"series {self.key}: k, t, values, defined differ in length")
+
+    @property
+    def key(self) -> tuple[str, str, str, str, str]:
+        return (self.quantity, self.source, self.variant, self.sampling, self.coordinates)
+
+    @property
+    def undefined_k(self) -> list[int]:
+        return [int(k) for k in self.k[~self.defined]]
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """Absolute tolerances for a ``pass`` verdict, by unit (SI).
+
+    The defaults say "agrees with the exact answer up to round-off of a double-precision pipeline";
+    a method that models the dynamics approximately is expected to ``fail`` them, and its row says
+    by how much.
+
+    Attributes:
+        torque: N*m (default 1e-6). force: N (1e-6). inertia: kg*m^2 (1e-6).
+        speed: rad/s (1e-6). acceleration: rad/s^2 (1e-6). length: m (1e-6). energy: J (1e-6).
+        other: for any other unit (1e-6).
+    """
+
+    torque: float = 1e-6
+    force: float = 1e-6
+    inertia: float = 1e-6
+    speed: float = 1e-6
+    acceleration: float = 1e-6
+    length: float = 1e-6
+    energy: float = 1e-6
+    other: float = 1e-6
+
+    def for_unit(self, unit: str) -> float:
+        for name, u in UNITS.items():
+            if u == unit:
+                return float(getattr(self, name))
+        return float(self.other)
+
+
+@dataclass(frozen=True)
+class Row:
+    """One comparison of a method (or reference) series with a reference series: a metrics.json row."""
+
+    quantity: str
+    unit: str
+    source: str
+    variant: str
+    reference: str
+    sampling: str
+    coordinates: str
+    max_abs_error: float | None
+    k_at_max: int | None
+    rms_error: float | None
+    max_rel_error: float | None
+    tolerance: float
+    verdict: str
+    samples_compared: int
+    undefined_at: tuple[int, ...] = ()
+    verdict_where_defined: str | None = None
+    note: str = ""
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {
+            "quantity": self.quantity, "unit": self.unit, "source": self.source, "variant": self.variant,
+            "reference": self.reference, "sampling": self.sampling, "coordinates": self.coordinates,
+            "max_abs_error": self.max_abs_error, "k_at_max": self.k_at_max, "rms_error": self.rms_error,
+            "max_rel_error": self.max_rel_error, "tolerance": self.tolerance, "verdict": self.verdict,
+            "samples_compared": self.samples_compared,
+        }
+        if self.verdict == "undefined":
+            out["undefined_at"] = list(self.undefined_at)
+            out["verdict_where_defined"] = self.verdict_where_defined
+        if self.note:
+            out["note"] = self.note
+        out.update(self.extra)
+        return out
+
+    @property
+    def sort_key(self) -> tuple[str, ...]:
+        return (self.quantity, self.source, self.variant, self.reference, self.sampling, self.coordinates)
+
+
+def compare(method: Series, reference: Series, tolerance: Tolerance | None = None, *, note: str = "") -> Row:
+    """Compare two series of the same quantity on the samples k they share.
+
+    error = method - reference. ``max_rel_error`` = max|error| / max|reference| over the compared
+    samples (None when the reference is identically zero). Samples where either side is undefined
+    are listed in ``undefined_at`` and make the verdict ``undefined``.
+    """
+    tolerance = tolerance or Tolerance()
+    if method.quantity != reference.quantity or method.coordinates != reference.coordinates:
+        raise ValueError(f"cannot compare {method.key} with {reference.key}")
+    common, im, ir = np.intersect1d(method.k, reference.k, return_indices=True)
+    both = method.defined[im] & reference.defined[ir]
+    tol = tolerance.for_unit(method.unit)
+    undefined = tuple(int(k) for k in common[~both])
+    notes = [note] if note else []
+    why = "; ".join(s for s in (method.why_undefined, reference.why_undefined) if s)
+    if undefined and why:
+        notes.append(why)
+    if not np.any(both):
+        return Row(method.quantity, method.unit, method.source, method.variant, reference.source,
+                   reference.sampling, method.coordinates, None, None, None, None, tol, "undefined", 0,
+                   undefined, None, "; ".join(notes))
+    err = method.values[im][both] - reference.values[ir][both]
+    ks = common[both]
+    abs_err = np.abs(err)
+    i = int(np.argmax(abs_err))
+    ref_scale = float(np.max(np.abs(reference.values[ir][both])))
+    max_abs = float(abs_err[i])
+    rel = max_abs / ref_scale if ref_scale > 0 else None
+    verdict_defined = "pass" if max_abs <= tol else "fail"
+    verdict = "undefined" if undefined else verdict_defined
+    return Row(method.quantity, method.unit, method.source, method.variant, reference.source,
+               reference.sampling, method.coordinates, max_abs, int(ks[i]), float(np.sqrt(np.mean(err**2))),
+               rel, tol, verdict, int(len(ks)), undefined, verdict_defined, "; ".join(notes))
+
+
+def compare_all(method_series: Iterable[Series], reference_series: Iterable[Series],
+                tolerance: Tolerance | None = None) -> list[Row]:
+    """Every (method series, reference series) pair with the same quantity and coordinates.
+
+    A reference series with ``applies_to`` is only paired with those sources. A series is never
+    compared with itself (same source). Rows come back sorted by their schema key.
+    """
+    refs = list(reference_series)
+    rows = []
+    for m in method_series:
+        for r in refs:
+            if r.quantity != m.quantity or r.coordinates != m.coordinates or r.source == m.source:
+                continue
+            if r.applies_to is not None and m.source not in r.applies_to:
+                continue
+            rows.append(compare(m, r, tolerance))
+    return sorted(rows, key=lambda row: row.sort_key)

@@ -1,0 +1,55 @@
+"""The paper's study as a preset: its robot, path, samplings and settings."""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+from ..errors import SettingsError
+from ..robots import load_robot
+from ..study import Study, run_study
+from .case import PAPER, PaperCase
+from .path import SAMPLINGS, paper_path
+
+MODELS = ("literal", "uniform")
+TRAJECTORIES = ("paper-path",)
+
+CONVENTIONS = (
+    "Plane x-y, A = (0, 0), gravity -g*cg along y, RT pointing -y at C; joint axes along z.",
+    "The paper's M1 and M2 are the generalized forces of the absolute angles phi1, phi2 (M1 balances link 1 "
+    "alone about A); Pinocchio's joint torques are tau1 = M1 + M2, tau2 = M2 (virtual work).",
+    "`paper-fd`: eq. 17 backward differences, omega_0 = eps_0 = 0 (so eps at k = 1 is FV*omega_1, a "
+    "start-up spike the exact motion does not have).",
+    "`exact`: analytic derivatives of the path; the motion is taken to be under way at k = 0; at the corner "
+    "k = 50 the velocity is the left-hand limit and the acceleration is an impulse (C's velocity jumps from "
+    "(-2.5, 0) to (0, 2.5) m/s), so torques there are undefined, not numbers.",
+    "Inverse kinematics on the elbow-up branch (closed form; scipy from B = (1, 1) agrees to round-off).",
+)
+
+
+def canonical_command(*, model: str, cg: int, rt: float, trajectory: str) -> str:
+    return f"dynval paper --model {model} --cg {cg} --rt {rt!r} --trajectory {trajectory}"
+
+
+def paper_study(*, model: str = "literal", cg: int = 1, rt: float | None = None, trajectory: str = "paper-path",
+                methods: Sequence[str] | None = None, references: Sequence[str] | None = None,
+                case: PaperCase = PAPER) -> Study:
+    """The paper's 2R study: both samplings of the paper's path, every method and reference.
+
+    Raises:
+        SettingsError: unknown model, cg not 0/1, unknown trajectory.
+    """
+    if model not in MODELS:
+        raise SettingsError(f"unknown model {model!r}: choose literal or uniform", model=model)
+    if cg not in (0, 1):
+        raise SettingsError(f"cg must be 0 or 1, got {cg!r}", cg=cg)
+    if trajectory not in TRAJECTORIES:
+        raise SettingsError(f"unknown trajectory {trajectory!r}: choose {', '.join(TRAJECTORIES)}",
+                            trajectory=trajectory)
+    robot = load_robot("paper-2r", model=model)
+    settings = case.settings(cg=cg, rt=rt)
+    samples = {s: paper_path(case, sampling=s) for s in SAMPLINGS}
+    rt_value = settings.report["rt"]
+    return run_study(robot, samples, settings=settings, methods=methods, references=references,
+                     command=canonical_command(model=model, cg=cg, rt=rt_value, trajectory=trajectory),
+                     meta={"title": f"dynval: the paper's 2R arm ({model}) on {trajectory}",
+                           "conventions": list(CONVENTIONS)})

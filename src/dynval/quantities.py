@@ -1,0 +1,45 @@
+"""Naming rules shared by methods and references: which quantity names a series gets.
+
+Generalized forces of the paper's planar arms (samples with absolute angles ``phi``) are the paper's
+motor moments ``M1, M2, ...``, written twice: in ``relative`` coordinates (Pinocchio's joint torques,
+N*m) and in ``absolute`` coordinates (the generalized forces conjugate to the paper's phi; see
+:mod:`dynval.coordinates`). Other arms get ``tau1 ... tauN`` in ``joint`` coordinates.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .coordinates import forces_relative_to_absolute
+from .metrics import Series
+from .trajectories import Samples
+
+
+def generalized_force_series(samples: Samples, tau: np.ndarray, *, source: str, variant: str = "",
+                             sampling: str | None = None, defined: np.ndarray | None = None,
+                             why_undefined: str = "", applies_to: tuple[str, ...] | None = None) -> list[Series]:
+    """Series of joint torques ``tau`` ((N, nv), N*m, Pinocchio's coordinates) under the schema's names."""
+    sampling = samples.sampling if sampling is None else sampling
+    tau = np.asarray(tau, dtype=float)
+    common = dict(unit="N*m", source=source, variant=variant, sampling=sampling, k=samples.k, t=samples.t,
+                  defined=defined, why_undefined=why_undefined, applies_to=applies_to)
+    if samples.phi is None:
+        return [Series(quantity=f"tau{i + 1}", coordinates="joint", values=tau[:, i], **common)
+                for i in range(tau.shape[1])]
+    absolute = forces_relative_to_absolute(tau)
+    out = []
+    for i in range(tau.shape[1]):
+        out.append(Series(quantity=f"M{i + 1}", coordinates="relative", values=tau[:, i], **common))
+        out.append(Series(quantity=f"M{i + 1}", coordinates="absolute", values=absolute[:, i], **common))
+    return out
+
+
+def world_force_series(samples: Samples, force: np.ndarray, *, name: str, source: str, variant: str = "",
+                       defined: np.ndarray | None = None, why_undefined: str = "",
+                       applies_to: tuple[str, ...] | None = None) -> list[Series]:
+    """x and y components of a world-frame force (N) as ``{name}x``, ``{name}y`` (planar arms)."""
+    coords = "absolute" if samples.phi is not None else "joint"
+    return [Series(quantity=f"{name}{axis}", unit="N", source=source, variant=variant, sampling=samples.sampling,
+                   coordinates=coords, k=samples.k, t=samples.t, values=np.asarray(force)[:, i], defined=defined,
+                   why_undefined=why_undefined, applies_to=applies_to)
+            for i, axis in enumerate("xy")]

@@ -1,0 +1,26 @@
+"""The ground truths: one module per reference, one registry line each.
+
+A reference is ``run(robot, samples, *, settings) -> list[Series]``; it is run on every sampling of
+a study (the method's own samples and the exact ones).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+from . import rnea
+
+
+@dataclass(frozen=True)
+class ReferenceSpec:
+    """A registered reference: id (the ``reference`` of its rows), entry point, title."""
+
+    id: str
+    run: Callable
+    title: str = ""
+
+
+REFERENCES: dict[str, ReferenceSpec] = {
+    "rnea": ReferenceSpec("rnea", rnea.run, title="Pinocchio RNEA with gravity and the load at its frame"),
+}

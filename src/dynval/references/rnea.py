@@ -1,0 +1,77 @@
+"""Inverse dynamics by Pinocchio's RNEA, with gravity and an external load (the ``rnea`` reference).
+
+tau = RNEA(q, v, a, fext) in Pinocchio's joint coordinates (N*m for revolute joints), with gravity
+from the settings (m/s^2, world frame) and the load: a force F (N, world frame) applied at the origin
+of a named frame, passed to RNEA as ``fext`` on the frame's parent joint (expressed in that joint's
+local frame, as Pinocchio requires). The base reaction is the force the first joint transmits from
+the ground to link 1 (``data.f[1]``), in world axes (N).
+
+Samples whose acceleration does not exist (``Samples.a_defined`` False) give undefined torques there.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import SettingsError
+from ..metrics import Series
+from ..quantities import generalized_force_series, world_force_series
+from ..robots import Robot, with_gravity
+from ..settings import Settings
+from ..trajectories import Samples
+
+
+def inverse_dynamics(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, settings: Settings,
+                     defined: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Joint torques (N, nv) and the forces the joints transmit (N, njoints - 1, 3), per sample.
+
+    ``forces[:, j]`` is the force (N, world axes) that joint j+1 transmits from its parent body to
+    its child body (for the paper's arm: RA at A, ground on link 1, and RB at B, link 1 on link 2).
+
+    Entries where ``defined`` is False are left at zero (the caller marks them undefined).
+    """
+    import pinocchio as pin
+
+    model = with_gravity(robot.model, settings.gravity_vector)
+    data = model.createData()
+    n = len(q)
+    defined = np.ones(n, dtype=bool) if defined is None else defined
+    tau = np.zeros((n, model.nv))
+    base = np.zeros((n, model.njoints - 1, 3))
+    force = settings.load_force
+    joint = None
+    if settings.load is not None:
+        if not model.existFrame(settings.load.frame):
+            raise SettingsError(f"{robot.name}: no frame {settings.load.frame!r} for the load",
+                                frame=settings.load.frame)
+        frame = model.frames[model.getFrameId(settings.load.frame)]
+        joint = frame.parentJoint
+        r_local = frame.placement.translation.copy()
+    fext = [pin.Force.Zero() for _ in range(model.njoints)]
+    for i in range(n):
+        if not defined[i]:
+            continue
+        if joint is not None:
+            pin.forwardKinematics(model, data, q[i])
+            f_local = data.oMi[joint].rotation.T @ force
+            fext[joint] = pin.Force(f_local, np.cross(r_local, f_local))
+            tau[i] = pin.rnea(model, data, q[i], v[i], a[i], fext)
+        else:
+            tau[i] = pin.rnea(model, data, q[i], v[i], a[i])
+            pin.forwardKinematics(model, data, q[i])
+        for j in range(1, model.njoints):
+            base[i, j - 1] = data.oMi[j].act(data.f[j]).linear
+    return tau, base
+
+
+def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
+    """The ``rnea`` reference: generalized forces (and for the paper's arms, the reactions at A)."""
+    tau, base = inverse_dynamics(robot, samples.q, samples.v, samples.a, settings=settings,
+                                 defined=samples.a_defined)
+    why = "" if samples.a_defined.all() else "the acceleration is an impulse there (no finite torque)"
+    series = generalized_force_series(samples, tau, source="rnea", defined=samples.a_defined, why_undefined=why)
+    if samples.phi is not None:
+        for j, name in enumerate(("RA", "RB")):
+            series += world_force_series(samples, base[:, j, :2], name=name, source="rnea",
+                                         defined=samples.a_defined, why_undefined=why)
+    return series

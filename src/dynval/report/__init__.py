@@ -1,0 +1,26 @@
+"""Writing a study's report folder: metrics.json, series.csv, report.md (atomically)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .files import dumps_json, metrics_document, series_csv, write_folder_atomically
+from .markdown import render_markdown
+
+
+def write_report(study, out: str | Path, *, force: bool = False) -> Path:
+    """Write the report folder ``out`` for ``study``; returns its path.
+
+    The folder is filled as a temporary sibling and renamed into place. Refuses (OutputError) a path
+    that is a file, a folder dynval did not write, or an existing report unless ``force``.
+    """
+
+    def fill(tmp: Path) -> None:
+        (tmp / "metrics.json").write_text(dumps_json(metrics_document(study)), encoding="utf-8")
+        (tmp / "series.csv").write_text(series_csv(study.series), encoding="utf-8")
+        (tmp / "report.md").write_text(render_markdown(study), encoding="utf-8")
+
+    return write_folder_atomically(Path(out), fill, force=force)
+
+
+__all__ = ["write_report"]

@@ -1,0 +1,91 @@
+"""report.md: summary, error budget, metrics table, notes, conventions, settings, versions, command."""
+
+from __future__ import annotations
+
+from .files import versions
+from .summary import error_budget, fmt, summary_sentences
+
+
+def _table(header: list[str], rows: list[list[str]]) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return lines
+
+
+def metrics_table_rows(study) -> list[list[str]]:
+    out = []
+    for r in study.rows:
+        verdict = r.verdict
+        if r.verdict == "undefined":
+            ks = ", ".join(str(k) for k in r.undefined_at[:6]) + (" ..." if len(r.undefined_at) > 6 else "")
+            verdict = f"undefined at k = {ks} ({r.verdict_where_defined} elsewhere)" if r.verdict_where_defined \
+                else f"undefined at k = {ks}"
+        out.append([r.quantity, r.unit, r.source, r.variant or "-", r.reference, r.sampling, r.coordinates,
+                    fmt(r.max_abs_error), "-" if r.k_at_max is None else str(r.k_at_max), fmt(r.rms_error),
+                    fmt(r.max_rel_error), fmt(r.tolerance), verdict])
+    return out
+
+
+METRICS_HEADER = ["quantity", "unit", "source", "variant", "reference", "sampling", "coordinates",
+                  "max abs error", "k at max", "RMS error", "max rel error", "tolerance", "verdict"]
+
+
+def render_markdown(study) -> str:
+    """The human report as Markdown text (deterministic)."""
+    robot = study.robot
+    samples = next(iter(study.samples.values()))
+    title = study.meta.get("title", f"dynval report: {robot.name} on {study.trajectory}")
+    lines = [f"# {title}", ""]
+    lines += [f"Robot `{robot.name}`" + (f" (model `{robot.model_label}`)" if robot.model_label else "")
+              + f" from `{robot.source}`; trajectory `{study.trajectory}`, {samples.n} samples; "
+              f"samplings {', '.join(f'`{s}`' for s in sorted(study.samples))}.", ""]
+    lines += ["## Summary", ""]
+    sentences = summary_sentences(study.rows)
+    lines += [f"- {s}" for s in sentences] or ["- No rows: nothing was compared."]
+    pass_n = sum(r.verdict == "pass" for r in study.rows)
+    fail_n = sum(r.verdict == "fail" for r in study.rows)
+    und_n = sum(r.verdict == "undefined" for r in study.rows)
+    lines += ["", f"{len(study.rows)} rows: {pass_n} pass, {fail_n} fail, {und_n} undefined.", ""]
+
+    budget = error_budget(study.rows)
+    if budget:
+        lines += ["## Error budget: formula vs finite differences", "",
+                  "Each line is one output of one method. *Same samples*: the reference is fed exactly the "
+                  "samples the method used, so the error is the method's formula alone. *Exact samples*: the "
+                  "reference uses the exact derivatives of the path, so the error is formula plus finite "
+                  "differences. Max |error| where defined.", ""]
+        rows = []
+        for b in budget:
+            rows.append([b.source, b.variant or "-", b.reference, f"{b.quantity} ({b.coordinates})", b.unit,
+                         fmt(b.same.max_abs_error) if b.same else "-",
+                         fmt(b.exact.max_abs_error) if b.exact else "-",
+                         (str(b.exact.k_at_max) if b.exact and b.exact.k_at_max is not None else "-")])
+        lines += _table(["source", "variant", "reference", "quantity", "unit", "same samples",
+                         "exact samples", "k at max (exact)"], rows)
+        lines.append("")
+
+    lines += ["## Metrics", "",
+              "error = method - reference; max rel error = max |error| / max |reference|; verdict `pass` when "
+              "max |error| <= tolerance.", ""]
+    lines += _table(METRICS_HEADER, metrics_table_rows(study))
+    lines.append("")
+    if study.notes:
+        lines += ["## Not run", ""]
+        lines += [f"- `{k}`: {study.notes[k]}" for k in sorted(study.notes)]
+        lines.append("")
+    conventions = list(study.meta.get("conventions", ()))
+    lines += ["## Conventions", ""]
+    lines += [f"- {c}" for c in conventions]
+    lines += ["- Units SI: N*m, N, kg*m^2, rad/s, rad/s^2, m, J; angles in rad.",
+              "- `coordinates`: `absolute` = the paper's link angles phi against the x-axis and the generalized "
+              "forces conjugate to them; `relative` = Pinocchio's joint angles q and joint torques; `joint` = "
+              "joint coordinates of other arms.",
+              "- `sampling`: the samples the *reference* was fed; methods always run on their own input "
+              "samples.", ""]
+    lines += ["## Settings", ""]
+    lines += [f"- {k} = {v}" for k, v in study.settings.report.items()]
+    lines += [f"- tolerance ({k}) = {v}" for k, v in vars(study.tolerance).items()]
+    lines += ["", "## Versions", ""]
+    lines += [f"- {k} {v}" for k, v in versions().items()]
+    lines += ["", "## Command", "", f"    {study.command}", ""]
+    return "\n".join(lines)

@@ -1,0 +1,243 @@
+"""URDF (a file or a known name) -> :class:`Robot`, the frozen record of what was loaded.
+
+A URDF is read three times, in this order, and refused at the first failure:
+
+1. as bytes, checked for a DTD / entity declarations (XXE, "billion laughs") with *defusedxml*
+   before any other parser sees it;
+2. by *yourdfpy* (meshes are never loaded: dynamics does not need them), which validates the
+   tree structure independently of Pinocchio;
+3. by Pinocchio (``pin.buildModelFromXML``), which gives the model the references run on.
+
+Conventions: SI units throughout; Pinocchio's joint order (depth-first over the tree) is the order
+of ``q``, and ``Robot.joint_names`` lists it. Gravity is not part of a Robot: it is a study setting
+(:func:`with_gravity` makes a model copy with the gravity a study asks for).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import ModelError, UnknownRobotError, UnsafeFileError
+
+#: Folder of the URDF files shipped with dynval (the paper's arms).
+URDF_DIR = Path(__file__).resolve().parent / "urdf"
+
+#: The paper's arms: name -> model label -> file name in :data:`URDF_DIR`.
+PAPER_ROBOTS: dict[str, dict[str, str]] = {
+    "paper-2r": {"literal": "paper_2r_literal.urdf", "uniform": "paper_2r_uniform.urdf"},
+    "paper-6r2t": {"literal": "paper_6r2t_literal.urdf", "uniform": "paper_6r2t_uniform.urdf"},
+}
+
+
+@dataclass(frozen=True, eq=False)
+class Robot:
+    """What was loaded, frozen.
+
+    Attributes:
+        name: the URDF's robot name (``paper-2r`` for the paper's arm).
+        model_label: ``literal`` / ``uniform`` for the paper's arms, else ``""``.
+        source: where it came from, as the report prints it (a path relative to the package or the
+            working directory, never an absolute path of this machine).
+        sha256: hash of the URDF bytes.
+        model: the Pinocchio model (gravity as loaded: Pinocchio's default; see :func:`with_gravity`).
+        joint_names: actuated joint names in Pinocchio's order (= the order of q, v, tau).
+        closures: loop-closure declarations (closed-loop arms), empty for trees.
+        path: the file on this machine (not written to reports).
+    """
+
+    name: str
+    model_label: str
+    source: str
+    sha256: str
+    model: Any
+    joint_names: tuple[str, ...]
+    closures: tuple[Any, ...] = ()
+    path: Path | None = field(default=None, repr=False)
+
+    @property
+    def nq(self) -> int:
+        return int(self.model.nq)
+
+    @property
+    def nv(self) -> int:
+        return int(self.model.nv)
+
+    def describe(self) -> dict[str, str]:
+        """The ``robot`` block of metrics.json."""
+        return {"name": self.name, "model": self.model_label, "source": self.source, "sha256": self.sha256}
+
+
+def check_xml_safe(data: bytes, path: Path | str) -> None:
+    """Refuse XML with a DTD, entity declarations or external references (before parsing).
+
+    Raises:
+        UnsafeFileError: the file declares a DTD or entities (XXE, entity expansion).
+        ModelError: the file is not well-formed XML.
+    """
+    import defusedxml.ElementTree as DET
+    from defusedxml import DefusedXmlException
+
+    try:
+        DET.fromstring(data, forbid_dtd=True, forbid_entities=True, forbid_external=True)
+    except DefusedXmlException as exc:
+        raise UnsafeFileError(
+            f"{path}: refused: the XML declares a DTD or entities ({type(exc).__name__}); "
+            "URDF needs neither", path=str(path)) from None
+    except Exception as exc:  # xml.etree.ElementTree.ParseError and friends
+        raise ModelError(f"{path}: not well-formed XML: {exc}", path=str(path)) from None
+
+
+def _source_label(path: Path) -> str:
+    """A path for reports: relative to the package's urdf folder or to the cwd, else the file name."""
+    path = path.resolve()
+    for base, prefix in ((URDF_DIR, "urdf/"), (Path.cwd().resolve(), "")):
+        try:
+            return prefix + path.relative_to(base).as_posix()
+        except ValueError:
+            continue
+    return path.name
+
+
+def example_robot_data_dir() -> Path | None:
+    """The ``robots/`` folder of the installed example-robot-data (it ships files, no loader)."""
+    import sys
+
+    candidates = []
+    for entry in sys.path:
+        if entry:
+            candidates.append(Path(entry) / "cmeel.prefix" / "share" / "example-robot-data" / "robots")
+    candidates.append(Path(sys.prefix) / "share" / "example-robot-data" / "robots")
+    for c in candidates:
+        if c.is_dir():
+            return c
+    return None
+
+
+#: example-robot-data names -> URDF path inside its robots/ folder (fixed-base arms first).
+EXAMPLE_ROBOTS: dict[str, str] = {
+    "ur3": "ur_description/urdf/ur3_robot.urdf",
+    "ur5": "ur_description/urdf/ur5_robot.urdf",
+    "ur10": "ur_description/urdf/ur10_robot.urdf",
+    "panda": "panda_description/urdf/panda.urdf",
+    "double_pendulum": "double_pendulum_description/urdf/double_pendulum.urdf",
+    "kinova": "kinova_description/robots/kinova.urdf",
+    "z1": "z1_description/urdf/z1.urdf",
+    "so_arm100": "so_arm_description/urdf/so_arm100.urdf",
+}
+
+
+def resolve_robot(name_or_path: str | os.PathLike[str], *, model: str = "literal") -> tuple[Path, str]:
+    """Turn a robot argument into (file, model label).
+
+    Accepts a paper name (``paper-2r``, ``2r``, ``paper-6r2t``, ``6r2t``) with ``model``
+    ``literal``/``uniform``, an example-robot-data name (``ur5``, ``panda``...), or a URDF path.
+
+    Raises:
+        UnknownRobotError: nothing of that name or path exists.
+        SettingsError: an unknown model label for a paper arm.
+    """
+    from .errors import SettingsError
+
+    text = os.fspath(name_or_path)
+    key = {"2r": "paper-2r", "6r2t": "paper-6r2t"}.get(text, text)
+    if key in PAPER_ROBOTS:
+        files = PAPER_ROBOTS[key]
+        if model not in files:
+            raise SettingsError(f"unknown model {model!r} for {key}: choose one of {', '.join(files)}",
+                                model=model)
+        return URDF_DIR / files[model], model
+    if text in EXAMPLE_ROBOTS:
+        base = example_robot_data_dir()
+        if base is None or not (base / EXAMPLE_ROBOTS[text]).is_file():
+            raise UnknownRobotError(f"robot {text!r}: example-robot-data is not installed here", name=text)
+        return base / EXAMPLE_ROBOTS[text], ""
+    path = Path(text)
+    if path.is_file():
+        return path, ""
+    if path.exists():
+        raise UnknownRobotError(f"robot {text!r} is not a file", name=text)
+    known = ", ".join([*PAPER_ROBOTS, *EXAMPLE_ROBOTS])
+    raise UnknownRobotError(f"robot {text!r} is neither a URDF file nor a known name ({known})", name=text)
+
+
+def _check_with_yourdfpy(path: Path) -> None:
+    import logging
+
+    import yourdfpy
+
+    logging.getLogger("yourdfpy").setLevel(logging.ERROR)
+    try:
+        urdf = yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False,
+                                  load_collision_meshes=False)
+    except Exception as exc:
+        raise ModelError(f"{path.name}: yourdfpy cannot read it: {' '.join(str(exc).split())}",
+                         path=str(path)) from None
+    if not urdf.robot.joints and len(urdf.robot.links) > 1:
+        raise ModelError(f"{path.name}: links but no joints", path=str(path))
+
+
+def load_robot(robot: str | os.PathLike[str], *, model: str = "literal", closures: str | os.PathLike[str] | None = None,
+               check: bool = True) -> Robot:
+    """Load a robot by paper name, example-robot-data name or URDF path (fixed base).
+
+    Args:
+        robot: ``paper-2r`` / ``paper-6r2t`` / an example-robot-data name / a URDF file.
+        model: ``literal`` or ``uniform`` (the paper's arms only; ignored otherwise).
+        closures: an optional loop-closure file (YAML/JSON) beside the URDF; for the paper's
+            6R2T arm the shipped ``*.closures.yaml`` is used automatically.
+        check: run the yourdfpy cross-check (on by default).
+
+    Returns:
+        A frozen :class:`Robot`.
+
+    Raises:
+        ModelError (and subclasses): unreadable, unsafe or inconsistent URDF.
+    """
+    import pinocchio as pin
+
+    path, label = resolve_robot(robot, model=model)
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise ModelError(f"{path}: cannot read: {exc.strerror}", path=str(path)) from None
+    check_xml_safe(data, path.name)
+    if check:
+        _check_with_yourdfpy(path)
+    try:
+        pmodel = pin.buildModelFromXML(data.decode("utf-8"))
+    except Exception as exc:
+        raise ModelError(f"{path.name}: Pinocchio cannot build a model: {' '.join(str(exc).split())}",
+                         path=str(path)) from None
+    joint_names = tuple(str(n) for n in list(pmodel.names)[1:])
+    closure_path = Path(closures) if closures is not None else _default_closures(path)
+    closure_decl: tuple[Any, ...] = ()
+    if closure_path is not None:
+        from .closures import load_closures  # only closed-loop arms need it
+
+        closure_decl = tuple(load_closures(closure_path, pmodel))
+    return Robot(name=str(pmodel.name), model_label=label, source=_source_label(path),
+                 sha256=hashlib.sha256(data).hexdigest(), model=pmodel, joint_names=joint_names,
+                 closures=closure_decl, path=path)
+
+
+def _default_closures(path: Path) -> Path | None:
+    for suffix in (".closures.yaml", ".closures.json"):
+        candidate = path.with_name(path.stem + suffix)
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def with_gravity(model: Any, gravity: np.ndarray) -> Any:
+    """A copy of ``model`` with ``gravity`` (m/s^2, world frame, 3-vector)."""
+    import pinocchio as pin
+
+    m = pin.Model(model)
+    m.gravity = pin.Motion(np.asarray(gravity, dtype=float), np.zeros(3))
+    return m
