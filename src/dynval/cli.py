@@ -36,6 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--cg", default="1", help="gravity switch: 1 (vertical plane) or 0 (horizontal)")
     p.add_argument("--rt", default=None, help="technological resistance RT at C, N (default: the paper's 500)")
     p.add_argument("--trajectory", default="paper-path", help="paper-path")
+    p.add_argument("--urdf", default=None, help="a URDF of the paper's 2R arm to use instead of the shipped one")
     p.add_argument("--methods", type=_csv_list, default=None, help="comma-separated method ids (default: all)")
     p.add_argument("--references", type=_csv_list, default=None, help="comma-separated reference ids (default: all)")
     p.add_argument("--force", action="store_true", help="replace an existing dynval report in --out")
@@ -66,7 +67,7 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     out = Path(args.out)
     check_target(out, force=args.force)  # fail before computing anything
     study = paper_study(model=args.model, cg=int(args.cg), rt=_number(args.rt, "rt"), trajectory=args.trajectory,
-                        methods=args.methods, references=args.references)
+                        methods=args.methods, references=args.references, urdf=args.urdf)
     path = write_report(study, out, force=args.force)
     counts = {v: sum(r.verdict == v for r in study.rows) for v in ("pass", "fail", "undefined")}
     print(f"{len(study.rows)} rows: {counts['pass']} pass, {counts['fail']} fail, {counts['undefined']} undefined")

@@ -26,17 +26,23 @@ CONVENTIONS = (
 )
 
 
-def canonical_command(*, model: str, cg: int, rt: float, trajectory: str) -> str:
-    return f"dynval paper --model {model} --cg {cg} --rt {rt!r} --trajectory {trajectory}"
+def canonical_command(*, model: str, cg: int, rt: float, trajectory: str, urdf: str | None = None) -> str:
+    """The command that reproduces a study (without --out: where a report is written is not its content)."""
+    text = f"dynval paper --model {model} --cg {cg} --rt {rt!r} --trajectory {trajectory}"
+    return text if urdf is None else f"{text} --urdf {urdf}"
 
 
 def paper_study(*, model: str = "literal", cg: int = 1, rt: float | None = None, trajectory: str = "paper-path",
                 methods: Sequence[str] | None = None, references: Sequence[str] | None = None,
-                case: PaperCase = PAPER) -> Study:
+                case: PaperCase = PAPER, urdf: str | None = None) -> Study:
     """The paper's 2R study: both samplings of the paper's path, every method and reference.
+
+    ``urdf`` replaces the shipped model file by a user's URDF of the same planar 2R arm (e.g. with
+    changed inertias); the report then names that file.
 
     Raises:
         SettingsError: unknown model, cg not 0/1, unknown trajectory.
+        ModelError: the URDF does not exist, is unsafe or does not parse.
     """
     if model not in MODELS:
         raise SettingsError(f"unknown model {model!r}: choose literal or uniform", model=model)
@@ -45,11 +51,12 @@ def paper_study(*, model: str = "literal", cg: int = 1, rt: float | None = None,
     if trajectory not in TRAJECTORIES:
         raise SettingsError(f"unknown trajectory {trajectory!r}: choose {', '.join(TRAJECTORIES)}",
                             trajectory=trajectory)
-    robot = load_robot("paper-2r", model=model)
+    robot = load_robot("paper-2r" if urdf is None else urdf, model=model)
     settings = case.settings(cg=cg, rt=rt)
     samples = {s: paper_path(case, sampling=s) for s in SAMPLINGS}
     rt_value = settings.report["rt"]
     return run_study(robot, samples, settings=settings, methods=methods, references=references,
-                     command=canonical_command(model=model, cg=cg, rt=rt_value, trajectory=trajectory),
+                     command=canonical_command(model=model, cg=cg, rt=rt_value, trajectory=trajectory,
+                                               urdf=None if urdf is None else robot.source),
                      meta={"title": f"dynval: the paper's 2R arm ({model}) on {trajectory}",
                            "conventions": list(CONVENTIONS)})

@@ -1,0 +1,23 @@
+"""Shared fixtures: the paper's robots and samples, computed once per session."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+@pytest.fixture(scope="session", params=["literal", "uniform"])
+def paper_robot(request):
+    from dynval.robots import load_robot
+
+    return load_robot("paper-2r", model=request.param)
+
+
+@pytest.fixture(scope="session")
+def paper_samples():
+    from dynval.paper.path import paper_path
+
+    return {s: paper_path(sampling=s) for s in ("paper-fd", "exact")}

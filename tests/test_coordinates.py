@@ -1,0 +1,32 @@
+"""Absolute <-> relative angles and generalized forces, checked by virtual work on random states."""
+
+import numpy as np
+
+from dynval.coordinates import (absolute_to_relative, forces_absolute_to_relative, forces_relative_to_absolute,
+                                relative_to_absolute)
+
+
+def test_virtual_work_is_the_same_in_both_coordinate_sets():
+    rng = np.random.default_rng(7)
+    for n in (2, 3, 5):
+        tau = rng.normal(size=(50, n))          # forces conjugate to relative q
+        dphi = rng.normal(size=(50, n))         # a virtual displacement in absolute angles
+        dq = np.concatenate([dphi[:, :1], np.diff(dphi, axis=1)], axis=1)  # q_i = phi_i - phi_{i-1}
+        Q = forces_relative_to_absolute(tau)
+        np.testing.assert_allclose(np.sum(Q * dphi, axis=1), np.sum(tau * dq, axis=1), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(forces_absolute_to_relative(Q), tau, rtol=1e-12, atol=1e-12)
+
+
+def test_angle_maps_are_inverse_and_match_the_definition():
+    rng = np.random.default_rng(3)
+    phi = rng.uniform(-3, 3, size=(20, 2))
+    q = absolute_to_relative(phi)
+    np.testing.assert_allclose(q[:, 1], phi[:, 1] - phi[:, 0])
+    np.testing.assert_allclose(relative_to_absolute(q), phi, atol=1e-15)
+
+
+def test_2r_force_map_by_hand():
+    # tau1 = M1 + M2, tau2 = M2 (the paper's M1 balances link 1 alone)
+    Q = np.array([[3.0, 5.0]])
+    np.testing.assert_allclose(forces_absolute_to_relative(Q), [[8.0, 5.0]])
+    np.testing.assert_allclose(forces_relative_to_absolute(np.array([[8.0, 5.0]])), Q)
