@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from . import kinetostatics
+from . import kinetostatics, method1
 
 
 @dataclass(frozen=True)
@@ -29,4 +29,6 @@ class MethodSpec:
 METHODS: dict[str, MethodSpec] = {
     "kinetostatics": MethodSpec("kinetostatics", kinetostatics.VARIANTS, kinetostatics.run,
                                 title="Kinetostatics (Appendix A step 6): motor moments M1, M2 and joint forces"),
+    "method1": MethodSpec("method1", method1.VARIANTS, method1.run,
+                          title="Method 1, classical improved (section 2.1, eq. 1, Appendix step 7): J*, omega^D, eps^D"),
 }

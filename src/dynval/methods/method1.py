@@ -213,3 +213,68 @@ def method1_core(two_t: np.ndarray, j_own: np.ndarray, omega: np.ndarray, *, var
     return {"Jred": jred, "omega_D": omega_d, "eps_D": eps_d, "Jred_defined": jred_ok,
             "omega_D_defined": w_ok, "eps_D_defined": e_ok, "den": den, "den_zero": den_zero & den_ok,
             "Jmed": np.where(jmed_ok, jmed, 0.0), "Jmed_defined": jmed_ok, "num": num}
+
+
+# --- the paper's planar 2R arm ------------------------------------------------------------------
+
+QUANTITIES = ("Jred", "omega", "eps")
+
+
+def planar2r_two_t(p, phi: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    """Twice the kinetic energy (J) of a planar 2R arm from the paper's point velocities (Appendix step 5).
+
+    2T = m1*|v_S1|^2 + JS1*omega1^2 + m2*|v_S2|^2 + JS2*omega2^2, with v_S1, v_S2 from
+    :func:`dynval.methods.kinetostatics.point_kinematics` (absolute angles phi, rad; speeds, rad/s).
+    """
+    from .kinetostatics import point_kinematics
+
+    kin = point_kinematics(p, phi, omega, np.zeros_like(omega))
+    return (p.m1 * np.sum(kin["vS1"] ** 2, axis=1) + p.js1 * omega[:, 0] ** 2
+            + p.m2 * np.sum(kin["vS2"] ** 2, axis=1) + p.js2 * omega[:, 1] ** 2)
+
+
+def _why(out: dict[str, np.ndarray], i: int, v: Method1Variant, key: str) -> str:
+    """A short reason for the undefined samples of one output of element i."""
+    mask = out[f"{key}_defined"][:, i]
+    if mask.all():
+        return ""
+    if not out["Jmed_defined"][i] and key != "Jred":
+        return f"J*_med of element {i + 1} does not exist (J* undefined at every sample)"
+    speed = "omega_i(k)" if v.den == "inst" else f"the {v.avg} of omega_{i + 1}"
+    text = f"the denominator {speed} is zero (|omega| <= {ZERO_SPEED_RTOL:g}*max|omega|)"
+    if key == "eps":
+        text += "; eps^D is a backward difference and needs omega^D at k and k-1"
+    return text
+
+
+def run(robot, samples, *, variant: str, settings) -> list:
+    """Method 1 on a planar 2R arm: Jred1, Jred2 (kg*m^2), omega1, omega2 (rad/s), eps1, eps2 (rad/s^2), T (J).
+
+    Element speeds are the paper's ABSOLUTE link speeds (coordinates ``absolute``); 2T is the method's
+    own kinetic energy from the paper's point velocities on the samples it is given (the paper's
+    backward differences in the paper study). ``settings`` is not used (Method 1 has no loads).
+
+    Raises:
+        NotApplicableError: the robot is not a planar 2R arm.
+        SettingsError: an unknown variant.
+    """
+    from ..coordinates import relative_to_absolute
+    from ..metrics import Series
+    from .planar2r import Planar2R
+
+    v = Method1Variant.parse(variant)
+    p = Planar2R.from_robot(robot)
+    phi = samples.phi if samples.phi is not None else relative_to_absolute(samples.q)
+    omega = samples.omega if samples.omega is not None else relative_to_absolute(samples.v)
+    two_t = planar2r_two_t(p, phi, omega)
+    out = method1_core(two_t, np.array([p.js1, p.js2]), omega, variant=v, dt=samples.dt)
+    common = dict(source="method1", variant=str(v), sampling=samples.sampling, coordinates="absolute",
+                  k=samples.k, t=samples.t)
+    series = [Series(quantity="T", unit="J", values=0.5 * two_t, **common)]
+    for i in range(2):
+        for quantity, key, unit in (("Jred", "Jred", "kg*m^2"), ("omega", "omega_D", "rad/s"),
+                                    ("eps", "eps_D", "rad/s^2")):
+            series.append(Series(quantity=f"{quantity}{i + 1}", unit=unit, values=out[key][:, i],
+                                 defined=out[f"{key}_defined"][:, i],
+                                 why_undefined=_why(out, i, v, key), **common))
+    return series

@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from . import rnea
+from . import crba, premise, rnea
 
 
 @dataclass(frozen=True)
@@ -23,4 +23,9 @@ class ReferenceSpec:
 
 REFERENCES: dict[str, ReferenceSpec] = {
     "rnea": ReferenceSpec("rnea", rnea.run, title="Pinocchio RNEA with gravity and the load at its frame"),
+    "crba": ReferenceSpec("crba", crba.run,
+                          title="Pinocchio CRBA: kinetic energy 1/2 qd^T M qd and exact reduced inertia 2T/omega_i^2"),
+    # one id for every method's premise: add a method's premise in premise.PREMISES, not here
+    "premise": ReferenceSpec("premise", premise.run,
+                             title="Each method's own premise solved exactly (applies only to that method)"),
 }

@@ -1,0 +1,109 @@
+"""Mass matrix and kinetic energy by Pinocchio's CRBA (the ``crba`` reference).
+
+* ``M(q)`` (kg*m^2 for revolute joints) from ``pin.crba``, completed to the full symmetric matrix from
+  its upper triangle (pin 4.1.0 fills both triangles, older releases only the upper one; completing
+  from the upper triangle is right for both).
+* ``T = 1/2 * qd^T M(q) qd`` (J), in Pinocchio's joint coordinates (the energy does not depend on them).
+* ``Jred_i = 2T / omega_i^2`` (kg*m^2): the exact moment of inertia of the whole machine reduced to
+  element i, i.e. the inertia a single body turning at omega_i must have to carry the machine's
+  kinetic energy. For the paper's arms omega_i is the ABSOLUTE speed of link i (the paper's
+  omega_i, coordinates ``absolute``); for other arms it is joint i's speed (``joint``).
+* ``path_inertia`` (the ``Jpath`` helper): ``q'^T M(q) q'``, the inertia reduced to a path parameter
+  (q' = dq/ds); see :mod:`dynval.references.premise_method1`.
+
+Where ``omega_i`` is zero (|omega_i| <= ZERO_SPEED_RTOL * max_k |omega_i|, the same threshold as Method 1)
+the ratio does not exist: ``Jred_i`` is undefined there (on the paper's backward differences: k = 0).
+Near a zero crossing the ratio is finite but grows like 1/omega_i^2 (on the paper path omega1 passes
+through zero between k = 99 and k = 100, where 2T/omega1^2 reaches ~1e9 kg*m^2): such rows are
+dominated by those samples, and :func:`small_speed_samples` names them for the report.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..methods.method1 import ZERO_SPEED_RTOL
+from ..metrics import Series
+from ..robots import Robot
+from ..settings import Settings
+from ..trajectories import Samples
+
+#: |omega_i| below this fraction of max|omega_i| makes 2T/omega_i^2 over 1e4 times its size at full speed.
+SMALL_SPEED_RTOL = 1e-2
+
+
+def mass_matrices(model, q: np.ndarray) -> np.ndarray:
+    """M(q) per sample, (N, nv, nv), full and symmetric (kg*m^2 / kg for revolute / prismatic joints)."""
+    import pinocchio as pin
+
+    data = model.createData()
+    q = np.asarray(q, dtype=float)
+    out = np.empty((len(q), model.nv, model.nv))
+    for i in range(len(q)):
+        out[i] = pin.crba(model, data, q[i])
+    upper = np.triu(out)
+    return upper + np.swapaxes(np.triu(out, 1), 1, 2)
+
+
+def kinetic_energy(model, q: np.ndarray, v: np.ndarray, *, mass: np.ndarray | None = None) -> np.ndarray:
+    """T = 1/2 v^T M(q) v per sample (J), (N,). ``mass`` = precomputed :func:`mass_matrices`."""
+    mass = mass_matrices(model, q) if mass is None else mass
+    v = np.asarray(v, dtype=float)
+    return 0.5 * np.einsum("ni,nij,nj->n", v, mass, v)
+
+
+def path_inertia(model, q: np.ndarray, dq_ds: np.ndarray, *, mass: np.ndarray | None = None) -> np.ndarray:
+    """Jpath(s) = q'^T M(q) q' per sample, the inertia reduced to the path parameter s.
+
+    Units: kg*m^2 * (rad per unit of s)^2, e.g. kg when s is an arc length in m.
+    """
+    mass = mass_matrices(model, q) if mass is None else mass
+    d = np.asarray(dq_ds, dtype=float)
+    return np.einsum("ni,nij,nj->n", d, mass, d)
+
+
+def reduced_inertia(two_t: np.ndarray, speed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """2T / speed_i^2 for each column of ``speed`` (N, n): (values (N, n), defined (N, n) bool).
+
+    Undefined (value 0) where |speed_i| <= ZERO_SPEED_RTOL * max|speed_i|.
+    """
+    speed = np.asarray(speed, dtype=float)
+    scale = np.abs(speed).max(axis=0) if len(speed) else np.zeros(speed.shape[1])
+    ok = (np.abs(speed) > ZERO_SPEED_RTOL * scale) & (scale > 0)
+    safe = np.where(ok, speed, 1.0)
+    return np.where(ok, np.asarray(two_t)[:, None] / safe**2, 0.0), ok
+
+
+def small_speed_samples(speed: np.ndarray, k: np.ndarray) -> list[list[int]]:
+    """For each column, the k where 0 < |speed| < SMALL_SPEED_RTOL * max|speed| (ratios there explode)."""
+    speed = np.asarray(speed, dtype=float)
+    scale = np.abs(speed).max(axis=0)
+    small = (np.abs(speed) < SMALL_SPEED_RTOL * scale) & (np.abs(speed) > ZERO_SPEED_RTOL * scale)
+    return [[int(x) for x in np.asarray(k)[small[:, i]]] for i in range(speed.shape[1])]
+
+
+def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
+    """The ``crba`` reference: T (J) and Jred_i = 2T/omega_i^2 (kg*m^2) on every sample."""
+    model = robot.model
+    mass = mass_matrices(model, samples.q)
+    energy = kinetic_energy(model, samples.q, samples.v, mass=mass)
+    if samples.phi is not None:
+        speed, coords = samples.omega, "absolute"
+    else:
+        speed, coords = samples.v, "joint"
+    jred, ok = reduced_inertia(2.0 * energy, speed)
+    common = dict(source="crba", variant="", sampling=samples.sampling, coordinates=coords, k=samples.k,
+                  t=samples.t)
+    series = [Series(quantity="T", unit="J", values=energy, **common)]
+    small = small_speed_samples(speed, samples.k)
+    for i in range(speed.shape[1]):
+        why = ""
+        if not ok[:, i].all():
+            why = (f"2T/omega{i + 1}^2 does not exist where omega{i + 1} = 0 "
+                   f"(|omega| <= {ZERO_SPEED_RTOL:g}*max|omega|)")
+            if small[i]:
+                why += (f"; it is finite but over 1e4 times its full-speed size at k = "
+                        f"{', '.join(str(x) for x in small[i])} (|omega{i + 1}| < {SMALL_SPEED_RTOL:g}*max)")
+        series.append(Series(quantity=f"Jred{i + 1}", unit="kg*m^2", values=jred[:, i], defined=ok[:, i],
+                             why_undefined=why, **common))
+    return series

@@ -1,0 +1,39 @@
+"""The ``premise`` reference: each method's own assumption solved exactly, one entry per method.
+
+Several methods have a premise (Method 1: motion with constant kinetic energy; Method 2: its eq. 3 as an
+ODE). They share the reference id ``premise``; each premise's Series set ``applies_to`` to its method, so
+a method is only compared with its own premise. Add a premise by one line in :data:`PREMISES`
+(method id -> ``run(robot, samples, *, settings) -> list[Series]``).
+
+A premise that does not apply to the robot (``NotApplicableError``) is skipped; when none applies the
+reference as a whole is not applicable.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+from ..errors import NotApplicableError
+from ..metrics import Series
+from ..robots import Robot
+from ..settings import Settings
+from ..trajectories import Samples
+from . import premise_method1
+
+PREMISES: dict[str, Callable] = {
+    "method1": premise_method1.run,
+}
+
+
+def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
+    """Every registered premise's series (each with ``applies_to`` its method)."""
+    out: list[Series] = []
+    reasons = []
+    for method_id in sorted(PREMISES):
+        try:
+            out += PREMISES[method_id](robot, samples, settings=settings)
+        except NotApplicableError as exc:
+            reasons.append(f"{method_id}: {exc}")
+    if reasons and not out:
+        raise NotApplicableError("no premise applies (" + "; ".join(reasons) + ")")
+    return out
