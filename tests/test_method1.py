@@ -225,3 +225,35 @@ def test_study_rows_for_method1(paper_robot):
                 and r.variant.startswith("inst-"):
             assert r.verdict == "undefined" and r.undefined_at == (0,) and r.verdict_where_defined == "pass"
             assert r.max_rel_error < 1e-12
+
+
+def test_every_reading_of_eq11_and_its_backward_difference(paper_samples, method1_series):
+    """w^D = sqrt(J*_med / J*) * num, eps^D its backward difference, with the averages redone here.
+
+    J* itself is checked above; here the AVG reading of J*_med and of the numerator is redone from the
+    printed definitions (midrange (max+min)/2 over all k, over k >= 1, or the sample mean).
+    """
+    fd = paper_samples["paper-fd"]
+
+    def avg(x, kind):
+        if kind == "midrange-no-k0":
+            x = x[1:]
+        return np.mean(x) if kind == "mean" else (np.max(x) + np.min(x)) / 2
+
+    for name, series in method1_series.items():
+        den_kind, rest = name.split("-", 1)
+        kind, num_kind = rest.rsplit("-", 1)
+        for i in range(2):
+            jr = series[f"Jred{i + 1}"]
+            keep = jr.defined & ((fd.k > 0) if kind == "midrange-no-k0" else True)
+            pool = jr.values[keep]  # J* where it exists (without k = 0 for midrange-no-k0)
+            jmed = np.mean(pool) if kind == "mean" else (np.max(pool) + np.min(pool)) / 2
+            num = fd.omega[:, i] if num_kind == "inst" else np.full(fd.n, avg(fd.omega[:, i], kind))
+            wd = series[f"omega{i + 1}"]
+            ok = wd.defined
+            np.testing.assert_allclose(wd.values[ok], np.sqrt(jmed / jr.values[ok]) * num[ok], rtol=1e-12,
+                                       err_msg=f"{name} omega{i + 1}")
+            ed = series[f"eps{i + 1}"]
+            both = ed.defined[1:]
+            np.testing.assert_allclose(ed.values[1:][both], (np.diff(wd.values) * 50.0)[both], rtol=1e-12,
+                                       atol=1e-12, err_msg=f"{name} eps{i + 1}")
