@@ -89,3 +89,27 @@ def test_planar2r_parameters_read_from_the_model(paper_robot):
     expected = paper_parameters(paper_robot.model_label)
     assert (p.ab, p.bc, p.as1, p.bs2, p.m1, p.m2) == (6.0, 5.0, 3.0, 2.5, 18.0, 15.0)
     assert (p.js1, p.js2) == pytest.approx((expected["I1"], expected["I2"]))
+
+
+def test_batched_torques_equal_the_per_sample_loop(paper_robot):
+    # two algorithms: rneaInParallel + point-mass load model vs pin.rnea with fext, one sample at a time
+    from dynval.references.batched import kinetic_energy, mass_matrices
+    from dynval.references.rnea import joint_torques
+
+    rng = np.random.default_rng(11)
+    q, v, a = (rng.normal(size=(64, 2)) for _ in range(3))
+    settings = PAPER.settings(cg=1, rt=321.0)
+    loop, _ = inverse_dynamics(paper_robot, q, v, a, settings=settings)
+    np.testing.assert_allclose(joint_torques(paper_robot, q, v, a, settings=settings), loop, atol=1e-9, rtol=0)
+    p = paper_parameters(paper_robot.model_label)
+    ref = tau_closed_form(q, v, a, **p, g0=9.81, rt=321.0)
+    np.testing.assert_allclose(loop, ref, atol=1e-9, rtol=0)
+    # M(q) from RNEA columns, T = v.Mv/2, against pin.crba (full symmetric matrix, not a triangle)
+    import pinocchio as pin
+
+    data = paper_robot.model.createData()
+    crba = np.array([pin.crba(paper_robot.model, data, qq) for qq in q])
+    assert np.all(np.abs(crba[:, 1, 0]) > 0) and np.allclose(crba, np.transpose(crba, (0, 2, 1)))
+    np.testing.assert_allclose(mass_matrices(paper_robot.model, q), crba, atol=1e-10)
+    np.testing.assert_allclose(kinetic_energy(paper_robot.model, q, v),
+                               0.5 * np.einsum("ni,nij,nj->n", v, crba, v), atol=1e-10)
