@@ -233,14 +233,16 @@ def planar2r_two_t(p, phi: np.ndarray, omega: np.ndarray) -> np.ndarray:
             + p.m2 * np.sum(kin["vS2"] ** 2, axis=1) + p.js2 * omega[:, 1] ** 2)
 
 
-def _why(out: dict[str, np.ndarray], i: int, v: Method1Variant, key: str) -> str:
-    """A short reason for the undefined samples of one output of element i."""
+def _why(out: dict[str, np.ndarray], i: int, v: Method1Variant, key: str, number: int | None = None) -> str:
+    """A short reason for the undefined samples of one output of element i (column i; named ``number``,
+    default i + 1)."""
+    number = i + 1 if number is None else number
     mask = out[f"{key}_defined"][:, i]
     if mask.all():
         return ""
     if not out["Jmed_defined"][i] and key != "Jred":
-        return f"J*_med of element {i + 1} does not exist (J* undefined at every sample)"
-    speed = "omega_i(k)" if v.den == "inst" else f"the {v.avg} of omega_{i + 1}"
+        return f"J*_med of element {number} does not exist (J* undefined at every sample)"
+    speed = "omega_i(k)" if v.den == "inst" else f"the {v.avg} of omega_{number}"
     text = f"the denominator {speed} is zero (|omega| <= {ZERO_SPEED_RTOL:g}*max|omega|)"
     if key == "eps":
         text += "; eps^D is a backward difference and needs omega^D at k and k-1"
@@ -248,33 +250,66 @@ def _why(out: dict[str, np.ndarray], i: int, v: Method1Variant, key: str) -> str
 
 
 def run(robot, samples, *, variant: str, settings) -> list:
-    """Method 1 on a planar 2R arm: Jred1, Jred2 (kg*m^2), omega1, omega2 (rad/s), eps1, eps2 (rad/s^2), T (J).
+    """Method 1 on any fixed-base arm: Jred_i (kg*m^2), omega_i (rad/s), eps_i (rad/s^2) per element, and T (J).
 
-    Element speeds are the paper's ABSOLUTE link speeds (coordinates ``absolute``); 2T is the method's
-    own kinetic energy from the paper's point velocities on the samples it is given (the paper's
-    backward differences in the paper study). ``settings`` is not used (Method 1 has no loads).
+    One implementation, two sources of element speeds, picked from the samples' coordinates:
+
+    * the paper's arms (samples with the paper's absolute angles ``phi``): elements are the links,
+      their speeds the paper's ABSOLUTE link speeds (coordinates ``absolute``), and 2T the method's own
+      kinetic energy from the paper's point velocities (:func:`planar2r_two_t`);
+    * any other arm (coordinates ``joint``): element i is joint i's own body turning at joint i's speed
+      v_i (revolute and continuous joints; prismatic joints are not elements), 2T is summed body by body
+      from Pinocchio's forward velocities and JS_i is that body's inertia about the joint axis through its
+      centre of mass (:mod:`dynval.methods.bodies`). Quantity index i is the joint's index in v (+1).
+
+    2T is computed on the samples the method is given (the paper's backward differences in the paper
+    study). ``settings`` is not used (Method 1 has no loads).
 
     Raises:
-        NotApplicableError: the robot is not a planar 2R arm.
+        NotApplicableError: a paper-style trajectory on an arm that is not a planar 2R, an arm without a
+            rotating joint, or samples that are not uniformly spaced in time (eps^D is a backward
+            difference over the constant step 1/FV).
         SettingsError: an unknown variant.
     """
-    from ..coordinates import relative_to_absolute
+    from ..errors import NotApplicableError, TrajectoryError
     from ..metrics import Series
-    from .planar2r import Planar2R
 
     v = Method1Variant.parse(variant)
-    p = Planar2R.from_robot(robot)
-    phi = samples.phi if samples.phi is not None else relative_to_absolute(samples.q)
-    omega = samples.omega if samples.omega is not None else relative_to_absolute(samples.v)
-    two_t = planar2r_two_t(p, phi, omega)
-    out = method1_core(two_t, np.array([p.js1, p.js2]), omega, variant=v, dt=samples.dt)
-    common = dict(source="method1", variant=str(v), sampling=samples.sampling, coordinates="absolute",
+    try:
+        dt = samples.dt
+    except TrajectoryError:
+        raise NotApplicableError(f"{robot.name}: Method 1's eps^D is a backward difference over a constant step "
+                                 f"1/FV, and the samples of {samples.name!r} are not uniformly spaced in time") from None
+    if samples.phi is not None:
+        from .planar2r import Planar2R
+
+        p = Planar2R.from_robot(robot)
+        omega = samples.omega
+        two_t = planar2r_two_t(p, samples.phi, omega)
+        j_own = np.array([p.js1, p.js2])
+        numbers = [1, 2]
+        coordinates = "absolute"
+    else:
+        from .bodies import own_inertias, rotating_joints, twice_kinetic_energy
+
+        joints = rotating_joints(robot.model)
+        if not joints:
+            raise NotApplicableError(f"{robot.name}: no revolute joint; Method 1 reduces the machine to a "
+                                     "rotating element")
+        columns = [iv for _, iv in joints]
+        omega = np.asarray(samples.v, dtype=float)[:, columns]
+        two_t = twice_kinetic_energy(robot.model, samples.q, samples.v)
+        j_own = own_inertias(robot.model, joints)
+        numbers = [iv + 1 for iv in columns]
+        coordinates = "joint"
+    out = method1_core(two_t, j_own, omega, variant=v, dt=dt)
+    common = dict(source="method1", variant=str(v), sampling=samples.sampling, coordinates=coordinates,
                   k=samples.k, t=samples.t)
     series = [Series(quantity="T", unit="J", values=0.5 * two_t, **common)]
-    for i in range(2):
+    for col, number in enumerate(numbers):
         for quantity, key, unit in (("Jred", "Jred", "kg*m^2"), ("omega", "omega_D", "rad/s"),
                                     ("eps", "eps_D", "rad/s^2")):
-            series.append(Series(quantity=f"{quantity}{i + 1}", unit=unit, values=out[key][:, i],
-                                 defined=out[f"{key}_defined"][:, i],
-                                 why_undefined=_why(out, i, v, key), **common))
+            why = _why(out, col, v, key, number)
+            series.append(Series(quantity=f"{quantity}{number}", unit=unit, values=out[key][:, col],
+                                 defined=out[f"{key}_defined"][:, col], why_undefined=why, **common))
     return series

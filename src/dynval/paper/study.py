@@ -6,9 +6,8 @@ from typing import Sequence
 
 from ..errors import SettingsError
 from ..robots import load_robot
-from ..study import Study, run_study
+from ..study import Study
 from .case import PAPER, PaperCase
-from .path import SAMPLINGS, paper_path
 
 MODELS = ("literal", "uniform")
 TRAJECTORIES = ("paper-path",)
@@ -51,12 +50,13 @@ def paper_study(*, model: str = "literal", cg: int = 1, rt: float | None = None,
     if trajectory not in TRAJECTORIES:
         raise SettingsError(f"unknown trajectory {trajectory!r}: choose {', '.join(TRAJECTORIES)}",
                             trajectory=trajectory)
+    from ..validate import validate  # the one machinery of every study: this is its paper preset
+
     robot = load_robot("paper-2r" if urdf is None else urdf, model=model)
     settings = case.settings(cg=cg, rt=rt)
-    samples = {s: paper_path(case, sampling=s) for s in SAMPLINGS}
     rt_value = settings.report["rt"]
-    return run_study(robot, samples, settings=settings, methods=methods, references=references,
-                     command=canonical_command(model=model, cg=cg, rt=rt_value, trajectory=trajectory,
-                                               urdf=None if urdf is None else robot.source),
-                     meta={"title": f"dynval: the paper's 2R arm ({model}) on {trajectory}",
-                           "conventions": list(CONVENTIONS)})
+    return validate(robot, trajectory, settings=settings, methods=methods, references=references, case=case,
+                    command=canonical_command(model=model, cg=cg, rt=rt_value, trajectory=trajectory,
+                                              urdf=None if urdf is None else robot.source),
+                    meta={"title": f"dynval: the paper's 2R arm ({model}) on {trajectory}",
+                          "conventions": list(CONVENTIONS)})

@@ -1,0 +1,82 @@
+"""The ``dynval validate`` and ``dynval robots`` subcommands (thin: parse, call the library, print).
+
+``dynval validate ROBOT --trajectory SPEC [--methods ...] [--references ...] [--model ...]
+[--closures FILE] [--derivatives central|spline|paper-fd] [--allow-limits] [--gravity GX,GY,GZ]
+[--load FRAME:FX,FY,FZ] --out DIR`` writes the same report folder as ``dynval paper``.
+``dynval robots`` lists the robot names dynval knows and whether each is available here.
+"""
+
+from __future__ import annotations
+
+import argparse
+import warnings
+from pathlib import Path
+from typing import Callable
+
+
+def _csv_list(text: str) -> list[str]:
+    return [t.strip() for t in text.split(",") if t.strip()]
+
+
+def add_subcommands(sub) -> None:
+    """Add ``validate`` and ``robots`` to the ``dynval`` subparsers."""
+    v = sub.add_parser("validate", help="any fixed-base URDF arm on a trajectory: every method against every reference")
+    v.add_argument("robot", help="a URDF file, an example-robot-data name (ur5, panda, ...) or paper-2r")
+    v.add_argument("--trajectory", required=True,
+                   help="paper-path, paper-speed-law, a .csv file or a .json/.yaml spec (quintic, fourier, csv)")
+    v.add_argument("--out", required=True, help="report folder to write (created atomically)")
+    v.add_argument("--methods", type=_csv_list, default=None, help="comma-separated method ids (default: all)")
+    v.add_argument("--references", type=_csv_list, default=None,
+                   help="comma-separated reference ids (default: all)")
+    v.add_argument("--model", default=None, help="literal or uniform (the paper's arms only)")
+    v.add_argument("--closures", default=None, help="a loop-closure file (YAML/JSON) for a closed-loop arm")
+    v.add_argument("--derivatives", default=None, choices=("central", "spline", "paper-fd"),
+                   help="how a CSV's missing qd:/qdd: columns are computed (default central)")
+    v.add_argument("--allow-limits", action="store_true",
+                   help="warn instead of refusing a trajectory that leaves the URDF joint limits")
+    v.add_argument("--gravity", default=None, help="GX,GY,GZ in m/s^2 (default 0,0,-9.81; the paper's arms: -y)")
+    v.add_argument("--load", default=None, help="FRAME:FX,FY,FZ, a force in N (world axes) at a frame's origin")
+    v.add_argument("--force", action="store_true", help="replace an existing dynval report in --out")
+
+    sub.add_parser("robots", help="list the robot names dynval knows and whether each is available")
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    from .report import write_report
+    from .report.files import check_target
+    from .validate import parse_gravity, parse_load, validate
+
+    out = Path(args.out)
+    check_target(out, force=args.force)  # fail before computing anything
+    gravity = parse_gravity(args.gravity) if args.gravity is not None else None
+    load = parse_load(args.load) if args.load is not None else None
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        study = validate(args.robot, args.trajectory, model=args.model, closures=args.closures, methods=args.methods,
+                         references=args.references, derivatives=args.derivatives, allow_limits=args.allow_limits,
+                         gravity=gravity, load=load)
+    import sys
+
+    for w in sorted({str(w.message) for w in caught}):
+        print(f"dynval: warning: {w}", file=sys.stderr)
+    path = write_report(study, out, force=args.force)
+    counts = {v: sum(r.verdict == v for r in study.rows) for v in ("pass", "fail", "undefined")}
+    print(f"{len(study.rows)} rows: {counts['pass']} pass, {counts['fail']} fail, {counts['undefined']} undefined")
+    for key in sorted(study.notes):
+        print(f"{key}: {study.notes[key]}")
+    print(f"report: {path / 'report.md'}")
+    return 0
+
+
+def cmd_robots(args: argparse.Namespace) -> int:
+    from .robots import known_robots
+
+    rows = known_robots()
+    width = max(len(r.name) for r in rows)
+    for r in rows:
+        state = "available" if r.available else "missing"
+        print(f"{r.name:<{width}}  {r.kind:<20}  {state:<9}  {r.file}")
+    return 0
+
+
+COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {"validate": cmd_validate, "robots": cmd_robots}

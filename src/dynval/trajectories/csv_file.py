@@ -1,0 +1,189 @@
+"""``kind: csv``: time and joint positions by joint name from a CSV file (TRAJECTORY-SPEC.md).
+
+::
+
+    t,shoulder_pan_joint,shoulder_lift_joint,...     positions (rad, or m for prismatic joints)
+    t,j1,j2,qd:j1,qd:j2,qdd:j1,qdd:j2                 velocities/accelerations given
+
+Rules: a ``t`` column (s, strictly increasing, finite); every actuated joint exactly once, columns in
+any order; an unknown or repeated column is an error; at least three rows. Blank lines and lines
+starting with ``#`` are skipped. Where ``qd:``/``qdd:`` columns are absent they are computed from the
+positions by the scheme ``derivatives`` names (:mod:`dynval.trajectories.derivatives`; ``central`` by
+default); given columns are used as they are. The sampling label is the scheme's name, or ``given``
+when every velocity and acceleration column is given. ``k`` in error messages is the 0-based data row.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from ..errors import SettingsError, TrajectoryError
+from . import Samples
+from .common import check_fields, load_field, check_limits, joint_samples, name_field, require
+from .derivatives import SCHEMES, derivatives as compute_derivatives
+from .joints import JointMap
+
+KIND = "csv"
+FIELDS = ("kind", "name", "path", "derivatives", "load")
+#: Largest CSV read (bytes): a trajectory, not a data dump.
+MAX_BYTES = 64 * 1024 * 1024
+
+
+@dataclass(frozen=True)
+class CsvTable:
+    """A parsed trajectory CSV: times (N,), and columns by header name (N,) each."""
+
+    t: np.ndarray
+    columns: Mapping[str, np.ndarray]
+
+
+def parse_csv(text: str, *, source: str) -> CsvTable:
+    """Parse the CSV text; checks the shape (t present, numbers, >= 3 rows, t strictly increasing).
+
+    Raises:
+        TrajectoryError: naming the column (``joint``) and/or the data row ``k``.
+    """
+    rows = [r for r in csv.reader(io.StringIO(text))
+            if r and any(c.strip() for c in r) and not r[0].lstrip().startswith("#")]
+    if not rows:
+        raise TrajectoryError(f"{source}: the CSV is empty")
+    header = [c.strip() for c in rows[0]]
+    seen: set[str] = set()
+    for name in header:
+        if not name:
+            raise TrajectoryError(f"{source}: the header has an empty column name")
+        if name in seen:
+            raise TrajectoryError(f"{source}: column {name!r} appears twice", joint=name)
+        seen.add(name)
+    if "t" not in header:
+        raise TrajectoryError(f"{source}: no 't' column (time in s)")
+    data = rows[1:]
+    if len(data) < 3:
+        raise TrajectoryError(f"{source}: needs at least three samples, got {len(data)}")
+    values = np.empty((len(data), len(header)))
+    for k, row in enumerate(data):
+        if len(row) != len(header):
+            raise TrajectoryError(f"{source}: row k = {k} has {len(row)} cells, the header {len(header)}", k=k)
+        for c, cell in enumerate(row):
+            try:
+                values[k, c] = float(cell.strip())
+            except ValueError:
+                raise TrajectoryError(f"{source}: column {header[c]!r} at k = {k}: {cell.strip()!r} is not a "
+                                      "number", joint=header[c], k=k) from None
+            if not np.isfinite(values[k, c]):
+                raise TrajectoryError(f"{source}: column {header[c]!r} is not finite at k = {k} "
+                                      f"({cell.strip()!r})", joint=header[c], k=k)
+    columns = {name: values[:, c] for c, name in enumerate(header)}
+    t = columns.pop("t")
+    steps = np.diff(t)
+    if np.any(steps <= 0):
+        k = int(np.argmax(steps <= 0)) + 1
+        raise TrajectoryError(f"{source}: t is not strictly increasing at k = {k} (t = {t[k - 1]!r} then "
+                              f"{t[k]!r})", k=k)
+    return CsvTable(t=t, columns=columns)
+
+
+def read_csv_file(path: Path) -> str:
+    """The text of a CSV file (size-limited, UTF-8)."""
+    try:
+        size = path.stat().st_size
+        if size > MAX_BYTES:
+            raise TrajectoryError(f"{path.name}: {size} bytes is larger than the {MAX_BYTES}-byte limit",
+                                  path=str(path))
+        return path.read_text(encoding="utf-8-sig")
+    except OSError as exc:
+        raise TrajectoryError(f"{path}: cannot read: {exc.strerror}", path=str(path)) from None
+    except UnicodeDecodeError:
+        raise TrajectoryError(f"{path.name}: not UTF-8 text", path=str(path)) from None
+
+
+@dataclass(frozen=True)
+class CsvSpec:
+    """A CSV trajectory: ``path`` (a file; relative to the spec file when given in one), ``derivatives``
+    (``central``, ``spline`` or ``paper-fd``: how missing ``qd:``/``qdd:`` columns are computed)."""
+
+    name: str
+    path: Path
+    derivatives: str | None = None
+    kind: str = KIND
+    load: Any = None
+
+    @classmethod
+    def from_dict(cls, spec: Mapping[str, Any], *, base_dir: Path | None = None) -> "CsvSpec":
+        check_fields(spec, FIELDS, kind=KIND)
+        raw = require(spec, "path", kind=KIND)
+        if not isinstance(raw, str) or not raw:
+            raise TrajectoryError(f"{KIND} trajectory: path must be a file name", field="path")
+        path = Path(raw)
+        if not path.is_absolute() and base_dir is not None:
+            path = base_dir / path
+        scheme = spec.get("derivatives")
+        if scheme is not None and scheme not in SCHEMES:
+            raise TrajectoryError(f"{KIND} trajectory: unknown derivatives {scheme!r} (choose {', '.join(SCHEMES)})",
+                                  field="derivatives")
+        return cls(name=name_field(spec, kind=KIND, default=path.stem), path=path, derivatives=scheme,
+                   load=load_field(spec))
+
+    @classmethod
+    def from_file(cls, path: Path) -> "CsvSpec":
+        return cls(name=name_field({}, kind=KIND, default=Path(path).stem), path=Path(path))
+
+    def sample(self, robot, *, allow_limits: bool = False, derivatives: str | None = None) -> dict[str, Samples]:
+        """Samples from the file; ``derivatives`` (the CLI's ``--derivatives``) overrides the spec's."""
+        table = parse_csv(read_csv_file(self.path), source=self.path.name)
+        return samples_from_table(robot, table, name=self.name, derivatives=derivatives or self.derivatives,
+                                  allow_limits=allow_limits, source=self.path.name)
+
+
+def samples_from_table(robot, table: CsvTable, *, name: str, derivatives: str | None = None,
+                       allow_limits: bool = False, source: str = "csv") -> dict[str, Samples]:
+    """One sampling of a parsed CSV on ``robot`` (module docstring)."""
+    scheme = derivatives or "central"
+    if scheme not in SCHEMES:
+        raise SettingsError(f"unknown derivatives scheme {scheme!r}: choose {', '.join(SCHEMES)}", scheme=scheme)
+    jmap = JointMap.from_model(robot.model, robot_name=robot.name)
+    positions = [c for c in table.columns if ":" not in c]
+    jmap.check_names(positions, what=f"{source}: position columns")
+    given: dict[str, dict[str, np.ndarray]] = {"qd": {}, "qdd": {}}
+    for col, values in table.columns.items():
+        if ":" not in col:
+            continue
+        prefix, _, joint = col.partition(":")
+        if prefix not in given:
+            raise TrajectoryError(f"{source}: column {col!r}: unknown prefix {prefix!r} (qd: or qdd:)", joint=col)
+        if joint not in jmap.names:
+            raise TrajectoryError(f"{source}: column {col!r}: unknown joint {joint!r} (the robot "
+                                  f"{robot.name!r} has {', '.join(jmap.names)})", joint=joint)
+        given[prefix][joint] = values
+    n = len(table.t)
+    theta = np.empty((n, jmap.nv))
+    for j in jmap.joints:
+        theta[:, j.index] = table.columns[j.name]
+    v, a = compute_derivatives(table.t, theta, scheme)
+    for j in jmap.joints:
+        if j.name in given["qd"]:
+            v[:, j.index] = given["qd"][j.name]
+        if j.name in given["qdd"]:
+            a[:, j.index] = given["qdd"][j.name]
+    all_given = len(given["qd"]) == jmap.nv and len(given["qdd"]) == jmap.nv
+    sampling = "given" if all_given else scheme
+    warn = check_limits(jmap, theta, v, name=name, allow=allow_limits, sampling=sampling)
+    extra = {"kind": KIND, "derivatives": "given" if all_given else scheme, "warnings": tuple(warn),
+             "given_columns": tuple(sorted(f"{p}:{j}" for p in given for j in given[p]))}
+    return {sampling: joint_samples(jmap, name=name, sampling=sampling, t=table.t, theta=theta, v=v, a=a,
+                                    extra=extra)}
+
+
+def write_csv(path: Path, t: np.ndarray, columns: Mapping[str, np.ndarray]) -> None:
+    """Write a trajectory CSV (``t`` first, then the columns in the given order; floats with repr)."""
+    names = ["t", *columns]
+    lines = [",".join(names)]
+    for k in range(len(t)):
+        lines.append(",".join([repr(float(t[k]))] + [repr(float(columns[c][k])) for c in columns]))
+    Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")
