@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from .files import versions
-from .summary import error_budget, fmt, summary_sentences
+from .summary import error_budget, fmt, rank_variants, ranking_sentences, ranking_table, summary_sentences
 
 
 def _table(header: list[str], rows: list[list[str]]) -> list[str]:
@@ -46,6 +46,20 @@ def render_markdown(study) -> str:
     fail_n = sum(r.verdict == "fail" for r in study.rows)
     und_n = sum(r.verdict == "undefined" for r in study.rows)
     lines += ["", f"{len(study.rows)} rows: {pass_n} pass, {fail_n} fail, {und_n} undefined.", ""]
+
+    ranked = rank_variants(study.rows)
+    if ranked:
+        lines += ["## Readings ranked by error", "",
+                  "For every source with several variants (readings of an ambiguous formula), against each "
+                  "reference and sampling: the largest relative error (max |error| / max |reference|, %) of each "
+                  "quantity, ranked by their geometric mean over the quantities in which the variants differ.", ""]
+        lines += [f"- {s}" for s in ranking_sentences(study.rows)]
+        lines.append("")
+        for (source, reference, sampling), scores, _ in ranked:
+            lines += [f"### `{source}` against `{reference}`, `{sampling}` samples", ""]
+            header, body = ranking_table(scores)
+            lines += _table(header, body)
+            lines.append("")
 
     budget = error_budget(study.rows)
     if budget:
