@@ -41,6 +41,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--references", type=_csv_list, default=None, help="comma-separated reference ids (default: all)")
     p.add_argument("--force", action="store_true", help="replace an existing dynval report in --out")
     p.add_argument("--debug", action="store_true", help=argparse.SUPPRESS)
+    from .cli_validate import add_subcommands  # validate, robots
+
+    add_subcommands(sub)
     return parser
 
 
@@ -75,6 +78,12 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     return 0
 
 
+def _validate_commands() -> dict:
+    from .cli_validate import COMMANDS
+
+    return COMMANDS
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
@@ -83,7 +92,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command is None:
             build_parser().print_help()
             return 2
-        return {"paper": _cmd_paper}[args.command](args)
+        return {"paper": _cmd_paper, **_validate_commands()}[args.command](args)
     except DynvalError as exc:
         print(f"dynval: error: {exc}", file=sys.stderr)
         return 2

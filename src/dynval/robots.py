@@ -119,16 +119,23 @@ def example_robot_data_dir() -> Path | None:
     return None
 
 
-#: example-robot-data names -> URDF path inside its robots/ folder (fixed-base arms first).
+#: example-robot-data names -> URDF path inside its robots/ folder. Fixed-base arms only, every entry
+#: checked against example-robot-data 6.0.0 (``so101`` and ``talos_left_arm`` ship there too but are
+#: refused by the inertia checks of :mod:`dynval.urdf_checks`: each declares a link with a mass and an
+#: all-zero inertia; legged robots, hands and humanoids are not arms).
 EXAMPLE_ROBOTS: dict[str, str] = {
+    "asr_twodof": "asr_twodof_description/urdf/TwoDofs.urdf",
+    "double_pendulum": "double_pendulum_description/urdf/double_pendulum.urdf",
+    "double_pendulum_continuous": "double_pendulum_description/urdf/double_pendulum_continuous.urdf",
+    "double_pendulum_simple": "double_pendulum_description/urdf/double_pendulum_simple.urdf",
+    "kinova": "kinova_description/robots/kinova.urdf",
+    "panda": "panda_description/urdf/panda.urdf",
+    "so_arm100": "so_arm_description/urdf/so100.urdf",
     "ur3": "ur_description/urdf/ur3_robot.urdf",
     "ur5": "ur_description/urdf/ur5_robot.urdf",
     "ur10": "ur_description/urdf/ur10_robot.urdf",
-    "panda": "panda_description/urdf/panda.urdf",
-    "double_pendulum": "double_pendulum_description/urdf/double_pendulum.urdf",
-    "kinova": "kinova_description/robots/kinova.urdf",
+    "xarm7": "xarm_description/urdf/xarm7.urdf",
     "z1": "z1_description/urdf/z1.urdf",
-    "so_arm100": "so_arm_description/urdf/so_arm100.urdf",
 }
 
 
@@ -241,3 +248,27 @@ def with_gravity(model: Any, gravity: np.ndarray) -> Any:
     m = pin.Model(model)
     m.gravity = pin.Motion(np.asarray(gravity, dtype=float), np.zeros(3))
     return m
+
+
+@dataclass(frozen=True)
+class KnownRobot:
+    """A robot name dynval knows: ``kind`` (``paper`` or ``example-robot-data``), whether its file(s)
+    are here, and where they are (relative to dynval's urdf folder or example-robot-data's robots/)."""
+
+    name: str
+    kind: str
+    available: bool
+    file: str
+
+
+def known_robots() -> list[KnownRobot]:
+    """Every name :func:`resolve_robot` accepts (besides file paths), the paper's arms first."""
+    out = []
+    for name, files in PAPER_ROBOTS.items():
+        present = all((URDF_DIR / f).is_file() for f in files.values())
+        out.append(KnownRobot(name, "paper", present, ", ".join(f"urdf/{f}" for f in files.values())))
+    base = example_robot_data_dir()
+    for name in sorted(EXAMPLE_ROBOTS):
+        rel = EXAMPLE_ROBOTS[name]
+        out.append(KnownRobot(name, "example-robot-data", base is not None and (base / rel).is_file(), rel))
+    return out
