@@ -104,3 +104,60 @@ def test_zero_speed_threshold_is_relative():
     np.testing.assert_array_equal(ok, [[True, False], [False, False], [True, False]])
     assert np.all(np.isfinite(values))
     np.testing.assert_allclose(values[2, 0], 2.0 / 4e-24)
+
+
+def test_other_arm_energy_by_bodies():
+    """On UR5 (6 revolute joints), T = 1/2 qd^T M qd equals the sum over bodies of 1/2 (m v_S^2 + w^T I_S w)
+    from Pinocchio's forward velocities (a second algorithm); Jred_i = 2T/qd_i^2 in joint coordinates."""
+    import pinocchio as pin
+
+    from dynval.references.crba import run
+    from dynval.robots import load_robot
+    from dynval.trajectories import Samples
+
+    robot = load_robot("ur5")
+    model = robot.model
+    rng = np.random.default_rng(7)
+    n = 12
+    q = rng.uniform(-2, 2, (n, model.nq))
+    v = rng.uniform(-1.5, 1.5, (n, model.nv))
+    v[3, 2] = 0.0
+    samples = Samples(name="random", sampling="exact", k=np.arange(n), t=0.1 * np.arange(n), q=q, v=v,
+                      a=np.zeros_like(v), a_defined=np.ones(n, bool))
+    data = model.createData()
+    expected = np.zeros(n)
+    for i in range(n):
+        pin.forwardKinematics(model, data, q[i], v[i])
+        for j in range(1, model.njoints):
+            inertia = model.inertias[j]
+            vel = data.v[j]
+            w = vel.angular
+            v_com = vel.linear + np.cross(w, inertia.lever)
+            expected[i] += 0.5 * (inertia.mass * v_com @ v_com + w @ inertia.inertia @ w)
+    series = {s.quantity: s for s in run(robot, samples, settings=None)}
+    assert set(series) == {"T"} | {f"Jred{i}" for i in range(1, 7)}
+    np.testing.assert_allclose(series["T"].values, expected, rtol=1e-12)
+    jr = series["Jred3"]
+    assert jr.coordinates == "joint" and jr.undefined_k == [3]
+    ok = jr.defined
+    np.testing.assert_allclose(jr.values[ok], 2 * expected[ok] / v[ok, 2] ** 2, rtol=1e-11)
+
+
+def test_prismatic_joints_get_no_reduced_inertia():
+    """The 6R2T tree has prismatic joints L3, L4 (v indices 3 and 5): Jred only for the four revolute ones."""
+    from dynval.references.crba import run
+    from dynval.robots import load_robot
+    from dynval.trajectories import Samples
+
+    robot = load_robot("paper-6r2t")
+    model = robot.model
+    kinds = [model.joints[j].shortname() for j in range(1, model.njoints)]
+    revolute_v = sorted(model.joints[j].idx_v for j in range(1, model.njoints) if kinds[j - 1].startswith("JointModelR"))
+    assert len(revolute_v) == 4 and model.nv == 6
+    n = 4
+    q = np.full((n, model.nq), 0.3)
+    v = np.ones((n, model.nv))
+    samples = Samples(name="still", sampling="exact", k=np.arange(n), t=0.1 * np.arange(n), q=q, v=v,
+                      a=np.zeros_like(v), a_defined=np.ones(n, bool))
+    names = {s.quantity for s in run(robot, samples, settings=None)}
+    assert names == {"T"} | {f"Jred{i + 1}" for i in revolute_v}

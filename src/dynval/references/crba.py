@@ -7,7 +7,8 @@
 * ``Jred_i = 2T / omega_i^2`` (kg*m^2): the exact moment of inertia of the whole machine reduced to
   element i, i.e. the inertia a single body turning at omega_i must have to carry the machine's
   kinetic energy. For the paper's arms omega_i is the ABSOLUTE speed of link i (the paper's
-  omega_i, coordinates ``absolute``); for other arms it is joint i's speed (``joint``).
+  omega_i, coordinates ``absolute``); for other arms it is the speed of revolute joint i (``joint``;
+  prismatic joints get no Jred, as Method 1 takes only rotating elements; i is the joint's index in v + 1).
 * ``path_inertia`` (the ``Jpath`` helper): ``q'^T M(q) q'``, the inertia reduced to a path parameter
   (q' = dq/ds); see :mod:`dynval.references.premise_method1`.
 
@@ -88,22 +89,25 @@ def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
     mass = mass_matrices(model, samples.q)
     energy = kinetic_energy(model, samples.q, samples.v, mass=mass)
     if samples.phi is not None:
-        speed, coords = samples.omega, "absolute"
+        speed, coords, numbers = samples.omega, "absolute", list(range(1, samples.omega.shape[1] + 1))
     else:
-        speed, coords = samples.v, "joint"
+        from ..methods.bodies import rotating_joints
+
+        columns = [iv for _, iv in rotating_joints(model)]  # prismatic joints carry no kg*m^2 inertia
+        speed, coords, numbers = np.asarray(samples.v)[:, columns], "joint", [iv + 1 for iv in columns]
     jred, ok = reduced_inertia(2.0 * energy, speed)
     common = dict(source="crba", variant="", sampling=samples.sampling, coordinates=coords, k=samples.k,
                   t=samples.t)
     series = [Series(quantity="T", unit="J", values=energy, **common)]
     small = small_speed_samples(speed, samples.k)
-    for i in range(speed.shape[1]):
+    for i, n in enumerate(numbers):
         why = ""
         if not ok[:, i].all():
-            why = (f"2T/omega{i + 1}^2 does not exist where omega{i + 1} = 0 "
+            why = (f"2T/omega{n}^2 does not exist where omega{n} = 0 "
                    f"(|omega| <= {ZERO_SPEED_RTOL:g}*max|omega|)")
             if small[i]:
                 why += (f"; it is finite but over 1e4 times its full-speed size at k = "
-                        f"{', '.join(str(x) for x in small[i])} (|omega{i + 1}| < {SMALL_SPEED_RTOL:g}*max)")
-        series.append(Series(quantity=f"Jred{i + 1}", unit="kg*m^2", values=jred[:, i], defined=ok[:, i],
+                        f"{', '.join(str(x) for x in small[i])} (|omega{n}| < {SMALL_SPEED_RTOL:g}*max)")
+        series.append(Series(quantity=f"Jred{n}", unit="kg*m^2", values=jred[:, i], defined=ok[:, i],
                              why_undefined=why, **common))
     return series

@@ -85,7 +85,7 @@ def _ik(p, c: np.ndarray, branch: np.ndarray) -> np.ndarray:
 def path_geometry(robot: Robot, p, c: np.ndarray, u: np.ndarray, branch: np.ndarray) -> PathGeometry:
     """Geometry of a straight-run path at points ``c`` (N, 2) moving along unit vectors ``u`` (N, 2)."""
     from ..coordinates import absolute_to_relative
-    from .rnea import inverse_dynamics
+    from .batched import rnea_batch, zero_gravity
 
     phi = _ik(p, c, branch)
     s1, c1 = np.sin(phi[:, 0]), np.cos(phi[:, 0])
@@ -100,7 +100,7 @@ def path_geometry(robot: Robot, p, c: np.ndarray, u: np.ndarray, branch: np.ndar
     q, dq, ddq = absolute_to_relative(phi), absolute_to_relative(dphi), absolute_to_relative(ddphi)
     mass = mass_matrices(robot.model, q)
     m = path_inertia(robot.model, q, dq, mass=mass)
-    tau0, _ = inverse_dynamics(robot, q, dq, ddq, settings=Settings(gravity=(0.0, 0.0, 0.0)))  # no g, no load
+    tau0 = rnea_batch(zero_gravity(robot.model), q, dq, ddq)  # M q'' + C(q, q') q', no gravity, no load
     dm = 2.0 * np.einsum("ni,ni->n", dq, tau0)
     return PathGeometry(phi, dphi, ddphi, m, dm)
 

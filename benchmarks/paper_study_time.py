@@ -1,0 +1,75 @@
+"""Wall time of the full paper study: every registered method x variant x reference, every paper
+trajectory (``dynval.paper.study.TRAJECTORIES``), both samplings, no report files or figures.
+
+Run: ``python benchmarks/paper_study_time.py [--repeat 20] [--model literal]``. Prints the import time,
+the first (cold) study, then min / median / max of the warm repeats, per trajectory and in total.
+A measurement, not a test: nothing is asserted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=20)
+    parser.add_argument("--model", default="literal", choices=("literal", "uniform"))
+    args = parser.parse_args(argv)
+
+    t0 = time.perf_counter()
+    from dynval.methods import METHODS
+    from dynval.paper.study import TRAJECTORIES, paper_study
+    from dynval.references import REFERENCES
+
+    t_import = time.perf_counter() - t0
+    print(f"import dynval + pinocchio: {t_import * 1e3:.1f} ms")
+    print(f"methods: {', '.join(f'{m} ({len(s.variants)})' for m, s in METHODS.items())}; "
+          f"references: {', '.join(REFERENCES)}; trajectories: {', '.join(TRAJECTORIES)}")
+    total_warm = []
+    for trajectory in TRAJECTORIES:
+        t0 = time.perf_counter()
+        study = paper_study(model=args.model, trajectory=trajectory)
+        cold = time.perf_counter() - t0
+        times = []
+        for _ in range(args.repeat):
+            t0 = time.perf_counter()
+            paper_study(model=args.model, trajectory=trajectory)
+            times.append(time.perf_counter() - t0)
+        total_warm.append(statistics.median(times))
+        print(f"{trajectory}: {len(study.rows)} rows, {len(study.series)} series; cold {cold * 1e3:.1f} ms; warm "
+              f"min {min(times) * 1e3:.1f} / median {statistics.median(times) * 1e3:.1f} / "
+              f"max {max(times) * 1e3:.1f} ms ({args.repeat} runs)")
+    print(f"all trajectories, warm median sum: {sum(total_warm) * 1e3:.1f} ms")
+
+    # where the warm time goes, on the paper path: each method (all its variants) and each reference
+    from dynval.paper.case import PAPER
+    from dynval.paper.path import SAMPLINGS, paper_path
+    from dynval.robots import load_robot
+
+    robot = load_robot("paper-2r", model=args.model)
+    settings = PAPER.settings()
+    samples = {s: paper_path(sampling=s) for s in SAMPLINGS}
+
+    def best(fn) -> float:
+        runs = []
+        for _ in range(max(3, args.repeat // 4)):
+            t0 = time.perf_counter()
+            fn()
+            runs.append(time.perf_counter() - t0)
+        return min(runs) * 1e3
+
+    for mid, spec in METHODS.items():
+        inp = samples.get(spec.sampling, samples["paper-fd"])
+        ms = best(lambda: [spec.run(robot, inp, variant=v, settings=settings) for v in spec.variants])
+        print(f"  method {mid}: {ms:.2f} ms for {len(spec.variants)} variants")
+    for rid, spec in REFERENCES.items():
+        ms = best(lambda: [spec.run(robot, s, settings=settings) for s in samples.values()])
+        print(f"  reference {rid}: {ms:.2f} ms on {len(samples)} samplings")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
