@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from . import kinetostatics, method1
+from . import kinetostatics, method1, method2
 
 
 @dataclass(frozen=True)
@@ -31,4 +31,6 @@ METHODS: dict[str, MethodSpec] = {
                                 title="Kinetostatics (Appendix A step 6): motor moments M1, M2 and joint forces"),
     "method1": MethodSpec("method1", method1.VARIANTS, method1.run,
                           title="Method 1, classical improved (section 2.1, eq. 1, Appendix step 7): J*, omega^D, eps^D"),
+    "method2": MethodSpec("method2", method2.VARIANTS, method2.run,
+                          title="Method 2, finite differences (section 2.2, eqs. 2-5): omega^D, eps^D, and its RA = 0"),
 }

@@ -7,6 +7,8 @@ from typing import Sequence
 from ..errors import SettingsError
 from ..robots import load_robot
 from ..study import Study
+from ..methods.method2 import REPORT_NOTES as METHOD2_NOTES
+from ..references.premise_method2 import REPORT_NOTES as PREMISE2_NOTES
 from .case import PAPER, PaperCase
 
 MODELS = ("literal", "uniform")
@@ -22,7 +24,7 @@ CONVENTIONS = (
     "k = 50 the velocity is the left-hand limit and the acceleration is an impulse (C's velocity jumps from "
     "(-2.5, 0) to (0, 2.5) m/s), so torques there are undefined, not numbers.",
     "Inverse kinematics on the elbow-up branch (closed form; scipy from B = (1, 1) agrees to round-off).",
-)
+) + METHOD2_NOTES + PREMISE2_NOTES
 
 
 def canonical_command(*, model: str, cg: int, rt: float, trajectory: str, urdf: str | None = None) -> str:

@@ -18,10 +18,11 @@ from ..metrics import Series
 from ..robots import Robot
 from ..settings import Settings
 from ..trajectories import Samples
-from . import premise_method1
+from . import premise_method1, premise_method2
 
 PREMISES: dict[str, Callable] = {
     "method1": premise_method1.run,
+    "method2": premise_method2.run,
 }
 
 
