@@ -144,7 +144,8 @@ def method1_core(two_t: np.ndarray, j_own: np.ndarray, omega: np.ndarray, *, var
         two_t: (N,) twice the kinetic energy of the whole machine per sample (J), computed from the
             method's own kinematics (the sum over ALL bodies of m*|v_S|^2 + JS*omega^2).
         j_own: (n_el,) each element's own centroidal inertia JS_i (kg*m^2), the term eq. 1 keeps
-            outside the fraction.
+            outside the fraction; or (N, n_el) for elements whose own inertia changes along the
+            motion (the 6R2T arm's actuators taken as one body of variable length).
         omega: (N, n_el) element speeds (rad/s).
         variant: a Method1Variant or its name ``DEN-AVG-NUM``.
         dt: sample spacing (s, = 1/FV).
@@ -168,7 +169,8 @@ def method1_core(two_t: np.ndarray, j_own: np.ndarray, omega: np.ndarray, *, var
     if omega.ndim != 2 or two_t.shape != (omega.shape[0],):
         raise SettingsError(f"method1: two_t {two_t.shape} and omega {omega.shape} do not match (N,), (N, n_el)")
     n, n_el = omega.shape
-    j_own = np.broadcast_to(np.asarray(j_own, dtype=float), (n_el,))
+    j_own = np.asarray(j_own, dtype=float)
+    j_own = np.broadcast_to(j_own, (n, n_el) if j_own.ndim == 2 else (n_el,))
     if not dt > 0:
         raise SettingsError(f"method1: sample spacing dt must be positive, got {dt!r}", dt=dt)
     if defined is None:
