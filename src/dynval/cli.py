@@ -40,10 +40,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--methods", type=_csv_list, default=None, help="comma-separated method ids (default: all)")
     p.add_argument("--references", type=_csv_list, default=None, help="comma-separated reference ids (default: all)")
     p.add_argument("--force", action="store_true", help="replace an existing dynval report in --out")
-    p.add_argument("--debug", action="store_true", help=argparse.SUPPRESS)
+
+    c = sub.add_parser("check-urdf", help="load a URDF (a file or a known name) with every check, and summarize it")
+    c.add_argument("robot", help="a URDF file, or a known name (paper-2r, ur5, panda, ...)")
+    c.add_argument("--model", default="literal", help="literal or uniform (the paper's arms only)")
+
     from .cli_validate import add_subcommands  # validate, robots
 
     add_subcommands(sub)
+
+    for subparser in sub.choices.values():  # --debug after the subcommand too; SUPPRESS keeps the top one
+        try:
+            subparser.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+        except argparse.ArgumentError:
+            pass  # the subcommand has its own --debug
     return parser
 
 
@@ -78,6 +88,15 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_check_urdf(args: argparse.Namespace) -> int:
+    from .robots import load_robot
+    from .urdf_checks import summary_lines
+
+    robot = load_robot(args.robot, model=args.model)
+    print("\n".join(summary_lines(robot)))
+    return 0
+
+
 def _validate_commands() -> dict:
     from .cli_validate import COMMANDS
 
@@ -89,19 +108,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     debug = "--debug" in argv
     try:
         args = build_parser().parse_args(argv)
+        debug = debug or bool(getattr(args, "debug", False))  # also an abbreviation such as --deb
         if args.command is None:
             build_parser().print_help()
             return 2
-        return {"paper": _cmd_paper, **_validate_commands()}[args.command](args)
+        return {"paper": _cmd_paper, "check-urdf": _cmd_check_urdf, **_validate_commands()}[args.command](args)
     except DynvalError as exc:
         print(f"dynval: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("dynval: interrupted; nothing was written", file=sys.stderr)
+        print("dynval: interrupted (a report folder is never left half-written)", file=sys.stderr)
         return 130
     except Exception as exc:  # a bug: say so briefly
         if debug:
-            raise
+            import traceback
+
+            traceback.print_exc()
         print(f"dynval: internal error: {type(exc).__name__}: {' '.join(str(exc).split())} "
               "(this is a bug in dynval; rerun with --debug and report it)", file=sys.stderr)
         return 1

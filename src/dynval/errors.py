@@ -60,3 +60,32 @@ class OutputError(DynvalError):
 
 class NotApplicableError(DynvalError):
     """A method that does not apply to the given robot (e.g. the paper's planar 2R formulas)."""
+
+
+class URDFError(ModelError):
+    """A URDF that is well-formed XML but not a usable robot description.
+
+    Carries ``path`` (the file), ``tag`` (``link`` or ``joint``, or None) and ``element`` (that link's or
+    joint's name, or None when the problem is the whole file).
+    """
+
+
+class MalformedURDFError(URDFError):
+    """Not UTF-8, not well-formed XML, not a ``<robot>``, or a required element/attribute/number missing or bad."""
+
+
+class KinematicTreeError(URDFError):
+    """The joints do not form one tree: a cycle, two roots, a link with two parents, an unknown link, a duplicate."""
+
+
+class JointError(URDFError):
+    """A joint that cannot be used: unknown type, zero axis, missing or inverted limits."""
+
+
+class FloatingBaseError(JointError):
+    """A floating or planar joint where dynval needs a fixed-base arm of 1-dof joints."""
+
+
+class InertialError(URDFError):
+    """Mass or inertia that no rigid body has (mass <= 0, inertia not positive definite or violating the
+    triangle inequality) or a moving body without any mass."""

@@ -3,7 +3,8 @@
 A URDF is read three times, in this order, and refused at the first failure:
 
 1. as bytes, checked for a DTD / entity declarations (XXE, "billion laughs") with *defusedxml*
-   before any other parser sees it;
+   before any other parser sees it; then by :mod:`dynval.urdf_checks` (tree, joints, masses and
+   inertias, mesh paths: one named error per problem, since Pinocchio accepts many broken files);
 2. by *yourdfpy* (meshes are never loaded: dynamics does not need them), which validates the
    tree structure independently of Pinocchio;
 3. by Pinocchio (``pin.buildModelFromXML``), which gives the model the references run on.
@@ -90,7 +91,10 @@ def check_xml_safe(data: bytes, path: Path | str) -> None:
             f"{path}: refused: the XML declares a DTD or entities ({type(exc).__name__}); "
             "URDF needs neither", path=str(path)) from None
     except Exception as exc:  # xml.etree.ElementTree.ParseError and friends
-        raise ModelError(f"{path}: not well-formed XML: {exc}", path=str(path)) from None
+        from .errors import MalformedURDFError
+
+        raise MalformedURDFError(f"{path}: not well-formed XML: {' '.join(str(exc).split())}", path=str(path),
+                                 tag=None, element=None) from None
 
 
 def _source_label(path: Path) -> str:
@@ -173,14 +177,15 @@ def resolve_robot(name_or_path: str | os.PathLike[str], *, model: str = "literal
     raise UnknownRobotError(f"robot {text!r} is neither a URDF file nor a known name ({known})", name=text)
 
 
-def _check_with_yourdfpy(path: Path) -> None:
+def _check_with_yourdfpy(path: Path, data: bytes) -> None:
+    import io
     import logging
 
     import yourdfpy
 
-    logging.getLogger("yourdfpy").setLevel(logging.ERROR)
-    try:
-        urdf = yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False,
+    logging.getLogger("yourdfpy").setLevel(logging.CRITICAL)  # its log lines would break one-line errors
+    try:  # the bytes already checked, not the file again (it could have changed since)
+        urdf = yourdfpy.URDF.load(io.BytesIO(data), build_scene_graph=False, load_meshes=False,
                                   load_collision_meshes=False)
     except Exception as exc:
         raise ModelError(f"{path.name}: yourdfpy cannot read it: {' '.join(str(exc).split())}",
@@ -206,21 +211,26 @@ def load_robot(robot: str | os.PathLike[str], *, model: str = "literal", closure
     Raises:
         ModelError (and subclasses): unreadable, unsafe or inconsistent URDF.
     """
-    import pinocchio as pin
+    from .urdf_checks import check_size, check_urdf, first_native_error, native_stderr_captured
 
     path, label = resolve_robot(robot, model=model)
+    check_size(path)
     try:
         data = path.read_bytes()
     except OSError as exc:
         raise ModelError(f"{path}: cannot read: {exc.strerror}", path=str(path)) from None
     check_xml_safe(data, path.name)
+    check_urdf(data, path)  # structure, masses, inertias, joints, mesh paths (urdf_checks.py)
     if check:
-        _check_with_yourdfpy(path)
+        _check_with_yourdfpy(path, data)
+    import pinocchio as pin  # only now: a refused file is refused quickly
+
     try:
-        pmodel = pin.buildModelFromXML(data.decode("utf-8"))
+        with native_stderr_captured() as native:  # urdfdom prints C++ diagnostics on fd 2
+            pmodel = pin.buildModelFromXML(data.decode("utf-8"))
     except Exception as exc:
-        raise ModelError(f"{path.name}: Pinocchio cannot build a model: {' '.join(str(exc).split())}",
-                         path=str(path)) from None
+        detail = first_native_error(native[0] if native else "") or " ".join(str(exc).split())
+        raise ModelError(f"{path.name}: Pinocchio cannot build a model: {detail}", path=str(path)) from None
     joint_names = tuple(str(n) for n in list(pmodel.names)[1:])
     closure_path = Path(closures) if closures is not None else _default_closures(path)
     closure_decl: tuple[Any, ...] = ()

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .files import dumps_json, metrics_document, series_csv, write_folder_atomically
+from .files import dumps_json, metrics_document, series_csv, write_folder_atomically, write_text
 from .markdown import render_markdown
 
 
@@ -16,9 +16,9 @@ def write_report(study, out: str | Path, *, force: bool = False) -> Path:
     """
 
     def fill(tmp: Path) -> None:
-        (tmp / "metrics.json").write_text(dumps_json(metrics_document(study)), encoding="utf-8")
-        (tmp / "series.csv").write_text(series_csv(study.series), encoding="utf-8")
-        (tmp / "report.md").write_text(render_markdown(study), encoding="utf-8")
+        write_text(tmp / "metrics.json", dumps_json(metrics_document(study)))
+        write_text(tmp / "series.csv", series_csv(study.series))
+        write_text(tmp / "report.md", render_markdown(study))
 
     return write_folder_atomically(Path(out), fill, force=force)
 

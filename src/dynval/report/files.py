@@ -3,19 +3,37 @@
 Determinism: no clocks, no absolute paths, rows and series in a fixed sort order, floats written with
 ``repr`` (they read back exactly), JSON without NaN/inf (an undefined value is ``null`` plus an
 ``undefined_at`` list, or the word ``undefined`` in series.csv).
+
+Safety of the report folder (:func:`check_target`, :func:`write_folder_atomically`): an output path
+that is a file, a folder dynval did not write, or a report holding entries dynval does not write
+(:data:`REPORT_ENTRIES`) is refused; an existing report is replaced only with ``force``. The folder
+is filled as a hidden temporary sibling and renamed into place; SIGINT (KeyboardInterrupt) or SIGTERM
+while filling leaves the previous folder as it was and removes the temporary one, and those signals
+are held back during the two renames and the clean-up so that they cannot split them.
+
+Test hook (harmless, for the interrupt test only): when the environment variable
+``DYNVAL_TEST_WRITE_PAUSE`` holds a number of seconds in (0, 10], :func:`write_text` sleeps that long
+after each file it writes, so that a test can send a signal while a report is half-written. Any other
+value is ignored; it never changes what is written.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Iterator
 
 from ..errors import OutputError
 
 SCHEMA = "dynval.metrics/1"
+#: What a report folder may hold (REPORT-SCHEMA.md); a folder with anything else is not replaced.
+#: A writer that adds a file or folder to reports adds its name here.
+REPORT_ENTRIES = frozenset({"metrics.json", "series.csv", "report.md", "report.html", "figures"})
+#: Environment variable of the test hook (see the module docstring).
+PAUSE_ENV = "DYNVAL_TEST_WRITE_PAUSE"
 CSV_COLUMNS = ("k", "t", "quantity", "unit", "source", "variant", "sampling", "coordinates", "value")
 
 
@@ -96,13 +114,26 @@ def is_report_folder(path: Path) -> bool:
 
 def check_target(out: Path, *, force: bool) -> None:
     """Refuse an output path that is a file, a folder dynval did not write, or a report without ``force``."""
-    if out.exists() or out.is_symlink():
+    out = Path(out)
+    if not Path(os.path.abspath(out)).name:
+        raise OutputError(f"output {out} names no folder (a root or a drive)", path=str(out))
+    if out.is_symlink():
+        raise OutputError(f"output {out} is a symbolic link: give the folder itself", path=str(out))
+    if out.exists():
         if not out.is_dir():
             raise OutputError(f"output {out} exists and is not a folder", path=str(out))
-        if any(out.iterdir()):
+        try:
+            entries = sorted(p.name for p in out.iterdir())
+        except OSError as exc:
+            raise OutputError(f"output folder {out} cannot be read: {exc.strerror}", path=str(out)) from None
+        if entries:
             if not is_report_folder(out):
                 raise OutputError(f"output folder {out} is not a dynval report: refusing to overwrite it",
                                   path=str(out))
+            foreign = [e for e in entries if e not in REPORT_ENTRIES]
+            if foreign:
+                raise OutputError(f"output folder {out} holds a report and {foreign[0]!r}, which dynval did not "
+                                  "write: refusing to replace it", path=str(out), entry=foreign[0])
             if not force:
                 raise OutputError(f"output folder {out} holds a report already: use --force to replace it",
                                   path=str(out))
@@ -111,11 +142,75 @@ def check_target(out: Path, *, force: bool) -> None:
         raise OutputError(f"output {out}: {parent} is not a folder", path=str(out))
 
 
+def write_text(path: Path, text: str) -> None:
+    """Write one report file (UTF-8, ``\\n`` line ends); then the test hook's pause, if set."""
+    with open(path, "w", encoding="utf-8", newline="\n") as fh:
+        fh.write(text)
+    _test_pause()
+
+
+def _test_pause() -> None:
+    """The interrupt test's hook: sleep ``$DYNVAL_TEST_WRITE_PAUSE`` seconds if it is in (0, 10]."""
+    text = os.environ.get(PAUSE_ENV)
+    if not text:
+        return
+    try:
+        seconds = float(text)
+    except ValueError:
+        return
+    if 0 < seconds <= 10:
+        import time
+
+        time.sleep(seconds)
+
+
+@contextlib.contextmanager
+def _signals_held() -> Iterator[None]:
+    """Hold SIGINT, SIGTERM and SIGHUP back while the block runs (delivered after it); main thread only."""
+    import signal
+    import threading
+
+    if not hasattr(signal, "pthread_sigmask") or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    held = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
+@contextlib.contextmanager
+def _sigterm_interrupts() -> Iterator[None]:
+    """While the block runs, SIGTERM raises KeyboardInterrupt (so the clean-up runs) instead of killing."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):  # noqa: ARG001
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    try:
+        previous = signal.signal(signal.SIGTERM, interrupt)
+    except (ValueError, OSError):
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def write_folder_atomically(out: Path, fill: Callable[[Path], None], *, force: bool = False) -> Path:
     """Create ``out`` by filling a temporary sibling folder and renaming it into place.
 
-    An exception or KeyboardInterrupt while filling leaves the previous folder (if any) untouched
-    and no temporary folder behind.
+    An exception, KeyboardInterrupt or SIGTERM while filling leaves the previous folder (if any)
+    untouched and no temporary folder behind; the renames and the clean-up run with those signals
+    held back, so they complete once started.
     """
     out = Path(out)
     check_target(out, force=force)
@@ -123,24 +218,29 @@ def write_folder_atomically(out: Path, fill: Callable[[Path], None], *, force: b
         out.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise OutputError(f"cannot create {out.parent}: {exc.strerror}", path=str(out)) from None
-    tmp = out.parent / f".{out.name}.tmp-{os.getpid()}"
-    old = out.parent / f".{out.name}.old-{os.getpid()}"
+    name = Path(os.path.abspath(out)).name
+    tmp = out.parent / f".{name}.tmp-{os.getpid()}"
+    old = out.parent / f".{name}.old-{os.getpid()}"
     shutil.rmtree(tmp, ignore_errors=True)
     try:
-        tmp.mkdir()
-        fill(tmp)
-        if out.exists():
-            out.rename(old)
-            try:
+        with _sigterm_interrupts():
+            tmp.mkdir()
+            fill(tmp)
+        with _signals_held():
+            check_target(out, force=force)  # again: the folder may have changed while we computed
+            if out.exists():
+                out.rename(old)
+                try:
+                    tmp.rename(out)
+                except BaseException:
+                    old.rename(out)
+                    raise
+                shutil.rmtree(old, ignore_errors=True)
+            else:
                 tmp.rename(out)
-            except BaseException:
-                old.rename(out)
-                raise
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            tmp.rename(out)
     except OSError as exc:
         raise OutputError(f"cannot write {out}: {exc.strerror or exc}", path=str(out)) from None
     finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+        with _signals_held():
+            shutil.rmtree(tmp, ignore_errors=True)
     return out
