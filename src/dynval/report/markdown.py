@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from .files import versions
-from .summary import error_budget, fmt, rank_variants, ranking_sentences, ranking_table, summary_sentences
+from .summary import error_budget, fmt, merged_rankings, ranking_sentences, ranking_table, summary_sentences
 
 
 def _table(header: list[str], rows: list[list[str]]) -> list[str]:
@@ -30,8 +30,14 @@ METRICS_HEADER = ["quantity", "unit", "source", "variant", "reference", "samplin
                   "max abs error", "k at max", "RMS error", "max rel error", "tolerance", "verdict"]
 
 
-def render_markdown(study) -> str:
-    """The human report as Markdown text (deterministic)."""
+def render_markdown(study, figures=None) -> str:
+    """The human report as Markdown text (deterministic).
+
+    ``figures``: the :class:`~dynval.report.figures.FigureFile` / ``SkippedFigure`` list of the report
+    (None: a report without figures); figures are linked as ``figures/NAME.png`` with their captions,
+    skipped ones get a line saying why.
+    """
+    from .summary import headline_sentences
     robot = study.robot
     samples = next(iter(study.samples.values()))
     title = study.meta.get("title", f"dynval report: {robot.name} on {study.trajectory}")
@@ -40,23 +46,32 @@ def render_markdown(study) -> str:
               + f" from `{robot.source}`; trajectory `{study.trajectory}`, {samples.n} samples; "
               f"samplings {', '.join(f'`{s}`' for s in sorted(study.samples))}.", ""]
     lines += ["## Summary", ""]
-    sentences = summary_sentences(study.rows)
+    own = "paper-fd" if "paper-fd" in study.samples else sorted(study.samples)[0]  # the methods' input
+    lines += [" ".join(headline_sentences(study.rows, own_sampling=own)), ""]
+    sentences = summary_sentences(study.rows, own_sampling=own)
+    if sentences:
+        lines += ["Details, every source against every reference:", ""]
     lines += [f"- {s}" for s in sentences] or ["- No rows: nothing was compared."]
+    lines += [f"- **`{k}` did not run**: {study.notes[k]}." for k in sorted(study.notes)]
+    lines += [f"- **Warning**: {w}." for w in study.meta.get("warnings", ())]
     pass_n = sum(r.verdict == "pass" for r in study.rows)
     fail_n = sum(r.verdict == "fail" for r in study.rows)
     und_n = sum(r.verdict == "undefined" for r in study.rows)
     lines += ["", f"{len(study.rows)} rows: {pass_n} pass, {fail_n} fail, {und_n} undefined.", ""]
 
-    ranked = rank_variants(study.rows)
+    ranked = merged_rankings(study.rows)
     if ranked:
         lines += ["## Readings ranked by error", "",
                   "For every source with several variants (readings of an ambiguous formula), against each "
-                  "reference and sampling: the largest relative error (max |error| / max |reference|, %) of each "
-                  "quantity, ranked by their geometric mean over the quantities in which the variants differ.", ""]
+                  "reference and sampling: each quantity's RMS and largest error relative to the reference's "
+                  "range (|error| / max |reference|, %); the score is the geometric mean of the RMS ones over the "
+                  "quantities in which the variants differ (RMS, so that one start-up or corner sample does not "
+                  "decide alone).", ""]
         lines += [f"- {s}" for s in ranking_sentences(study.rows)]
         lines.append("")
-        for (source, reference, sampling), scores, _ in ranked:
-            lines += [f"### `{source}` against `{reference}`, `{sampling}` samples", ""]
+        for source, reference, samplings, scores, _ in ranked:
+            lines += [f"### `{source}` against `{reference}`, " + " and ".join(f"`{x}`" for x in samplings)
+                      + " samples", ""]
             header, body = ranking_table(scores)
             lines += _table(header, body)
             lines.append("")
@@ -83,6 +98,8 @@ def render_markdown(study) -> str:
               "max |error| <= tolerance.", ""]
     lines += _table(METRICS_HEADER, metrics_table_rows(study))
     lines.append("")
+    if figures is not None:
+        lines += figure_sections(figures)
     if study.notes:
         lines += ["## Not run", ""]
         lines += [f"- `{k}`: {study.notes[k]}" for k in sorted(study.notes)]
@@ -103,3 +120,23 @@ def render_markdown(study) -> str:
     lines += [f"- {k} {v}" for k, v in versions().items()]
     lines += ["", "## Command", "", f"    {study.command}", ""]
     return "\n".join(lines)
+
+
+def figure_sections(figures) -> list[str]:
+    """Markdown of the figures: one section per figure section, skipped figures first (one line each)."""
+    from .figures import SECTIONS, FigureFile, SkippedFigure
+
+    lines: list[str] = []
+    for key, heading in SECTIONS.items():
+        items = [f for f in figures if f.section == key]
+        if not items:
+            continue
+        lines += [f"## {heading}", ""]
+        skipped = [f for f in items if isinstance(f, SkippedFigure)]
+        lines += [f"- **{f.title}**: skipped, {f.reason}." for f in skipped]
+        if skipped:
+            lines.append("")
+        for f in items:
+            if isinstance(f, FigureFile):
+                lines += [f"![{f.title}]({f.file})", "", f"**{f.title}.** {f.caption}", ""]
+    return lines

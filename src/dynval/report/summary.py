@@ -118,11 +118,13 @@ def _klist(ks: Sequence[int], limit: int = 12) -> str:
 class VariantScore:
     """How far one variant of one source is from one reference on one sampling.
 
-    ``per_quantity`` maps "quantity (coordinates)" to its ``max_rel_error`` (max |error| / max |reference|);
-    ``score`` is the geometric mean of those relative errors over the *discriminating* quantities (the
-    ones whose error differs between the variants), so that every quantity weighs the same whatever its
-    scale (None when a discriminating quantity has no number); ``worst`` is the row with the largest
-    relative error; ``undefined`` lists the quantities whose rows are undefined somewhere.
+    ``per_quantity`` maps "quantity (coordinates)" to its ``max_rel_error`` (max |error| / max |reference|)
+    and ``per_quantity_rms`` to its RMS error over max |reference|. ``score`` is the geometric mean of the
+    RMS relative errors over the *discriminating* quantities (the ones whose error differs between the
+    variants): RMS, so that one sample (a start-up or corner spike) does not decide the ranking alone, and
+    a geometric mean, so that every quantity weighs the same whatever its scale (None when a
+    discriminating quantity has no number). ``worst`` is the row with the largest relative error;
+    ``undefined`` lists the quantities whose rows are undefined somewhere.
     """
 
     variant: str
@@ -130,10 +132,22 @@ class VariantScore:
     worst: Row | None
     per_quantity: dict[str, float | None]
     undefined: tuple[str, ...]
+    per_quantity_rms: dict[str, float | None] = None  # type: ignore[assignment]
 
 
 def _qname(r: Row) -> str:
     return f"{r.quantity} ({r.coordinates})"
+
+
+def rms_rel_error(r: Row) -> float | None:
+    """RMS error / max |reference| of a row (None when the reference is zero or nothing was compared)."""
+    if r.max_abs_error is None or r.rms_error is None:
+        return None
+    if r.max_abs_error == 0:
+        return 0.0
+    if not r.max_rel_error:
+        return None
+    return r.rms_error * r.max_rel_error / r.max_abs_error
 
 
 def _close(x: float | None, y: float | None, rtol: float = 1e-9) -> bool:
@@ -160,8 +174,11 @@ def rank_variants(rows: Sequence[Row], *, min_variants: int = 3
         common = set.intersection(*({_qname(r) for r in vr} for vr in variants.values()))
         per_variant = {v: {_qname(r): r.max_rel_error for r in vr if _qname(r) in common}
                        for v, vr in variants.items()}
-        first = next(iter(per_variant.values()))
-        same = tuple(sorted(q for q in common if all(_close(first[q], pv[q]) for pv in per_variant.values())))
+        rms_variant = {v: {_qname(r): rms_rel_error(r) for r in vr if _qname(r) in common}
+                       for v, vr in variants.items()}
+        first, first_rms = next(iter(per_variant.values())), next(iter(rms_variant.values()))
+        same = tuple(sorted(q for q in common if all(_close(first[q], per_variant[v][q])
+                                                     and _close(first_rms[q], rms_variant[v][q]) for v in variants)))
         decisive = sorted(set(common) - set(same)) or sorted(common)
         scores = []
         for variant, vrows in variants.items():
@@ -169,11 +186,11 @@ def rank_variants(rows: Sequence[Row], *, min_variants: int = 3
             per = per_variant[variant]
             worst = max((r for r in mine if r.max_rel_error is not None and _qname(r) in decisive),
                         key=lambda r: r.max_rel_error, default=None)
-            values = [per[q] for q in decisive]
+            values = [rms_variant[variant][q] for q in decisive]
             score = None if any(x is None for x in values) else \
                 float(np.exp(np.mean(np.log(np.maximum(values, 1e-300)))))
             undefined = tuple(sorted(r.quantity for r in mine if r.verdict == "undefined"))
-            scores.append(VariantScore(variant, score, worst, per, undefined))
+            scores.append(VariantScore(variant, score, worst, per, undefined, rms_variant[variant]))
         scores.sort(key=lambda s: (s.score is None, s.score if s.score is not None else 0.0, s.variant))
         out.append((key, scores, same))
     return out
@@ -198,21 +215,22 @@ def _ranking_text(source: str, reference: str, samplings: Sequence[str], scores:
                 + (f"; largest {fmt(100 * best.worst.max_rel_error)} % in {_where(best.worst)}." if best.worst else "."))
     text = (f"`{source}` against `{reference}` ({where} samples"
             + (", identical results on each" if len(samplings) > 1 else "")
-            + f"): {len(scores)} variants ranked by the geometric mean of their relative errors in "
-            + ", ".join(decisive) + f". Closest: `{best.variant}` (mean {fmt(100 * best.score)} %"
+            + f"): {len(scores)} variants ranked by the geometric mean of their RMS relative errors in "
+            + ", ".join(decisive) + f". Closest: `{best.variant}` (mean RMS {fmt(100 * best.score)} %"
             + (f"; its largest, {fmt(100 * best.worst.max_rel_error)} %, in {_where(best.worst)}" if best.worst else "")
             + ")")
     if len(numbered) > 1:
-        text += (f"; farthest: `{worst.variant}` (mean {fmt(100 * worst.score)} %"
+        text += (f"; farthest: `{worst.variant}` (mean RMS {fmt(100 * worst.score)} %"
                  + (f"; {fmt(100 * worst.worst.max_rel_error)} % in {_where(worst.worst)}" if worst.worst else "")
                  + ")")
     text += "."
     per_best = []
     for q in decisive:
-        cands = [s for s in numbered if s.per_quantity.get(q) is not None]
+        cands = [s for s in numbered if s.per_quantity_rms.get(q) is not None]
         if cands:
-            b = min(cands, key=lambda s: (s.per_quantity[q], s.variant))
-            per_best.append(f"{q} `{b.variant}` {fmt(100 * b.per_quantity[q])} %")
+            b = min(cands, key=lambda s: (s.per_quantity_rms[q], s.variant))
+            per_best.append(f"{q} `{b.variant}` RMS {fmt(100 * b.per_quantity_rms[q])} % "
+                            f"(max {fmt(100 * b.per_quantity[q])} %)")
     if per_best:
         text += " Closest per quantity: " + "; ".join(per_best) + "."
     if same:
@@ -234,9 +252,10 @@ def _ranking_text(source: str, reference: str, samplings: Sequence[str], scores:
     return text
 
 
-def ranking_sentences(rows: Sequence[Row], *, min_variants: int = 3) -> list[str]:
-    """One paragraph per ranked (source, reference): closest and farthest variants, per-quantity winners,
-    ties; samplings that give identical rankings are reported once."""
+def merged_rankings(rows: Sequence[Row], *, min_variants: int = 3
+                    ) -> list[tuple[str, str, list[str], list[VariantScore], tuple[str, ...]]]:
+    """:func:`rank_variants` with the samplings of one (source, reference) that give identical errors merged:
+    (source, reference, samplings, scores, quantities with the same error for every variant)."""
     ranked = rank_variants(rows, min_variants=min_variants)
     merged: list[tuple[str, str, list[str], list[VariantScore], tuple[str, ...]]] = []
     for (source, reference, sampling), scores, same in ranked:
@@ -247,16 +266,129 @@ def ranking_sentences(rows: Sequence[Row], *, min_variants: int = 3) -> list[str
                 break
         else:
             merged.append((source, reference, [sampling], scores, same))
-    return [_ranking_text(src, ref, samplings, scores, same) for src, ref, samplings, scores, same in merged]
+    return merged
+
+
+def ranking_sentences(rows: Sequence[Row], *, min_variants: int = 3) -> list[str]:
+    """One paragraph per ranked (source, reference): closest and farthest variants, per-quantity winners,
+    ties; samplings that give identical rankings are reported once."""
+    return [_ranking_text(src, ref, samplings, scores, same)
+            for src, ref, samplings, scores, same in merged_rankings(rows, min_variants=min_variants)]
 
 
 def ranking_table(scores: Sequence[VariantScore]) -> tuple[list[str], list[list[str]]]:
-    """Header and rows of a table: rank, variant, score, max relative error (%) per quantity, worst row."""
+    """Header and rows of a table: rank, variant, score, RMS / max relative error (%) per quantity, worst row."""
     quantities = sorted({q for s in scores for q in s.per_quantity})
-    header = ["rank", "variant", "mean rel. err. %"] + [f"{q} %" for q in quantities] + ["largest at"]
+    header = ["rank", "variant", "score %"] + [f"{q} RMS / max %" for q in quantities] + ["largest at"]
     body = []
     for i, s in enumerate(scores, 1):
-        cells = [fmt(100 * s.per_quantity[q]) if s.per_quantity.get(q) is not None else "-" for q in quantities]
+        cells = []
+        for q in quantities:
+            rms, mx = s.per_quantity_rms.get(q), s.per_quantity.get(q)
+            cells.append(f"{fmt(100 * rms) if rms is not None else '-'} / {fmt(100 * mx) if mx is not None else '-'}")
         body.append([str(i), f"`{s.variant}`", fmt(100 * s.score) if s.score is not None else "-"] + cells
                     + [_where(s.worst) if s.worst else "-"])
     return header, body
+
+
+def _pct(x: float | None) -> str:
+    return "-" if x is None else f"{fmt(100 * x)} %"
+
+
+def _variant_label(source: str, variant: str) -> str:
+    return f"`{source}`" + (f" `{variant}`" if variant else "")
+
+
+def headline_sentences(rows: Sequence[Row], *, own_sampling: str = "paper-fd") -> list[str]:
+    """The report's opening paragraph: three or four sentences generated from the numbers.
+
+    1. how many comparisons, and their verdicts; 2. which outputs reproduce their references on the very
+    samples they were given (the formula is exact); 3. which do not, and by how much (per source: its
+    closest and its farthest reading, by the largest relative error of their rows on those samples);
+    4. what the finite differences of the input add (the agreeing outputs against references fed the
+    other samplings). Nothing here names a method: it only reads the rows.
+    """
+    rows = list(rows)
+    if not rows:
+        return ["No rows: nothing was compared."]
+    try:  # rows whose source is a reference's own target (the motion it was asked to follow)
+        from ..study import TARGET_SOURCE as target
+    except ImportError:  # pragma: no cover - older study module
+        target = None
+    checks = [r for r in rows if r.source == target]
+    all_rows, rows = rows, [r for r in rows if r.source != target]
+    sources = sorted({r.source for r in rows})
+    references = sorted({r.reference for r in rows})
+    counts = {v: sum(r.verdict == v for r in all_rows) for v in ("pass", "fail", "undefined")}
+    undefined_k = sorted({k for r in all_rows for k in r.undefined_at})
+    out = [f"{len(all_rows)} comparisons of {len(sources)} source{'s' * (len(sources) != 1)} ("
+           + ", ".join(f"`{s}`" for s in sources) + f") with {len(references)} reference"
+           + "s" * (len(references) != 1) + f": {counts['pass']} pass, {counts['fail']} fail, "
+           f"{counts['undefined']} undefined" + (f" (a quantity that does not exist at k = {_klist(undefined_k, 6)})"
+                                                 if undefined_k else "")
+           + (f"; {len(checks)} of them check a simulated reference against the motion it was asked to follow "
+              f"(`{target}`, {sum(r.verdict == 'pass' for r in checks)} pass)" if checks else "") + "."]
+    by_variant: dict[tuple[str, str], list[Row]] = defaultdict(list)
+    for r in rows:
+        by_variant[(r.source, r.variant)].append(r)
+    agree: list[tuple[str, str, Row | None]] = []
+    disagree: dict[str, list[tuple[str, Row]]] = defaultdict(list)
+    for (source, variant), vrows in sorted(by_variant.items()):
+        same = [r for r in vrows if r.sampling == own_sampling]
+        if not same:
+            continue
+        verdicts = {r.verdict_where_defined or r.verdict for r in same}
+        worst = _worst(same)
+        if verdicts <= {"pass"}:
+            agree.append((source, variant, worst))
+        elif worst is not None:
+            disagree[source].append((variant, worst))
+    if agree:
+        groups: dict[str, list[str]] = defaultdict(list)
+        for source, variant, _ in agree:
+            groups[source].append(variant)
+        total = {s: len({v for (src, v) in by_variant if src == s}) for s in groups}
+        named = []
+        for source in sorted(groups):
+            vs = groups[source]
+            if len(vs) == total[source] and len(vs) > 2:
+                named.append(f"`{source}` (all {len(vs)} readings)")
+            elif len(vs) > 3:
+                named.append(f"`{source}` ({len(vs)} of {total[source]} readings)")
+            else:
+                named.append(", ".join(_variant_label(source, v) for v in vs))
+        worst = max((w for _, _, w in agree if w is not None), key=lambda r: (r.max_rel_error or 0.0), default=None)
+        one = len(agree) == 1
+        out.append("On the very samples they were given (`" + own_sampling + "`), " + "; ".join(named)
+                   + (" reproduces its references" if one else " reproduce their references") + " within the tolerance"
+                   + (f" (largest error {fmt(worst.max_abs_error)} {worst.unit}, {_where(worst)})" if worst else "")
+                   + (": that formula is exact." if one else ": those formulas are exact."))
+    if disagree:
+        parts = []
+        for source in sorted(disagree):
+            items = sorted(disagree[source], key=lambda vr: (vr[1].max_rel_error or 0.0, vr[1].max_abs_error or 0.0))
+            best_v, best = items[0]
+            if len(items) == 1:
+                parts.append(f"{_variant_label(source, best_v)} is off by {fmt(best.max_abs_error)} {best.unit} "
+                             f"({_pct(best.max_rel_error)} of `{best.reference}`'s range) in {_where(best)}")
+            else:
+                worst_v, worst = items[-1]
+                parts.append(f"the {len(items)} disagreeing readings of `{source}` are off by "
+                             f"{_pct(best.max_rel_error)} (closest, `{best_v}`: {best.quantity} against "
+                             f"`{best.reference}`) to {_pct(worst.max_rel_error)} (farthest, `{worst_v}`: "
+                             f"{fmt(worst.max_abs_error)} {worst.unit} in {_where(worst)} against `{worst.reference}`)")
+        out.append("On the same samples, " + "; ".join(parts) + " (largest error over each reading's rows, relative "
+                   "to the reference's range).")
+    exact_rows = [r for s, v, _ in agree for r in by_variant[(s, v)] if r.sampling != own_sampling]
+    if not exact_rows:
+        exact_rows = [r for r in rows if r.sampling != own_sampling and r.source in disagree]
+    worst_exact = _worst(exact_rows)
+    if worst_exact is not None:
+        out.append(f"Fed the `{worst_exact.sampling}` samples instead, the references differ from "
+                   + (("that exact formula" if len(agree) == 1 else "those exact formulas") if agree else "the methods")
+                   + f" by up to {fmt(worst_exact.max_abs_error)} {worst_exact.unit} "
+                   f"({_pct(worst_exact.max_rel_error)} of the range, {_where(worst_exact)}, "
+                   f"`{worst_exact.source}`" + (f" `{worst_exact.variant}`" if worst_exact.variant else "")
+                   + f" against `{worst_exact.reference}`)"
+                   + (f": that part is the error of the `{own_sampling}` input, not of a formula." if agree else "."))
+    return out
