@@ -82,11 +82,9 @@ def _ik(p, c: np.ndarray, branch: np.ndarray) -> np.ndarray:
     return np.stack([np.arctan2(yb, xb), np.arctan2(c[:, 1] - yb, c[:, 0] - xb)], axis=1)
 
 
-def path_geometry(robot: Robot, p, c: np.ndarray, u: np.ndarray, branch: np.ndarray) -> PathGeometry:
-    """Geometry of a straight-run path at points ``c`` (N, 2) moving along unit vectors ``u`` (N, 2)."""
-    from ..coordinates import absolute_to_relative
-    from .batched import rnea_batch, zero_gravity
-
+def link_geometry(p, c: np.ndarray, u: np.ndarray, branch: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """phi, phi', phi'' (absolute; rad, rad/m, rad/m^2) of a planar 2R arm (lengths ``p.ab``, ``p.bc``)
+    whose C is at ``c`` (N, 2) moving along unit vectors ``u`` (N, 2), elbow on side ``branch``."""
     phi = _ik(p, c, branch)
     s1, c1 = np.sin(phi[:, 0]), np.cos(phi[:, 0])
     s2, c2 = np.sin(phi[:, 1]), np.cos(phi[:, 1])
@@ -97,6 +95,15 @@ def path_geometry(robot: Robot, p, c: np.ndarray, u: np.ndarray, branch: np.ndar
     w1, w2 = dphi[:, 0], dphi[:, 1]
     jdot = np.stack([-p.ab * c1 * w1**2 - p.bc * c2 * w2**2, -p.ab * s1 * w1**2 - p.bc * s2 * w2**2], axis=1)
     ddphi = np.linalg.solve(jac, -jdot[..., None])[..., 0]
+    return phi, dphi, ddphi
+
+
+def path_geometry(robot: Robot, p, c: np.ndarray, u: np.ndarray, branch: np.ndarray) -> PathGeometry:
+    """Geometry of a straight-run path at points ``c`` (N, 2) moving along unit vectors ``u`` (N, 2)."""
+    from ..coordinates import absolute_to_relative
+    from .batched import rnea_batch, zero_gravity
+
+    phi, dphi, ddphi = link_geometry(p, c, u, branch)
     q, dq, ddq = absolute_to_relative(phi), absolute_to_relative(dphi), absolute_to_relative(ddphi)
     mass = mass_matrices(robot.model, q)
     m = path_inertia(robot.model, q, dq, mass=mass)
@@ -131,7 +138,7 @@ class PremiseSolution:
 
 
 def premise_solution(robot: Robot, samples: Samples, *, energy: str = "traverse-time",
-                     duration: float | None = None) -> PremiseSolution:
+                     duration: float | None = None, planar=None, geometry=None) -> PremiseSolution:
     """Solve Method 1's premise on the path of the samples' end point C (see the module docstring).
 
     Args:
@@ -139,6 +146,11 @@ def premise_solution(robot: Robot, samples: Samples, *, energy: str = "traverse-
         samples: positions phi (or q) at the path points; for ``midrange`` also their velocities.
         energy: ``traverse-time`` (default) or ``midrange``.
         duration: the traverse time for ``traverse-time`` (s; default: t_N - t_0 of the samples).
+        planar: the arm's planar 2R part (lengths ``ab``, ``bc``; default ``Planar2R.from_robot(robot)``),
+            which places C from the samples' phi1, phi2.
+        geometry: ``(c, u, branch) -> PathGeometry`` at path points (default :func:`path_geometry` of the
+            2R arm); an arm built on the same 2R arm (the 6R2T) passes its own, whose ``phi`` columns are
+            its elements (omega, eps then have as many columns).
 
     Raises:
         SettingsError: unknown energy level, a non-positive duration, a path of zero length.
@@ -149,7 +161,10 @@ def premise_solution(robot: Robot, samples: Samples, *, energy: str = "traverse-
     if energy not in ENERGY_LEVELS:
         raise SettingsError(f"premise: unknown energy level {energy!r} (choose {', '.join(ENERGY_LEVELS)})",
                             energy=energy)
-    p = Planar2R.from_robot(robot)
+    p = Planar2R.from_robot(robot) if planar is None else planar
+    if geometry is None:
+        def geometry(c, u, branch):
+            return path_geometry(robot, p, c, u, branch)
     phi = samples.phi if samples.phi is not None else relative_to_absolute(samples.q)
     b = p.ab * np.stack([np.cos(phi[:, 0]), np.sin(phi[:, 0])], axis=1)
     c = b + p.bc * np.stack([np.cos(phi[:, 1]), np.sin(phi[:, 1])], axis=1)
@@ -168,14 +183,14 @@ def premise_solution(robot: Robot, samples: Samples, *, energy: str = "traverse-
 
     # Geometry at the path points: left-hand direction (the run arriving), except k = 0 (right-hand).
     u_at = np.concatenate([u[:1], u], axis=0)
-    at = path_geometry(robot, p, c, u_at, branch)
+    at = geometry(c, u_at, branch)
 
     # Traverse-time integral: Gauss-Legendre nodes inside every sample interval (within one straight run).
     x, w = np.polynomial.legendre.leggauss(GAUSS_NODES)
     frac = 0.5 * (x + 1.0)
     nodes = c[:-1, None, :] + frac[None, :, None] * step[:, None, :]
     br = np.repeat(branch[:-1], GAUSS_NODES)
-    dense = path_geometry(robot, p, nodes.reshape(-1, 2), np.repeat(u, GAUSS_NODES, axis=0), br)
+    dense = geometry(nodes.reshape(-1, 2), np.repeat(u, GAUSS_NODES, axis=0), br)
     if np.any(dense.m <= 0):
         raise SettingsError("premise: the inertia reduced to the path is not positive (singular Jacobian)")
     sqrt_m = np.sqrt(dense.m).reshape(len(length), GAUSS_NODES)
