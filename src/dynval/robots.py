@@ -98,9 +98,15 @@ def check_xml_safe(data: bytes, path: Path | str) -> None:
 
 
 def _source_label(path: Path) -> str:
-    """A path for reports: relative to the package's urdf folder or to the cwd, else the file name."""
+    """A path for reports: relative to the package's urdf folder, to example-robot-data's robots/ folder
+    (``example-robot-data/...``, the same on every machine) or to the cwd, else the file name."""
     path = path.resolve()
-    for base, prefix in ((URDF_DIR, "urdf/"), (Path.cwd().resolve(), "")):
+    erd = example_robot_data_dir()
+    bases = [(URDF_DIR, "urdf/")]
+    if erd is not None:
+        bases.append((erd.resolve(), "example-robot-data/"))
+    bases.append((Path.cwd().resolve(), ""))
+    for base, prefix in bases:
         try:
             return prefix + path.relative_to(base).as_posix()
         except ValueError:
