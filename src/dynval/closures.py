@@ -1,0 +1,643 @@
+"""Loop closures: a URDF spanning tree + a closure file -> constrained kinematics and dynamics.
+
+URDF describes trees only. A closed-loop arm ships its tree as a URDF and its loop closures in a
+closure file beside it (``<stem>.closures.yaml`` or ``.json``; :func:`dynval.robots.load_robot`
+picks it up)::
+
+    schema: dynval.closures/1
+    closures:
+      - name: pin_D            # any unique name
+        type: planar-pin       # or: point
+        frame1: D              # frames of the URDF (links or fixed-joint children)
+        frame2: rod3_tip
+        axis: [0, 0, 1]        # planar-pin only: the pin axis in frame1's coordinates (default z)
+        actuated: [joint_L3]   # the joints of this loop that carry a drive (optional)
+
+A closure pins the origin of ``frame2`` to the origin of ``frame1``. Its residual (m) is
+``R1^T (p1 - p2)``: the position of frame1's origin relative to frame2's, in frame1's axes, as
+Pinocchio's ``RigidConstraintModel(CONTACT_3D, ..., LOCAL)`` defines it (so the Jacobian rows here
+are Pinocchio's ``getConstraintsJacobian`` rows, with its sign). ``point`` keeps all three rows (a
+spherical joint); ``planar-pin`` keeps the two rows orthogonal to ``axis`` (a revolute pin in a
+plane: the row along the axis is identically zero for planar motion and would make the KKT system
+singular, so it is dropped).
+
+:class:`ClosedLoop` gives, for a model and its closures: the residual, the constraint Jacobian
+``Jc`` (rows selected as above), the acceleration drift ``gamma`` (``Jc*qdd + gamma = 0``), the
+completion of independent coordinates into a closed pose, velocity and acceleration (Newton on the
+positions, the Jacobian's null space for the rates: exact, no differencing), the constrained inverse
+dynamics (a KKT system from ``pin.crba``, ``pin.nonLinearEffects`` and ``Jc`` with the actuated
+joints' forces unknown and every other joint passive) and the forward dynamics
+(``pin.constraintDynamics`` with a proximal solver and Baumgarte stabilisation).
+
+Conventions: SI units; ``q`` and ``v`` in Pinocchio's joint order (map by joint name, never by
+position); generalized forces conjugate to ``v`` (N*m for revolute joints, N for prismatic ones).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+
+from .errors import ModelError, TrajectoryError
+
+
+class UnknownFrameError(ModelError):
+    """A closure file names a frame the robot does not have (carries ``frame``, ``path``, ``element``)."""
+
+
+class ClosureError(TrajectoryError):
+    """A loop closure that cannot be met at a sample (carries ``k``, ``closure``, ``residual`` in m)."""
+
+
+class DeadPointError(TrajectoryError):
+    """The actuators lose control of the motion at (or pass through) a dead point near sample ``k``."""
+
+
+SCHEMA = "dynval.closures/1"
+TYPES = ("planar-pin", "point")
+_KEYS = {"name", "type", "frame1", "frame2", "axis", "actuated"}
+
+#: Newton on the closure positions stops when the residual's max norm is below this (m).
+POSITION_TOL = 1e-13
+#: A KKT (or closure Jacobian) whose reciprocal condition number is below this is singular.
+SINGULAR_RCOND = 1e-12
+
+
+@dataclass(frozen=True, eq=False)
+class Closure:
+    """One loop closure, validated against a Pinocchio model.
+
+    Attributes:
+        name: its name in the closure file. type: ``planar-pin`` or ``point``.
+        frame1, frame2: frame names; joint1, joint2: their parent joints (Pinocchio indices);
+        placement1, placement2: the frames' placements in their joints (4x4 homogeneous, m).
+        axis: the pin axis in frame1's coordinates (unit 3-vector; ``point``: unused).
+        rows: (r, 3) the kept constraint directions in frame1's coordinates (orthonormal rows).
+        actuated: names of the joints of this loop that carry a drive.
+    """
+
+    name: str
+    type: str
+    frame1: str
+    frame2: str
+    joint1: int
+    joint2: int
+    placement1: np.ndarray = field(repr=False)
+    placement2: np.ndarray = field(repr=False)
+    axis: tuple[float, float, float]
+    rows: np.ndarray = field(repr=False)
+    actuated: tuple[str, ...] = ()
+
+    @property
+    def size(self) -> int:
+        """Number of independent constraint rows."""
+        return int(self.rows.shape[0])
+
+    def constraint_model(self, model: Any) -> Any:
+        """A ``pin.RigidConstraintModel`` (CONTACT_3D, LOCAL) for this closure (3 rows, all kept)."""
+        import pinocchio as pin
+
+        c = pin.RigidConstraintModel(pin.ContactType.CONTACT_3D, model, self.joint1, pin.SE3(self.placement1),
+                                     self.joint2, pin.SE3(self.placement2), pin.ReferenceFrame.LOCAL)
+        c.name = self.name
+        return c
+
+    def describe(self) -> dict[str, Any]:
+        """A plain dict for reports."""
+        out: dict[str, Any] = {"name": self.name, "type": self.type, "frame1": self.frame1, "frame2": self.frame2}
+        if self.type == "planar-pin":
+            out["axis"] = list(self.axis)
+        if self.actuated:
+            out["actuated"] = list(self.actuated)
+        return out
+
+
+def _rows_for(kind: str, axis: np.ndarray) -> np.ndarray:
+    if kind == "point":
+        return np.eye(3)
+    # two orthonormal directions orthogonal to the axis (for axis z: x and y, in that order)
+    helper = np.eye(3)[int(np.argmin(np.abs(axis)))]
+    if abs(axis[2]) > 1 - 1e-12:
+        e1 = np.array([1.0, 0.0, 0.0])
+    else:
+        e1 = helper - axis * float(helper @ axis)
+        e1 /= np.linalg.norm(e1)
+    e2 = np.cross(axis, e1)
+    return np.stack([e1, e2])
+
+
+def _read_document(path: Path) -> Any:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ModelError(f"{path.name}: cannot read the closure file: {exc.strerror}", path=str(path)) from None
+    except UnicodeDecodeError:
+        raise ModelError(f"{path.name}: the closure file is not UTF-8 text", path=str(path)) from None
+    try:
+        if path.suffix.lower() == ".json":
+            return json.loads(text)
+        import yaml
+
+        return yaml.safe_load(text)
+    except Exception as exc:  # yaml.YAMLError, json.JSONDecodeError
+        raise ModelError(f"{path.name}: the closure file does not parse: {' '.join(str(exc).split())}",
+                         path=str(path)) from None
+
+
+def parse_closures(doc: Any, model: Any, *, source: str = "closure file") -> list[Closure]:
+    """Validate a closure document (already parsed: dict with a ``closures`` list) against ``model``.
+
+    Raises:
+        ModelError: a malformed document (unknown keys or types, duplicate names, a closure between
+            two frames of one body, an actuated joint that is not a one-degree-of-freedom joint).
+        UnknownFrameError: a frame the model does not have.
+    """
+    if not isinstance(doc, dict) or not isinstance(doc.get("closures"), list) or not doc["closures"]:
+        raise ModelError(f"{source}: expected a mapping with a non-empty list 'closures'", path=source)
+    schema = doc.get("schema", SCHEMA)
+    if schema != SCHEMA:
+        raise ModelError(f"{source}: unknown schema {schema!r} (expected {SCHEMA})", path=source)
+    extra = sorted(set(doc) - {"schema", "closures"})
+    if extra:
+        raise ModelError(f"{source}: unknown top-level keys {', '.join(map(str, extra))}", path=source)
+    out: list[Closure] = []
+    names: set[str] = set()
+    for i, entry in enumerate(doc["closures"]):
+        where = f"{source}: closure {i + 1}"
+        if not isinstance(entry, dict):
+            raise ModelError(f"{where}: expected a mapping", path=source)
+        unknown = sorted(set(map(str, entry)) - _KEYS)
+        if unknown:
+            raise ModelError(f"{where}: unknown keys {', '.join(unknown)} (allowed: {', '.join(sorted(_KEYS))})",
+                             path=source)
+        name = str(entry.get("name", f"closure{i + 1}"))
+        if name in names:
+            raise ModelError(f"{where}: duplicate closure name {name!r}", path=source, element=name)
+        names.add(name)
+        kind = entry.get("type")
+        if kind not in TYPES:
+            raise ModelError(f"{where} ({name}): type must be one of {', '.join(TYPES)}, got {kind!r}",
+                             path=source, element=name)
+        frames = []
+        for key in ("frame1", "frame2"):
+            fname = entry.get(key)
+            if not isinstance(fname, str) or not fname:
+                raise ModelError(f"{where} ({name}): {key} must be a frame name", path=source, element=name)
+            if not model.existFrame(fname):
+                raise UnknownFrameError(f"{where} ({name}): unknown frame {fname!r} in {key} (the URDF has no "
+                                        "such link or frame)", path=source, frame=fname, element=name)
+            frames.append(model.frames[model.getFrameId(fname)])
+        if frames[0].parentJoint == frames[1].parentJoint:
+            raise ModelError(f"{where} ({name}): {entry['frame1']} and {entry['frame2']} are on the same body; "
+                             "a closure must join two different bodies", path=source, element=name)
+        axis_in = entry.get("axis", [0.0, 0.0, 1.0])
+        try:
+            axis = np.asarray(axis_in, dtype=float).reshape(3)
+        except (TypeError, ValueError):
+            raise ModelError(f"{where} ({name}): axis must be three numbers, got {axis_in!r}", path=source,
+                             element=name) from None
+        norm = float(np.linalg.norm(axis))
+        if not np.isfinite(norm) or norm == 0:
+            raise ModelError(f"{where} ({name}): axis must be a non-zero finite vector", path=source, element=name)
+        axis = axis / norm
+        actuated = entry.get("actuated", [])
+        if isinstance(actuated, str):
+            actuated = [actuated]
+        if not isinstance(actuated, list):
+            raise ModelError(f"{where} ({name}): actuated must be a list of joint names", path=source, element=name)
+        for jname in actuated:
+            if not isinstance(jname, str) or not model.existJointName(jname):
+                raise ModelError(f"{where} ({name}): unknown actuated joint {jname!r}", path=source, element=name)
+            if model.joints[model.getJointId(jname)].nv != 1:
+                raise ModelError(f"{where} ({name}): actuated joint {jname!r} is not a one-degree-of-freedom joint",
+                                 path=source, element=name)
+        out.append(Closure(name=name, type=kind, frame1=entry["frame1"], frame2=entry["frame2"],
+                           joint1=int(frames[0].parentJoint), joint2=int(frames[1].parentJoint),
+                           placement1=np.array(frames[0].placement.homogeneous),
+                           placement2=np.array(frames[1].placement.homogeneous),
+                           axis=tuple(float(a) for a in axis), rows=_rows_for(kind, axis),
+                           actuated=tuple(actuated)))
+    return out
+
+
+def load_closures(path: str | Path, model: Any) -> list[Closure]:
+    """Read a closure file (YAML or JSON) and validate it against the Pinocchio ``model``.
+
+    Raises:
+        ModelError: unreadable or malformed file; UnknownFrameError: a frame the model does not have.
+    """
+    path = Path(path)
+    return parse_closures(_read_document(path), model, source=path.name)
+
+
+def actuated_joints(model: Any, closures: Iterable[Closure]) -> tuple[str, ...]:
+    """The actuated joint names of all closures, in Pinocchio's joint order."""
+    names = {j for c in closures for j in c.actuated}
+    return tuple(n for n in list(model.names)[1:] if n in names)
+
+
+def v_index(model: Any, joint_names: Sequence[str]) -> np.ndarray:
+    """Velocity indices (into v) of one-dof joints given by name.
+
+    Raises:
+        ModelError: an unknown joint or one with more than one degree of freedom.
+    """
+    out = []
+    for name in joint_names:
+        if not model.existJointName(name):
+            raise ModelError(f"no joint {name!r} in the model", element=name)
+        joint = model.joints[model.getJointId(name)]
+        if joint.nv != 1:
+            raise ModelError(f"joint {name!r} has {joint.nv} degrees of freedom; one expected", element=name)
+        out.append(joint.idx_v)
+    return np.asarray(out, dtype=int)
+
+
+@dataclass(frozen=True)
+class Baumgarte:
+    """Baumgarte stabilisation of the closure drift in forward dynamics.
+
+    The constraint acceleration is asked to be ``-Kp*e - Kd*de/dt`` (e the closure residual, m)
+    instead of 0: a critically damped second-order decay of the drift with natural frequency
+    ``omega_n`` (rad/s): ``Kp = omega_n^2`` (1/s^2), ``Kd = 2*omega_n`` (1/s).
+    """
+
+    omega_n: float = 20.0
+
+    @property
+    def kp(self) -> float:
+        return float(self.omega_n**2)
+
+    @property
+    def kd(self) -> float:
+        return float(2.0 * self.omega_n)
+
+    def describe(self) -> str:
+        return (f"Baumgarte stabilisation Kp = {self.kp:g} 1/s^2, Kd = {self.kd:g} 1/s (critically damped, "
+                f"natural frequency {self.omega_n:g} rad/s)")
+
+
+class ClosedLoop:
+    """A Pinocchio model with loop closures: constrained kinematics and dynamics, one sample at a time.
+
+    Args:
+        model: the Pinocchio model of the spanning tree, with the gravity of the study (m/s^2).
+        closures: its closures (:func:`load_closures`).
+    """
+
+    def __init__(self, model: Any, closures: Sequence[Closure]) -> None:
+        import pinocchio as pin
+
+        if not closures:
+            raise ModelError("a closed loop needs at least one closure")
+        self.model = model
+        self.data = model.createData()
+        self.closures = tuple(closures)
+        self.constraint_models = pin.StdVec_RigidConstraintModel()
+        for c in self.closures:
+            self.constraint_models.append(c.constraint_model(model))
+        self.constraint_datas = pin.StdVec_RigidConstraintData()
+        for cm in self.constraint_models:
+            self.constraint_datas.append(cm.createData())
+        blocks = [c.rows for c in self.closures]
+        self.selection = np.zeros((sum(b.shape[0] for b in blocks), 3 * len(blocks)))
+        r = 0
+        for i, b in enumerate(blocks):
+            self.selection[r:r + b.shape[0], 3 * i:3 * i + 3] = b
+            r += b.shape[0]
+        self.nc = int(self.selection.shape[0])
+        self._frames = [(model.getFrameId(c.frame1), model.getFrameId(c.frame2)) for c in self.closures]
+        self.actuated = actuated_joints(model, self.closures)
+        self._splits: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray]] = {}
+
+    # -- kinematics ---------------------------------------------------------------------------------
+    def residual(self, q: np.ndarray) -> np.ndarray:
+        """The closure residuals (nc,) in m: kept rows of ``R1^T (p1 - p2)``, per closure in file order."""
+        import pinocchio as pin
+
+        pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
+        return self._residual_from_data()
+
+    def _residual_from_data(self) -> np.ndarray:
+        out = []
+        for i1, i2 in self._frames:
+            m1, m2 = self.data.oMf[i1], self.data.oMf[i2]
+            out.append(m1.rotation.T @ (m1.translation - m2.translation))
+        return self.selection @ np.concatenate(out)
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """The constraint Jacobian (nc, nv): Pinocchio's ``getConstraintsJacobian`` with the kept rows."""
+        import pinocchio as pin
+
+        q = np.asarray(q, dtype=float)
+        pin.computeJointJacobians(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        for cm, cd in zip(self.constraint_models, self.constraint_datas):
+            cm.calc(self.model, self.data, cd)
+        full = pin.getConstraintsJacobian(self.model, self.data, self.constraint_models, self.constraint_datas)
+        return self.selection @ full
+
+    def drift(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """gamma (nc,): the constraint acceleration at zero joint acceleration, so ``Jc*qdd + gamma = 0``.
+
+        ``gamma = R1^T (a1 - a2)`` with a1, a2 the classical accelerations (m/s^2, world) of the two
+        frames' origins at qdd = 0; exact when (q, v) meet the closure (then the terms of the
+        rotating frame1 vanish).
+        """
+        import pinocchio as pin
+
+        pin.forwardKinematics(self.model, self.data, np.asarray(q, dtype=float), np.asarray(v, dtype=float),
+                              np.zeros(self.model.nv))
+        pin.updateFramePlacements(self.model, self.data)
+        out = []
+        world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        for i1, i2 in self._frames:
+            a1 = pin.getFrameClassicalAcceleration(self.model, self.data, i1, world).linear
+            a2 = pin.getFrameClassicalAcceleration(self.model, self.data, i2, world).linear
+            out.append(self.data.oMf[i1].rotation.T @ (a1 - a2))
+        return self.selection @ np.concatenate(out)
+
+    def _split(self, independent: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+        key = tuple(independent)
+        cached = self._splits.get(key)
+        if cached is not None:
+            return cached
+        ind = v_index(self.model, independent)
+        dep = np.setdiff1d(np.arange(self.model.nv), ind)
+        if len(dep) != self.nc:
+            raise ModelError(f"{len(independent)} independent coordinates and {self.nc} closure rows do not leave a "
+                             f"square system for the {len(dep)} other coordinates of a {self.model.nv}-dof tree")
+        self._splits[key] = (ind, dep)
+        return ind, dep
+
+    def solve_positions(self, q_guess: np.ndarray, independent: Sequence[str], *, k: int | None = None,
+                        max_iter: int = 50) -> np.ndarray:
+        """Close the loops: Newton on the dependent coordinates, the independent ones held at q_guess's values.
+
+        Raises:
+            ClosureError: the residual does not fall below POSITION_TOL (the loop cannot be closed
+                there, e.g. an actuator too short or too long for the pose) or the Jacobian turns singular.
+        """
+        import pinocchio as pin
+
+        ind, dep = self._split(independent)
+        q = np.array(q_guess, dtype=float)
+        res = self.residual(q)
+        for _ in range(max_iter):
+            if np.max(np.abs(res)) <= POSITION_TOL:
+                return q
+            jd = self.jacobian(q)[:, dep]
+            if _rcond(jd) < SINGULAR_RCOND:
+                break
+            # residual r = R1^T (p1 - p2); its Jacobian is Jc up to terms that vanish with r
+            step = np.zeros(self.model.nv)
+            step[dep] = -np.linalg.solve(jd, res)
+            q = pin.integrate(self.model, q, step)
+            res = self.residual(q)
+        if np.max(np.abs(res)) <= POSITION_TOL:
+            return q
+        worst = int(np.argmax(np.abs(res)))
+        closure = self._row_closure(worst)
+        where = f" at k = {k}" if k is not None else ""
+        raise ClosureError(f"loop closure {closure!r} cannot be met{where}: residual {np.max(np.abs(res)):.3g} m "
+                           "after Newton (the pose is out of the loop's reach)", k=k, closure=closure,
+                           residual=float(np.max(np.abs(res))))
+
+    def _row_closure(self, row: int) -> str:
+        r = 0
+        for c in self.closures:
+            r += c.size
+            if row < r:
+                return c.name
+        return self.closures[-1].name
+
+    def complete_velocities(self, q: np.ndarray, v: np.ndarray, independent: Sequence[str]) -> np.ndarray:
+        """v with its dependent entries from ``Jc v = 0`` (the independent entries of ``v`` are kept)."""
+        ind, dep = self._split(independent)
+        jc = self.jacobian(q)
+        out = np.array(v, dtype=float)
+        out[dep] = -np.linalg.solve(jc[:, dep], jc[:, ind] @ out[ind])
+        return out
+
+    def complete_accelerations(self, q: np.ndarray, v: np.ndarray, a: np.ndarray,
+                               independent: Sequence[str]) -> np.ndarray:
+        """a with its dependent entries from ``Jc a + gamma(q, v) = 0`` (exact; v must meet the closure)."""
+        ind, dep = self._split(independent)
+        jc = self.jacobian(q)
+        gamma = self.drift(q, v)
+        out = np.array(a, dtype=float)
+        out[dep] = -np.linalg.solve(jc[:, dep], jc[:, ind] @ out[ind] + gamma)
+        return out
+
+    def complete_rates(self, q: np.ndarray, v: np.ndarray, a: np.ndarray,
+                       independent: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+        """(v, a) with their dependent entries from ``Jc v = 0`` and ``Jc a + gamma = 0`` (one Jacobian)."""
+        ind, dep = self._split(independent)
+        jc = self.jacobian(q)
+        jd = jc[:, dep]
+        v_out = np.array(v, dtype=float)
+        v_out[dep] = -np.linalg.solve(jd, jc[:, ind] @ v_out[ind])
+        a_out = np.array(a, dtype=float)
+        a_out[dep] = -np.linalg.solve(jd, jc[:, ind] @ a_out[ind] + self.drift(q, v_out))
+        return v_out, a_out
+
+    def actuation_map(self, q: np.ndarray, independent: Sequence[str], actuated: Sequence[str]) -> np.ndarray:
+        """d(actuated coordinates)/d(independent coordinates) at a closed pose, (n_act, n_ind).
+
+        Singular at a dead point: there the actuators cannot move (or hold) the independent coordinates.
+        """
+        ind, dep = self._split(independent)
+        act = v_index(self.model, actuated)
+        jc = self.jacobian(q)
+        dq = np.zeros((self.model.nv, len(ind)))
+        dq[ind] = np.eye(len(ind))
+        dq[dep] = -np.linalg.solve(jc[:, dep], jc[:, ind])
+        return dq[act]
+
+    # -- dynamics -----------------------------------------------------------------------------------
+    def inverse_dynamics(self, q: np.ndarray, v: np.ndarray, a_independent: np.ndarray,
+                         independent: Sequence[str], actuated: Sequence[str] | None = None, *,
+                         tau_ext: np.ndarray | None = None, k: int | None = None) -> dict[str, np.ndarray]:
+        """Actuator forces that make the closed loop follow the given independent accelerations.
+
+        Solves the KKT system (units: kg, m, s; rows in v's order)::
+
+            [ M   -Jc^T  -S^T ] [ qdd    ]   [ tau_ext - h ]
+            [ Jc    0     0   ] [ lambda ] = [ -gamma      ]
+            [ P     0     0   ] [ F      ]   [ qdd_ind     ]
+
+        with M = ``pin.crba``, h = ``pin.nonLinearEffects`` (Coriolis, centrifugal, gravity), Jc the
+        kept constraint rows, gamma their drift, S the selection of the actuated joints (their
+        generalized forces F: N for prismatic, N*m for revolute joints; every other joint is passive),
+        P the selection of the independent coordinates and tau_ext the generalized force of external
+        loads (e.g. ``J^T f`` of a force at a frame). lambda (nc,) are the closure forces in Pinocchio's
+        convention (M qdd + h = tau + Jc^T lambda).
+
+        Returns:
+            ``F`` (n_act,), ``lam`` (nc,), ``qdd`` (nv,) (all accelerations, dependent ones solved), and
+            ``rcond`` (the KKT matrix's reciprocal condition number).
+
+        Raises:
+            DeadPointError: the KKT matrix is singular (the actuators have lost control of the motion).
+        """
+        import pinocchio as pin
+
+        model, data = self.model, self.data
+        actuated = self.actuated if actuated is None else tuple(actuated)
+        ind, _ = self._split(independent)
+        act = v_index(model, actuated)
+        if len(act) != len(ind):
+            raise ModelError(f"{len(act)} actuated joints for {len(ind)} independent coordinates: the inverse "
+                             "dynamics needs as many drives as degrees of freedom")
+        q = np.asarray(q, dtype=float)
+        v = np.asarray(v, dtype=float)
+        nv, nc, na = model.nv, self.nc, len(act)
+        mass = pin.crba(model, data, q)
+        h = pin.nonLinearEffects(model, data, q, v)
+        jc = self.jacobian(q)
+        gamma = self.drift(q, v)
+        kkt = np.zeros((nv + nc + na, nv + nc + na))
+        kkt[:nv, :nv] = mass
+        kkt[:nv, nv:nv + nc] = -jc.T
+        kkt[:nv, nv + nc:][act, np.arange(na)] = -1.0
+        kkt[nv:nv + nc, :nv] = jc
+        kkt[nv + nc:, :nv][np.arange(na), ind] = 1.0
+        rhs = np.concatenate([(np.zeros(nv) if tau_ext is None else np.asarray(tau_ext, float)) - h, -gamma,
+                              np.asarray(a_independent, dtype=float)])
+        rcond = _rcond(kkt)
+        if rcond < SINGULAR_RCOND:
+            where = f" at k = {k}" if k is not None else ""
+            raise DeadPointError(f"dead point{where}: the constrained inverse dynamics is singular (reciprocal "
+                                 f"condition {rcond:.3g}); the actuators {', '.join(actuated)} cannot drive "
+                                 f"{', '.join(independent)} there", k=k, rcond=rcond)
+        x = np.linalg.solve(kkt, rhs)
+        return {"F": x[nv + nc:], "lam": x[nv:nv + nc], "qdd": x[:nv], "rcond": np.asarray(rcond)}
+
+    def forward_dynamics(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, *,
+                         baumgarte: Baumgarte | None = None, prox: tuple[float, float, int] = (1e-12, 1e-8, 20)
+                         ) -> np.ndarray:
+        """qdd from ``pin.constraintDynamics`` (all 3 rows of each closure; the proximal solver with
+        mu > 0 copes with the rows that are identically zero in a planar loop) with Baumgarte terms.
+
+        tau (nv,) is the full generalized force (drives plus external loads).
+        """
+        import pinocchio as pin
+
+        if not getattr(self, "_forward_ready", False):
+            pin.initConstraintDynamics(self.model, self.data, self.constraint_models, self.constraint_datas)
+            self._forward_ready = True
+        b = baumgarte or Baumgarte()
+        for cm in self.constraint_models:
+            cm.setBaumgarteCorrectorParameters(pin.BaumgarteCorrectorParameters(b.kp, b.kd))
+        settings = pin.ProximalSettings(*prox)
+        return np.array(pin.constraintDynamics(self.model, self.data, np.asarray(q, float), np.asarray(v, float),
+                                               np.asarray(tau, float), self.constraint_models,
+                                               self.constraint_datas, settings))
+
+    def frame_force_torque(self, q: np.ndarray, frame: str, force: np.ndarray) -> np.ndarray:
+        """Generalized force (nv,) of a force (N, world axes) applied at the origin of ``frame``: J^T f."""
+        import pinocchio as pin
+
+        if not self.model.existFrame(frame):
+            raise UnknownFrameError(f"no frame {frame!r} for the load", frame=frame)
+        fid = self.model.getFrameId(frame)
+        pin.computeJointJacobians(self.model, self.data, np.asarray(q, float))
+        pin.updateFramePlacements(self.model, self.data)
+        jac = pin.getFrameJacobian(self.model, self.data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+        return jac.T @ np.asarray(force, dtype=float)
+
+
+def _rcond(a: np.ndarray) -> float:
+    """Reciprocal 2-norm condition number (0 for a singular or non-finite matrix)."""
+    if not np.all(np.isfinite(a)):
+        return 0.0
+    s = np.linalg.svd(a, compute_uv=False)
+    return float(s[-1] / s[0]) if s[0] > 0 else 0.0
+
+
+# -- along a trajectory ------------------------------------------------------------------------------
+
+def q_index(model: Any, joint_names: Sequence[str]) -> np.ndarray:
+    """Configuration indices (into q) of one-coordinate joints given by name (ModelError otherwise)."""
+    out = []
+    for name in joint_names:
+        if not model.existJointName(name):
+            raise ModelError(f"no joint {name!r} in the model", element=name)
+        joint = model.joints[model.getJointId(name)]
+        if joint.nq != 1 or joint.nv != 1:
+            raise ModelError(f"joint {name!r} is not a one-coordinate joint (nq = {joint.nq})", element=name)
+        out.append(joint.idx_q)
+    return np.asarray(out, dtype=int)
+
+
+def initial_guess(model: Any) -> np.ndarray:
+    """A start for Newton: the middle of each joint's travel where it is finite, else the neutral value."""
+    import pinocchio as pin
+
+    q = np.array(pin.neutral(model), dtype=float)
+    lo, hi = np.asarray(model.lowerPositionLimit, float), np.asarray(model.upperPositionLimit, float)
+    finite = np.isfinite(lo) & np.isfinite(hi) & (hi - lo < 1e10)
+    q[finite] = 0.5 * (lo[finite] + hi[finite])
+    return q
+
+
+def close_trajectory(loop: ClosedLoop, independent: Sequence[str], q_ind: np.ndarray, v_ind: np.ndarray,
+                     a_ind: np.ndarray, *, k: np.ndarray | None = None,
+                     guess: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every tree coordinate along a trajectory given by its independent coordinates.
+
+    Positions by Newton (each sample started from the previous sample's solution, the first from
+    ``guess`` or :func:`initial_guess`), velocities from ``Jc v = 0``, accelerations from
+    ``Jc a + gamma = 0``: the dependent rates are exact for the given independent rates.
+
+    Args:
+        independent: joint names of the independent coordinates (one-coordinate joints).
+        q_ind, v_ind, a_ind: (N, n_ind) their positions, velocities, accelerations (SI).
+        k: sample indices, for error messages.
+
+    Returns:
+        q (N, nq), v (N, nv), a (N, nv) in Pinocchio's joint order.
+
+    Raises:
+        ClosureError: a sample where the loops cannot be closed.
+    """
+    model = loop.model
+    iq = q_index(model, independent)
+    iv = v_index(model, independent)
+    q_ind, v_ind, a_ind = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q_ind, v_ind, a_ind))
+    n = len(q_ind)
+    ks = np.arange(n) if k is None else np.asarray(k)
+    q = np.empty((n, model.nq))
+    v = np.zeros((n, model.nv))
+    a = np.zeros((n, model.nv))
+    current = initial_guess(model) if guess is None else np.array(guess, dtype=float)
+    for i in range(n):
+        current = current.copy()
+        current[iq] = q_ind[i]
+        current = loop.solve_positions(current, independent, k=int(ks[i]))
+        q[i] = current
+        vi = np.zeros(model.nv)
+        vi[iv] = v_ind[i]
+        ai = np.zeros(model.nv)
+        ai[iv] = a_ind[i]
+        v[i], a[i] = loop.complete_rates(current, vi, ai, independent)
+    return q, v, a
+
+
+def check_limits(model: Any, q: np.ndarray, k: np.ndarray | None = None) -> None:
+    """Raise TrajectoryError naming the first joint and sample outside the URDF's position limits."""
+    lo, hi = np.asarray(model.lowerPositionLimit, float), np.asarray(model.upperPositionLimit, float)
+    q = np.atleast_2d(q)
+    bad = (q < lo - 1e-12) | (q > hi + 1e-12)
+    if not bad.any():
+        return
+    i, j = (int(x) for x in np.argwhere(bad)[0])
+    kk = int(k[i]) if k is not None else i
+    name = next(str(model.names[jj]) for jj in range(1, model.njoints)
+                if model.joints[jj].idx_q <= j < model.joints[jj].idx_q + model.joints[jj].nq)
+    raise TrajectoryError(f"joint {name} leaves its travel at k = {kk}: {q[i, j]:.6g} outside "
+                          f"[{lo[j]:.6g}, {hi[j]:.6g}] (URDF limits)", k=kk, joint=name, value=float(q[i, j]))

@@ -1,0 +1,259 @@
+"""Constrained rigid-body dynamics of a closed-loop arm (the ``constraint`` reference; the 6R2T arm).
+
+Inverse (every sampling): the actuator forces that make the closed loop follow the samples, from
+the KKT system of :meth:`dynval.closures.ClosedLoop.inverse_dynamics` (``pin.crba``,
+``pin.nonLinearEffects``, the constraint Jacobian of the closures; the actuated joints' generalized
+forces unknown, every other joint passive), with gravity from the settings and the load (a force,
+N, world axes, at a named frame: the paper's RT at C) as ``J^T f``. The independent accelerations
+imposed are those of the samples' ``extra["independent"]`` joints (the 6R2T arm: A and B, whose
+accelerations the paper's path gives), else the actuated joints'. For the 6R2T arm the forces are
+``F3`` (actuator 3, L3 = |GD|) and ``F4`` (actuator 4, L4 = |EF|), N, ``joint`` coordinates (the
+generalized forces conjugate to the actuator lengths; positive = pushing); for other closed-loop
+arms ``tau<i>`` of the actuated joints (index in v, 1-based), ``joint`` coordinates.
+
+Where the samples' acceleration does not exist (``a_defined`` False: the corner of the ``exact``
+sampling) the forces are undefined. On the ``paper-fd`` sampling the corner k = 50 IS a number: the
+backward-difference acceleration there is the velocity jump of C divided by one sample interval (a
+discrete impulse), so the forces spike to thousands of N; that is the input's doing, not the
+solver's, and the report says so.
+
+Also the planned end point ``xC``, ``yC`` (m, forward kinematics of the samples' closed pose).
+
+Forward (samples that carry their exact motion between samples, ``extra["motion"]``: the ``exact``
+sampling of the paper's path on the 6R2T arm): the inverse-dynamics forces of the exact motion,
+evaluated at the solver's time t (continuous, not held between samples), applied
+open-loop by ``pin.constraintDynamics`` (proximal solver; Baumgarte stabilisation
+:class:`dynval.closures.Baumgarte`), integrated with scipy's ``solve_ivp`` (DOP853, rtol 1e-10,
+atol 1e-12) on each straight run of the path from its exact start state. Series variant
+``forward-replay``: ``xC``, ``yC`` of the simulated motion; :func:`forward_replay` also returns the
+closure drift (max |residual|, m) and the drift of C from the plan (m). These series are compared
+with no method (``applies_to=()``): the paper preset turns them into replay rows.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..closures import Baumgarte, ClosedLoop, v_index
+from ..errors import NotApplicableError, SettingsError
+from ..metrics import Series
+from ..robots import Robot, with_gravity
+from ..settings import Settings
+from ..trajectories import Samples
+
+#: The integrator's tolerances for the forward replay.
+RTOL, ATOL = 1e-10, 1e-12
+REPLAY = "forward-replay"
+
+
+def _names(robot: Robot, actuated: tuple[str, ...]) -> list[tuple[str, str, int]]:
+    """(quantity, unit, v index) of each actuated joint, in the order of the output."""
+    from ..paper.sixr2t import ACTUATORS
+
+    model = robot.model
+    by_joint = dict((j, q) for q, j in ACTUATORS)
+    out = []
+    if set(actuated) == set(by_joint):
+        for quantity, joint in ACTUATORS:
+            out.append((quantity, "N", int(v_index(model, [joint])[0])))
+        return out
+    for joint in actuated:
+        iv = int(v_index(model, [joint])[0])
+        kind = model.joints[model.getJointId(joint)].shortname()
+        out.append((f"tau{iv + 1}", "N" if kind.startswith("JointModelP") else "N*m", iv))
+    return out
+
+
+def _loop(robot: Robot, settings: Settings) -> ClosedLoop:
+    if not robot.closures:
+        raise NotApplicableError(f"{robot.name}: no loop closures (the constraint reference is for closed loops)")
+    return ClosedLoop(with_gravity(robot.model, settings.gravity_vector), robot.closures)
+
+
+def _load(loop: ClosedLoop, q: np.ndarray, settings: Settings) -> np.ndarray:
+    if settings.load is None:
+        return np.zeros(loop.model.nv)
+    if not loop.model.existFrame(settings.load.frame):
+        raise SettingsError(f"no frame {settings.load.frame!r} for the load", frame=settings.load.frame)
+    return loop.frame_force_torque(q, settings.load.frame, settings.load_force)
+
+
+def independent_of(robot: Robot, samples: Samples) -> tuple[str, ...]:
+    """The independent coordinates whose accelerations the inverse dynamics imposes."""
+    names = samples.extra.get("independent") if samples.extra else None
+    if names:
+        return tuple(names)
+    from ..closures import actuated_joints
+
+    return actuated_joints(robot.model, robot.closures)
+
+
+def inverse_dynamics(robot: Robot, samples: Samples, *, settings: Settings,
+                     independent: tuple[str, ...] | None = None) -> dict[str, np.ndarray]:
+    """Actuator forces along the samples (KKT per sample).
+
+    Returns ``F`` (N, n_act) in the order of :func:`_names`, ``lam`` (N, nc) the closure forces
+    (Pinocchio's convention), ``qdd`` (N, nv) the accelerations the KKT system solved for (equal to
+    the samples' where they meet the closure), ``rcond`` (N,), ``defined`` (N,) = ``a_defined``.
+    Rows where the acceleration is undefined are zero.
+
+    Raises:
+        DeadPointError: the KKT system is singular at some sample.
+    """
+    loop = _loop(robot, settings)
+    actuated = loop.actuated
+    names = _names(robot, actuated)
+    order = [next(i for i, j in enumerate(actuated) if int(v_index(robot.model, [j])[0]) == iv)
+             for _, _, iv in names]
+    independent = independent_of(robot, samples) if independent is None else independent
+    iv = v_index(robot.model, independent)
+    n = samples.n
+    out = {"F": np.zeros((n, len(actuated))), "lam": np.zeros((n, loop.nc)), "qdd": np.zeros((n, robot.nv)),
+           "rcond": np.zeros(n), "defined": np.asarray(samples.a_defined, dtype=bool).copy()}
+    for i in range(n):
+        if not out["defined"][i]:
+            continue
+        q, v, a = samples.q[i], samples.v[i], samples.a[i]
+        sol = loop.inverse_dynamics(q, v, a[iv], independent, actuated, tau_ext=_load(loop, q, settings),
+                                    k=int(samples.k[i]))
+        out["F"][i] = sol["F"][order]
+        out["lam"][i] = sol["lam"]
+        out["qdd"][i] = sol["qdd"]
+        out["rcond"][i] = float(sol["rcond"])
+    return out
+
+
+def end_point(robot: Robot, q: np.ndarray, frame: str = "C") -> np.ndarray:
+    """World position (m, (N, 2)) of a frame's origin for each configuration."""
+    import pinocchio as pin
+
+    model = robot.model
+    if not model.existFrame(frame):
+        raise NotApplicableError(f"{robot.name}: no frame {frame!r} at the end effector")
+    data = model.createData()
+    fid = model.getFrameId(frame)
+    out = np.zeros((len(q), 2))
+    for i, qi in enumerate(np.atleast_2d(q)):
+        pin.framesForwardKinematics(model, data, qi)
+        out[i] = data.oMf[fid].translation[:2]
+    return out
+
+
+@dataclass(frozen=True)
+class ReplayResult:
+    """The forward replay of the exact path's inverse-dynamics forces.
+
+    Attributes:
+        k, t: the sample points the motion was read at. q: (N, nq) simulated configurations.
+        c: (N, 2) simulated end point (m); c_plan: (N, 2) planned end point (m).
+        closure_drift: (N,) max |closure residual| (m) at each sample. max_closure_drift: its max (m).
+        max_c_drift: max |C - C_plan| (m). baumgarte: the stabilisation used. nfev: right-hand sides.
+        success: the integrator reached the end of every run; message: its messages.
+    """
+
+    k: np.ndarray
+    t: np.ndarray
+    q: np.ndarray
+    c: np.ndarray
+    c_plan: np.ndarray
+    closure_drift: np.ndarray
+    max_closure_drift: float
+    max_c_drift: float
+    baumgarte: Baumgarte
+    nfev: int
+    success: bool
+    message: str
+
+
+def forward_replay(robot: Robot, samples: Samples, *, settings: Settings, baumgarte: Baumgarte | None = None,
+                   rtol: float = RTOL, atol: float = ATOL) -> ReplayResult:
+    """Apply the exact motion's constraint-ID forces open-loop and integrate.
+
+    ``samples`` must carry the continuous motion (``extra["motion"]``: ``segments`` as sample ranges and
+    ``state(t, segment)`` -> tree (q, v, a); the 6R2T arm's exact sampling has it). On each smooth piece
+    the integration starts from the exact planned state at the piece's start (right-hand at a corner)
+    and applies F(t) = the KKT inverse dynamics at the planned state at time t; passive joints get no
+    drive; the load acts at the simulated pose. Read at the sample times (a corner sample belongs to
+    the piece that ends there).
+
+    Raises:
+        NotApplicableError: no continuous motion in the samples.
+    """
+    from scipy.integrate import solve_ivp
+
+    motion = samples.extra.get("motion") if samples.extra else None
+    if motion is None or not hasattr(motion, "state"):
+        raise NotApplicableError("forward replay needs the exact motion between samples (extra['motion'])")
+    loop = _loop(robot, settings)  # ID and forward dynamics with the study's gravity
+    baumgarte = baumgarte or Baumgarte()
+    model = loop.model
+    nq, nv = model.nq, model.nv
+    act = v_index(model, loop.actuated)
+    independent = independent_of(robot, samples)
+    iv = v_index(model, independent)
+    k_all, t_all = np.asarray(samples.k), np.asarray(samples.t)
+    q_out = np.array(samples.q, dtype=float, copy=True)
+    done = np.zeros(len(k_all), dtype=bool)
+    nfev, ok, messages = 0, True, []
+    for seg, (k0, k1) in enumerate(motion.segments):
+        t0, t1 = float(t_all[k_all == k0][0]), float(t_all[k_all == k1][0])
+
+        def force(t: float, seg: int = seg) -> np.ndarray:
+            q, v, a = motion.state(t, seg)
+            sol = loop.inverse_dynamics(q, v, a[iv], independent, loop.actuated, tau_ext=_load(loop, q, settings))
+            tau = np.zeros(nv)
+            tau[act] = sol["F"]
+            return tau
+
+        def rhs(t: float, y: np.ndarray) -> np.ndarray:
+            q, v = y[:nq], y[nq:]
+            tau = force(t) + _load(loop, q, settings)
+            return np.concatenate([v, loop.forward_dynamics(q, v, tau, baumgarte=baumgarte)])
+
+        q0, v0, _ = motion.state(t0, seg)
+        sel = (k_all > k0) & (k_all <= k1) & ~done
+        if seg == 0:
+            sel |= k_all == k0
+        sol = solve_ivp(rhs, (t0, t1), np.concatenate([q0, v0]), method="DOP853", t_eval=t_all[sel], rtol=rtol,
+                        atol=atol)
+        nfev += int(sol.nfev)
+        ok &= bool(sol.success)
+        messages.append(str(sol.message))
+        if sol.success:
+            q_out[sel] = sol.y[:nq].T
+            done |= sel
+    drift = np.array([np.max(np.abs(loop.residual(q))) for q in q_out])
+    c = end_point(robot, q_out)
+    c_plan = end_point(robot, samples.q)
+    return ReplayResult(k=k_all, t=t_all, q=q_out, c=c, c_plan=c_plan, closure_drift=drift,
+                        max_closure_drift=float(drift[done].max()) if done.any() else float("nan"),
+                        max_c_drift=float(np.max(np.linalg.norm((c - c_plan)[done], axis=1))) if done.any()
+                        else float("nan"), baumgarte=baumgarte, nfev=nfev, success=ok and bool(done.all()),
+                        message="; ".join(messages))
+
+
+def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
+    """The ``constraint`` reference: actuator forces (and for the paper path's exact sampling, the replay)."""
+    loop = _loop(robot, settings)
+    names = _names(robot, loop.actuated)
+    sol = inverse_dynamics(robot, samples, settings=settings)
+    why = "" if samples.a_defined.all() else "the acceleration is an impulse there (no finite force)"
+    common = dict(source="constraint", variant="", sampling=samples.sampling, k=samples.k, t=samples.t)
+    series = [Series(quantity=q, unit=u, coordinates="joint", values=sol["F"][:, i], defined=sol["defined"],
+                     why_undefined=why, **common) for i, (q, u, _) in enumerate(names)]
+    if not robot.model.existFrame("C"):
+        return series
+    c = end_point(robot, samples.q)
+    for axis, name in enumerate(("xC", "yC")):
+        series.append(Series(quantity=name, unit="m", coordinates="absolute", values=c[:, axis], applies_to=(),
+                             **common))
+    if samples.extra.get("motion") is not None:
+        rep = forward_replay(robot, samples, settings=settings)
+        if rep.success:
+            for axis, name in enumerate(("xC", "yC")):
+                series.append(Series(quantity=name, unit="m", source="constraint", variant=REPLAY,
+                                     sampling=samples.sampling, coordinates="absolute", k=rep.k, t=rep.t,
+                                     values=rep.c[:, axis], applies_to=()))
+    return series
