@@ -35,10 +35,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--model", default="literal", help="literal (the paper's printed inertias) or uniform (m*L^2/12)")
     p.add_argument("--cg", default="1", help="gravity switch: 1 (vertical plane) or 0 (horizontal)")
     p.add_argument("--rt", default=None, help="technological resistance RT at C, N (default: the paper's 500)")
-    p.add_argument("--trajectory", default="paper-path", help="paper-path")
+    p.add_argument("--trajectory", default="paper-path",
+                   help="paper-path (eq. 17 kinematics) or paper-speed-law (eq. 16's constant-modulus speeds)")
     p.add_argument("--urdf", default=None, help="a URDF of the paper's 2R arm to use instead of the shipped one")
     p.add_argument("--methods", type=_csv_list, default=None, help="comma-separated method ids (default: all)")
     p.add_argument("--references", type=_csv_list, default=None, help="comma-separated reference ids (default: all)")
+    p.add_argument("--servo-omega-n", default=None,
+                   help="aba-servo: natural frequency of the joint PD loops, rad/s (default 20)")
+    p.add_argument("--servo-zeta", default=None, help="aba-servo: damping ratio of the joint PD loops (default 1)")
+    p.add_argument("--servo-feedforward", choices=("on", "off"), default="on",
+                   help="aba-servo: add the plan's RNEA torque to the PD torque (default on)")
     p.add_argument("--force", action="store_true", help="replace an existing dynval report in --out")
 
     c = sub.add_parser("check-urdf", help="load a URDF (a file or a known name) with every check, and summarize it")
@@ -69,6 +75,17 @@ def _number(text: str | None, name: str) -> float | None:
     return value
 
 
+def _servo(args: argparse.Namespace):
+    """The aba-servo drives from --servo-* (defaults: :class:`~dynval.settings.Servo`'s)."""
+    from .settings import Servo
+
+    base = Servo()
+    omega_n = _number(args.servo_omega_n, "servo-omega-n")
+    zeta = _number(args.servo_zeta, "servo-zeta")
+    return Servo(omega_n=base.omega_n if omega_n is None else omega_n, zeta=base.zeta if zeta is None else zeta,
+                 feedforward=args.servo_feedforward == "on")
+
+
 def _cmd_paper(args: argparse.Namespace) -> int:
     from .paper.study import paper_study
     from .report import write_report
@@ -80,7 +97,7 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     out = Path(args.out)
     check_target(out, force=args.force)  # fail before computing anything
     study = paper_study(model=args.model, cg=int(args.cg), rt=_number(args.rt, "rt"), trajectory=args.trajectory,
-                        methods=args.methods, references=args.references, urdf=args.urdf)
+                        methods=args.methods, references=args.references, urdf=args.urdf, servo=_servo(args))
     path = write_report(study, out, force=args.force)
     counts = {v: sum(r.verdict == v for r in study.rows) for v in ("pass", "fail", "undefined")}
     print(f"{len(study.rows)} rows: {counts['pass']} pass, {counts['fail']} fail, {counts['undefined']} undefined")

@@ -7,6 +7,15 @@ formula plus the finite differences.
 
 A method that does not apply to the robot (``NotApplicableError``) gives a ``not-applicable`` note
 in the study instead of rows; it never crashes the study.
+
+Targets. A reference that simulates a motion (the ``aba-*`` forward-dynamics references) may also
+return *target* series: series whose ``source`` is :data:`TARGET_SOURCE` (``plan``), holding what its
+own series should equal if the motion did what was asked (the planned path's C, speeds and energy;
+for a free coast the constant kinetic energy). Each target is compared with that reference's own
+series of the same quantity, coordinates and sampling only, giving rows such as
+``{"quantity": "xC", "source": "plan", "variant": "path", "reference": "aba-paper-torques", ...}``
+whose ``max_abs_error`` is how far the simulated C drifts from the path. Targets are not references
+for the methods; they are written to series.csv once per key.
 """
 
 from __future__ import annotations
@@ -19,6 +28,9 @@ from .metrics import Row, Series, Tolerance, compare_all
 from .robots import Robot
 from .settings import Settings
 from .trajectories import Samples
+
+#: ``source`` of a reference's target series (module docstring): the motion it was asked to follow.
+TARGET_SOURCE = "plan"
 
 
 @dataclass(frozen=True, eq=False)
@@ -98,15 +110,23 @@ def run_study(robot: Robot, samples: Mapping[str, Samples], *, settings: Setting
         except NotApplicableError as exc:
             notes[mid] = f"not applicable: {exc}"
     reference_series: list[Series] = []
+    targets: dict[tuple, Series] = {}
+    target_rows: list[Row] = []
     for rid in reference_ids:
         spec = REFERENCES[rid]
         try:
             for label in sorted(samples):
-                reference_series += spec.run(robot, samples[label], settings=settings)
+                out = spec.run(robot, samples[label], settings=settings)
+                own = [s for s in out if s.source != TARGET_SOURCE]
+                mine = [s for s in out if s.source == TARGET_SOURCE]
+                reference_series += own
+                target_rows += compare_all(mine, own, tolerance)
+                for s in mine:
+                    targets.setdefault(s.key, s)
         except NotApplicableError as exc:
             notes[rid] = f"not applicable: {exc}"
-    rows = compare_all(method_series, reference_series, tolerance)
-    all_series = sorted(method_series + reference_series, key=lambda s: s.key)
+    rows = sorted(compare_all(method_series, reference_series, tolerance) + target_rows, key=lambda r: r.sort_key)
+    all_series = sorted(method_series + reference_series + list(targets.values()), key=lambda s: s.key)
     return Study(robot=robot, trajectory=next(iter(names)), samples=dict(samples), settings=settings,
                  tolerance=tolerance, series=tuple(all_series), rows=tuple(rows), notes=notes, command=command,
                  meta=dict(meta or {}))

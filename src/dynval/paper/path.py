@@ -14,7 +14,10 @@ Samplings:
   k = 50 the velocity is the left-hand limit (k = 50 belongs to the first segment, as in the
   paper's ``k <= 50``), and the acceleration there is an impulse (the velocity of C jumps from
   (-2.5, 0) to (0, 2.5) m/s): it does not exist as a number, so ``a_defined[50]`` is False and
-  every quantity that needs it is reported as undefined at k = 50.
+  every quantity that needs it is reported as undefined at k = 50. ``extra["motion"]`` holds the
+  same motion at any time t (:class:`PathMotion`).
+
+The second speed law (eq. 16), trajectory ``paper-speed-law``: :func:`speed_law_samplings`.
 """
 
 from __future__ import annotations
@@ -184,4 +187,177 @@ def paper_path(case: PaperCase = PAPER, *, sampling: str = "paper-fd", ik: str =
     else:
         raise SettingsError(f"unknown sampling {sampling!r}: choose one of {', '.join(SAMPLINGS)}",
                             sampling=sampling)
-    return _samples_from_absolute("paper-path", sampling, base, omega, eps, a_defined)
+    samples = _samples_from_absolute("paper-path", sampling, base, omega, eps, a_defined)
+    if sampling == "exact":
+        samples.extra["motion"] = PathMotion(case)  # the same motion at any t (the ABA references use it)
+    return samples
+
+
+# --- the exact motion at any time t (the ABA references integrate through it) -----------------------
+
+
+def _segment_kinematics(t, start: tuple[float, float], t0: float, velocity: tuple[float, float], *, ab: float,
+                        bc: float, sqrt, atan2, sin, cos):
+    """phi, omega, eps (absolute) of the 2R arm whose C moves at constant ``velocity`` (m/s) from ``start``
+    (m) at time ``t0`` (s), at time ``t`` (s): elbow-up closed-form IK and the Jacobian's inverse.
+
+    Written with plain arithmetic and the given functions, so that it runs on floats (``math``, fast for
+    one t inside an integrator) and on arrays (``numpy``) alike: one formula, two backends.
+    Returns six floats or arrays: phi1, phi2 (rad), omega1, omega2 (rad/s), eps1, eps2 (rad/s^2).
+    """
+    vx, vy = velocity
+    x = start[0] + vx * (t - t0)
+    y = start[1] + vy * (t - t0)
+    d2 = x * x + y * y
+    d = sqrt(d2)
+    a = (ab * ab - bc * bc + d2) / (2.0 * d)
+    h = sqrt(ab * ab - a * a)
+    xb = (a * x - h * y) / d
+    yb = (a * y + h * x) / d
+    phi1 = atan2(yb, xb)
+    phi2 = atan2(y - yb, x - xb)
+    s1, c1, s2, c2 = sin(phi1), cos(phi1), sin(phi2), cos(phi2)
+    det = ab * bc * (s2 * c1 - s1 * c2)  # det J, J = dC/dphi = [[-ab s1, -bc s2], [ab c1, bc c2]]
+    w1 = bc * (c2 * vx + s2 * vy) / det
+    w2 = -ab * (c1 * vx + s1 * vy) / det
+    r0 = ab * c1 * w1 * w1 + bc * c2 * w2 * w2  # -dJ/dt * omega (C's acceleration is zero on a segment)
+    r1 = ab * s1 * w1 * w1 + bc * s2 * w2 * w2
+    e1 = bc * (c2 * r0 + s2 * r1) / det
+    e2 = -ab * (c1 * r0 + s1 * r1) / det
+    return phi1, phi2, w1, w2, e1, e2
+
+
+class PathMotion:
+    """The exact motion along the paper's path at any time t: what ``Samples.extra["motion"]`` holds.
+
+    This is the continuous-motion protocol the ABA references use (``aba-replay`` and the servo's
+    set-points on the ``exact`` sampling): ``segments`` lists the smooth pieces as sample ranges
+    ``(k_start, k_end)``; ``state(t, segment)`` gives Pinocchio's relative (q, v, a) at time t (s) on
+    that piece, in rad, rad/s, rad/s^2. On the paper's path the pieces are ``(0, k_corner)`` (C moves
+    left at c*FV m/s) and ``(k_corner, k_max)`` (C moves up); at the corner the first piece gives the
+    left-hand state and the second the right-hand one (the velocity of C jumps there).
+
+    Agrees with the ``exact`` samples at the sample times to round-off (a test checks it).
+    """
+
+    def __init__(self, case: PaperCase = PAPER):
+        self.case = case
+        self.segments = ((0, case.k_corner), (case.k_corner, case.k_max))
+        k, xc, yc = path_points(case)
+        vel = path_velocity(np.array([0, case.k_max]), case)
+        self._pieces = tuple(((float(xc[k0]), float(yc[k0])), k0 / case.fv, (float(v[0]), float(v[1])))
+                             for (k0, _), v in zip(self.segments, vel))
+
+    def absolute(self, t, segment: int):
+        """phi, omega, eps (absolute, rad, rad/s, rad/s^2) at time(s) t on a segment: three arrays
+        (2,) for a float t, (N, 2) for an array t."""
+        start, t0, vel = self._pieces[segment]
+        ab, bc = self.case.ab, self.case.bc
+        if np.ndim(t) == 0:
+            import math
+
+            p1, p2, w1, w2, e1, e2 = _segment_kinematics(float(t), start, t0, vel, ab=ab, bc=bc, sqrt=math.sqrt,
+                                                         atan2=math.atan2, sin=math.sin, cos=math.cos)
+            return np.array([p1, p2]), np.array([w1, w2]), np.array([e1, e2])
+        out = _segment_kinematics(np.asarray(t, dtype=float), start, t0, vel, ab=ab, bc=bc, sqrt=np.sqrt,
+                                  atan2=np.arctan2, sin=np.sin, cos=np.cos)
+        return np.stack(out[0:2], axis=-1), np.stack(out[2:4], axis=-1), np.stack(out[4:6], axis=-1)
+
+    def state(self, t, segment: int):
+        """Pinocchio's relative (q, v, a) at time(s) t (s) on a segment (see :meth:`absolute`)."""
+        if np.ndim(t) == 0:  # one t inside an integrator: floats, no array conversions
+            import math
+
+            start, t0, vel = self._pieces[segment]
+            p1, p2, w1, w2, e1, e2 = _segment_kinematics(float(t), start, t0, vel, ab=self.case.ab, bc=self.case.bc,
+                                                         sqrt=math.sqrt, atan2=math.atan2, sin=math.sin,
+                                                         cos=math.cos)
+            return np.array([p1, p2 - p1]), np.array([w1, w2 - w1]), np.array([e1, e2 - e1])
+        phi, omega, eps = self.absolute(t, segment)
+        return absolute_to_relative(phi), absolute_to_relative(omega), absolute_to_relative(eps)
+
+
+# --- the second speed law (eq. 16) -------------------------------------------------------------------
+
+
+def speed_law_speeds(phi: np.ndarray, case: PaperCase = PAPER) -> np.ndarray:
+    """Eq. 16: omega_i,k = w_i * sign(phi_i,k - phi_i,k-1) for k >= 1, omega_0 = 0 (absolute, rad/s).
+
+    ``w`` = ``case.speed_law`` (|omega1| = 5, |omega2| = 3 rad/s); ``sign(0) = 0`` (as Mathcad's sign).
+    """
+    w = np.asarray(case.speed_law, dtype=float)
+    out = np.zeros_like(np.asarray(phi, dtype=float))
+    out[1:] = w * np.sign(np.diff(phi, axis=0))
+    return out
+
+
+def speed_law_integrated(case: PaperCase = PAPER, *, ik: str = "closed-form") -> dict[str, np.ndarray]:
+    """Where the arm would go if it moved at the speed law's speeds: each omega_k held over the sample
+    interval that ends at k (the inverse of eq. 17: phi_k = phi_k-1 + omega_k / FV), from phi_0.
+
+    Returns ``phi`` (N, 2) rad, ``xc``, ``yc`` (m) of that motion, and ``deviation`` (m): its distance
+    from the path's C at every k.
+    """
+    base = paper_angles(case, ik=ik)
+    omega = speed_law_speeds(base["phi"], case)
+    phi = base["phi"][0] + np.cumsum(omega, axis=0) / case.fv
+    xc = case.ab * np.cos(phi[:, 0]) + case.bc * np.cos(phi[:, 1])
+    yc = case.ab * np.sin(phi[:, 0]) + case.bc * np.sin(phi[:, 1])
+    return {"phi": phi, "xc": xc, "yc": yc, "deviation": np.hypot(xc - base["xc"], yc - base["yc"])}
+
+
+def speed_law_samplings(case: PaperCase = PAPER, *, ik: str = "closed-form") -> dict[str, Samples]:
+    """The trajectory ``paper-speed-law`` (eq. 16) in its two samplings.
+
+    * ``paper-fd`` - what the paper's methods are fed under the second speed law, "phi stepped as the
+      paper steps it": the positions are the path's (the same IK, k = 0..k_max: eq. 16 reads its signs
+      from them), the speeds are eq. 16's constant moduli with the sign of the planned step
+      (``speed_law_speeds``), and eps is eq. 17's backward difference of those speeds,
+      eps_k = FV*(omega_k - omega_k-1), eps_0 = 0 (so eps is zero except where a sign flips, and the
+      start-up step FV*w at k = 1). These samples are not one motion: the speeds (5 and 3 rad/s) are
+      several times the path's own (at most about 0.7 rad/s); ``extra`` carries where C would go if they
+      were integrated (``xc_integrated``, ``yc_integrated``, ``deviation_integrated``, m; see
+      :func:`speed_law_integrated`).
+    * ``exact`` - the exact derivatives of the same positions, i.e. the motion along the path itself:
+      the same samples as ``paper-path``'s ``exact`` sampling under this trajectory's name. References fed
+      them give the exact dynamics of the planned path, against which the methods fed the speed law
+      are measured. (The speed law's own integrated motion is no counterpart: it leaves the path.)
+    """
+    import dataclasses
+
+    base = paper_angles(case, ik=ik)
+    omega = speed_law_speeds(base["phi"], case)
+    eps = _finite_difference(omega, case.fv)
+    fd = _samples_from_absolute("paper-speed-law", "paper-fd", base, omega, eps, np.ones(len(base["k"]), bool))
+    flown = speed_law_integrated(case, ik=ik)
+    fd.extra.update({"xc_integrated": flown["xc"], "yc_integrated": flown["yc"],
+                     "deviation_integrated": flown["deviation"]})
+    exact = dataclasses.replace(paper_path(case, sampling="exact", ik=ik), name="paper-speed-law")
+    return {"paper-fd": fd, "exact": exact}
+
+
+def speed_law_summary(case: PaperCase = PAPER) -> dict[str, float | int]:
+    """How far C leaves the path if the speed law's speeds are integrated (m): max, its k, at the last k."""
+    dev = speed_law_integrated(case)["deviation"]
+    k_max = int(np.argmax(dev))
+    return {"c_deviation_integrated_max_m": float(dev[k_max]), "k_at_max": k_max,
+            "c_deviation_integrated_last_m": float(dev[-1])}
+
+
+def speed_law_notes(case: PaperCase = PAPER) -> tuple[str, ...]:
+    """What the report says about ``paper-speed-law``, with its numbers."""
+    dev = speed_law_integrated(case)["deviation"]
+    k_max = int(np.argmax(dev))
+    w1, w2 = case.speed_law
+    top = np.max(np.abs(paper_path(case, sampling="exact").omega), axis=0)
+    return (
+        f"`paper-speed-law` (eq. 16), `paper-fd` sampling: the path's positions (same IK), the speeds "
+        f"|omega1| = {w1:g}, |omega2| = {w2:g} rad/s with the sign of the planned step (0 at k = 0), and eps by "
+        f"eq. 17's backward differences of those speeds. The path itself needs at most {top[0]:.3g} and "
+        f"{top[1]:.3g} rad/s: the samples are not one motion. Integrated (phi_k = phi_k-1 + omega_k/FV from "
+        f"phi_0), these speeds would take C up to {dev[k_max]:.3g} m from the path (k = {k_max}; "
+        f"{dev[-1]:.3g} m at k = {len(dev) - 1}).",
+        "`paper-speed-law`, `exact` sampling: the exact derivatives of the same positions, i.e. the motion "
+        "along the path (the same samples as `paper-path`'s `exact`): rows against it measure the methods fed "
+        "the speed law against the exact dynamics of the planned path.",
+    )

@@ -9,10 +9,12 @@ from ..robots import load_robot
 from ..study import Study
 from ..methods.method2 import REPORT_NOTES as METHOD2_NOTES
 from ..references.premise_method2 import REPORT_NOTES as PREMISE2_NOTES
+from ..references.aba import REPORT_NOTES as ABA_NOTES
+from ..settings import Servo
 from .case import PAPER, PaperCase
 
 MODELS = ("literal", "uniform")
-TRAJECTORIES = ("paper-path",)
+TRAJECTORIES = ("paper-path", "paper-speed-law")
 
 CONVENTIONS = (
     "Plane x-y, A = (0, 0), gravity -g*cg along y, RT pointing -y at C; joint axes along z.",
@@ -27,19 +29,26 @@ CONVENTIONS = (
 ) + METHOD2_NOTES + PREMISE2_NOTES
 
 
-def canonical_command(*, model: str, cg: int, rt: float, trajectory: str, urdf: str | None = None) -> str:
+def canonical_command(*, model: str, cg: int, rt: float, trajectory: str, urdf: str | None = None,
+                      servo: Servo | None = None) -> str:
     """The command that reproduces a study (without --out: where a report is written is not its content)."""
     text = f"dynval paper --model {model} --cg {cg} --rt {rt!r} --trajectory {trajectory}"
-    return text if urdf is None else f"{text} --urdf {urdf}"
+    text = text if urdf is None else f"{text} --urdf {urdf}"
+    if servo is not None and servo != Servo():
+        text += (f" --servo-omega-n {servo.omega_n!r} --servo-zeta {servo.zeta!r} "
+                 f"--servo-feedforward {'on' if servo.feedforward else 'off'}")
+    return text
 
 
 def paper_study(*, model: str = "literal", cg: int = 1, rt: float | None = None, trajectory: str = "paper-path",
                 methods: Sequence[str] | None = None, references: Sequence[str] | None = None,
-                case: PaperCase = PAPER, urdf: str | None = None) -> Study:
+                case: PaperCase = PAPER, urdf: str | None = None, servo: Servo | None = None) -> Study:
     """The paper's 2R study: both samplings of the paper's path, every method and reference.
 
     ``urdf`` replaces the shipped model file by a user's URDF of the same planar 2R arm (e.g. with
-    changed inertias); the report then names that file.
+    changed inertias); the report then names that file. ``servo``: the PD drives of ``aba-servo``
+    (default :class:`~dynval.settings.Servo`); they are recorded in the settings block.
+    ``trajectory``: ``paper-path`` (eq. 17 kinematics) or ``paper-speed-law`` (eq. 16).
 
     Raises:
         SettingsError: unknown model, cg not 0/1, unknown trajectory.
@@ -55,10 +64,21 @@ def paper_study(*, model: str = "literal", cg: int = 1, rt: float | None = None,
     from ..validate import validate  # the one machinery of every study: this is its paper preset
 
     robot = load_robot("paper-2r" if urdf is None else urdf, model=model)
+    import dataclasses
+
+    servo = Servo() if servo is None else servo
     settings = case.settings(cg=cg, rt=rt)
+    settings = dataclasses.replace(settings, servo=servo, report={**settings.report, **servo.describe()})
     rt_value = settings.report["rt"]
+    conventions = list(CONVENTIONS) + list(ABA_NOTES)
+    extra_meta: dict = {}
+    if trajectory == "paper-speed-law":
+        from .path import speed_law_notes, speed_law_summary
+
+        conventions += list(speed_law_notes(case))
+        extra_meta["speed_law"] = speed_law_summary(case)
     return validate(robot, trajectory, settings=settings, methods=methods, references=references, case=case,
                     command=canonical_command(model=model, cg=cg, rt=rt_value, trajectory=trajectory,
-                                              urdf=None if urdf is None else robot.source),
+                                              urdf=None if urdf is None else robot.source, servo=servo),
                     meta={"title": f"dynval: the paper's 2R arm ({model}) on {trajectory}",
-                          "conventions": list(CONVENTIONS)})
+                          "conventions": conventions, **extra_meta})

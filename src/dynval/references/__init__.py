@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from . import crba, premise, rnea
+from . import aba, crba, premise, rnea
 
 
 @dataclass(frozen=True)
@@ -28,4 +28,13 @@ REFERENCES: dict[str, ReferenceSpec] = {
     # one id for every method's premise: add a method's premise in premise.PREMISES, not here
     "premise": ReferenceSpec("premise", premise.run,
                              title="Each method's own premise solved exactly (applies only to that method)"),
+    # forward dynamics: one implementation (references/aba.py), the scenario as its parameter
+    "aba-replay": ReferenceSpec("aba-replay", aba.reference("replay"),
+                                title="ABA: the exact path's RNEA torques replayed open loop (C must follow the path)"),
+    "aba-paper-torques": ReferenceSpec("aba-paper-torques", aba.reference("paper-torques"),
+                                       title="ABA: the paper's M1, M2 held over each sample interval, open loop"),
+    "aba-free-coast": ReferenceSpec("aba-free-coast", aba.reference("free-coast"),
+                                    title="ABA: no torque, cg = 0, RT = 0, through the planned state at k = 1"),
+    "aba-servo": ReferenceSpec("aba-servo", aba.reference("servo"),
+                               title="ABA: joint PD drives (optional RNEA feed-forward) tracking the plan"),
 }

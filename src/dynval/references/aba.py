@@ -1,0 +1,503 @@
+"""Forward dynamics: Pinocchio's ABA integrated with scipy's ``solve_ivp`` in four named scenarios.
+
+One implementation, the scenario as a parameter (:func:`run`); the registry's ``aba-replay``,
+``aba-paper-torques``, ``aba-free-coast`` and ``aba-servo`` are :func:`reference` of a scenario.
+
+The state is y = [q, v] in Pinocchio's relative joint coordinates (rad, rad/s); dy/dt = [v, ABA(q, v,
+tau + J(q)^T F)] with gravity from the settings (m/s^2, world) and the load F (N, world, at a frame's
+origin) as its generalized force J^T F - the same as RNEA's ``fext`` on the frame's parent joint (see
+:class:`Arm`). Integrator: scipy's ``solve_ivp`` with :data:`METHOD` (DOP853) at the scenario's
+:data:`TOLERANCES` (rtol 1e-10, atol 1e-12; the servo 1e-8, 1e-10), output at the sample times. Where a
+torque is discontinuous (a segment boundary, a held torque changing at a sample) the integration is
+restarted there, so the integrator never steps across a jump.
+
+What each scenario drives the arm with, and from which state (``samples`` = the sampling it is fed):
+
+* ``replay`` - the exact RNEA torque of the continuous motion ``samples.extra["motion"]`` (see
+  :class:`dynval.paper.path.PathMotion`: RNEA evaluated on the exact path at the integrator's t),
+  open loop, each smooth segment from its own exact start state (on the paper's path: k 0..50, then
+  k 50..100 restarted from the right-hand state at the corner). C must follow the path: a check of the
+  pipeline and the integrator. Only samples that carry a continuous motion (the ``exact`` sampling)
+  have one; on others the scenario gives no series (``aba-paper-torques`` is its sampled counterpart).
+  eps is undefined where ``samples.a_defined`` is False (the restart is an impulse of the plan).
+* ``paper-torques`` - the paper's M1, M2 (kinetostatics, variant ``x-component``, which agrees with
+  RNEA) computed from the samples, mapped to joint torques tau = (M1 + M2, M2), held constant over each
+  sample interval, open loop from the samples' state at k = 0. Hold alignment: the torque of sample k
+  acts on the interval (t_k-1, t_k] that ENDS at k, because eq. 17's eps_k = FV*(omega_k - omega_k-1)
+  is the change of speed over that interval (a precomputed open-loop table may do this; holding tau_k
+  over [t_k, t_k+1) would add one more sample of delay). tau_0 (at rest, eps_0 = 0) holds k = 0.
+  Needs a torque at every sample: samples with an impulse (``a_defined`` False) give no series.
+  The paper's planar 2R arm only (``NotApplicableError`` otherwise).
+* ``free-coast`` - no torques, no gravity (cg = 0), no load (RT = 0), through the samples' state at
+  k = 1 (integrated forward to the last sample and backward to k = 0): the kinetic energy must stay
+  constant, the situation Method 1's eq. 15 assumes.
+* ``servo`` - joint PD drives tracking the samples (gains: :class:`dynval.settings.Servo`,
+  Kp = diag(M(q0))*omega_n^2, Kd = 2*zeta*omega_n*diag(M(q0)), relative coordinates), with the RNEA
+  feed-forward of the plan when ``settings.servo.feedforward``; closed loop from the samples' state at
+  k = 0. Set-points: on samples with a continuous motion, that motion (q, v and RNEA at t; no restart at
+  a corner: the servo carries its state through); otherwise the positions interpolated linearly between
+  samples, the speed v_k and the feed-forward RNEA(q_k, v_k, a_k) held over (t_k-1, t_k] (as above).
+
+Series, at the samples k: ``omega1``, ``omega2`` and ``eps1``, ``eps2`` (rad/s, rad/s^2) in ABSOLUTE
+coordinates for the paper's arms (the paper's link speeds, what the methods' omega^D are), ``joint``
+coordinates for other arms (rotating joints only, numbered by their velocity index as Method 1 does);
+``xC``, ``yC`` (m, the frame ``C``, paper arms); ``T`` (J). eps at a sample is the acceleration the
+torque acting up to that sample gives there (the left-hand value where the torque jumps).
+
+Targets (:data:`dynval.study.TARGET_SOURCE`, ``plan``): each scenario also returns what its series
+should equal: variant ``path`` - the samples' own omega, eps, C and T (replay, paper-torques, servo);
+variant ``coast`` - T held at its value at k = 1 (free-coast). The study compares each with the
+reference's own series: those rows are the drift of C from the path, the servo's speed error, the
+coast's energy drift (``max_rel_error`` is then the relative drift).
+
+A failed integration (the solver's own failure, a state that is no longer finite) leaves the samples
+from that piece on undefined, with the time and the solver's message in ``why_undefined``.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+
+from ..coordinates import relative_to_absolute
+from ..errors import NotApplicableError, SettingsError
+from ..metrics import Series
+from ..robots import Robot, with_gravity
+from ..settings import Settings
+from ..trajectories import Samples
+
+SCENARIOS = ("replay", "paper-torques", "free-coast", "servo")
+
+#: scipy ``solve_ivp`` method of every scenario.
+METHOD = "DOP853"
+
+#: (rtol, atol) per scenario (atol on q in rad and v in rad/s). The servo's deviations from the plan are
+#: millimetres and tenths of rad/s, and its loop (omega_n) sets the step: 1e-8 keeps its own error
+#: below 1e-10 rad and 1e-8 rad/s (checked against 1e-12 runs) at half the cost of 1e-10.
+TOLERANCES = {"replay": (1e-10, 1e-12), "paper-torques": (1e-10, 1e-12), "free-coast": (1e-10, 1e-12),
+              "servo": (1e-8, 1e-10)}
+
+#: The end-effector frame whose x, y are reported (the paper's point C).
+TIP_FRAME = "C"
+
+Torque = Callable[[float, np.ndarray, np.ndarray], np.ndarray]
+
+#: What the report says about the forward-dynamics references (the paper's study prints them).
+REPORT_NOTES = (
+    "Forward dynamics (`aba-*`): Pinocchio's ABA with gravity and the load at C, integrated by scipy's "
+    "solve_ivp (DOP853; rtol 1e-10, atol 1e-12; the servo rtol 1e-8, atol 1e-10), restarted wherever the "
+    "torque jumps. omega, eps are the ABSOLUTE link speeds (as the methods' omega^D); eps at a sample is the "
+    "acceleration under the torque acting up to it.",
+    "`aba-replay` (on `exact` only): the exact path's RNEA torque evaluated at the integrator's t, open loop, "
+    "each segment from its exact start state (k 0..50, then k 50..100 from the right-hand state at the corner). "
+    "`aba-paper-torques` (on `paper-fd` only): the paper's M1, M2 (kinetostatics `x-component`) as joint "
+    "torques (M1 + M2, M2), sample k's torque held over the interval (t_k-1, t_k] that ends at k (eq. 17's "
+    "eps_k is the change of speed over that interval), open loop from the state at k = 0. `aba-free-coast`: no "
+    "torque, cg = 0, RT = 0, through the samples' state at k = 1 (forward and backward). `aba-servo`: joint "
+    "PD, Kp = diag(M(q0))*omega_n^2, Kd = 2*zeta*omega_n*diag(M(q0)) (relative coordinates; omega_n, zeta and "
+    "the RNEA feed-forward switch in the settings), from the state at k = 0, tracking the exact motion on "
+    "`exact` and, on `paper-fd`, the positions interpolated linearly between samples with v_k and the "
+    "feed-forward held over (t_k-1, t_k].",
+    "Rows with source `plan` compare a forward-dynamics reference with the motion it was asked to follow "
+    "(variant `path`: the samples' own C, omega, eps and T; variant `coast`: T constant at its k = 1 value): "
+    "their max |error| is the drift of C from the path, the servo's speed error, the coast's energy drift "
+    "(max rel error = relative drift).",
+)
+
+
+class Arm:
+    """A Pinocchio model with the study's gravity and load: forward and inverse dynamics of one state.
+
+    The load (a world force F at a frame's origin) enters as its generalized force J(q)^T F, the same
+    as RNEA's ``fext`` on the frame's parent joint (virtual work). It is evaluated with one RNEA call
+    on the point-mass "load model" of :mod:`dynval.references.batched` (tau_load(q) = RNEA_load(q, 0, 0)
+    = -J(q)^T F), which costs a microsecond instead of a forward-kinematics pass and a frame change
+    per call; a test checks ``accel``/``torque`` against RNEA with ``fext`` as ``rnea.py`` passes it.
+
+    Args:
+        robot: the robot. gravity: m/s^2, world frame. load_frame, load_force: the load (N, world) at a
+            frame's origin, or None for no load.
+    """
+
+    def __init__(self, robot: Robot, *, gravity: np.ndarray, load_frame: str | None, load_force: np.ndarray):
+        import pinocchio as pin
+
+        from .batched import load_model
+
+        self.pin = pin
+        self.model = with_gravity(robot.model, np.asarray(gravity, dtype=float))
+        self.data = self.model.createData()
+        self.zero = np.zeros(self.model.nv)
+        self.load = None
+        if load_frame is not None and np.any(np.asarray(load_force) != 0):
+            if not self.model.existFrame(load_frame):
+                raise SettingsError(f"{robot.name}: no frame {load_frame!r} for the load", frame=load_frame)
+            self.load = load_model(self.model, load_frame, np.asarray(load_force, dtype=float))
+            self.load_data = self.load.createData()
+
+    def load_torque(self, q: np.ndarray) -> np.ndarray:
+        """The joint torques (N*m) that balance the load at configuration q: -J(q)^T F."""
+        if self.load is None:
+            return self.zero
+        return self.pin.rnea(self.load, self.load_data, q, self.zero, self.zero)
+
+    def accel(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """ABA: the joint accelerations (rad/s^2) under tau (N*m), gravity and the load."""
+        if self.load is None:
+            return np.array(self.pin.aba(self.model, self.data, q, v, tau))
+        return np.array(self.pin.aba(self.model, self.data, q, v, tau - self.load_torque(q)))
+
+    def torque(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """RNEA: the joint torques (N*m) that give accelerations a (rad/s^2) under gravity and the load."""
+        tau = np.array(self.pin.rnea(self.model, self.data, q, v, a))
+        return tau if self.load is None else tau + self.load_torque(q)
+
+
+@dataclass(frozen=True)
+class Piece:
+    """One integration piece: from t0 to t1 (s; t1 < t0 integrates backward) under ``torque``.
+
+    ``ks``: the sample indices whose states this piece gives (times in [t0, t1]); ``start``: the state
+    [q, v] to start from, or None to continue from the previous piece's end state.
+    """
+
+    t0: float
+    t1: float
+    ks: np.ndarray
+    torque: Torque
+    start: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """States at the samples: q, v, a (N, nv; relative coordinates), ``defined`` (N,) and why not."""
+
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    defined: np.ndarray
+    why_undefined: str = ""
+
+
+def integrate(arm: Arm, pieces: Sequence[Piece], t: np.ndarray, nv: int, *, rtol: float, atol: float) -> Simulation:
+    """Integrate the pieces in order (DOP853 at rtol, atol); states and ABA accelerations at their samples.
+
+    A piece that reports only its end sample (a held-torque interval) takes the integrator's end state
+    and hands its last step size on as the next piece's first step; others use dense output at the
+    sample times.
+    """
+    from scipy.integrate import solve_ivp
+
+    n = len(t)
+    q = np.zeros((n, nv))
+    v = np.zeros((n, nv))
+    a = np.zeros((n, nv))
+    defined = np.zeros(n, dtype=bool)
+    y = None
+    why = ""
+    step = None
+    for piece in pieces:
+        y = piece.start if piece.start is not None else y
+        ks = np.asarray(piece.ks, dtype=int)
+        if piece.t1 == piece.t0:
+            states = np.repeat(y[None, :], len(ks), axis=0)
+        else:
+            torque = piece.torque
+
+            def rhs(time: float, state: np.ndarray) -> np.ndarray:
+                qq, vv = state[:nv], state[nv:]
+                out = np.empty(2 * nv)
+                out[:nv] = vv
+                out[nv:] = arm.accel(qq, vv, torque(time, qq, vv))
+                return out
+
+            span = abs(piece.t1 - piece.t0)
+            end_only = len(ks) == 1 and t[ks[0]] == piece.t1
+            options = {"first_step": min(step, span)} if step else {}
+            sol = solve_ivp(rhs, (piece.t0, piece.t1), y, method=METHOD, rtol=rtol, atol=atol,
+                            t_eval=None if end_only else t[ks], **options)
+            got = sol.y[:, -1:] if end_only else sol.y
+            if sol.status != 0 or got.shape[1] != len(ks) or not np.all(np.isfinite(got)):
+                reached = float(sol.t[-1]) if len(sol.t) else piece.t0
+                why = (f"the integrator ({METHOD}) failed between t = {piece.t0:.6g} s and {piece.t1:.6g} s "
+                       f"(reached {reached:.6g} s): {' '.join(str(sol.message).split())}")
+                break
+            states = got.T
+            y = states[-1]
+            step = float(abs(sol.t[-1] - sol.t[-2])) if end_only and len(sol.t) > 1 else None
+        for k, state in zip(ks, states):
+            q[k], v[k] = state[:nv], state[nv:]
+            a[k] = arm.accel(q[k], v[k], piece.torque(float(t[k]), q[k], v[k]))
+            defined[k] = True
+    return Simulation(q, v, a, defined, why)
+
+
+# --- the drives -----------------------------------------------------------------------------------
+
+
+def _zero_torque(nv: int) -> Torque:
+    zero = np.zeros(nv)
+    return lambda t, q, v: zero
+
+
+def _held(tau: np.ndarray) -> Torque:
+    tau = np.array(tau, dtype=float)
+    return lambda t, q, v: tau
+
+
+def _hold_pieces(samples: Samples, torque_at: Callable[[int], Torque]) -> list[Piece]:
+    """Sample k's torque over (t_k-1, t_k]; k = 0 is the start state (torque_at(0) gives its eps)."""
+    start = np.concatenate([samples.q[0], samples.v[0]])
+    t = samples.t
+    pieces = [Piece(float(t[0]), float(t[0]), np.array([0]), torque_at(0), start)]
+    pieces += [Piece(float(t[k - 1]), float(t[k]), np.array([k]), torque_at(k)) for k in range(1, samples.n)]
+    return pieces
+
+
+def _segment_ks(motion, k0: int, k1: int, first: bool) -> np.ndarray:
+    """Samples a motion segment reports: k0..k1 for the first, k0+1..k1 after (k0 ends the previous one)."""
+    return np.arange(k0 if first else k0 + 1, k1 + 1)
+
+
+def _motion_torque(arm: Arm, motion, segment: int) -> Torque:
+    """RNEA of the motion at the integrator's t (the exact torque of the segment)."""
+    def torque(t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        qr, vr, ar = motion.state(t, segment)
+        return arm.torque(qr, vr, ar)
+
+    return torque
+
+
+def replay_pieces(arm: Arm, samples: Samples, motion) -> list[Piece]:
+    """Open-loop exact torques, each segment from its own exact start state."""
+    pieces = []
+    for i, (k0, k1) in enumerate(motion.segments):
+        q0, v0, _ = motion.state(float(samples.t[k0]), i)
+        pieces.append(Piece(float(samples.t[k0]), float(samples.t[k1]), _segment_ks(motion, k0, k1, i == 0),
+                            _motion_torque(arm, motion, i), np.concatenate([q0, v0])))
+    return pieces
+
+
+def paper_torques(robot: Robot, samples: Samples, settings: Settings) -> np.ndarray:
+    """The paper's M1, M2 (kinetostatics ``x-component``) as joint torques (N, 2): tau = (M1 + M2, M2)."""
+    from ..coordinates import forces_absolute_to_relative
+    from ..methods.kinetostatics import kinetostatics_arrays
+    from ..methods.planar2r import Planar2R, planar_loads
+
+    if samples.phi is None:
+        raise NotApplicableError("aba-paper-torques: the paper's torques exist for its planar 2R arm only")
+    p = Planar2R.from_robot(robot)
+    gy, rt = planar_loads(settings, robot.name)
+    out = kinetostatics_arrays(p, samples.phi, samples.omega, samples.eps, gy=gy, rt=rt, variant="x-component")
+    return forces_absolute_to_relative(np.stack([out["M1"], out["M2"]], axis=1))
+
+
+def servo_gains(robot: Robot, q0: np.ndarray, settings: Settings) -> tuple[np.ndarray, np.ndarray]:
+    """Kp (N*m/rad) and Kd (N*m*s/rad) per joint: diag(M(q0)) * omega_n^2 and 2*zeta*omega_n*diag(M(q0))."""
+    import pinocchio as pin
+
+    model = robot.model
+    m = np.array(pin.crba(model, model.createData(), np.asarray(q0, dtype=float)))
+    d = np.diag(m).copy()
+    s = settings.servo
+    return d * s.omega_n**2, 2.0 * s.zeta * s.omega_n * d
+
+
+def servo_pieces(robot: Robot, arm: Arm, samples: Samples, settings: Settings) -> list[Piece]:
+    """PD (+ RNEA feed-forward) tracking the samples; set-points as the module docstring says."""
+    kp, kd = servo_gains(robot, samples.q[0], settings)
+    ff_on = settings.servo.feedforward
+    nv = samples.q.shape[1]
+    motion = samples.extra.get("motion")
+    start = np.concatenate([samples.q[0], samples.v[0]])
+    if motion is not None:
+        pieces = []
+        for i, (k0, k1) in enumerate(motion.segments):
+            def torque(t: float, q: np.ndarray, v: np.ndarray, segment: int = i) -> np.ndarray:
+                qr, vr, ar = motion.state(t, segment)
+                pd = kp * (qr - q) + kd * (vr - v)
+                return pd + arm.torque(qr, vr, ar) if ff_on else pd
+
+            pieces.append(Piece(float(samples.t[k0]), float(samples.t[k1]), _segment_ks(motion, k0, k1, i == 0),
+                                torque, start if i == 0 else None))
+        return pieces
+    if ff_on:
+        from .rnea import joint_torques
+
+        if not samples.a_defined.all():
+            bad = int(samples.k[np.argmin(samples.a_defined)])
+            raise _Skip(f"the feed-forward torque does not exist at k = {bad} (an impulse)")
+        ff = joint_torques(robot, samples.q, samples.v, samples.a, settings=settings)
+    else:
+        ff = np.zeros((samples.n, nv))
+    t = samples.t
+
+    def torque_at(k: int) -> Torque:
+        k_prev = max(k - 1, 0)
+        q_prev, q_k, v_k, ff_k = samples.q[k_prev], samples.q[k], samples.v[k], ff[k]
+        t_prev, span = float(t[k_prev]), float(t[k] - t[k_prev])
+
+        def torque(time: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+            qr = q_k if span == 0 else q_prev + (time - t_prev) / span * (q_k - q_prev)
+            return ff_k + kp * (qr - q) + kd * (v_k - v)
+
+        return torque
+
+    return _hold_pieces(samples, torque_at)
+
+
+def coast_pieces(samples: Samples) -> list[Piece]:
+    """No torque through the state at k = 1: backward to k = 0, forward to the last sample."""
+    if samples.n < 2:
+        raise NotApplicableError("aba-free-coast: needs at least two samples (it starts at k = 1)")
+    nv = samples.q.shape[1]
+    start = np.concatenate([samples.q[1], samples.v[1]])
+    t = samples.t
+    zero = _zero_torque(nv)
+    return [Piece(float(t[1]), float(t[0]), np.array([0]), zero, start),
+            Piece(float(t[1]), float(t[-1]), np.arange(1, samples.n), zero, start)]
+
+
+class _Skip(Exception):
+    """A scenario that has nothing to say on these samples (no series for this sampling)."""
+
+
+# --- series -----------------------------------------------------------------------------------------
+
+
+def _check_robot(robot: Robot, scenario: str) -> None:
+    if robot.closures:
+        raise NotApplicableError(f"aba-{scenario}: {robot.name} has loop closures; the tree's ABA does not "
+                                 "hold them (the `constraint` reference does)")
+    if robot.model.nq != robot.model.nv:
+        raise NotApplicableError(f"aba-{scenario}: {robot.name} has joints whose q and v differ in size "
+                                 "(continuous or free joints); the state [q, v] is integrated as dq/dt = v")
+
+
+def _speed_columns(robot: Robot, samples: Samples) -> tuple[list[int], list[int], str]:
+    """(columns of v to report, their quantity numbers, coordinates)."""
+    if samples.phi is not None:
+        n = samples.q.shape[1]
+        return list(range(n)), list(range(1, n + 1)), "absolute"
+    from ..methods.bodies import rotating_joints
+
+    cols = [iv for _, iv in rotating_joints(robot.model)]
+    return cols, [c + 1 for c in cols], "joint"
+
+
+def kinematic_series(robot: Robot, samples: Samples, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, source: str,
+                     variant: str, defined: np.ndarray, a_defined: np.ndarray, why: str = "",
+                     why_a: str = "") -> list[Series]:
+    """omega_i, eps_i (absolute for the paper's arms), xC, yC (frame C, paper arms) and T of states."""
+    import pinocchio as pin
+
+    from .batched import kinetic_energy
+
+    cols, numbers, coords = _speed_columns(robot, samples)
+    if coords == "absolute":
+        speeds, accs = relative_to_absolute(v), relative_to_absolute(a)
+    else:
+        speeds, accs = v, a
+    common = dict(source=source, variant=variant, sampling=samples.sampling, coordinates=coords, k=samples.k,
+                  t=samples.t)
+    why_eps = "; ".join(w for w in (why, why_a) if w)
+    out = []
+    for col, number in zip(cols, numbers):
+        out.append(Series(quantity=f"omega{number}", unit="rad/s", values=speeds[:, col], defined=defined,
+                          why_undefined=why, **common))
+        out.append(Series(quantity=f"eps{number}", unit="rad/s^2", values=accs[:, col], defined=defined & a_defined,
+                          why_undefined=why_eps, **common))
+    model = robot.model
+    if samples.phi is not None and model.existFrame(TIP_FRAME):
+        data = model.createData()
+        fid = model.getFrameId(TIP_FRAME)
+        xy = np.zeros((samples.n, 2))
+        for i in range(samples.n):
+            pin.framesForwardKinematics(model, data, q[i])
+            xy[i] = data.oMf[fid].translation[:2]
+        out.append(Series(quantity="xC", unit="m", values=xy[:, 0], defined=defined, why_undefined=why, **common))
+        out.append(Series(quantity="yC", unit="m", values=xy[:, 1], defined=defined, why_undefined=why, **common))
+    energy = kinetic_energy(model, q, v)
+    out.append(Series(quantity="T", unit="J", values=energy, defined=defined, why_undefined=why, **common))
+    return out
+
+
+def plan_series(robot: Robot, samples: Samples) -> list[Series]:
+    """The target ``plan``/``path``: the samples' own omega, eps, C and T."""
+    from ..study import TARGET_SOURCE
+
+    ok = np.ones(samples.n, dtype=bool)
+    return kinematic_series(robot, samples, samples.q, samples.v, samples.a, source=TARGET_SOURCE, variant="path",
+                            defined=ok, a_defined=samples.a_defined,
+                            why_a="the plan's acceleration is an impulse there")
+
+
+def coast_target(robot: Robot, samples: Samples) -> Series:
+    """The target ``plan``/``coast``: T (J) held at its value at k = 1 on every sample."""
+    import pinocchio as pin
+
+    from ..study import TARGET_SOURCE
+
+    q1, v1 = np.asarray(samples.q[1], dtype=float), np.asarray(samples.v[1], dtype=float)
+    t1 = 0.5 * float(v1 @ np.array(pin.crba(robot.model, robot.model.createData(), q1)) @ v1)
+    coords = "absolute" if samples.phi is not None else "joint"
+    return Series(quantity="T", unit="J", source=TARGET_SOURCE, variant="coast", sampling=samples.sampling,
+                  coordinates=coords, k=samples.k, t=samples.t, values=np.full(samples.n, t1))
+
+
+def simulate(robot: Robot, samples: Samples, *, settings: Settings, scenario: str) -> Simulation | None:
+    """The scenario's motion at the samples (relative coordinates), or None where it has none (see module)."""
+    if scenario not in SCENARIOS:
+        raise SettingsError(f"unknown ABA scenario {scenario!r}: choose {', '.join(SCENARIOS)}", scenario=scenario)
+    _check_robot(robot, scenario)
+    nv = robot.model.nv
+    rtol, atol = TOLERANCES[scenario]
+    if scenario == "free-coast":
+        arm = Arm(robot, gravity=np.zeros(3), load_frame=None, load_force=np.zeros(3))
+        return integrate(arm, coast_pieces(samples), samples.t, nv, rtol=rtol, atol=atol)
+    load_frame = settings.load.frame if settings.load is not None else None
+    arm = Arm(robot, gravity=settings.gravity_vector, load_frame=load_frame, load_force=settings.load_force)
+    try:
+        if scenario == "replay":
+            motion = samples.extra.get("motion")
+            if motion is None:
+                return None
+            pieces = replay_pieces(arm, samples, motion)
+        elif scenario == "paper-torques":
+            if not samples.a_defined.all():
+                return None
+            tau = paper_torques(robot, samples, settings)
+            pieces = _hold_pieces(samples, lambda k: _held(tau[k]))
+        else:
+            pieces = servo_pieces(robot, arm, samples, settings)
+    except _Skip:
+        return None
+    return integrate(arm, pieces, samples.t, nv, rtol=rtol, atol=atol)
+
+
+def run(robot: Robot, samples: Samples, *, settings: Settings, scenario: str) -> list[Series]:
+    """The ``aba-<scenario>`` reference: its series and its targets (module docstring)."""
+    sim = simulate(robot, samples, settings=settings, scenario=scenario)
+    if sim is None:
+        return []
+    source = f"aba-{scenario}"
+    a_ok = samples.a_defined if scenario == "replay" else np.ones(samples.n, dtype=bool)
+    why_a = "the plan's velocity jumps there: the replay restarts from the right-hand state" if scenario == "replay" \
+        else ""
+    series = kinematic_series(robot, samples, sim.q, sim.v, sim.a, source=source, variant="", defined=sim.defined,
+                              a_defined=a_ok, why=sim.why_undefined, why_a=why_a)
+    if scenario == "free-coast":
+        series.append(coast_target(robot, samples))
+    else:
+        series += plan_series(robot, samples)
+    return series
+
+
+def reference(scenario: str) -> Callable[..., list[Series]]:
+    """The registry's entry point of one scenario: ``run`` with ``scenario`` bound."""
+    if scenario not in SCENARIOS:
+        raise SettingsError(f"unknown ABA scenario {scenario!r}: choose {', '.join(SCENARIOS)}", scenario=scenario)
+    return functools.partial(run, scenario=scenario)
