@@ -46,6 +46,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--servo-feedforward", choices=("on", "off"), default="on",
                    help="aba-servo: add the plan's RNEA torque to the PD torque (default on)")
     p.add_argument("--force", action="store_true", help="replace an existing dynval report in --out")
+    p.add_argument("--no-figures", dest="figures", action="store_false",
+                   help="write the numbers and pages without figures (faster)")
 
     c = sub.add_parser("check-urdf", help="load a URDF (a file or a known name) with every check, and summarize it")
     c.add_argument("robot", help="a URDF file, or a known name (paper-2r, ur5, panda, ...)")
@@ -96,12 +98,16 @@ def _cmd_paper(args: argparse.Namespace) -> int:
         raise SettingsError(f"--cg must be 0 or 1, got {args.cg!r}")
     out = Path(args.out)
     check_target(out, force=args.force)  # fail before computing anything
-    study = paper_study(model=args.model, cg=int(args.cg), rt=_number(args.rt, "rt"), trajectory=args.trajectory,
-                        methods=args.methods, references=args.references, urdf=args.urdf, servo=_servo(args))
-    path = write_report(study, out, force=args.force)
-    counts = {v: sum(r.verdict == v for r in study.rows) for v in ("pass", "fail", "undefined")}
-    print(f"{len(study.rows)} rows: {counts['pass']} pass, {counts['fail']} fail, {counts['undefined']} undefined")
-    print(f"report: {path / 'report.md'}")
+    from .report.terminal import print_summary, progress
+
+    with progress() as (status, advance):  # on stderr, and only on a terminal
+        status("computing the study")
+        study = paper_study(model=args.model, cg=int(args.cg), rt=_number(args.rt, "rt"),
+                            trajectory=args.trajectory, methods=args.methods, references=args.references,
+                            urdf=args.urdf, servo=_servo(args))
+        status("writing the report")
+        path = write_report(study, out, force=args.force, figures=args.figures, progress=advance)
+    print_summary(study, path)
     return 0
 
 

@@ -81,4 +81,7 @@ def paper_study(*, model: str = "literal", cg: int = 1, rt: float | None = None,
                     command=canonical_command(model=model, cg=cg, rt=rt_value, trajectory=trajectory,
                                               urdf=None if urdf is None else robot.source, servo=servo),
                     meta={"title": f"dynval: the paper's 2R arm ({model}) on {trajectory}",
-                          "conventions": conventions, **extra_meta})
+                          "conventions": conventions, **extra_meta,
+                          # the report's figures: the paper's set, and the sample marked on every plot
+                          "figure_set": "paper",
+                          "marks": [{"k": case.k_corner, "label": f"corner k = {case.k_corner}"}]})

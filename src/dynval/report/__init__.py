@@ -1,4 +1,4 @@
-"""Writing a study's report folder: metrics.json, series.csv, report.md (atomically)."""
+"""Writing a study's report folder: metrics.json, series.csv, report.md, report.html, figures/ (atomically)."""
 
 from __future__ import annotations
 
@@ -8,17 +8,34 @@ from .files import dumps_json, metrics_document, series_csv, write_folder_atomic
 from .markdown import render_markdown
 
 
-def write_report(study, out: str | Path, *, force: bool = False) -> Path:
+def write_report(study, out: str | Path, *, force: bool = False, figures: bool = True, html: bool = True,
+                 workers: int | None = None, progress=None) -> Path:
     """Write the report folder ``out`` for ``study``; returns its path.
 
     The folder is filled as a temporary sibling and renamed into place. Refuses (OutputError) a path
     that is a file, a folder dynval did not write, or an existing report unless ``force``.
+
+    Args:
+        figures: draw ``figures/*.png`` (the study's figure set and the error plots) and show them in
+            the pages; False writes the numbers and pages only (fast).
+        html: write ``report.html`` (one self-contained page) next to ``report.md``.
+        workers: processes drawing the figures (default: the CPUs available, at most 4).
+        progress: ``progress(label, done, total)`` after each figure (e.g. a progress bar).
     """
 
     def fill(tmp: Path) -> None:
         write_text(tmp / "metrics.json", dumps_json(metrics_document(study)))
         write_text(tmp / "series.csv", series_csv(study.series))
-        write_text(tmp / "report.md", render_markdown(study))
+        drawn = None
+        if figures:
+            from .figures import write_figures
+
+            drawn = write_figures(study, tmp / "figures", workers=workers, progress=progress)
+        write_text(tmp / "report.md", render_markdown(study, drawn))
+        if html:
+            from .pages import render_html
+
+            write_text(tmp / "report.html", render_html(study, drawn, folder=tmp))
 
     return write_folder_atomically(Path(out), fill, force=force)
 

@@ -133,10 +133,15 @@ def figure_sections(figures) -> list[str]:
             continue
         lines += [f"## {heading}", ""]
         skipped = [f for f in items if isinstance(f, SkippedFigure)]
-        lines += [f"- **{f.title}**: skipped, {f.reason}." for f in skipped]
+        lines += [f"- **{_md(f.title)}**: skipped, {_md(f.reason)}." for f in skipped]
         if skipped:
             lines.append("")
         for f in items:
             if isinstance(f, FigureFile):
-                lines += [f"![{f.title}]({f.file})", "", f"**{f.title}.** {f.caption}", ""]
+                lines += [f"![{_md(f.title)}]({f.file})", "", f"**{_md(f.title)}.** {_md(f.caption)}", ""]
     return lines
+
+
+def _md(text: str) -> str:
+    """Plain text for Markdown: asterisks (J*, N*m) and underscores escaped, backtick spans kept."""
+    return str(text).replace("\\", "\\\\").replace("*", "\\*").replace("_", "\\_")

@@ -316,18 +316,21 @@ def headline_sentences(rows: Sequence[Row], *, own_sampling: str = "paper-fd") -
     except ImportError:  # pragma: no cover - older study module
         target = None
     checks = [r for r in rows if r.source == target]
-    all_rows, rows = rows, [r for r in rows if r.source != target]
+    referees = {r.reference for r in rows}
+    cross = [r for r in rows if r.source in referees and r.source != target]  # references checked by references
+    all_rows, rows = rows, [r for r in rows if r.source != target and r.source not in referees]
     sources = sorted({r.source for r in rows})
     references = sorted({r.reference for r in rows})
     counts = {v: sum(r.verdict == v for r in all_rows) for v in ("pass", "fail", "undefined")}
     undefined_k = sorted({k for r in all_rows for k in r.undefined_at})
-    out = [f"{len(all_rows)} comparisons of {len(sources)} source{'s' * (len(sources) != 1)} ("
+    out = [f"{len(all_rows)} comparisons of {len(sources)} method{'s' * (len(sources) != 1)} ("
            + ", ".join(f"`{s}`" for s in sources) + f") with {len(references)} reference"
            + "s" * (len(references) != 1) + f": {counts['pass']} pass, {counts['fail']} fail, "
            f"{counts['undefined']} undefined" + (f" (a quantity that does not exist at k = {_klist(undefined_k, 6)})"
                                                  if undefined_k else "")
            + (f"; {len(checks)} of them check a simulated reference against the motion it was asked to follow "
-              f"(`{target}`, {sum(r.verdict == 'pass' for r in checks)} pass)" if checks else "") + "."]
+              f"(`{target}`, {sum(r.verdict == 'pass' for r in checks)} pass)" if checks else "")
+           + (_cross_text(cross, own_sampling) if cross else "") + "."]
     by_variant: dict[tuple[str, str], list[Row]] = defaultdict(list)
     for r in rows:
         by_variant[(r.source, r.variant)].append(r)
@@ -392,3 +395,17 @@ def headline_sentences(rows: Sequence[Row], *, own_sampling: str = "paper-fd") -
                    + f" against `{worst_exact.reference}`)"
                    + (f": that part is the error of the `{own_sampling}` input, not of a formula." if agree else "."))
     return out
+
+
+def _cross_text(cross: Sequence[Row], own_sampling: str) -> str:
+    """A clause on the rows where a reference is checked against another reference."""
+    pairs = sorted({(r.source, r.reference) for r in cross})
+    same = [r for r in cross if r.sampling == own_sampling] or list(cross)
+    ok = all((r.verdict_where_defined or r.verdict) == "pass" for r in same)
+    worst = max((r for r in same if r.max_abs_error is not None), key=lambda r: r.max_rel_error or 0.0, default=None)
+    text = (f"; {len(cross)} rows check the references against one another ("
+            + ", ".join(f"`{a}` against `{b}`" for a, b in pairs) + ")")
+    if worst is not None:
+        text += (", which agree within the tolerance" if ok else ", which DISAGREE") + \
+            f" (largest difference {fmt(worst.max_abs_error)} {worst.unit}, {_where(worst)})"
+    return text

@@ -1,0 +1,569 @@
+"""The report's figures: a deterministic matplotlib setup, figure jobs, and the generic error plots.
+
+Nothing here names a method or a reference. The code draws what it is given:
+
+* :func:`error_jobs`: for every metrics row, |error| = |method - reference| against the sample k; one
+  figure per (quantity, source), one panel per (reference, sampling of the reference), one line per
+  (variant, coordinates). Marks (e.g. the corner of the paper's path) come from ``study.meta["marks"]``,
+  a list of ``{"k": int, "label": str}``.
+* figure sets: a study may name one in ``study.meta["figure_set"]``; :data:`FIGURE_SETS` maps that name
+  to a function ``(study) -> list[FigureJob]`` in a study-specific module (e.g. the paper's figures).
+
+A :class:`FigureJob` draws one figure or raises :class:`SkipFigure` with the reason (the series it needs
+are not in the study): the report then shows a visible line instead of the figure, never a crash.
+
+Determinism (same study, same bytes): figures are built on :class:`matplotlib.figure.Figure` (no pyplot
+state), under a fixed rc context (:data:`STYLE`: DejaVu Sans, the font matplotlib ships; fixed sizes,
+dpi, colours; ``svg.hashsalt``), and saved as PNG with ``metadata={"Software": None}`` (no software
+tag, and matplotlib writes no timestamp into a PNG). Figures are drawn in a pool of forked worker
+processes where the platform has ``fork``; each figure is drawn independently, so the bytes do not
+depend on the number of workers.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import re
+from collections import defaultdict
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterator, Mapping, Sequence
+
+import numpy as np
+
+#: Dots per inch of every PNG.
+DPI = 90
+
+#: Colour cycle (colour-blind-safe, Okabe-Ito first, then the tab10 remainder), fixed.
+PALETTE = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#F0E442", "#000000",
+           "#8c564b", "#7f7f7f", "#bcbd22", "#17becf", "#9467bd", "#ff9896", "#98df8a", "#c5b0d5",
+           "#c49c94", "#f7b6d2", "#dbdb8d", "#9edae5")
+
+#: The rc settings every figure is drawn under.
+STYLE: dict[str, Any] = {
+    "font.family": "DejaVu Sans",
+    "font.size": 9.0,
+    "axes.titlesize": 9.5,
+    "axes.labelsize": 9.0,
+    "legend.fontsize": 7.5,
+    "xtick.labelsize": 8.0,
+    "ytick.labelsize": 8.0,
+    "axes.grid": True,
+    "grid.alpha": 0.35,
+    "grid.linewidth": 0.5,
+    "lines.linewidth": 1.3,
+    "lines.markersize": 3.0,
+    "axes.formatter.use_mathtext": False,
+    "axes.formatter.limits": (-3, 4),
+    "axes.unicode_minus": True,
+    "legend.frameon": True,
+    "legend.framealpha": 0.85,
+    "legend.borderpad": 0.3,
+    "legend.handlelength": 1.8,
+    "figure.dpi": DPI,
+    "savefig.dpi": DPI,
+    "figure.facecolor": "white",
+    "savefig.facecolor": "white",
+    "svg.hashsalt": "dynval",
+    "svg.fonttype": "path",
+    "pdf.compression": 6,
+    "path.simplify": False,
+}
+
+#: Figure sets: ``study.meta["figure_set"]`` -> "module:function" returning the set's FigureJobs.
+FIGURE_SETS: dict[str, str] = {
+    "paper": "dynval.paper.figures:figure_jobs",
+}
+
+
+class SkipFigure(Exception):
+    """Raised by a figure job whose data are not in the study; the message is the reason shown."""
+
+
+@dataclass(frozen=True)
+class FigureJob:
+    """One figure to draw.
+
+    Attributes:
+        name: the file stem (``A1``, ``fig03``, ``error-M1-kinetostatics``) and the figure's label.
+        section: the heading it is listed under in the pages (``paper`` or ``errors``).
+        title: a short title (shown also when the figure is skipped).
+        make: ``() -> (Figure, caption)``; raises :class:`SkipFigure` when its data do not exist.
+    """
+
+    name: str
+    section: str
+    title: str
+    make: Callable[[], tuple[Any, str]]
+
+
+@dataclass(frozen=True)
+class FigureFile:
+    """A figure written to the report: ``file`` is relative to the report folder."""
+
+    name: str
+    section: str
+    title: str
+    caption: str
+    file: str
+    width: int
+    height: int
+
+
+@dataclass(frozen=True)
+class SkippedFigure:
+    """A figure that could not be drawn, and why."""
+
+    name: str
+    section: str
+    title: str
+    reason: str
+
+
+#: The section headings, in page order.
+SECTIONS = {"paper": "The paper's figures, rebuilt", "errors": "Error plots"}
+
+
+# --- drawing helpers ------------------------------------------------------------------------------
+
+@contextmanager
+def figure_style() -> Iterator[None]:
+    """The fixed rc context of every figure (Agg backend, DejaVu Sans)."""
+    import matplotlib
+
+    if matplotlib.get_backend().lower() != "agg":
+        matplotlib.use("Agg", force=True)
+    from cycler import cycler
+
+    with matplotlib.rc_context({**STYLE, "axes.prop_cycle": cycler(color=list(PALETTE))}):
+        yield
+
+
+def new_figure(width: float, height: float):
+    """A Figure of width x height inches (no pyplot: nothing global)."""
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=(width, height), dpi=DPI)
+
+
+def save_png(fig, path: Path) -> tuple[int, int]:
+    """Write ``fig`` as a PNG without metadata; returns its size in pixels (width, height)."""
+    fig.savefig(path, format="png", dpi=DPI, metadata={"Software": None})
+    w, h = fig.get_size_inches() * DPI
+    return int(round(w)), int(round(h))
+
+
+def draw_marks(ax, marks: Sequence[Mapping[str, Any]], *, label: bool = True) -> None:
+    """Dotted vertical lines at the marked samples k, with their labels at the top of the axes."""
+    from matplotlib.transforms import blended_transform_factory
+
+    trans = blended_transform_factory(ax.transData, ax.transAxes)
+    for m in marks:
+        ax.axvline(m["k"], color="#555555", linestyle=":", linewidth=1.0, zorder=1)
+        if label:
+            ax.text(m["k"], 0.985, f" {m.get('label', '')}", transform=trans, ha="left", va="top",
+                    fontsize=7, color="#444444", clip_on=True)
+
+
+def mark_undefined(ax, ks: Sequence[int], *, color: str = "#444444") -> None:
+    """Small x markers on the bottom edge of the axes at samples k where a value does not exist."""
+    if len(ks) == 0:
+        return
+    from matplotlib.transforms import blended_transform_factory
+
+    trans = blended_transform_factory(ax.transData, ax.transAxes)
+    ax.plot(np.asarray(ks), np.full(len(ks), 0.02), linestyle="none", marker="x", markersize=4,
+            color=color, transform=trans, clip_on=False, zorder=5)
+
+
+def log_helps(values: np.ndarray) -> bool:
+    """A log scale helps when the positive values span more than two decades."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v) & (v > 0)]
+    return len(v) > 1 and float(v.max()) / float(v.min()) > 100.0
+
+
+def _decade_label(x: float, _pos: int | None = None) -> str:
+    if x <= 0 or not np.isfinite(x):
+        return ""
+    e = int(round(np.log10(x)))
+    return f"1e{e}" if abs(np.log10(x) - e) < 1e-9 else ""
+
+
+def set_log_y(ax) -> None:
+    """A log y axis with plain decade labels (1e-3, ...), no minor labels (fast, no mathtext)."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter, NullLocator
+
+    ax.set_yscale("log")
+    ax.yaxis.set_major_locator(LogLocator(base=10.0, numticks=8))
+    ax.yaxis.set_major_formatter(FuncFormatter(_decade_label))
+    ax.yaxis.set_minor_locator(NullLocator())
+    ax.yaxis.set_minor_formatter(NullFormatter())
+
+
+# --- errors of the rows ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class ErrorCurve:
+    """|method - reference| of one row over the samples k where both exist.
+
+    ``undefined_k`` are the samples where either side does not exist (the row's ``undefined_at``).
+    """
+
+    row: Any
+    k: np.ndarray
+    abs_error: np.ndarray
+    undefined_k: tuple[int, ...]
+    method_sampling: str = ""
+    reproduced: bool = True
+
+    @property
+    def max_abs(self) -> float | None:
+        return float(self.abs_error.max()) if len(self.abs_error) else None
+
+
+def _difference(m, r) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
+    common, im, ir = np.intersect1d(m.k, r.k, return_indices=True)
+    both = m.defined[im] & r.defined[ir]
+    err = np.abs(m.values[im][both] - r.values[ir][both])
+    return common[both], err, tuple(int(k) for k in common[~both])
+
+
+def error_curves(study) -> list[ErrorCurve]:
+    """The error curve behind every row of the study, in row order.
+
+    A row names its method series by (quantity, source, variant, coordinates) and its reference series
+    by (quantity, reference, sampling, coordinates); where several series fit (a source with several
+    samplings), the pair whose errors reproduce the row's numbers is taken.
+    """
+    index: dict[tuple[str, str, str], list[Any]] = defaultdict(list)
+    for s in study.series:
+        index[(s.quantity, s.source, s.coordinates)].append(s)
+    out = []
+    for row in study.rows:
+        methods = [s for s in index[(row.quantity, row.source, row.coordinates)] if s.variant == row.variant]
+        refs = [s for s in index[(row.quantity, row.reference, row.coordinates)] if s.sampling == row.sampling]
+        methods.sort(key=lambda s: (s.sampling != row.sampling, s.sampling))
+        refs.sort(key=lambda s: (s.variant != "", s.variant))
+        chosen = None
+        for m in methods:
+            for r in refs:
+                if r.applies_to is not None and m.source not in r.applies_to:
+                    continue
+                k, err, undefined = _difference(m, r)
+                curve = ErrorCurve(row, k, err, undefined, m.sampling)
+                if _matches(curve, row):
+                    chosen = curve
+                    break
+            else:
+                continue
+            break
+        if chosen is None:  # the row's series are not all in the study: nothing to draw, and say so
+            chosen = ErrorCurve(row, np.zeros(0, int), np.zeros(0), tuple(row.undefined_at), "", False)
+        out.append(chosen)
+    return out
+
+
+def _matches(curve: ErrorCurve, row) -> bool:
+    if tuple(curve.undefined_k) != tuple(row.undefined_at):
+        return False
+    if row.max_abs_error is None:
+        return curve.max_abs is None
+    return curve.max_abs is not None and bool(np.isclose(curve.max_abs, row.max_abs_error, rtol=1e-12, atol=0.0))
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9.+-]+", "_", text).strip("_") or "x"
+
+
+def _fmt(x: float | None) -> str:
+    if x is None:
+        return "-"
+    return "0" if x == 0 else f"{x:.3g}"
+
+
+def error_jobs(study, *, marks: Sequence[Mapping[str, Any]] | None = None) -> list[FigureJob]:
+    """One error figure per (quantity, source) of the rows (see the module docstring)."""
+    marks = list(study.meta.get("marks", ())) if marks is None else list(marks)
+    groups: dict[tuple[str, str], list[ErrorCurve]] = defaultdict(list)
+    for curve in error_curves(study):
+        groups[(curve.row.quantity, curve.row.source)].append(curve)
+    jobs = []
+    for i, ((quantity, source), curves) in enumerate(sorted(groups.items()), 1):
+        name = f"error-{_slug(quantity)}-{_slug(source)}"
+        title = f"Figure E{i}: |error| of {quantity} from {source}"
+        jobs.append(FigureJob(name, "errors", title, _error_maker(quantity, source, curves, marks)))
+    return jobs
+
+
+def _error_maker(quantity: str, source: str, curves: list[ErrorCurve], marks) -> Callable[[], tuple[Any, str]]:
+    def make() -> tuple[Any, str]:
+        return draw_error_figure(quantity, source, curves, marks)
+
+    return make
+
+
+def draw_error_figure(quantity: str, source: str, curves: Sequence[ErrorCurve],
+                      marks: Sequence[Mapping[str, Any]]) -> tuple[Any, str]:
+    """|error| against k: panels (reference x sampling), lines (variant, coordinates)."""
+    missing = [c for c in curves if not c.reproduced]
+    curves = [c for c in curves if c.reproduced]
+    if not curves:
+        raise SkipFigure(f"the series behind the {len(missing)} rows of {quantity} from {source} are not in the study")
+    panels: dict[tuple[str, str], list[ErrorCurve]] = defaultdict(list)
+    for c in curves:
+        panels[(c.row.reference, c.row.sampling)].append(c)
+    references = sorted({r for r, _ in panels})
+    own = {c.method_sampling for c in curves}
+    samplings = sorted({s for _, s in panels}, key=lambda s: (s not in own, s))  # the method's own samples first
+    line_keys = sorted({(c.row.variant, c.row.coordinates) for c in curves})
+    colours = {key: PALETTE[i % len(PALETTE)] for i, key in enumerate(line_keys)}
+    coords = sorted({c for _, c in line_keys})
+    styles = {c: ("-", "--", "-.", ":")[i % 4] for i, c in enumerate(coords)}
+    many = len(line_keys) > 6
+    nrows, ncols = len(references), len(samplings)
+    width = 5.2 * ncols + (2.6 if many else 0.0)
+    height = 0.9 + 2.45 * nrows
+    fig = new_figure(width, height)
+    right = 1.0 - (2.7 / width if many else 0.02)
+    fig.subplots_adjust(left=0.75 / width, right=right, bottom=0.5 / height, top=1.0 - 0.6 / height,
+                        hspace=0.45, wspace=0.25)
+    axes = np.asarray(fig.subplots(nrows, ncols, squeeze=False, sharex=True))
+    unit = curves[0].row.unit
+    for i, ref in enumerate(references):
+        for j, sampling in enumerate(samplings):
+            ax = axes[i, j]
+            group = sorted(panels.get((ref, sampling), []), key=lambda c: (c.row.variant, c.row.coordinates))
+            if not group:
+                ax.set_axis_off()
+                continue
+            values = np.concatenate([c.abs_error for c in group]) if group else np.zeros(0)
+            positive = values[values > 0]
+            use_log = log_helps(values) or (len(positive) > 0 and positive.max() < 1e-6)
+            undefined: set[int] = set()
+            for c in group:
+                key = (c.row.variant, c.row.coordinates)
+                y = c.abs_error.astype(float).copy()
+                if use_log:
+                    y[y <= 0] = np.nan  # exact zeros have no place on a log axis
+                label = (c.row.variant or "(reference)") + (f" [{c.row.coordinates}]" if len(coords) > 1 else "")
+                label += f": max {_fmt(c.max_abs)}" + (f" at k={c.row.k_at_max}" if c.row.k_at_max is not None else "")
+                ax.plot(c.k, y, color=colours[key], linestyle=styles[key[1]], linewidth=1.1, label=label,
+                        marker="." if len(c.k) < 30 else None)
+                undefined |= set(c.undefined_k)
+            tol = group[0].row.tolerance
+            if use_log:
+                set_log_y(ax)
+            if tol and (not use_log or (len(positive) and positive.min() <= tol * 1e3)):
+                ax.axhline(tol, color="#222222", linestyle="--", linewidth=0.8, label=f"tolerance {_fmt(tol)}")
+            draw_marks(ax, marks, label=(i == 0))
+            mark_undefined(ax, sorted(undefined))
+            verdicts = sorted({c.row.verdict for c in group})
+            what = "the method's own" if sampling in own else "the"
+            ax.set_title(f"vs {ref}, fed {what} '{sampling}' samples: {'/'.join(verdicts)}")
+            ax.set_ylabel(f"|error| ({unit})")
+            if i == nrows - 1:
+                ax.set_xlabel("sample k")
+            if many:
+                if j == ncols - 1:
+                    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=6.5, borderaxespad=0.0)
+            else:
+                ax.legend(loc="best", fontsize=6.5)
+    fig.suptitle(f"|error| of {quantity} ({unit}) computed by {source}, against each reference", fontsize=10)
+    kinds = ", ".join(f"'{s}'" for s in samplings)
+    mark_text = "; ".join(f"dotted vertical line: {m.get('label', '')} (k = {m['k']})" for m in marks)
+    caption = (f"Absolute error |{source} - reference| of {quantity} in {unit}, against the sample index k, in "
+               f"{'/'.join(coords)} coordinates. One panel per reference (rows: {', '.join(references)}) and per "
+               f"samples the reference was fed (columns: {kinds}); one line per "
+               f"{'variant' if len(coords) == 1 else 'variant and coordinate set'} ({len(line_keys)} lines), "
+               f"the legend giving its max |error| and where. Dashed horizontal line: the tolerance of a 'pass'. "
+               + (f"{mark_text}. " if mark_text else "")
+               + "x on the bottom edge: samples where the comparison does not exist (undefined). On log axes, exact "
+               "zeros are not drawn."
+               + (f" {len(missing)} rows are not drawn: their series are not all in the study." if missing else ""))
+    return fig, caption
+
+
+# --- running the jobs -----------------------------------------------------------------------------
+
+def figure_jobs(study, *, errors: bool = True) -> list[FigureJob]:
+    """The study's figure set (``meta["figure_set"]``) followed by the error plots."""
+    jobs: list[FigureJob] = []
+    name = study.meta.get("figure_set")
+    if name:
+        target = FIGURE_SETS.get(str(name))
+        if target is None:
+            raise KeyError(f"unknown figure set {name!r}")
+        module, _, func = target.partition(":")
+        jobs += getattr(importlib.import_module(module), func)(study)
+    if errors:
+        jobs += error_jobs(study)
+    return jobs
+
+
+_JOBS: list[FigureJob] = []
+
+
+def _run_one(index: int, folder: str) -> FigureFile | SkippedFigure:
+    job = _JOBS[index]
+    with figure_style():
+        try:
+            fig, caption = job.make()
+        except SkipFigure as exc:
+            return SkippedFigure(job.name, job.section, job.title, str(exc))
+        file = f"{job.name}.png"
+        width, height = save_png(fig, Path(folder) / file)
+    return FigureFile(job.name, job.section, job.title, caption, f"figures/{file}", width, height)
+
+
+def default_workers() -> int:
+    """Worker processes for drawing: the CPUs this process may use (at most 4), 1 without ``fork``."""
+    import multiprocessing
+
+    if "fork" not in multiprocessing.get_all_start_methods():
+        return 1
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cpus = os.cpu_count() or 1
+    return max(1, min(4, cpus))
+
+
+def render(jobs: Sequence[FigureJob], folder: Path, *, workers: int | None = None,
+           progress: Callable[[str, int, int], None] | None = None) -> list[FigureFile | SkippedFigure]:
+    """Draw every job into ``folder`` (PNG files); results in job order.
+
+    ``progress(label, done, total)`` is called after each figure.
+    """
+    global _JOBS
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    workers = default_workers() if workers is None else max(1, int(workers))
+    _JOBS = list(jobs)
+    total = len(_JOBS)
+    results: list[FigureFile | SkippedFigure | None] = [None] * total
+    try:
+        if workers == 1 or total < 4:
+            for i in range(total):
+                results[i] = _run_one(i, str(folder))
+                if progress:
+                    progress(_JOBS[i].name, i + 1, total)
+        else:
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor, as_completed
+
+            ctx = multiprocessing.get_context("fork")
+            with ProcessPoolExecutor(max_workers=min(workers, total), mp_context=ctx) as pool:
+                futures = {pool.submit(_run_one, i, str(folder)): i for i in range(total)}
+                done = 0
+                for fut in as_completed(futures):
+                    i = futures[fut]
+                    results[i] = fut.result()
+                    done += 1
+                    if progress:
+                        progress(_JOBS[i].name, done, total)
+    finally:
+        _JOBS = []
+    return [r for r in results if r is not None]
+
+
+def write_figures(study, folder: Path, *, workers: int | None = None, errors: bool = True,
+                  progress: Callable[[str, int, int], None] | None = None) -> list[FigureFile | SkippedFigure]:
+    """Build the study's figure jobs and draw them into ``folder``."""
+    return render(figure_jobs(study, errors=errors), folder, workers=workers, progress=progress)
+
+
+@dataclass(frozen=True)
+class Curve:
+    """One line of a figure: values over k with a mask, and how to draw it.
+
+    ``values`` entries where ``defined`` is False are not drawn (a gap) and never used.
+    """
+
+    label: str
+    k: np.ndarray
+    values: np.ndarray
+    defined: np.ndarray | None = None
+    style: dict[str, Any] = field(default_factory=dict)
+
+    def mask(self) -> np.ndarray:
+        return np.ones(len(self.k), bool) if self.defined is None else np.asarray(self.defined, bool)
+
+    def plotted(self) -> np.ndarray:
+        return np.where(self.mask() & np.isfinite(self.values), self.values, np.nan)
+
+    def minus(self, other: "Curve", label: str, **style: Any) -> "Curve":
+        """self - other on the samples k they share where both exist."""
+        common, i, j = np.intersect1d(self.k, other.k, return_indices=True)
+        ok = self.mask()[i] & other.mask()[j]
+        return Curve(label, common, np.where(ok, self.values[i] - other.values[j], 0.0), ok, style)
+
+
+def plot_curves(ax, curves: Sequence[Curve], *, focus: bool = True, legend: str | None = "best") -> None:
+    """Draw curves; with ``focus``, keep a few isolated spikes off scale (noted in the axes) so the
+    rest stays readable."""
+    for c in curves:
+        ax.plot(c.k, c.plotted(), label=c.label, **c.style)
+    if focus:
+        focus_limits(ax, curves)
+    if legend and any(c.label for c in curves):
+        ax.legend(loc=legend)
+
+
+def focus_limits(ax, curves: Sequence[Curve], *, max_out: int | None = None) -> None:
+    """Limit the y range so that at most ``max_out`` isolated samples (spikes) fall outside; name them.
+
+    The range is chosen from the values that remain after dropping, one at a time, the sample
+    farthest from the median when it lies more than 6 times the remaining spread away. Spikes off
+    scale are listed in a note in the upper-left corner of the axes with their k and value.
+    """
+    ks, vs = [], []
+    for c in curves:
+        p = c.plotted()
+        ok = np.isfinite(p)
+        ks.append(np.asarray(c.k)[ok])
+        vs.append(p[ok])
+    if not vs:
+        return
+    k = np.concatenate(ks)
+    v = np.concatenate(vs)
+    if len(v) < 8:
+        return
+    if max_out is None:  # a few isolated samples: at most a tenth of the distinct k, at least 4
+        max_out = max(4, len(np.unique(k)) // 10)
+    keep = np.ones(len(v), bool)
+    dropped_k: list[int] = []
+    for _ in range(4 * max_out + 8):
+        kv = v[keep]
+        med = np.median(kv)
+        spread = np.percentile(kv, 95) - np.percentile(kv, 5)
+        dev = np.abs(v - med)
+        dev[~keep] = -1.0
+        i = int(np.argmax(dev))
+        scale = max(spread, 1e-12 * max(1.0, abs(med)))
+        if dev[i] > 6.0 * scale:
+            keep[i] = False
+            if int(k[i]) not in dropped_k:
+                dropped_k.append(int(k[i]))
+            if len(dropped_k) > max_out:
+                return  # not a few spikes: leave the full range
+        else:
+            break
+    if not dropped_k:
+        return
+    lo, hi = float(v[keep].min()), float(v[keep].max())
+    pad = 0.08 * (hi - lo) if hi > lo else max(abs(hi), 1.0) * 0.1
+    ax.set_ylim(lo - pad, hi + pad)
+    out = []
+    for kk in sorted(dropped_k):
+        vals = v[(k == kk) & ~keep]
+        worst = vals[np.argmax(np.abs(vals))]
+        out.append(f"k={kk}: {worst:.3g}")
+    if len(out) > 5:
+        ext = v[~keep][np.argmax(np.abs(v[~keep]))]
+        out = out[:3] + [f"... {len(out) - 3} more, up to {ext:.3g}"]
+    ax.text(0.01, 0.97, "off scale " + ", ".join(out), transform=ax.transAxes, ha="left", va="top", fontsize=6.5,
+            color="#8b0000", bbox={"boxstyle": "round,pad=0.2", "facecolor": "white", "edgecolor": "#dddddd",
+                                   "alpha": 0.85})

@@ -1,0 +1,187 @@
+"""The human pages' content, built once from a study and its figures, and ``report.html``.
+
+:func:`page_content` gathers what both pages show (summary, rankings, error budget, the metrics table
+grouped by source, figures with captions and the figures that were skipped, notes, conventions,
+settings, versions, command); :mod:`dynval.report.markdown` writes it as Markdown and
+:func:`render_html` as ONE self-contained HTML page: the template
+``templates/report.html.j2`` (jinja2, autoescaped), CSS inline, figures inlined as base64 ``data:``
+URIs, no network, nothing that needs a script to be read. A small inline script only adds sorting to
+the metrics table's columns and records each figure's natural size on the page (data attributes), a
+progressive enhancement.
+
+Nothing here names a method or a reference; everything is iterated from the rows and figures given.
+Deterministic: same study and figures, same bytes.
+"""
+
+from __future__ import annotations
+
+import base64
+from collections import defaultdict
+from pathlib import Path
+from typing import Any, Sequence
+
+from .figures import SECTIONS, FigureFile, SkippedFigure
+from .summary import error_budget, fmt, headline_sentences, rank_variants, ranking_sentences, ranking_table, \
+    summary_sentences
+
+#: Column headers of the metrics table (the Markdown table uses the same).
+METRICS_COLUMNS = ("quantity", "unit", "source", "variant", "reference", "sampling", "coordinates",
+                   "max abs error", "k at max", "RMS error", "max rel error", "tolerance", "verdict")
+
+
+def own_sampling(study) -> str:
+    """The methods' input sampling: ``paper-fd`` where the study has it, else its first sampling."""
+    return "paper-fd" if "paper-fd" in study.samples else sorted(study.samples)[0]
+
+
+def verdict_text(r) -> str:
+    """The verdict in words (``undefined`` says where, and what holds elsewhere)."""
+    if r.verdict != "undefined":
+        return r.verdict
+    ks = ", ".join(str(k) for k in r.undefined_at[:6]) + (" ..." if len(r.undefined_at) > 6 else "")
+    return (f"undefined at k = {ks} ({r.verdict_where_defined} elsewhere)" if r.verdict_where_defined
+            else f"undefined at k = {ks}")
+
+
+def metric_cells(r) -> list[str]:
+    return [r.quantity, r.unit, r.source, r.variant or "-", r.reference, r.sampling, r.coordinates,
+            fmt(r.max_abs_error), "-" if r.k_at_max is None else str(r.k_at_max), fmt(r.rms_error),
+            fmt(r.max_rel_error), fmt(r.tolerance), verdict_text(r)]
+
+
+def metric_groups(rows: Sequence[Any]) -> list[dict[str, Any]]:
+    """The rows grouped by source (in row order), with per-group verdict counts."""
+    groups: dict[str, list[Any]] = defaultdict(list)
+    for r in rows:
+        groups[r.source].append(r)
+    out = []
+    for source in sorted(groups):
+        rs = groups[source]
+        counts = {v: sum(r.verdict == v for r in rs) for v in ("pass", "fail", "undefined")}
+        out.append({"source": source, "counts": counts, "n": len(rs),
+                    "rows": [{"cells": metric_cells(r), "verdict": r.verdict,
+                              "sort": [r.quantity, r.unit, r.source, r.variant, r.reference, r.sampling,
+                                       r.coordinates, _num(r.max_abs_error), _num(r.k_at_max), _num(r.rms_error),
+                                       _num(r.max_rel_error), _num(r.tolerance), r.verdict]} for r in rs]})
+    return out
+
+
+def _num(x) -> str:
+    return "" if x is None else repr(float(x))
+
+
+def page_content(study, figures: Sequence[FigureFile | SkippedFigure] | None = None) -> dict[str, Any]:
+    """Everything the pages show, as plain data (strings, numbers, lists, dicts)."""
+    from .files import versions
+
+    robot = study.robot
+    samples = next(iter(study.samples.values()))
+    own = own_sampling(study)
+    rows = list(study.rows)
+    counts = {v: sum(r.verdict == v for r in rows) for v in ("pass", "fail", "undefined")}
+    ranked = rank_variants(rows)
+    rankings = []
+    for (source, reference, sampling), scores, _ in ranked:
+        header, body = ranking_table(scores)
+        rankings.append({"title": f"{source} against {reference}, {sampling} samples", "source": source,
+                         "reference": reference, "sampling": sampling, "header": header,
+                         "rows": [[c.strip("`") for c in row] for row in body]})
+    budget = []
+    for b in error_budget(rows, own_sampling=own):
+        budget.append([b.source, b.variant or "-", b.reference, f"{b.quantity} ({b.coordinates})", b.unit,
+                       fmt(b.same.max_abs_error) if b.same else "-", fmt(b.exact.max_abs_error) if b.exact else "-",
+                       str(b.exact.k_at_max) if b.exact and b.exact.k_at_max is not None else "-"])
+    sections = []
+    figures = list(figures or ())
+    for key, heading in SECTIONS.items():
+        items = [f for f in figures if f.section == key]
+        if items:
+            sections.append({"key": key, "heading": heading,
+                             "figures": [_figure_dict(f) for f in items if isinstance(f, FigureFile)],
+                             "skipped": [_figure_dict(f) for f in items if isinstance(f, SkippedFigure)]})
+    return {
+        "title": study.meta.get("title", f"dynval report: {robot.name} on {study.trajectory}"),
+        "intro": (f"Robot `{robot.name}`" + (f" (model `{robot.model_label}`)" if robot.model_label else "")
+                  + f" from `{robot.source}`; trajectory `{study.trajectory}`, {samples.n} samples; samplings "
+                  + ", ".join(f"`{s}`" for s in sorted(study.samples)) + "."),
+        "headline": headline_sentences(rows, own_sampling=own),
+        "details": summary_sentences(rows, own_sampling=own),
+        "not_run": [{"id": k, "why": study.notes[k]} for k in sorted(study.notes)],
+        "warnings": list(study.meta.get("warnings", ())),
+        "counts": counts,
+        "n_rows": len(rows),
+        "ranking_sentences": ranking_sentences(rows) if ranked else [],
+        "rankings": rankings,
+        "budget": budget,
+        "columns": list(METRICS_COLUMNS),
+        "groups": metric_groups(rows),
+        "sections": sections,
+        "figures_written": sum(isinstance(f, FigureFile) for f in figures),
+        "figures_skipped": sum(isinstance(f, SkippedFigure) for f in figures),
+        "conventions": list(study.meta.get("conventions", ())) + list(GENERIC_CONVENTIONS),
+        "settings": [f"{k} = {v}" for k, v in study.settings.report.items()]
+        + [f"tolerance ({k}) = {v}" for k, v in vars(study.tolerance).items()],
+        "versions": [f"{k} {v}" for k, v in versions().items()],
+        "command": study.command,
+    }
+
+
+GENERIC_CONVENTIONS = (
+    "Units SI: N*m, N, kg*m^2, rad/s, rad/s^2, m, J; angles in rad (degrees only where a figure says so).",
+    "`coordinates`: `absolute` = the paper's link angles phi against the x-axis and the generalized forces "
+    "conjugate to them; `relative` = Pinocchio's joint angles q and joint torques; `joint` = joint coordinates "
+    "of other arms.",
+    "`sampling`: the samples the *reference* was fed; methods always run on their own input samples.",
+    "error = method - reference; max rel error = max |error| / max |reference|; verdict `pass` when "
+    "max |error| <= tolerance, `undefined` when the quantity does not exist at some samples (listed).",
+)
+
+
+def _figure_dict(f: FigureFile | SkippedFigure) -> dict[str, Any]:
+    if isinstance(f, FigureFile):
+        return {"name": f.name, "title": f.title, "caption": f.caption, "file": f.file, "width": f.width,
+                "height": f.height}
+    return {"name": f.name, "title": f.title, "reason": f.reason}
+
+
+def _environment():
+    import jinja2
+
+    env = jinja2.Environment(loader=jinja2.PackageLoader("dynval.report", "templates"),
+                             autoescape=jinja2.select_autoescape(["html", "j2"], default=True),
+                             trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True,
+                             undefined=jinja2.StrictUndefined)
+    env.filters["code"] = _code_spans
+    return env
+
+
+def _code_spans(text: str):
+    """Escape ``text`` and turn `...` spans into <code> (the sentences use Markdown's backticks)."""
+    from markupsafe import Markup, escape
+
+    parts = str(text).split("`")
+    out = []
+    for i, part in enumerate(parts):
+        out.append(f"<code>{escape(part)}</code>" if i % 2 == 1 and i < len(parts) - 1 else str(escape(part)))
+    if len(parts) % 2 == 0:  # an unmatched backtick: keep it literally
+        out[-1] = "`" + out[-1]
+    return Markup("".join(out))
+
+
+def render_html(study, figures: Sequence[FigureFile | SkippedFigure] | None = None, *,
+                folder: Path | None = None) -> str:
+    """``report.html``: one self-contained page; PNGs are read from ``folder`` and inlined."""
+    content = page_content(study, figures)
+    images: dict[str, str] = {}
+    if folder is not None:
+        for section in content["sections"]:
+            for f in section["figures"]:
+                data = (Path(folder) / f["file"]).read_bytes()
+                images[f["name"]] = "data:image/png;base64," + base64.b64encode(data).decode("ascii")
+    for section in content["sections"]:
+        for f in section["figures"]:
+            f["src"] = images.get(f["name"], f["file"])
+    return _environment().get_template("report.html.j2").render(**content)
+
+
+__all__ = ["METRICS_COLUMNS", "metric_cells", "metric_groups", "page_content", "render_html", "verdict_text"]

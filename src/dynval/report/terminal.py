@@ -1,0 +1,107 @@
+"""What the command line shows: a short summary table (rich) and progress for long runs.
+
+The table has one line per source (method, or a reference checked by another), iterating over the rows
+it is given: how many rows, their verdicts, and the largest relative error on the source's own samples
+and on the other samplings. Progress goes to stderr and only when stderr is a terminal, so that tests,
+pipes and CI logs stay clean.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections import defaultdict
+from contextlib import contextmanager
+from typing import Any, Callable, Iterator, Sequence
+
+from .summary import fmt
+
+
+def _pct(x: float | None) -> str:
+    return "-" if x is None else f"{fmt(100 * x)} %"
+
+
+def summary_rows(rows: Sequence[Any], *, own_sampling: str = "paper-fd") -> list[list[str]]:
+    """[source, rows, pass, fail, undefined, largest rel. error on own samples, on other samples]."""
+    groups: dict[str, list[Any]] = defaultdict(list)
+    for r in rows:
+        groups[r.source].append(r)
+    out = []
+    for source in sorted(groups):
+        rs = groups[source]
+
+        def worst(sel):
+            vals = [r.max_rel_error for r in sel if r.max_rel_error is not None]
+            return max(vals) if vals else None
+
+        out.append([source, str(len(rs)), str(sum(r.verdict == "pass" for r in rs)),
+                    str(sum(r.verdict == "fail" for r in rs)), str(sum(r.verdict == "undefined" for r in rs)),
+                    _pct(worst([r for r in rs if r.sampling == own_sampling])),
+                    _pct(worst([r for r in rs if r.sampling != own_sampling]))])
+    return out
+
+
+def print_summary(study, report_path, *, file=None) -> None:
+    """Print the summary table and the report's path (to ``file``, default stdout)."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from .pages import own_sampling
+
+    out = file or sys.stdout
+    tty = bool(getattr(out, "isatty", lambda: False)())
+    console = Console(file=out, highlight=False, soft_wrap=True, width=None if tty else 120)
+    own = own_sampling(study)
+    counts = {v: sum(r.verdict == v for r in study.rows) for v in ("pass", "fail", "undefined")}
+    table = Table(title=f"{study.robot.name} on {study.trajectory}: {len(study.rows)} rows", title_justify="left")
+    for name, justify in (("source", "left"), ("rows", "right"), ("pass", "right"), ("fail", "right"),
+                          ("undefined", "right"), (f"max rel. error ({own})", "right"),
+                          ("max rel. error (other samples)", "right")):
+        table.add_column(name, justify=justify)
+    for cells in summary_rows(study.rows, own_sampling=own):
+        cells[2] = f"[green]{cells[2]}[/green]"
+        cells[3] = f"[red]{cells[3]}[/red]" if cells[3] != "0" else cells[3]
+        cells[4] = f"[yellow]{cells[4]}[/yellow]" if cells[4] != "0" else cells[4]
+        table.add_row(*cells)
+    console.print(table)
+    console.print(f"{len(study.rows)} rows: {counts['pass']} pass, {counts['fail']} fail, "
+                  f"{counts['undefined']} undefined")
+    for key in sorted(study.notes):
+        console.print(f"{key}: {study.notes[key]}")
+    console.print(f"report: {report_path / 'report.md'}")
+    if (report_path / "report.html").is_file():
+        console.print(f"report: {report_path / 'report.html'}")
+
+
+def stderr_is_terminal() -> bool:
+    try:
+        return sys.stderr.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
+@contextmanager
+def progress(enabled: bool | None = None) -> Iterator[tuple[Callable[[str], None], Callable[[str, int, int], None]]]:
+    """Progress on stderr, only on a terminal (``enabled`` None) or when forced.
+
+    Yields ``(status, advance)``: ``status(text)`` names the current step (a spinner);
+    ``advance(label, done, total)`` moves the bar of a counted step (the figures).
+    """
+    enabled = stderr_is_terminal() if enabled is None else enabled
+    if not enabled:
+        yield (lambda text: None), (lambda label, done, total: None)
+        return
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
+    console = Console(stderr=True)
+    with Progress(SpinnerColumn(), TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  TimeElapsedColumn(), console=console, transient=True) as bar:
+        task = bar.add_task("starting", total=None)
+
+        def status(text: str) -> None:
+            bar.update(task, description=text, total=None, completed=0)
+
+        def advance(label: str, done: int, total: int) -> None:
+            bar.update(task, description=f"figures ({label})", total=total, completed=done)
+
+        yield status, advance
