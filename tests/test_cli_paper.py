@@ -17,7 +17,7 @@ def run_cli(*args, cwd=None):
 
 def test_paper_command_writes_the_report(tmp_path):
     code, out, err = run_cli("paper", "--out", str(tmp_path / "report"), "--methods", "kinetostatics",
-                             "--references", "rnea")
+                             "--references", "rnea", "--no-figures")
     assert code == 0, err
     for name in ("metrics.json", "series.csv", "report.md"):
         assert (tmp_path / "report" / name).is_file()
@@ -32,7 +32,7 @@ def test_paper_command_writes_the_report(tmp_path):
     (["--methods", "method9"], "unknown method"),
 ])
 def test_bad_options_give_one_line_and_exit_2(tmp_path, args, words):
-    code, out, err = run_cli("paper", "--out", str(tmp_path / "r"), *args)
+    code, out, err = run_cli("paper", "--out", str(tmp_path / "r"), "--no-figures", *args)
     assert code == 2
     lines = err.strip().splitlines()
     assert len(lines) == 1 and words in lines[0], err
@@ -43,7 +43,7 @@ def test_bad_options_give_one_line_and_exit_2(tmp_path, args, words):
 def test_unparsable_urdf(tmp_path):
     bad = tmp_path / "broken.urdf"
     bad.write_text("<robot name='x'><link name='a'>")
-    code, _, err = run_cli("paper", "--out", str(tmp_path / "r"), "--urdf", str(bad))
+    code, _, err = run_cli("paper", "--out", str(tmp_path / "r"), "--no-figures", "--urdf", str(bad))
     assert code == 2 and len(err.strip().splitlines()) == 1 and "broken.urdf" in err
 
 
@@ -62,11 +62,12 @@ def test_output_that_is_a_file_or_a_foreign_folder_is_not_touched(tmp_path):
 
 def test_existing_report_needs_force(tmp_path, capsys):
     out = str(tmp_path / "r")
-    assert main(["paper", "--out", out, "--methods", "kinetostatics", "--references", "rnea"]) == 0
+    assert main(["paper", "--out", out, "--methods", "kinetostatics", "--references", "rnea", "--no-figures"]) == 0
     before = (tmp_path / "r" / "metrics.json").read_bytes()
-    assert main(["paper", "--out", out, "--cg", "0", "--methods", "kinetostatics", "--references", "rnea"]) == 2
+    assert main(["paper", "--out", out, "--cg", "0", "--methods", "kinetostatics", "--references", "rnea",
+                 "--no-figures"]) == 2
     assert "--force" in capsys.readouterr().err
     assert (tmp_path / "r" / "metrics.json").read_bytes() == before
     assert main(["paper", "--out", out, "--cg", "0", "--force", "--methods", "kinetostatics",
-                 "--references", "rnea"]) == 0
+                 "--references", "rnea", "--no-figures"]) == 0
     assert json.loads((tmp_path / "r" / "metrics.json").read_text())["settings"]["cg"] == 0

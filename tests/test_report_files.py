@@ -16,7 +16,7 @@ def study():
 
 
 def test_rows_cover_every_kinetostatics_combination(study, tmp_path):
-    out = write_report(study, tmp_path / "r")
+    out = write_report(study, tmp_path / "r", figures=False)
     doc = json.loads((out / "metrics.json").read_text())
     assert doc["schema"] == "dynval.metrics/1"
     assert doc["robot"]["name"] == "paper-2r" and doc["robot"]["model"] == "literal"
@@ -55,15 +55,15 @@ def test_verdicts_say_which_variant_agrees(study):
 
 
 def test_two_runs_give_identical_bytes(study, tmp_path):
-    a = write_report(study, tmp_path / "a")
+    a = write_report(study, tmp_path / "a", figures=False)
     again = paper_study(methods=["kinetostatics"], references=["rnea"])
-    b = write_report(again, tmp_path / "b")
+    b = write_report(again, tmp_path / "b", figures=False)
     for name in ("metrics.json", "series.csv", "report.md"):
         assert (a / name).read_bytes() == (b / name).read_bytes(), name
 
 
 def test_series_csv_is_tidy_sorted_and_reads_back_exactly(study, tmp_path):
-    out = write_report(study, tmp_path / "r")
+    out = write_report(study, tmp_path / "r", figures=False)
     with open(out / "series.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert list(rows[0]) == ["k", "t", "quantity", "unit", "source", "variant", "sampling", "coordinates", "value"]
@@ -79,7 +79,7 @@ def test_series_csv_is_tidy_sorted_and_reads_back_exactly(study, tmp_path):
 
 
 def test_report_md_explains_the_variants_with_numbers(study, tmp_path):
-    out = write_report(study, tmp_path / "r")
+    out = write_report(study, tmp_path / "r", figures=False)
     text = (out / "report.md").read_text()
     assert "`kinetostatics` `x-component` agrees with `rnea`" in text
     assert "`kinetostatics` `printed` disagrees with `rnea`" in text
@@ -92,8 +92,8 @@ def test_report_md_explains_the_variants_with_numbers(study, tmp_path):
 def test_replacing_a_report_keeps_no_temp_folders(study, tmp_path):
     from dynval.errors import OutputError
 
-    out = write_report(study, tmp_path / "r")
+    out = write_report(study, tmp_path / "r", figures=False)
     with pytest.raises(OutputError):
-        write_report(study, out)  # needs force
-    write_report(study, out, force=True)
+        write_report(study, out, figures=False)  # needs force
+    write_report(study, out, force=True, figures=False)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r"]
