@@ -9,6 +9,14 @@ import pytest
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _lagrange_cache_folder(tmp_path_factory):
+    """The lagrange reference's generated code goes to a folder of this test session (hermetic, cold),
+    not to the user's ~/.cache/dynval; set DYNVAL_CACHE yourself to reuse a warm one."""
+    if "DYNVAL_CACHE" not in os.environ:
+        os.environ["DYNVAL_CACHE"] = str(tmp_path_factory.mktemp("dynval-cache"))
+
+
 @pytest.fixture(scope="session", params=["literal", "uniform"])
 def paper_robot(request):
     from dynval.robots import load_robot

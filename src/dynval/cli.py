@@ -2,7 +2,7 @@
 
 Exit codes: 0 success; 2 bad input (a DynvalError or a bad option: one line on stderr, no traceback);
 1 an unexpected error (a bug: a short message and a hint; the traceback only with ``--debug``);
-130 interrupted.
+130 interrupted; 3 ``dynval compare`` wrote its report but two exact engines disagree (failing rows).
 """
 
 from __future__ import annotations
@@ -56,6 +56,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .cli_validate import add_subcommands  # validate, robots
 
     add_subcommands(sub)
+    from .cli_compare import add_subcommand as add_compare  # compare
+
+    add_compare(sub)
 
     for subparser in sub.choices.values():  # --debug after the subcommand too; SUPPRESS keeps the top one
         try:
@@ -135,7 +138,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command is None:
             build_parser().print_help()
             return 2
-        return {"paper": _cmd_paper, "check-urdf": _cmd_check_urdf, **_validate_commands()}[args.command](args)
+        from .cli_compare import COMMANDS as compare_commands
+
+        return {"paper": _cmd_paper, "check-urdf": _cmd_check_urdf, **_validate_commands(),
+                **compare_commands}[args.command](args)
     except DynvalError as exc:
         print(f"dynval: error: {exc}", file=sys.stderr)
         return 2

@@ -68,7 +68,7 @@ class Study:
 def run_study(robot: Robot, samples: Mapping[str, Samples], *, settings: Settings,
               methods: Sequence[str] | None = None, references: Sequence[str] | None = None,
               tolerance: Tolerance | None = None, command: str = "",
-              meta: Mapping[str, Any] | None = None) -> Study:
+              meta: Mapping[str, Any] | None = None, cross: Sequence[tuple[str, str]] = ()) -> Study:
     """Run methods and references on the samples and compare them.
 
     Args:
@@ -78,6 +78,9 @@ def run_study(robot: Robot, samples: Mapping[str, Samples], *, settings: Setting
         methods: method ids (default: all registered). references: reference ids (default: all).
         tolerance: verdict tolerances (default: :class:`Tolerance`'s).
         command: the canonical command, recorded in the report.
+        cross: reference-vs-reference comparisons, pairs ``(a, b)`` of reference ids: rows with
+            ``source = a`` and ``reference = b`` (see :func:`cross_rows`); a pair whose references
+            did not run gives no rows.
 
     Raises:
         SettingsError: an unknown method or reference id.
@@ -94,6 +97,10 @@ def run_study(robot: Robot, samples: Mapping[str, Samples], *, settings: Setting
     for rid in reference_ids:
         if rid not in REFERENCES:
             raise SettingsError(f"unknown reference {rid!r}: choose from {', '.join(REFERENCES)}", reference=rid)
+    for rid in (r for pair in cross for r in pair):
+        if rid not in REFERENCES:
+            raise SettingsError(f"unknown reference {rid!r} in cross: choose from {', '.join(REFERENCES)}",
+                                reference=rid)
     if not samples:
         raise SettingsError("a study needs at least one sampling of the trajectory")
     names = {s.name for s in samples.values()}
@@ -126,7 +133,25 @@ def run_study(robot: Robot, samples: Mapping[str, Samples], *, settings: Setting
         except NotApplicableError as exc:
             notes[rid] = f"not applicable: {exc}"
     rows = sorted(compare_all(method_series, reference_series, tolerance) + target_rows, key=lambda r: r.sort_key)
+    rows = sorted(rows + cross_rows(reference_series, cross, tolerance), key=lambda r: r.sort_key)
     all_series = sorted(method_series + reference_series + list(targets.values()), key=lambda s: s.key)
     return Study(robot=robot, trajectory=next(iter(names)), samples=dict(samples), settings=settings,
                  tolerance=tolerance, series=tuple(all_series), rows=tuple(rows), notes=notes, command=command,
                  meta=dict(meta or {}))
+
+
+def cross_rows(series: Sequence[Series], pairs: Sequence[tuple[str, str]],
+               tolerance: Tolerance | None = None) -> list[Row]:
+    """Reference-vs-reference rows: for each pair ``(a, b)``, every series of source ``a`` against
+    the series of source ``b`` with the same quantity, coordinates and sampling (``source = a``,
+    ``reference = b``; a ``b`` series with ``applies_to`` is used only if it applies to ``a``)."""
+    from .metrics import compare
+
+    out: list[Row] = []
+    for a, b in pairs:
+        right = {(s.quantity, s.coordinates, s.sampling): s for s in series if s.source == b
+                 and (s.applies_to is None or a in s.applies_to)}
+        for s in series:
+            if s.source == a and (s.quantity, s.coordinates, s.sampling) in right:
+                out.append(compare(s, right[(s.quantity, s.coordinates, s.sampling)], tolerance))
+    return sorted(out, key=lambda r: r.sort_key)

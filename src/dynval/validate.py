@@ -178,7 +178,7 @@ def validate(robot: str | os.PathLike[str] | Robot, trajectory: Any, *, model: s
              references: Sequence[str] | None = None, derivatives: str | None = None, allow_limits: bool = False,
              gravity: Sequence[float] | None = None, load: Load | str | None = None,
              settings: Settings | None = None, tolerance=None, command: str | None = None,
-             meta: Mapping[str, Any] | None = None, case=None) -> Study:
+             meta: Mapping[str, Any] | None = None, case=None, cross: Sequence[tuple[str, str]] = ()) -> Study:
     """Validate the methods on a robot along a trajectory against the references.
 
     Args:
@@ -200,6 +200,8 @@ def validate(robot: str | os.PathLike[str] | Robot, trajectory: Any, *, model: s
         tolerance: verdict tolerances (:class:`~dynval.metrics.Tolerance`).
         command, meta: what the report records (default: the equivalent ``dynval validate`` command).
         case: the paper's case (paper trajectories only).
+        cross: reference-vs-reference pairs, e.g. ``(("rnea", "lagrange"),)`` (see
+            :func:`~dynval.study.cross_rows`).
 
     Raises:
         DynvalError: bad robot, trajectory, option (one line naming the problem).
@@ -234,4 +236,4 @@ def validate(robot: str | os.PathLike[str] | Robot, trajectory: Any, *, model: s
         info["conventions"] = list(extra.pop("conventions", [])) + info["conventions"]
         info.update(extra)
     return run_study(rob, samples, settings=settings, methods=methods, references=references,
-                     tolerance=tolerance, command=command, meta=info)
+                     tolerance=tolerance, command=command, meta=info, cross=cross)

@@ -14,6 +14,8 @@ from ..settings import Servo
 from .case import PAPER, PaperCase
 
 MODELS = ("literal", "uniform")
+#: Reference-vs-reference rows of the paper's report: Pinocchio against the independent Lagrangian.
+CROSS = (("rnea", "lagrange"), ("crba", "lagrange"))
 TRAJECTORIES = ("paper-path", "paper-speed-law")
 
 CONVENTIONS = (
@@ -78,6 +80,7 @@ def paper_study(*, model: str = "literal", cg: int = 1, rt: float | None = None,
         conventions += list(speed_law_notes(case))
         extra_meta["speed_law"] = speed_law_summary(case)
     return validate(robot, trajectory, settings=settings, methods=methods, references=references, case=case,
+                    cross=CROSS,
                     command=canonical_command(model=model, cg=cg, rt=rt_value, trajectory=trajectory,
                                               urdf=None if urdf is None else robot.source, servo=servo),
                     meta={"title": f"dynval: the paper's 2R arm ({model}) on {trajectory}",

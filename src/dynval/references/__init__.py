@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from . import aba, crba, premise, rnea
+from . import lagrange
 
 
 @dataclass(frozen=True)
@@ -37,4 +38,6 @@ REFERENCES: dict[str, ReferenceSpec] = {
                                     title="ABA: no torque, cg = 0, RT = 0, through the planned state at k = 1"),
     "aba-servo": ReferenceSpec("aba-servo", aba.reference("servo"),
                                title="ABA: joint PD drives (optional RNEA feed-forward) tracking the plan"),
+    "lagrange": ReferenceSpec("lagrange", lagrange.run,
+                              title="Euler-Lagrange equations derived symbolically from the URDF (yourdfpy), not Pinocchio"),
 }
