@@ -33,8 +33,8 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from ..report.figures import (Curve, FigureJob, SkipFigure, draw_marks, mark_undefined, new_figure,
-                              plot_curves)
+from ..report.figures import (Curve, FigureJob, SkipFigure, clamp_to, draw_marks, log_helps, mark_undefined,
+                              new_figure, plot_curves, set_log_y)
 
 #: The reading of each method that the paper itself computes (its figures show these).
 PAPER_READING = {"kinetostatics": "printed", "method1": "med-midrange-inst", "method2": "omega-mean",
@@ -69,11 +69,16 @@ class PaperData:
         from ..methods.kinetostatics import point_kinematics
         from ..methods.planar2r import Planar2R
 
+        from ..errors import NotApplicableError
+
         self.study = study
         self.marks = list(study.meta.get("marks", ()))
         self.fd = study.samples.get(OWN)
         self.ex = study.samples.get(EXACT)
-        self.p = Planar2R.from_robot(study.robot)
+        try:
+            self.p = Planar2R.from_robot(study.robot)
+        except NotApplicableError:  # the 6R2T arm: only its own figures (15-19) are drawn
+            self.p = None
         self.gy = float(study.settings.gravity_vector[1])
         self.index: dict[tuple[str, str, str, str, str], Any] = {s.key: s for s in study.series}
         self.variants: dict[str, set[str]] = defaultdict(set)
@@ -84,7 +89,7 @@ class PaperData:
             self.refs[(r.quantity, r.source, r.variant, r.coordinates)].add(r.reference)
         self.kin = {}
         for label, s in ((OWN, self.fd), (EXACT, self.ex)):
-            if s is not None and s.phi is not None:
+            if self.p is not None and s is not None and s.phi is not None:
                 self.kin[label] = point_kinematics(self.p, s.phi, s.omega, s.eps)
         self._paper_ik: dict[str, np.ndarray] | None = None
 
@@ -136,13 +141,13 @@ class PaperData:
         variant = self.variant(source) if variant is None else variant
         out = []
         for ref in sorted(self.refs.get((quantity, source, variant, coordinates), ())):
-            s = self.index.get((quantity, ref, "", sampling, coordinates))
-            if s is None:
-                cands = [v for k, v in sorted(self.index.items())
-                         if k[0] == quantity and k[1] == ref and k[3] == sampling and k[4] == coordinates]
-                s = cands[0] if cands else None
-            if s is not None:
-                out.append((ref, s))
+            # the reference's series for this source: a premise of one method is not another's (applies_to)
+            cands = [v for k, v in sorted(self.index.items())
+                     if k[0] == quantity and k[1] == ref and k[3] == sampling and k[4] == coordinates
+                     and (v.applies_to is None or source in v.applies_to)]
+            cands.sort(key=lambda v: (v.variant != "", v.variant))
+            if cands:
+                out.append((ref, cands[0]))
         return out
 
 
@@ -161,7 +166,7 @@ def blocks(fig, nblocks: int, ncols: int, *, left: float = 0.08, right: float = 
         row = []
         for c in range(ncols):
             ax = fig.add_subplot(gs[3 * b, c])
-            axd = fig.add_subplot(gs[3 * b + 1, c], sharex=ax)
+            axd = fig.add_subplot(gs[3 * b + 1, c])  # same k range as ax, set in finish() (cheaper than sharex)
             ax.tick_params(labelbottom=False)
             row.append((ax, axd))
         out.append(row)
@@ -178,6 +183,7 @@ def finish(ax, axd, *, title: str, ylabel: str, dlabel: str, marks, undefined: S
         draw_marks(a, marks, label=(a is ax))
     mark_undefined(ax, undefined)
     axd.axhline(0.0, color="#333333", linewidth=0.6)
+    axd.set_xlim(ax.get_xlim())
     if legend and ax.get_legend_handles_labels()[0]:
         ax.legend(loc=legend, fontsize=6.8, ncol=2 if len(ax.get_legend_handles_labels()[0]) > 4 else 1)
     if axd.get_legend_handles_labels()[0]:
@@ -511,6 +517,7 @@ def _method_block(d: PaperData, ax, axd, quantity: str, source: str, *, sym: str
     diffs: list[Curve] = []
     refs_named: list[str] = []
     ref_i = 0
+    drawn: dict[int, Curve] = {}  # a reference series shared by several sources is drawn once
     for si, src in enumerate(sources):
         variant = d.variant(src)
         m = d.method(quantity, src, variant)
@@ -523,18 +530,41 @@ def _method_block(d: PaperData, ax, axd, quantity: str, source: str, *, sym: str
         if kin_diff and kin_curve is not None:
             diffs.append(mc.minus(kin_curve, f"{src} - kinematic", **diff_style(si)))
         for ref, r in refs:
-            style = dict(REF_STYLES[ref_i % len(REF_STYLES)])
-            ref_i += 1
-            rc = Curve(f"{ref} (exact samples)" + (f", for {src}" if len(sources) > 1 else ""), r.k, r.values,
-                       r.defined, style)
-            tops.append(rc)
+            if id(r) in drawn:
+                rc = drawn[id(r)]
+                style = rc.style
+            else:
+                style = dict(REF_STYLES[ref_i % len(REF_STYLES)])
+                ref_i += 1
+                shared = r.applies_to is None
+                rc = Curve(f"{ref} (exact samples)" + (f", for {src}" if len(sources) > 1 and not shared else ""),
+                           r.k, r.values, r.defined, style)
+                drawn[id(r)] = rc
+                tops.append(rc)
             refs_named.append(ref)
             if kin_diff and kin_curve is not None:
                 diffs.append(rc.minus(kin_curve, f"{ref} - kinematic", **{**style, "linewidth": 1.0}))
             else:
-                diffs.append(mc.minus(rc, f"{src} - {ref}", **{**diff_style(si), "linestyle": style["linestyle"]}))
-    plot_curves(ax, tops)
+                colour = style["color"] if len(refs) > 1 else PAPER_COLOURS[si % len(PAPER_COLOURS)]
+                diffs.append(mc.minus(rc, f"{src} - {ref}", **{**diff_style(si), "color": colour,
+                                                              "linestyle": style["linestyle"]}))
+    values = np.concatenate([c.plotted() for c in tops]) if tops else np.zeros(0)
+    values = values[np.isfinite(values)]
+    positive_wide = len(values) > 0 and values.min() > 0 and log_helps(values)
+    plot_curves(ax, tops, focus=not positive_wide)
+    if positive_wide:  # a positive quantity over decades (J* = 2T/omega^2 where omega crosses zero): log axis
+        set_log_y(ax)
+        clipped: list[Curve] = []
+    else:  # a diverging reference must not flatten the method's curve
+        anchor = [c for c in tops if c.style.get("linewidth", 0) >= 1.7 or c is kin_curve]
+        clipped = clamp_to(ax, anchor, [c for c in tops if c not in anchor])
     plot_curves(axd, diffs, legend=None)
+    if clipped:
+        clipped_refs = {c.label.split(" (")[0] for c in clipped}
+        keep = [c for c in diffs if c.label.rsplit(" - ", 1)[-1] not in clipped_refs
+                and c.label.split(" - ", 1)[0] not in clipped_refs]
+        if keep:
+            clamp_to(axd, keep, [c for c in diffs if c not in keep])
     if diffs:
         axd.legend(loc="best", fontsize=6.3)
     dl = f"minus kinematic ({unit})" if kin_diff else f"method - ref. ({unit})"
@@ -557,7 +587,7 @@ def _single_method(d: PaperData, name: str, source: str, quantity: str, *, kin_d
     (ax, axd), = blocks(fig, 1, 1, left=0.11, top=0.88, bottom=0.1)[0]
     refs, undefined = _method_block(d, ax, axd, quantity, source, sym=sym, unit=unit, kinematic=kinematic,
                                     title=title, kin_diff=kin_diff, others=others)
-    fig.suptitle(f"Figure {name[3:].lstrip('0') if name.startswith('fig') else name} - {title}", fontsize=10)
+    fig.suptitle(f"Figure {name[3:].lstrip('0') if name.startswith('fig') else name}", fontsize=10, x=0.11, ha="left")
     text = caption.format(variant=d.variant(source), refs=_refs_phrase(refs),
                           others=", ".join(f"'{o}' ({d.variant(o)})" for o in others))
     if undefined:
@@ -696,7 +726,7 @@ def _fig15(d: PaperData):
     lengths = np.zeros((n, 2))
     residual = np.zeros((n, 2))
     for i in range(n):
-        phi1, phi2 = s.phi[i]
+        phi1, phi2 = s.phi[i][:2]
         q = pin.neutral(model)
 
         def setq(name: str, value: float) -> None:
@@ -723,11 +753,12 @@ def _fig15(d: PaperData):
         lengths[i] = q[model.joints[jid["joint_L3"]].idx_q], q[model.joints[jid["joint_L4"]].idx_q]
         residual[i] = np.hypot(*(pts["tip3"][i] - dpt)), np.hypot(*(pts["tip4"][i] - fpt))
     fig = new_figure(11.0, 6.2)
-    gs = fig.add_gridspec(2, 2, width_ratios=[1.5, 1.0], height_ratios=[1.0, 1.0], hspace=0.35, wspace=0.22,
+    gs = fig.add_gridspec(3, 2, width_ratios=[1.5, 1.0], height_ratios=[1.0, 1.0, 1.0], hspace=0.45, wspace=0.22,
                           left=0.06, right=0.98, top=0.9, bottom=0.09)
     ax = fig.add_subplot(gs[:, 0])
     axl = fig.add_subplot(gs[0, 1])
-    axr = fig.add_subplot(gs[1, 1], sharex=axl)
+    axm = fig.add_subplot(gs[1, 1])
+    axr = fig.add_subplot(gs[2, 1])
     corner = d.marks[0]["k"] if d.marks else n // 2
     ax.plot(s.extra["xc"], s.extra["yc"], color="#999999", linestyle="--", linewidth=0.9, label="path of C")
     for k, alpha in ((0, 0.3), (corner, 1.0), (n - 1, 0.3)):
@@ -761,13 +792,28 @@ def _fig15(d: PaperData):
         lim[jn] = (lo, hi)
         for v in (lo, hi):
             axl.axhline(v, color=("#009E73", "#CC79A7")[j], linestyle=":", linewidth=0.8)
-    axl.set_ylabel("actuator length (m)")
+    axl.set_ylabel("length (m)")
     axl.set_title("Actuator lengths along the path (dotted: URDF travel)", loc="left")
     axl.legend(loc="best", fontsize=7)
     draw_marks(axl, d.marks)
     axl.tick_params(labelbottom=False)
+
+    def angle(u: np.ndarray, w: np.ndarray) -> np.ndarray:  # unsigned angle between two directions, degrees
+        return np.degrees(np.arccos(np.clip(np.sum(u * w, 1) / (np.hypot(*u.T) * np.hypot(*w.T)), -1.0, 1.0)))
+
+    mu = np.stack([angle(pts["D"] - pts["G"], pts["B"] - pts["A"]), angle(pts["F"] - pts["E"], pts["C"] - pts["B"])], 1)
+    for j in range(2):
+        axm.plot(s.k, mu[:, j], color=("#009E73", "#CC79A7")[j],
+                 label=f"actuator {3 + j} against link {1 + j}")
+    axm.set_ylabel("degrees")
+    axm.set_title("Transmission angles (0 or 180 deg: a dead point)", loc="left")
+    axm.legend(loc="best", fontsize=7)
+    draw_marks(axm, d.marks)
+    axm.tick_params(labelbottom=False)
     for j in range(2):
         axr.plot(s.k, residual[:, j], color=("#009E73", "#CC79A7")[j], label=f"|rod {3 + j} tip - {'D' if j == 0 else 'F'}|")
+    for a in (axm, axr):
+        a.set_xlim(axl.get_xlim())
     axr.set_ylabel("closure gap (m)")
     axr.set_xlabel("sample k")
     axr.set_title("Loop-closure check by Pinocchio's forward kinematics", loc="left")
@@ -782,7 +828,9 @@ def _fig15(d: PaperData):
                "drawn at k = 0, at the corner and at the end of the paper's path (x-y plane, m). Right: the actuator "
                f"lengths L3, L4 (m) along the path with the URDF's travel limits (dotted); L3 in "
                f"{lengths[:, 0].min():.3g}..{lengths[:, 0].max():.3g} m, L4 in {lengths[:, 1].min():.3g}.."
-               f"{lengths[:, 1].max():.3g} m; and the gap between each rod tip and its pin after Pinocchio's forward "
+               f"{lengths[:, 1].max():.3g} m; the transmission angles between each actuator and the link it drives "
+               f"(deg; {mu.min():.3g} to {mu.max():.3g}, away from the dead points 0 and 180); and the gap between each "
+               "rod tip and its pin after Pinocchio's forward "
                f"kinematics of the tree (max {residual.max():.2g} m: the closures hold).")
     return fig, caption
 
@@ -791,12 +839,18 @@ def _fig16_19(d: PaperData, i: int):
     """Figures 16-19: Method 1 on the 6R2T arm (four elements), element i."""
     source = "method1-4"
     if source not in d.variants:
-        raise SkipFigure("needs a study of the 6R2T arm with 'method1-4' series (this study is of "
-                         f"'{d.study.robot.name}')")
-    return _single_method(d, f"fig{15 + i}", source, f"omega{i}", title=f"element {i}: dynamic speed vs kinematic (6R2T)",
-                          caption=f"Method 1 on the 6R2T arm with four elements (eqs. 6-14), element {i}: the dynamic "
-                                  "speed ωᴰ ('{variant}') against the kinematic input speed (grey) and the references "
-                                  "{refs} fed the exact derivatives of the path (rad/s). Below: method - reference.")
+        raise SkipFigure("a figure of the 6R2T arm: it is drawn in that arm's report (`dynval paper --robot 6r2t`), "
+                         f"this study is of '{d.study.robot.name}'")
+    element = ("link 1 (about A)", "link 2 (about B)", "actuator 3 (about G)", "actuator 4 (about E)")[i - 1]
+    others = tuple(o for o in ("method1-6",) if o in d.variants)
+    return _single_method(d, f"fig{15 + i}", source, f"omega{i}", others=others,
+                          title=f"element {i}, {element}: dynamic speed ω{i}ᴰ vs kinematic (6R2T)",
+                          caption=f"Method 1 on the 6R2T arm with four elements (eqs. 6-14; each actuator one body of "
+                                  f"variable length), element {i}, {element}: the dynamic speed ωᴰ ('{{variant}}', "
+                                  "absolute, rad/s) against the kinematic input speed of the paper's path (grey, eq. 17)"
+                                  + (", the same method with the six real bodies ({others})" if others else "")
+                                  + " and the references {refs} fed the exact derivatives of the path. Below: method "
+                                  "- reference. The geometry is this project's reconstruction (Figure 15).")
 
 
 # --- the job list ------------------------------------------------------------------------------
@@ -883,8 +937,16 @@ def figure_jobs(study) -> list[FigureJob]:
         return [FigureJob(name, "paper", title, _skipper(reason)) for name, title, _ in _definitions()]
     jobs = []
     for name, title, fn in _definitions():
+        if data.p is None and name not in SIXR2T_FIGURES:
+            fn = _skipper(f"a figure of the 2R arm; this study is of '{study.robot.name}' (see the 2R report)")
+            jobs.append(FigureJob(name, "paper", f"Figure {_label(name)}: {title}", fn))
+            continue
         jobs.append(FigureJob(name, "paper", f"Figure {_label(name)}: {title}", _binder(fn, data)))
     return jobs
+
+
+#: The figures of section 4 (the 6R2T arm); the others need the 2R arm's study.
+SIXR2T_FIGURES = ("fig15", "fig16", "fig17", "fig18", "fig19")
 
 
 def _label(name: str) -> str:
@@ -899,7 +961,7 @@ def _binder(fn, data):
 
 
 def _skipper(reason: str):
-    def make():
+    def make(*_args):
         raise SkipFigure(reason)
 
     return make

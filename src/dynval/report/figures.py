@@ -46,6 +46,8 @@ STYLE: dict[str, Any] = {
     "font.family": "DejaVu Sans",
     "font.size": 9.0,
     "axes.titlesize": 9.5,
+    "axes.titley": 1.0,
+    "axes.titlepad": 9.0,  # a fixed title position: matplotlib then skips measuring the axes below it (slow)
     "axes.labelsize": 9.0,
     "legend.fontsize": 7.5,
     "xtick.labelsize": 8.0,
@@ -59,7 +61,7 @@ STYLE: dict[str, Any] = {
     "axes.formatter.limits": (-3, 4),
     "axes.unicode_minus": True,
     "legend.frameon": True,
-    "legend.framealpha": 0.85,
+    "legend.framealpha": 0.7,
     "legend.borderpad": 0.3,
     "legend.handlelength": 1.8,
     "figure.dpi": DPI,
@@ -330,7 +332,10 @@ def draw_error_figure(quantity: str, source: str, curves: Sequence[ErrorCurve],
     right = 1.0 - (2.7 / width if many else 0.02)
     fig.subplots_adjust(left=0.75 / width, right=right, bottom=0.5 / height, top=1.0 - 0.6 / height,
                         hspace=0.45, wspace=0.25)
-    axes = np.asarray(fig.subplots(nrows, ncols, squeeze=False, sharex=True))
+    axes = np.asarray(fig.subplots(nrows, ncols, squeeze=False))  # one k range, set below (cheaper than sharex)
+    k_all = np.concatenate([c.k for c in curves]) if curves else np.zeros(1)
+    k_lo, k_hi = float(k_all.min()), float(k_all.max())
+    k_pad = 0.03 * max(k_hi - k_lo, 1.0)
     unit = curves[0].row.unit
     for i, ref in enumerate(references):
         for j, sampling in enumerate(samplings):
@@ -363,6 +368,7 @@ def draw_error_figure(quantity: str, source: str, curves: Sequence[ErrorCurve],
             verdicts = sorted({c.row.verdict for c in group})
             what = "the method's own" if sampling in own else "the"
             ax.set_title(f"vs {ref}, fed {what} '{sampling}' samples: {'/'.join(verdicts)}")
+            ax.set_xlim(k_lo - k_pad, k_hi + k_pad)
             ax.set_ylabel(f"|error| ({unit})")
             if i == nrows - 1:
                 ax.set_xlabel("sample k")
@@ -567,3 +573,33 @@ def focus_limits(ax, curves: Sequence[Curve], *, max_out: int | None = None) -> 
     ax.text(0.01, 0.97, "off scale " + ", ".join(out), transform=ax.transAxes, ha="left", va="top", fontsize=6.5,
             color="#8b0000", bbox={"boxstyle": "round,pad=0.2", "facecolor": "white", "edgecolor": "#dddddd",
                                    "alpha": 0.85})
+
+
+def clamp_to(ax, anchor: Sequence[Curve], others: Sequence[Curve], *, factor: float = 1.5) -> list[Curve]:
+    """Keep the y range within ``factor`` spans of the ``anchor`` curves' range (e.g. the method under test),
+    so that a diverging curve among ``others`` does not flatten the rest; returns the curves that leave
+    the range, and names them in a note at the bottom of the axes."""
+    vals = [c.plotted() for c in anchor]
+    vals = [v[np.isfinite(v)] for v in vals]
+    vals = [v for v in vals if len(v)]
+    if not vals:
+        return []
+    lo_a = min(float(np.percentile(v, 2)) for v in vals)
+    hi_a = max(float(np.percentile(v, 98)) for v in vals)
+    span = max(hi_a - lo_a, 1e-9 * max(1.0, abs(hi_a)))
+    allowed = (lo_a - factor * span, hi_a + factor * span)
+    lo, hi = ax.get_ylim()
+    new = (max(lo, allowed[0]), min(hi, allowed[1]))
+    out = []
+    for c in others:
+        v = c.plotted()
+        v = v[np.isfinite(v)]
+        if len(v) and (v.min() < new[0] or v.max() > new[1]):
+            out.append(c)
+    if out:
+        ax.set_ylim(*new)
+        names = ", ".join(sorted({c.label.split(" (")[0] for c in out}))
+        ax.text(0.99, 0.03, f"partly off scale: {names}", transform=ax.transAxes, ha="right", va="bottom",
+                fontsize=6.5, color="#8b0000", bbox={"boxstyle": "round,pad=0.2", "facecolor": "white",
+                                                      "edgecolor": "#dddddd", "alpha": 0.85})
+    return out
