@@ -68,6 +68,8 @@ CODE_VERSION = "1"
 #: Rotation-matrix and axis entries below this are exact zeros (round-off of rpy = +-pi/2).
 SNAP = 1e-14
 MOVING = ("revolute", "continuous", "prismatic")
+#: The pseudo-coordinate of the graph's time derivative along the motion (d/dt = sum_k qd_k d/dq_k).
+TIME = -1
 SUPPORTED = (*MOVING, "fixed")
 
 
@@ -227,6 +229,7 @@ class _Graph:
         return s
 
     def deps_of(self, e: Any) -> frozenset[int]:
+        """The coordinates (and TIME) an expression depends on."""
         out: set[int] = set()
         for y in e.free_symbols:
             out |= self.deps[y]
@@ -280,6 +283,57 @@ class _Graph:
             self.dmemo[key] = self.let(self.d(self.defs[y], k))
         return self.dmemo[key]
 
+    def partial(self, e: Any, z: Any) -> Any:
+        """The partial derivative of one small expression with respect to one symbol (no chain rule)."""
+        sp = self.sp
+        if e.is_Symbol:
+            return sp.Integer(1) if e == z else self.zero
+        if e.is_Number:
+            return self.zero
+        if e.is_Add:
+            return sp.Add(*[self.partial(t, z) for t in e.args])
+        if e.is_Mul:
+            args = e.args
+            terms = []
+            for i, a in enumerate(args):
+                if a.is_Number:
+                    continue
+                da = self.partial(a, z)
+                if da != 0:
+                    terms.append(sp.Mul(*args[:i], da, *args[i + 1:]))
+            return sp.Add(*terms)
+        if e.is_Pow and e.exp.is_Integer and e.exp > 0:
+            db = self.partial(e.base, z)
+            return e.exp * e.base ** (e.exp - 1) * db if db != 0 else self.zero
+        raise TypeError(f"lagrange: cannot differentiate {type(e).__name__}")  # a generator bug
+
+    def gradient(self, y: Any) -> dict[Any, Any]:
+        """Reverse mode: d y / d (every input y depends on), one sweep over the nodes y needs.
+
+        Each node's adjoint ``dy/dnode = sum over its consumers c of dy/dc * d c/d node`` is a node itself;
+        the consumers of a node all come after it in the program, so one backward sweep completes them.
+        """
+        if y.is_Number:
+            return {}
+        need = self.needed([y])
+        nodes = [v for v in self.order if v in need]
+        terms: dict[Any, list[Any]] = {y: [self.sp.Integer(1)]}
+        adjoint: dict[Any, Any] = {}
+        for v in reversed(nodes):
+            if v not in terms:
+                continue
+            adjoint[v] = bar = self.let(self.sp.Add(*terms.pop(v)))
+            if bar == 0:
+                continue
+            e = self.defs[v]
+            for z in e.free_symbols:
+                if not self.deps[z]:
+                    continue  # does not depend on the coordinates
+                dz = self.partial(e, z)
+                if dz != 0:
+                    terms.setdefault(z, []).append(bar * dz)
+        return {z: self.let(self.sp.Add(*ts)) for z, ts in terms.items()}  # what is left: the inputs
+
     def needed(self, outputs: list[Any]) -> set[Any]:
         """The nodes the outputs depend on (dead-code elimination)."""
         need: set[Any] = set()
@@ -332,10 +386,11 @@ def _skew(a: np.ndarray) -> np.ndarray:
 # --------------------------------------------------------------------------------------------------
 
 def generate_source(tree: Tree, *, key: str = "") -> str:
-    """Derive M(q), C(q, qd) qd, g(q) and every link origin's Jacobian; return them as Python source.
+    """Derive M(q), C(q, qd) qd, g(q) and the links' kinematics; return them as Python source.
 
-    The source defines ``dynamics(c, s, x, qd, g) -> (M, Cqd, G)`` and ``FRAMES``: link name ->
-    ``f(c, s, x) -> (p, J)`` (origin position (N, 3), m, and its Jacobian (N, 3, n)), with inputs
+    The source defines ``dynamics(c, s, x, qd, g) -> (M, Cqd, G)`` and ``kinematics(c, s, x) -> (P, Z, O)``
+    (world link origins, coordinate axes and joint origins; ``LINKS``, and ``CHAINS``: link -> its
+    moving ancestor coordinates), with inputs
     (N, n) arrays in ``tree.coordinates`` order: ``c``, ``s`` the cosine and sine of revolute and
     continuous coordinates, ``x`` the prismatic displacements (m), ``qd`` the speeds; ``g`` the
     gravity vector (m/s^2, world). Unused columns of c, s, x are ignored.
@@ -374,16 +429,16 @@ def generate_source(tree: Tree, *, key: str = "") -> str:
         a_vec = j.axis
         z = matvec(R, [_number(v, SNAP) for v in r_o @ a_vec])  # world axis (turning about it keeps it)
         if j.kind == "prismatic":
-            x = G.input(f"x{k}", (k,))
-            G.base[x] = {k: one}
+            x = G.input(f"x{k}", (k, TIME))
+            G.base[x] = {k: one, TIME: qd[k]}
             inputs[j.name] = (None, None, x)
             Rc = matmul(R, rot_num(r_o))
             pc = [G.let(pj[a] + z[a] * x) for a in range(3)]
         else:
-            c = G.input(f"c{k}", (k,))
-            s = G.input(f"s{k}", (k,))
-            G.base[c] = {k: -s}
-            G.base[s] = {k: c}
+            c = G.input(f"c{k}", (k, TIME))
+            s = G.input(f"s{k}", (k, TIME))
+            G.base[c] = {k: -s, TIME: -s * qd[k]}
+            G.base[s] = {k: c, TIME: c * qd[k]}
             inputs[j.name] = (c, s, None)
             K = _skew(a_vec)
             A, B, C = r_o @ (np.eye(3) + K @ K), -r_o @ (K @ K), r_o @ K  # R_o Rot(a) = A + c B + s C
@@ -433,20 +488,30 @@ def generate_source(tree: Tree, *, key: str = "") -> str:
         return Mnode.get((min(a, b), max(a, b)), zero)
 
     # Euler-Lagrange: p = dT/dqd = M qd; d/dt p - dT/dq + dV/dq = tau  (at qdd = 0: Mdot qd - dT/dq + g)
+    # Mdot qd = d/dt (M qd) at fixed qd: one forward sweep along the motion (the pseudo-coordinate TIME,
+    # with d c_k/dt = -s_k qd_k, d s_k/dt = c_k qd_k, d x_k/dt = qd_k); dT/dq and dV/dq: one reverse sweep each.
     momentum = [G.let(sum((M(a, b) * qd[b] for b in range(n)), zero)) for a in range(n)]
     T = G.let(sum((momentum[a] * qd[a] for a in range(n)), zero) / 2)
     Vn = G.let(V)
-    mdot_qd = [G.let(sum((G.dsym(momentum[a], k) * qd[k] for k in range(n)), zero)) if not momentum[a].is_Number
-               else zero for a in range(n)]
-    cqd = [G.let(mdot_qd[a] - (G.dsym(T, a) if not T.is_Number else zero)) for a in range(n)]
-    grav = [G.dsym(Vn, a) if not Vn.is_Number else zero for a in range(n)]
+    mdot_qd = [G.dsym(momentum[a], TIME) if not momentum[a].is_Number else zero for a in range(n)]
 
-    # the frames: every link origin and its Jacobian d p / d q
-    frame_out = {}
-    for link in tree.links:
-        _, p, _ = frames[link]
-        jac = [[(G.dsym(p[a], k) if not p[a].is_Number else zero) for k in range(n)] for a in range(3)]
-        frame_out[link] = (p, jac)
+    def by_coordinate(grad: dict[Any, Any]) -> list[Any]:
+        out = []
+        for i, name in enumerate(tree.coordinates):
+            c, s, x = inputs[name]
+            if x is not None:
+                out.append(grad.get(x, zero))
+            else:  # theta enters through (cos, sin): d/dtheta = -sin d/dcos + cos d/dsin
+                out.append(G.let(-s * grad.get(c, zero) + c * grad.get(s, zero)))
+        return out
+
+    dT_dq = by_coordinate(G.gradient(T))
+    grav = by_coordinate(G.gradient(Vn))
+    cqd = [G.let(mdot_qd[a] - dT_dq[a]) for a in range(n)]
+
+    # the frames: every link origin, every moving joint's world axis and origin (for point Jacobians)
+    axes = {k: (z, o) for link in tree.links for k, _, z, o in frames[link][2]}
+    chains = {link: [k for k, _, _, _ in frames[link][2]] for link in tree.links}
 
     lines = ["# generated by dynval.references.lagrange: do not edit", "import numpy as np", "",
              f"KEY = {key!r}", f"COORDINATES = {list(tree.coordinates)!r}", f"KINDS = {list(tree.kinds)!r}", ""]
@@ -489,23 +554,24 @@ def generate_source(tree: Tree, *, key: str = "") -> str:
         if grav[a] != 0:
             lines.append(f"    G[:, {a}] = {_code(grav[a])}")
     lines += ["    return M, Cqd, G", ""]
-    names = {}
+    kin = [e for link in tree.links for e in frames[link][1]]
+    kin += [e for k in range(n) for e in axes[k][0]] + [e for k in range(n) for e in axes[k][1]]
+    code, used = body(kin)
+    lines += ["def kinematics(c, s, x):",
+              '    """Link origins P (N, links, 3), coordinate axes Z and joint origins O (N, n, 3), world, m."""']
+    lines += unpack(used, False) + code
+    lines += [f"    P = np.zeros((N, {len(tree.links)}, 3))", f"    Z = np.zeros((N, {n}, 3))",
+              f"    O = np.zeros((N, {n}, 3))"]
     for i, link in enumerate(tree.links):
-        p, jac = frame_out[link]
-        code, used = body(list(p) + [e for row in jac for e in row])
-        fname = f"frame_{i}"
-        names[link] = fname
-        lines += [f"def {fname}(c, s, x):", f'    """Origin of link {link!r} (N, 3) and its Jacobian (N, 3, n)."""']
-        lines += unpack(used, False) + code
-        lines += ["    p = np.zeros((N, 3))", f"    J = np.zeros((N, 3, {n}))"]
         for a in range(3):
-            if p[a] != 0:
-                lines.append(f"    p[:, {a}] = {_code(p[a])}")
-            for k in range(n):
-                if jac[a][k] != 0:
-                    lines.append(f"    J[:, {a}, {k}] = {_code(jac[a][k])}")
-        lines += ["    return p, J", ""]
-    lines.append("FRAMES = {" + ", ".join(f"{link!r}: {fname}" for link, fname in names.items()) + "}")
+            if frames[link][1][a] != 0:
+                lines.append(f"    P[:, {i}, {a}] = {_code(frames[link][1][a])}")
+    for k in range(n):
+        for a in range(3):
+            for arr, vec in (("Z", axes[k][0]), ("O", axes[k][1])):
+                if vec[a] != 0:
+                    lines.append(f"    {arr}[:, {k}, {a}] = {_code(vec[a])}")
+    lines += ["    return P, Z, O", "", f"LINKS = {list(tree.links)!r}", f"CHAINS = {chains!r}"]
     return "\n".join(lines) + "\n"
 
 
@@ -572,7 +638,7 @@ def _compile(body: str, key: str) -> dict[str, Any] | None:
     except Exception:
         return None
     if namespace.get("KEY") != key or not callable(namespace.get("dynamics")) or \
-            not isinstance(namespace.get("FRAMES"), dict):
+            not callable(namespace.get("kinematics")) or not isinstance(namespace.get("CHAINS"), dict):
         return None
     return namespace
 
@@ -609,8 +675,20 @@ class LagrangeModel:
         return self.namespace["dynamics"](c, s, x, qd, np.asarray(gravity, dtype=float))
 
     def frame(self, link: str, c: np.ndarray, s: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """World origin (N, 3) of ``link`` (m) and its Jacobian d p / d q (N, 3, n)."""
-        return self.namespace["FRAMES"][link](c, s, x)
+        """World origin (N, 3) of ``link`` (m) and its Jacobian d p / d q (N, 3, n).
+
+        Column k: ``z_k x (p - o_k)`` for a rotational ancestor coordinate k (world axis z_k through
+        the joint origin o_k), ``z_k`` for a prismatic one, zero for the others.
+        """
+        P, Z, O = self.namespace["kinematics"](c, s, x)
+        p = P[:, self.namespace["LINKS"].index(link)]
+        J = np.zeros((len(p), 3, self.n))
+        for k in self.namespace["CHAINS"][link]:
+            if self.tree.kinds[k] == "prismatic":
+                J[:, :, k] = Z[:, k]
+            else:
+                J[:, :, k] = np.cross(Z[:, k], p - O[:, k])
+        return p, J
 
 
 _MEMORY: dict[str, LagrangeModel] = {}
