@@ -80,6 +80,10 @@ FIGURE_SETS: dict[str, str] = {
 }
 
 
+#: The start of a skipped figure's reason when drawing it raised an unexpected error (a bug in dynval).
+FAILED = "could not be drawn, a bug in dynval"
+
+
 class SkipFigure(Exception):
     """Raised by a figure job whose data are not in the study; the message is the reason shown."""
 
@@ -309,82 +313,119 @@ def _error_maker(quantity: str, source: str, curves: list[ErrorCurve], marks) ->
 
 def draw_error_figure(quantity: str, source: str, curves: Sequence[ErrorCurve],
                       marks: Sequence[Mapping[str, Any]]) -> tuple[Any, str]:
-    """|error| against k: panels (reference x sampling), lines (variant, coordinates)."""
+    """|error| against k, one line per (variant, coordinates).
+
+    With at most four such lines, one panel per reference holds every sampling (solid: the reference fed
+    the method's own samples; dashed: fed the others); with more, one panel per (reference, sampling).
+    """
     missing = [c for c in curves if not c.reproduced]
     curves = [c for c in curves if c.reproduced]
     if not curves:
         raise SkipFigure(f"the series behind the {len(missing)} rows of {quantity} from {source} are not in the study")
-    panels: dict[tuple[str, str], list[ErrorCurve]] = defaultdict(list)
-    for c in curves:
-        panels[(c.row.reference, c.row.sampling)].append(c)
-    references = sorted({r for r, _ in panels})
+    references = sorted({c.row.reference for c in curves})
     own = {c.method_sampling for c in curves}
-    samplings = sorted({s for _, s in panels}, key=lambda s: (s not in own, s))  # the method's own samples first
+    samplings = sorted({c.row.sampling for c in curves}, key=lambda s: (s not in own, s))  # own samples first
     line_keys = sorted({(c.row.variant, c.row.coordinates) for c in curves})
     colours = {key: PALETTE[i % len(PALETTE)] for i, key in enumerate(line_keys)}
     coords = sorted({c for _, c in line_keys})
-    styles = {c: ("-", "--", "-.", ":")[i % 4] for i, c in enumerate(coords)}
-    many = len(line_keys) > 6
-    nrows, ncols = len(references), len(samplings)
+    merged = len(line_keys) <= 4 and len(samplings) > 1
+    dash = {s: ("-", "--", "-.", ":")[i % 4] for i, s in enumerate(samplings)}
+    coord_dash = {c: ("-", "--", "-.", ":")[i % 4] for i, c in enumerate(coords)}
+    if merged:
+        panels = [((ref, None), [c for c in curves if c.row.reference == ref]) for ref in references]
+        ncols = min(2, len(panels))
+    else:
+        panels = [((ref, s), [c for c in curves if c.row.reference == ref and c.row.sampling == s])
+                  for ref in references for s in samplings]
+        ncols = len(samplings)
+    nrows = -(-len(panels) // ncols)
+    many = len(line_keys) * (len(samplings) if merged else 1) > 6
     width = 5.2 * ncols + (2.6 if many else 0.0)
     height = 0.9 + 2.45 * nrows
     fig = new_figure(width, height)
     right = 1.0 - (2.7 / width if many else 0.02)
-    fig.subplots_adjust(left=0.75 / width, right=right, bottom=0.5 / height, top=1.0 - 0.6 / height,
-                        hspace=0.45, wspace=0.25)
-    axes = np.asarray(fig.subplots(nrows, ncols, squeeze=False))  # one k range, set below (cheaper than sharex)
-    k_all = np.concatenate([c.k for c in curves]) if curves else np.zeros(1)
+    fig.subplots_adjust(left=0.75 / width, right=right, bottom=0.5 / height, top=1.0 - 0.85 / height,
+                        hspace=0.5, wspace=0.25)
+    axes = np.asarray(fig.subplots(nrows, ncols, squeeze=False)).ravel()  # one k range, set below (no sharex)
+    k_all = np.concatenate([c.k for c in curves])
     k_lo, k_hi = float(k_all.min()), float(k_all.max())
     k_pad = 0.03 * max(k_hi - k_lo, 1.0)
     unit = curves[0].row.unit
-    for i, ref in enumerate(references):
-        for j, sampling in enumerate(samplings):
-            ax = axes[i, j]
-            group = sorted(panels.get((ref, sampling), []), key=lambda c: (c.row.variant, c.row.coordinates))
-            if not group:
-                ax.set_axis_off()
-                continue
-            values = np.concatenate([c.abs_error for c in group]) if group else np.zeros(0)
-            positive = values[values > 0]
-            use_log = log_helps(values) or (len(positive) > 0 and positive.max() < 1e-6)
-            undefined: set[int] = set()
-            for c in group:
-                key = (c.row.variant, c.row.coordinates)
-                y = c.abs_error.astype(float).copy()
-                if use_log:
-                    y[y <= 0] = np.nan  # exact zeros have no place on a log axis
-                label = (c.row.variant or "(reference)") + (f" [{c.row.coordinates}]" if len(coords) > 1 else "")
-                label += f": max {_fmt(c.max_abs)}" + (f" at k={c.row.k_at_max}" if c.row.k_at_max is not None else "")
-                ax.plot(c.k, y, color=colours[key], linestyle=styles[key[1]], linewidth=1.1, label=label,
-                        marker="." if len(c.k) < 30 else None)
-                undefined |= set(c.undefined_k)
-            tol = group[0].row.tolerance
+    for n, ((ref, sampling), group) in enumerate(panels):
+        ax = axes[n]
+        if not group:
+            ax.set_axis_off()
+            continue
+        group = sorted(group, key=lambda c: (samplings.index(c.row.sampling), c.row.variant, c.row.coordinates))
+        values = np.concatenate([c.abs_error for c in group])
+        positive = values[values > 0]
+        use_log = log_helps(values) or (len(positive) > 0 and positive.max() < 1e-6)
+        undefined: set[int] = set()
+        for c in group:
+            key = (c.row.variant, c.row.coordinates)
+            y = c.abs_error.astype(float).copy()
             if use_log:
-                set_log_y(ax)
-            if tol and (not use_log or (len(positive) and positive.min() <= tol * 1e3)):
-                ax.axhline(tol, color="#222222", linestyle="--", linewidth=0.8, label=f"tolerance {_fmt(tol)}")
-            draw_marks(ax, marks, label=(i == 0))
-            mark_undefined(ax, sorted(undefined))
-            verdicts = sorted({c.row.verdict for c in group})
+                y[y <= 0] = np.nan  # exact zeros have no place on a log axis
+            label = (c.row.variant or "(reference)") + (f" [{c.row.coordinates}]" if len(coords) > 1 else "")
+            if merged:
+                label += f", '{c.row.sampling}'"
+            if not many:  # per-panel legends carry each line's maximum; a shared legend cannot
+                label += f": max {_fmt(c.max_abs)}" + (f" at k={c.row.k_at_max}" if c.row.k_at_max is not None else "")
+            style = dash[c.row.sampling] if merged else coord_dash[key[1]]
+            ax.plot(c.k, y, color=colours[key], linestyle=style, linewidth=1.1, label=label,
+                    marker="." if len(c.k) < 30 else None)
+            undefined |= set(c.undefined_k)
+        tol = group[0].row.tolerance
+        if use_log:
+            set_log_y(ax)
+        if tol and (not use_log or (len(positive) and positive.min() <= tol * 1e3)):
+            ax.axhline(tol, color="#222222", linestyle="--", linewidth=0.8, label=f"tolerance {_fmt(tol)}")
+        draw_marks(ax, marks, label=(n < ncols))
+        mark_undefined(ax, sorted(undefined))
+        verdicts = "/".join(sorted({c.row.verdict for c in group}))
+        if merged:
+            parts = [f"{'solid' if i == 0 else 'dashed'}: '{s}'" for i, s in enumerate(samplings)]
+            ax.set_title(f"vs {ref} ({verdicts}); {', '.join(parts)} samples")
+        else:
             what = "the method's own" if sampling in own else "the"
-            ax.set_title(f"vs {ref}, fed {what} '{sampling}' samples: {'/'.join(verdicts)}")
-            ax.set_xlim(k_lo - k_pad, k_hi + k_pad)
-            ax.set_ylabel(f"|error| ({unit})")
-            if i == nrows - 1:
-                ax.set_xlabel("sample k")
-            if many:
-                if j == ncols - 1:
-                    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=6.5, borderaxespad=0.0)
-            else:
-                ax.legend(loc="best", fontsize=6.5)
-    fig.suptitle(f"|error| of {quantity} ({unit}) computed by {source}, against each reference", fontsize=10)
+            ax.set_title(f"vs {ref}, fed {what} '{sampling}' samples: {verdicts}")
+        ax.set_xlim(k_lo - k_pad, k_hi + k_pad)
+        ax.set_ylabel(f"|error| ({unit})")
+        if n >= len(panels) - ncols:
+            ax.set_xlabel("sample k")
+        if not many:
+            ax.legend(loc="best", fontsize=6.5)
+    for ax in axes[len(panels):]:
+        ax.set_axis_off()
+    if many:  # one legend for the figure: every line style once, in a column on the right
+        from matplotlib.lines import Line2D
+
+        handles = []
+        for s_i, smp in enumerate(samplings if merged else [None]):
+            for key in line_keys:
+                label = (key[0] or "(reference)") + (f" [{key[1]}]" if len(coords) > 1 else "")
+                label += f", '{smp}'" if smp else ""
+                handles.append(Line2D([], [], color=colours[key], linewidth=1.1,
+                                      linestyle=dash[smp] if smp else coord_dash[key[1]], label=label))
+        handles.append(Line2D([], [], color="#222222", linestyle="--", linewidth=0.8, label="tolerance"))
+        fig.legend(handles=handles, loc="upper left", bbox_to_anchor=(right + 0.01, 1.0 - 0.85 / height),
+                   fontsize=6.5, borderaxespad=0.0)
+    fig.suptitle(f"|error| of {quantity} ({unit}) computed by {source}, against each reference", fontsize=10,
+                 y=1.0 - 0.12 / height, va="top")
     kinds = ", ".join(f"'{s}'" for s in samplings)
     mark_text = "; ".join(f"dotted vertical line: {m.get('label', '')} (k = {m['k']})" for m in marks)
+    layout = (f"One panel per reference ({', '.join(references)}); in each, solid lines: the reference fed the "
+              f"method's own '{samplings[0]}' samples (the formula's error alone), dashed: fed "
+              + ", ".join(f"'{s}'" for s in samplings[1:]) + " samples (formula plus the input's differencing)"
+              if merged else
+              f"One panel per reference (rows: {', '.join(references)}) and per samples the reference was fed "
+              f"(columns: {kinds}, the method's own first)")
+    legend_text = ("the legend on the right (each row's numbers are in the metrics table)" if many else
+                   "the legend giving each line's max |error| and where")
     caption = (f"Absolute error |{source} - reference| of {quantity} in {unit}, against the sample index k, in "
-               f"{'/'.join(coords)} coordinates. One panel per reference (rows: {', '.join(references)}) and per "
-               f"samples the reference was fed (columns: {kinds}); one line per "
-               f"{'variant' if len(coords) == 1 else 'variant and coordinate set'} ({len(line_keys)} lines), "
-               f"the legend giving its max |error| and where. Dashed horizontal line: the tolerance of a 'pass'. "
+               f"{'/'.join(coords)} coordinates. {layout}; one colour per "
+               f"{'variant' if len(coords) == 1 else 'variant and coordinate set'} ({len(line_keys)}), {legend_text}. "
+               f"Dashed horizontal line: the tolerance of a 'pass'. "
                + (f"{mark_text}. " if mark_text else "")
                + "x on the bottom edge: samples where the comparison does not exist (undefined). On log axes, exact "
                "zeros are not drawn."
@@ -419,6 +460,9 @@ def _run_one(index: int, folder: str) -> FigureFile | SkippedFigure:
             fig, caption = job.make()
         except SkipFigure as exc:
             return SkippedFigure(job.name, job.section, job.title, str(exc))
+        except Exception as exc:  # a bug in one figure must not cost the whole report: say it, visibly
+            return SkippedFigure(job.name, job.section, job.title,
+                                 f"{FAILED} ({type(exc).__name__}: {' '.join(str(exc).split())[:200]})")
         file = f"{job.name}.png"
         width, height = save_png(fig, Path(folder) / file)
     return FigureFile(job.name, job.section, job.title, caption, f"figures/{file}", width, height)

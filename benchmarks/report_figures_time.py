@@ -1,0 +1,83 @@
+"""Time the human report of the full paper study: figures (per figure and in total), report.md, report.html.
+
+Run: ``python benchmarks/report_figures_time.py [--workers N] [--robot 2r|6r2t] [--repeat 3]``.
+Prints the study time (not part of the report), then per repeat the wall time and CPU time (this process
+and its drawing workers) of the figures, the slowest figures (drawn serially once, with --per-figure),
+the page rendering, the number of figures and their total size, and the load average (the machine is
+shared: a loaded machine inflates every number). A measurement, not a test: nothing is asserted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+
+def cpu() -> float:
+    a = resource.getrusage(resource.RUSAGE_SELF)
+    b = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--workers", type=int, default=None, help="drawing processes (default: dynval's choice)")
+    parser.add_argument("--robot", default="2r", choices=("2r", "6r2t"))
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--per-figure", action="store_true", help="also time each figure serially")
+    args = parser.parse_args(argv)
+
+    from dynval.paper.study import paper_study
+    from dynval.report import figures as F
+    from dynval.report.markdown import render_markdown
+    from dynval.report.pages import render_html
+
+    t0 = time.perf_counter()
+    study = paper_study(robot=args.robot) if args.robot != "2r" else paper_study()
+    print(f"study ({args.robot}): {time.perf_counter() - t0:.2f} s, {len(study.rows)} rows, {len(study.series)} series")
+    workers = F.default_workers() if args.workers is None else args.workers
+    print(f"workers: {workers}; load average before: {', '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    tmp = Path(tempfile.mkdtemp(prefix="dynval-bench-"))
+    try:
+        for i in range(args.repeat):
+            out = tmp / f"r{i}"
+            c0, t0 = cpu(), time.perf_counter()
+            drawn = F.write_figures(study, out / "figures", workers=workers)
+            t_fig, c_fig = time.perf_counter() - t0, cpu() - c0
+            t0 = time.perf_counter()
+            render_markdown(study, drawn)
+            html = render_html(study, drawn, folder=out)
+            t_pages = time.perf_counter() - t0
+            files = [f for f in drawn if isinstance(f, F.FigureFile)]
+            size = sum((out / f.file).stat().st_size for f in files)
+            print(f"repeat {i + 1}: figures {t_fig:.2f} s wall, {c_fig:.2f} s CPU ({len(files)} drawn, "
+                  f"{len(drawn) - len(files)} skipped, {size / 1e6:.1f} MB PNG); pages {t_pages:.2f} s "
+                  f"(report.html {len(html) / 1e6:.1f} MB); load {os.getloadavg()[0]:.2f}")
+        if args.per_figure:
+            jobs = F.figure_jobs(study)
+            times = []
+            with F.figure_style():
+                for job in jobs:
+                    t0 = time.perf_counter()
+                    try:
+                        fig, _ = job.make()
+                    except F.SkipFigure:
+                        continue
+                    F.save_png(fig, tmp / "one.png")
+                    times.append((time.perf_counter() - t0, job.name, len(fig.axes)))
+            times.sort(reverse=True)
+            print(f"serial: {sum(t for t, _, _ in times):.2f} s for {len(times)} figures; slowest:")
+            for t, name, n_axes in times[:10]:
+                print(f"  {name:<28} {t * 1e3:7.0f} ms  ({n_axes} axes)")
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
