@@ -162,7 +162,8 @@ def trajectory_studies(arm):
 def test_along_a_trajectory_every_row_passes(trajectory_studies):
     study = trajectory_studies
     by_pair = {(r.source, r.reference) for r in study.rows}
-    assert by_pair == {("rnea", "lagrange"), ("crba", "lagrange"), ("nle", "lagrange")}
+    pinocchio = {("rnea", "lagrange"), ("crba", "lagrange"), ("nle", "lagrange")}
+    assert by_pair in (pinocchio, pinocchio | {("mujoco", "lagrange")})  # MuJoCo when the extra is installed
     quantities = {r.quantity for r in study.rows}
     n = study.robot.nv
     assert {f"M_{i + 1}_{j + 1}" for i in range(n) for j in range(i, n)} <= quantities
@@ -384,3 +385,18 @@ def test_closed_loop_arm_is_not_applicable_and_changed_file_is_refused(tmp_path)
     q, v, a = random_states(robot.model, 2, seed=0)
     with pytest.raises(SettingsError, match="no frame 'nowhere'"):
         lagrange.inverse_dynamics(robot, q, v, a, settings=Settings(load=Load("nowhere", (1.0, 0.0, 0.0))))
+
+
+def test_compare_says_when_mujoco_is_missing(monkeypatch):
+    from dynval.crosscheck import crosscheck
+    from dynval.references import mujoco
+
+    monkeypatch.setattr(mujoco, "available", lambda: False)
+    study = crosscheck(SPATIAL, {"kind": "quintic", "name": "short", "duration": 1.0, "samples": 5,
+                                 "start": {"j1": 0.0, "j2": 0.1, "j3": 0.0}, "goal": {"j1": 0.5, "j2": -0.3, "j3": 0.1}})
+    assert "not installed" in study.notes["mujoco"]
+    assert "mujoco" not in {r.source for r in study.rows}
+    from dynval.errors import NotApplicableError
+
+    with pytest.raises(NotApplicableError, match="not installed"):
+        mujoco.engine(study.robot)

@@ -1,8 +1,8 @@
 """The ``dynval compare`` subcommand (thin: parse, call :func:`dynval.crosscheck.crosscheck`, print).
 
 ``dynval compare ROBOT --trajectory SPEC [--model ...] [--derivatives ...] [--allow-limits]
-[--gravity GX,GY,GZ] [--load FRAME:FX,FY,FZ] [--sampling LABEL] --out DIR`` writes a report folder
-(metrics.json, series.csv, report.md) whose rows compare Pinocchio with the Lagrangian.
+[--gravity GX,GY,GZ] [--load FRAME:FX,FY,FZ] [--sampling LABEL] [--mujoco auto|on|off] --out DIR`` writes a report folder
+(metrics.json, series.csv, report.md) whose rows compare Pinocchio (and MuJoCo) with the Lagrangian.
 
 Exit code 3 when the report was written but some row fails: two exact engines disagree, which means
 the URDF is read differently by them or one of them is wrong (the failing rows are printed).
@@ -33,6 +33,8 @@ def add_subcommand(sub) -> None:
     c.add_argument("--load", default=None, help="FRAME:FX,FY,FZ, a force in N (world axes) at a frame's origin")
     c.add_argument("--sampling", default=None,
                    help="which sampling of the trajectory both engines are fed (default: exact when it has one)")
+    c.add_argument("--mujoco", default="auto", choices=("auto", "on", "off"),
+                   help="also compare MuJoCo (auto: when the optional extra is installed)")
     c.add_argument("--force", action="store_true", help="replace an existing dynval report in --out")
 
 
@@ -46,9 +48,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
     check_target(out, force=args.force)  # fail before computing anything
     gravity = parse_gravity(args.gravity) if args.gravity is not None else None
     load = parse_load(args.load) if args.load is not None else None
+    mujoco = {"auto": None, "on": True, "off": False}[args.mujoco]
     study = crosscheck(args.robot, args.trajectory, model=args.model, derivatives=args.derivatives,
-                       allow_limits=args.allow_limits, gravity=gravity, load=load,
-                       sampling=args.sampling)
+                       allow_limits=args.allow_limits, gravity=gravity, load=load, sampling=args.sampling,
+                       mujoco=mujoco)
     path = write_report(study, out, force=args.force)
     counts = {v: sum(r.verdict == v for r in study.rows) for v in ("pass", "fail", "undefined")}
     print(f"{len(study.rows)} rows: {counts['pass']} pass, {counts['fail']} fail, {counts['undefined']} undefined")

@@ -11,6 +11,9 @@ Four comparisons, each a row per quantity, coordinates and sampling (``reference
   kinetic energy ``T = 1/2 qd^T M qd`` (J);
 * ``nle`` (Pinocchio's ``nonLinearEffects``) vs ``lagrange``: the bias forces ``h = C(q, qd) qd + g(q)``,
   quantity ``h1`` ... ``hN`` (N*m, or N for a prismatic joint), gravity included, no load;
+* with the optional extra (``pip install -e ".[mujoco]"``): ``mujoco`` vs ``lagrange``, all of the above
+  from MuJoCo (``mj_inverse``, ``mj_energyVel``, ``mj_fullM``, ``qfrc_bias``; see
+  :mod:`dynval.references.mujoco`).
 
 ``M_i_j`` and ``h_i`` are not in REPORT-SCHEMA.md's quantity list: they are added by this command
 (a schema addition, no rename). ``coordinates`` of M and h: the samples' own (``relative`` for the
@@ -26,7 +29,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .errors import SettingsError
+from .errors import NotApplicableError, SettingsError
 from .metrics import Series, Tolerance
 from .robots import Robot, load_robot, with_gravity
 from .settings import Load, Settings
@@ -34,6 +37,8 @@ from .study import Study, cross_rows
 
 #: The comparisons of the report: (source, reference) pairs.
 PAIRS = (("rnea", "lagrange"), ("crba", "lagrange"), ("nle", "lagrange"))
+#: With the optional extra: MuJoCo's tau, T, M entries and h against the Lagrangian.
+MUJOCO_PAIRS = (("mujoco", "lagrange"),)
 
 CONVENTIONS = (
     "`compare`: Pinocchio (rnea, crba, nle = nonLinearEffects) against the Lagrangian derived independently "
@@ -157,25 +162,48 @@ def agreement(series: Sequence[Series], pairs: Sequence[tuple[str, str]]) -> lis
 
 def crosscheck_samples(robot: Robot, samples: Mapping[str, Any], *, settings: Settings,
                        tolerance: Tolerance | None = None, command: str = "",
-                       meta: Mapping[str, Any] | None = None) -> Study:
+                       meta: Mapping[str, Any] | None = None, mujoco: bool | None = None) -> Study:
     """The comparison study on given samples (sampling label -> Samples of one trajectory).
 
+    ``mujoco``: also compare MuJoCo with the Lagrangian (None: when the optional extra is installed,
+    else a note says why not; True: required; False: never).
+
     Raises:
-        NotApplicableError: a closed-loop arm (the Lagrangian covers open trees only so far).
+        NotApplicableError: a closed-loop arm (the Lagrangian covers open trees only so far), or
+            ``mujoco=True`` and MuJoCo cannot be used (not installed, or it refuses the URDF).
     """
+    from .references import mujoco as mujoco_reference
+
     tolerance = tolerance or Tolerance()
     kinds = _kinds(robot)
     notes: dict[str, str] = {}
     series: list[Series] = []
     pairs = list(PAIRS)
+    use_mujoco = mujoco_reference.available() if mujoco is None else bool(mujoco)
+    if mujoco is None and not use_mujoco:
+        notes["mujoco"] = "the optional extra is not installed (pip install -e \".[mujoco]\")"
+    if use_mujoco:
+        try:
+            mujoco_reference.engine(robot)
+        except NotApplicableError as exc:
+            if mujoco:
+                raise
+            notes["mujoco"] = f"not applicable: {exc}"
+            use_mujoco = False
     for label in sorted(samples):
         s = samples[label]
         series += pinocchio_series(robot, s, settings=settings, kinds=kinds)
         series += lagrange_series(robot, s, settings=settings, kinds=kinds)
+        if use_mujoco:
+            series += mujoco_reference.compare_series(robot, s, settings=settings, kinds=kinds)
+    if use_mujoco:
+        pairs += list(MUJOCO_PAIRS)
     rows = cross_rows(series, pairs, tolerance)
     first = next(iter(samples.values()))
-    info: dict[str, Any] = {"title": f"dynval compare: {robot.name} on {first.name}: Pinocchio against the "
-                                     "Lagrangian", "conventions": list(CONVENTIONS)}
+    info: dict[str, Any] = {"title": f"dynval compare: {robot.name} on {first.name}: Pinocchio"
+                                     + (" and MuJoCo" if use_mujoco else "") + " against the Lagrangian",
+                            "conventions": list(CONVENTIONS) + (list(mujoco_reference.CONVENTIONS) if use_mujoco
+                                                                else [])}
     info["agreement"] = agreement(series, pairs)
     if meta:
         extra = dict(meta)
@@ -210,7 +238,7 @@ def canonical_command(*, robot: Any, trajectory: Any, model: str | None, derivat
 def crosscheck(robot: str | os.PathLike[str] | Robot, trajectory: Any, *, model: str | None = None,
             derivatives: str | None = None, allow_limits: bool = False, gravity: Sequence[float] | None = None,
             load: Load | str | None = None, settings: Settings | None = None, tolerance: Tolerance | None = None,
-            sampling: str | None = None) -> Study:
+            sampling: str | None = None, mujoco: bool | None = None) -> Study:
     """``dynval compare ROBOT --trajectory SPEC``: the study (write it with :func:`~dynval.report.write_report`).
 
     Robot, trajectory, gravity and load are read as :func:`dynval.validate.validate` reads them
@@ -241,4 +269,4 @@ def crosscheck(robot: str | os.PathLike[str] | Robot, trajectory: Any, *, model:
     samples = {label: samples[label]}
     command = canonical_command(robot=robot, trajectory=trajectory, model=model, derivatives=derivatives,
                                 allow_limits=allow_limits, gravity=gravity, load=load, sampling=label)
-    return crosscheck_samples(rob, samples, settings=settings, tolerance=tolerance, command=command)
+    return crosscheck_samples(rob, samples, settings=settings, tolerance=tolerance, command=command, mujoco=mujoco)

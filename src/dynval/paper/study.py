@@ -14,8 +14,9 @@ from ..settings import Servo
 from .case import PAPER, PaperCase
 
 MODELS = ("literal", "uniform")
-#: Reference-vs-reference rows of the paper's report: Pinocchio against the independent Lagrangian.
-CROSS = (("rnea", "lagrange"), ("crba", "lagrange"))
+#: Reference-vs-reference rows of the paper's report: Pinocchio (and MuJoCo, when installed) against the
+#: independent Lagrangian.
+CROSS = (("rnea", "lagrange"), ("crba", "lagrange"), ("mujoco", "lagrange"))
 TRAJECTORIES = ("paper-path", "paper-speed-law")
 
 CONVENTIONS = (

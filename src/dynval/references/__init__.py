@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from . import aba, crba, premise, rnea
-from . import lagrange
+from . import lagrange, mujoco
 
 
 @dataclass(frozen=True)
@@ -40,4 +40,6 @@ REFERENCES: dict[str, ReferenceSpec] = {
                                title="ABA: joint PD drives (optional RNEA feed-forward) tracking the plan"),
     "lagrange": ReferenceSpec("lagrange", lagrange.run,
                               title="Euler-Lagrange equations derived symbolically from the URDF (yourdfpy), not Pinocchio"),
+    "mujoco": ReferenceSpec("mujoco", mujoco.run,
+                            title="MuJoCo (optional extra): mj_inverse on the same URDF, quirks handled (see references/mujoco.py)"),
 }

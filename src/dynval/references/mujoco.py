@@ -1,0 +1,259 @@
+"""MuJoCo as a third engine: the ``mujoco`` reference (optional extra: ``pip install -e ".[mujoco]"``).
+
+The robot's own URDF file is loaded into MuJoCo (``MjModel.from_xml_string``; mujoco is imported only
+here, when the reference runs) and evaluated on the same samples:
+
+* generalized forces ``tau = mj_inverse(q, qd, qdd) - J_p^T F`` (``qfrc_inverse``; the load F, N, world
+  axes, at a frame's origin through MuJoCo's own point Jacobian ``mj_jac``), named as
+  :func:`~dynval.quantities.generalized_force_series` names them;
+* the kinetic energy ``T`` (J) from ``mj_energyVel``; for ``dynval compare`` also the mass matrix
+  (``mj_fullM``, quantities ``M_i_j``) and the bias forces ``qfrc_bias = C qd + g`` (``h_i``).
+
+Import quirks, handled so that MuJoCo models the machine Pinocchio and the Lagrangian model:
+
+* meshes are not needed: ``<visual>``, ``<collision>``, ``<gazebo>`` and ``<transmission>`` elements are
+  stripped before MuJoCo sees the file;
+* ``<mujoco><compiler fusestatic="false" discardvisual="true" balanceinertia="false"
+  inertiafromgeom="false"/></mujoco>`` is added: links behind fixed joints stay bodies (their frames
+  can carry the load), inertias are the URDF's (never recomputed from geometry nor "balanced");
+* inertia frames: MuJoCo stores each body's inertia in its principal axes (``body_iquat``); that is
+  the URDF's inertia rotated, not changed (round-off of the eigen-decomposition only);
+* joint damping and friction (``<dynamics>``), armature and springs are set to zero and MuJoCo's
+  constraints are disabled (joint limits, the equality MuJoCo makes of a ``<mimic>``, contacts):
+  Pinocchio's RNEA and the Lagrangian have none of them;
+* gravity is the study's; continuous joints enter as the angle ``atan2(sin, cos)`` of Pinocchio's
+  ``(cos, sin)``; joints are matched by name (MuJoCo's dof order is its own).
+
+A closed-loop arm, or a URDF MuJoCo refuses (e.g. an inertia that violates the triangle inequality),
+is ``not applicable`` with MuJoCo's reason.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..errors import ModelError, NotApplicableError, SettingsError
+from ..metrics import Series
+from ..quantities import generalized_force_series
+from ..robots import Robot, check_xml_safe
+from ..settings import Settings
+from ..trajectories import Samples
+
+CONVENTIONS = (
+    "`mujoco`: the same URDF loaded into MuJoCo (meshes stripped; fusestatic, balanceinertia and "
+    "inertiafromgeom off; joint damping, friction, armature, springs zero and constraints - limits, mimic "
+    "equalities, contacts - disabled, as Pinocchio and the Lagrangian have none): tau from mj_inverse minus "
+    "J^T F (mj_jac), M from mj_fullM, h from qfrc_bias, T from mj_energyVel.",
+)
+COMPILER = {"fusestatic": "false", "discardvisual": "true", "balanceinertia": "false", "inertiafromgeom": "false"}
+STRIP = ("visual", "collision")
+STRIP_TOP = ("gazebo", "transmission")
+
+
+def available() -> bool:
+    """True when the ``mujoco`` package can be imported."""
+    import importlib.util
+
+    return importlib.util.find_spec("mujoco") is not None
+
+
+def prepared_urdf(data: bytes, *, label: str = "URDF") -> tuple[str, dict[str, str]]:
+    """The URDF text MuJoCo is given (module docstring), and joint name -> child link (every joint).
+
+    Raises:
+        UnsafeFileError, ModelError: as :func:`~dynval.robots.check_xml_safe`.
+    """
+    check_xml_safe(data, label)
+    root = ET.fromstring(data)
+    for element in list(root):
+        if element.tag in STRIP_TOP or element.tag == "mujoco":
+            root.remove(element)
+    for link in root.findall("link"):
+        for tag in STRIP:
+            for element in link.findall(tag):
+                link.remove(element)
+    ET.SubElement(ET.SubElement(root, "mujoco"), "compiler", COMPILER)
+    children = {}
+    for joint in root.findall("joint"):
+        child = joint.find("child")
+        if child is not None and joint.get("name"):
+            children[joint.get("name")] = child.get("link", "")
+    return ET.tostring(root, encoding="unicode"), children
+
+
+@dataclass(frozen=True, eq=False)
+class Engine:
+    """A robot's MuJoCo model and how its coordinates map to Pinocchio's (by joint name)."""
+
+    model: Any
+    qpos: tuple[int, ...]
+    dof: tuple[int, ...]
+    pin_q: tuple[int, ...]
+    pin_v: tuple[int, ...]
+    continuous: tuple[bool, ...]
+    children: dict[str, str]
+    nv: int
+
+    def body(self, frame: str) -> int:
+        """The MuJoCo body of a Pinocchio frame name (a link, or a joint: its child link).
+
+        Raises:
+            SettingsError: no such link or joint.
+        """
+        import mujoco
+
+        for name in (frame, self.children.get(frame)):
+            if name:
+                bid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
+                if bid >= 0:
+                    return int(bid)
+        raise SettingsError(f"mujoco: no body for the load frame {frame!r}", frame=frame)
+
+
+_ENGINES: dict[tuple[str, tuple[str, ...]], Engine] = {}
+
+
+def engine(robot: Robot) -> Engine:
+    """The MuJoCo model of ``robot``'s URDF file (cached per file hash).
+
+    Raises:
+        NotApplicableError: mujoco not installed, a closed-loop arm, a URDF MuJoCo refuses.
+        ModelError: the file changed since the robot was loaded.
+    """
+    if not available():
+        raise NotApplicableError("the optional extra mujoco is not installed (pip install -e \".[mujoco]\")")
+    if robot.closures:
+        raise NotApplicableError(f"{robot.name}: closed loops are not modelled in the mujoco reference",
+                                 robot=robot.name)
+    if robot.path is None:
+        raise NotApplicableError(f"{robot.name}: no URDF file to load into MuJoCo", robot=robot.name)
+    key = (robot.sha256, robot.joint_names)
+    if key in _ENGINES:
+        return _ENGINES[key]
+    import mujoco
+
+    data = Path(robot.path).read_bytes()
+    if hashlib.sha256(data).hexdigest() != robot.sha256:
+        raise ModelError(f"{robot.source}: the file changed since the robot was loaded", path=robot.source)
+    text, children = prepared_urdf(data, label=Path(robot.path).name)
+    try:
+        model = mujoco.MjModel.from_xml_string(text)
+    except Exception as exc:  # mujoco raises ValueError with its compiler's message
+        raise NotApplicableError(f"{robot.source}: MuJoCo cannot load it: {' '.join(str(exc).split())}",
+                                 robot=robot.name) from None
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+    model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_ENERGY)
+    model.dof_damping[:] = 0.0
+    model.dof_frictionloss[:] = 0.0
+    model.dof_armature[:] = 0.0
+    model.jnt_stiffness[:] = 0.0
+    pmodel = robot.model
+    qpos, dof, pin_q, pin_v, cont = [], [], [], [], []
+    if model.nv != pmodel.nv:
+        raise NotApplicableError(f"{robot.source}: MuJoCo made {model.nv} degrees of freedom, Pinocchio "
+                                 f"{pmodel.nv}", robot=robot.name)
+    for name in robot.joint_names:
+        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+        if jid < 0:
+            raise NotApplicableError(f"{robot.source}: MuJoCo has no joint {name!r}", robot=robot.name)
+        pj = pmodel.joints[pmodel.getJointId(name)]
+        kind = int(model.jnt_type[jid])
+        if kind not in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)):
+            raise NotApplicableError(f"{robot.source}: joint {name!r} is not a hinge or slide in MuJoCo",
+                                     robot=robot.name)
+        qpos.append(int(model.jnt_qposadr[jid]))
+        dof.append(int(model.jnt_dofadr[jid]))
+        pin_q.append(int(pj.idx_q))
+        pin_v.append(int(pj.idx_v))
+        cont.append(int(pj.nq) == 2)
+    out = Engine(model, tuple(qpos), tuple(dof), tuple(pin_q), tuple(pin_v), tuple(cont), children, int(pmodel.nv))
+    _ENGINES[key] = out
+    return out
+
+
+def _full_matrix(mujoco, model, data, dst: np.ndarray) -> None:
+    try:
+        mujoco.mj_fullM(model, data, dst)  # mujoco >= 4
+    except TypeError:
+        mujoco.mj_fullM(model, dst, data.qM)  # mujoco 3
+
+
+def evaluate(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, settings: Settings,
+             defined: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """tau (N, nv), M (N, nv, nv), h = C qd + g (N, nv), T (N,) by MuJoCo, in Pinocchio's order (SI).
+
+    tau is zero where ``defined`` is False (the caller marks it undefined).
+    """
+    import mujoco
+
+    eng = engine(robot)
+    model = eng.model
+    model.opt.gravity[:] = settings.gravity_vector
+    data = mujoco.MjData(model)
+    n = len(q)
+    defined = np.ones(n, dtype=bool) if defined is None else np.asarray(defined, bool)
+    q = np.asarray(q, dtype=float)
+    v = np.asarray(v, dtype=float)
+    a = np.asarray(a, dtype=float)
+    tau = np.zeros((n, eng.nv))
+    mass = np.zeros((n, eng.nv, eng.nv))
+    bias = np.zeros((n, eng.nv))
+    energy = np.zeros(n)
+    full = np.zeros((model.nv, model.nv))
+    body = eng.body(settings.load.frame) if settings.load is not None else None
+    force = settings.load_force
+    jacp = np.zeros((3, model.nv))
+    dof = list(eng.dof)
+    pin_v = list(eng.pin_v)
+    for i in range(n):
+        for qa, pq, cont in zip(eng.qpos, eng.pin_q, eng.continuous):
+            data.qpos[qa] = np.arctan2(q[i, pq + 1], q[i, pq]) if cont else q[i, pq]
+        data.qvel[dof] = v[i, pin_v]
+        data.qacc[dof] = a[i, pin_v] if defined[i] else 0.0
+        mujoco.mj_inverse(model, data)
+        mujoco.mj_energyVel(model, data)
+        _full_matrix(mujoco, model, data, full)
+        mass[i][np.ix_(pin_v, pin_v)] = full[np.ix_(dof, dof)]
+        bias[i, pin_v] = data.qfrc_bias[dof]
+        energy[i] = data.energy[1]
+        if defined[i]:
+            tau[i, pin_v] = data.qfrc_inverse[dof]
+            if body is not None:
+                mujoco.mj_jac(model, data, jacp, None, data.xpos[body].copy(), body)
+                tau[i, pin_v] -= (jacp.T @ force)[dof]
+    return {"tau": tau, "M": mass, "h": bias, "T": energy}
+
+
+def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
+    """The ``mujoco`` reference: generalized forces and T, as the ``lagrange`` reference names them."""
+    from .lagrange import energy_coordinates
+
+    out = evaluate(robot, samples.q, samples.v, samples.a, settings=settings, defined=samples.a_defined)
+    why = "" if samples.a_defined.all() else "the acceleration is an impulse there (no finite torque)"
+    series = generalized_force_series(samples, out["tau"], source="mujoco", defined=samples.a_defined,
+                                      why_undefined=why)
+    series.append(Series(quantity="T", unit="J", source="mujoco", variant="", sampling=samples.sampling,
+                         coordinates=energy_coordinates(samples), k=samples.k, t=samples.t, values=out["T"]))
+    return series
+
+
+def compare_series(robot: Robot, samples: Samples, *, settings: Settings, kinds: Sequence[str]) -> list[Series]:
+    """Everything ``dynval compare`` compares: generalized forces, T, M entries, h."""
+    from ..crosscheck import bias_series, matrix_series
+    from .lagrange import energy_coordinates
+
+    out = evaluate(robot, samples.q, samples.v, samples.a, settings=settings, defined=samples.a_defined)
+    why = "" if samples.a_defined.all() else "the acceleration is an impulse there (no finite torque)"
+    series = generalized_force_series(samples, out["tau"], source="mujoco", defined=samples.a_defined,
+                                      why_undefined=why)
+    series.append(Series(quantity="T", unit="J", source="mujoco", variant="", sampling=samples.sampling,
+                         coordinates=energy_coordinates(samples), k=samples.k, t=samples.t, values=out["T"]))
+    series += matrix_series(samples, out["M"], source="mujoco", kinds=kinds)
+    series += bias_series(samples, out["h"], source="mujoco", kinds=kinds)
+    return series
