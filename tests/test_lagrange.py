@@ -209,7 +209,8 @@ def test_a_wrong_parameter_on_one_side_fails_loudly(case, tmp_path, capsys, monk
         return
     # the command says so: exit code 3 and the failing rows on stderr (the same study, handed to the command)
     monkeypatch.setattr(crosscheck_module, "crosscheck", lambda *args, **kwargs: study)
-    code = cli.main(["compare", robot.source, "--trajectory", "x.json", "--out", str(tmp_path / "report")])
+    code = cli.main(["compare", robot.source, "--trajectory", "x.json", "--out", str(tmp_path / "report"),
+                     "--no-figures"])
     assert code == 3
     err = capsys.readouterr().err
     assert "FAIL" in err and "vs lagrange" in err
@@ -260,7 +261,8 @@ def test_compare_command_writes_a_report(tmp_path, capsys):
 
     spec.write_text(json.dumps(quintic_spec(load_robot("ur5"), seed=9)))
     out = tmp_path / "report"
-    assert main(["compare", "ur5", "--trajectory", str(spec), "--out", str(out), "--load", "tool0:0,0,-50"]) == 0
+    assert main(["compare", "ur5", "--trajectory", str(spec), "--out", str(out), "--load", "tool0:0,0,-50",
+                 "--no-figures"]) == 0
     printed = capsys.readouterr().out
     assert "rnea vs lagrange (tau)" in printed
     doc = json.loads((out / "metrics.json").read_text())
@@ -289,7 +291,9 @@ def test_disk_cache_cold_warm_corrupt(tmp_path, monkeypatch):
     from dynval.references import lagrange
 
     monkeypatch.setenv("DYNVAL_CACHE", str(tmp_path / "cache" / "nested"))
-    data = SPATIAL.read_bytes()
+    from dynval.robots import resolve_robot
+
+    data = resolve_robot("paper-2r")[0].read_bytes()  # the smallest arm: six derivations in this test
     lagrange.clear_memory_cache()
     try:
         cold = lagrange.load_model(data)
@@ -302,17 +306,19 @@ def test_disk_cache_cold_warm_corrupt(tmp_path, monkeypatch):
         assert lagrange.load_model(data).cache == "memory"
 
         rng = np.random.default_rng(1)
-        c, s = np.cos(th := rng.uniform(-3, 3, (4, 3))), np.sin(th)
-        x = rng.uniform(-0.1, 0.3, (4, 3))
-        qd = rng.normal(size=(4, 3))
+        c, s = np.cos(th := rng.uniform(-3, 3, (4, 2))), np.sin(th)
+        x = np.zeros((4, 2))
+        qd = rng.normal(size=(4, 2))
         ref = cold.dynamics(c, s, x, qd, [0, 0, -9.81])
 
         for damage in ("truncate", "edit", "garbage"):
             text = files[0].read_text()
             if damage == "truncate":
                 files[0].write_text(text[: len(text) // 2])
-            elif damage == "edit":  # a changed number in the body: the checksum no longer matches
-                files[0].write_text(text.replace("0.031", "0.032", 1))
+            elif damage == "edit":  # one digit changed in the code: the checksum no longer matches
+                head, body = text.split("\n", 1)
+                i = next(i for i, ch in enumerate(body) if ch in "123456789")
+                files[0].write_text(head + "\n" + body[:i] + str(int(body[i]) % 9 + 1) + body[i + 1:])
             else:
                 files[0].write_bytes(b"\x00\xff not python")
             lagrange.clear_memory_cache()
@@ -325,7 +331,7 @@ def test_disk_cache_cold_warm_corrupt(tmp_path, monkeypatch):
 
         # a different URDF (one digit) is a different entry
         lagrange.clear_memory_cache()
-        other = lagrange.load_model(data.replace(b'mass value="0.9"', b'mass value="0.8"'))
+        other = lagrange.load_model(data.replace(b'mass value="18"', b'mass value="18.5"'))
         assert other.key != cold.key and other.cache == "generated (written)"
     finally:
         lagrange.clear_memory_cache()
@@ -339,9 +345,11 @@ def test_unwritable_cache_still_works(tmp_path, monkeypatch):
     monkeypatch.setenv("DYNVAL_CACHE", str(blocker / "cache"))
     lagrange.clear_memory_cache()
     try:
-        model = lagrange.load_model(SPATIAL.read_bytes())
+        from dynval.robots import resolve_robot
+
+        model = lagrange.load_model(resolve_robot("paper-2r")[0].read_bytes())
         assert model.cache.startswith("generated (not written")
-        M, _, _ = model.dynamics(np.ones((1, 3)), np.zeros((1, 3)), np.zeros((1, 3)), np.zeros((1, 3)), [0, 0, 0])
+        M, _, _ = model.dynamics(np.ones((1, 2)), np.zeros((1, 2)), np.zeros((1, 2)), np.zeros((1, 2)), [0, 0, 0])
         assert np.all(np.linalg.eigvalsh(M[0]) > 0)
     finally:
         lagrange.clear_memory_cache()

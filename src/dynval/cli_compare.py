@@ -1,7 +1,7 @@
 """The ``dynval compare`` subcommand (thin: parse, call :func:`dynval.crosscheck.crosscheck`, print).
 
 ``dynval compare ROBOT --trajectory SPEC [--model ...] [--derivatives ...] [--allow-limits]
-[--gravity GX,GY,GZ] [--load FRAME:FX,FY,FZ] [--sampling LABEL] [--mujoco auto|on|off] --out DIR`` writes a report folder
+[--gravity GX,GY,GZ] [--load FRAME:FX,FY,FZ] [--sampling LABEL] [--mujoco auto|on|off] [--no-figures] --out DIR`` writes a report folder
 (metrics.json, series.csv, report.md) whose rows compare Pinocchio (and MuJoCo) with the Lagrangian.
 
 Exit code 3 when the report was written but some row fails: two exact engines disagree, which means
@@ -35,6 +35,8 @@ def add_subcommand(sub) -> None:
                    help="which sampling of the trajectory both engines are fed (default: exact when it has one)")
     c.add_argument("--mujoco", default="auto", choices=("auto", "on", "off"),
                    help="also compare MuJoCo (auto: when the optional extra is installed)")
+    c.add_argument("--no-figures", dest="figures", action="store_false",
+                   help="write the numbers and pages without figures (faster)")
     c.add_argument("--force", action="store_true", help="replace an existing dynval report in --out")
 
 
@@ -49,10 +51,15 @@ def cmd_compare(args: argparse.Namespace) -> int:
     gravity = parse_gravity(args.gravity) if args.gravity is not None else None
     load = parse_load(args.load) if args.load is not None else None
     mujoco = {"auto": None, "on": True, "off": False}[args.mujoco]
-    study = crosscheck(args.robot, args.trajectory, model=args.model, derivatives=args.derivatives,
-                       allow_limits=args.allow_limits, gravity=gravity, load=load, sampling=args.sampling,
-                       mujoco=mujoco)
-    path = write_report(study, out, force=args.force)
+    from .report.terminal import progress
+
+    with progress() as (status, advance):  # on stderr, and only on a terminal
+        status("computing the comparison")
+        study = crosscheck(args.robot, args.trajectory, model=args.model, derivatives=args.derivatives,
+                           allow_limits=args.allow_limits, gravity=gravity, load=load, sampling=args.sampling,
+                           mujoco=mujoco)
+        status("writing the report")
+        path = write_report(study, out, force=args.force, figures=args.figures, progress=advance)
     counts = {v: sum(r.verdict == v for r in study.rows) for v in ("pass", "fail", "undefined")}
     print(f"{len(study.rows)} rows: {counts['pass']} pass, {counts['fail']} fail, {counts['undefined']} undefined")
     for a in study.meta.get("agreement", ()):
