@@ -313,6 +313,18 @@ class ClosedLoop:
         self._frames = [(model.getFrameId(c.frame1), model.getFrameId(c.frame2)) for c in self.closures]
         self.actuated = actuated_joints(model, self.closures)
         self._splits: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray]] = {}
+        # revolute one-coordinate joints (a turn is the same pose): v index -> (q index, middle of travel)
+        self._joint_of_v: dict[int, tuple[int, float] | None] = {}
+        lo, hi = np.asarray(model.lowerPositionLimit, float), np.asarray(model.upperPositionLimit, float)
+        for j in range(1, model.njoints):
+            jm = model.joints[j]
+            revolute = jm.nq == 1 and jm.shortname().startswith(("JointModelR", "JointModelRevolute"))
+            if revolute and "Unbounded" not in jm.shortname():
+                iq = jm.idx_q
+                mid = 0.5 * (lo[iq] + hi[iq]) if np.isfinite(lo[iq]) and np.isfinite(hi[iq]) else 0.0
+                self._joint_of_v[jm.idx_v] = (iq, float(mid))
+            else:
+                self._joint_of_v[jm.idx_v] = None
 
     # -- kinematics ---------------------------------------------------------------------------------
     def residual(self, q: np.ndarray) -> np.ndarray:
@@ -389,7 +401,7 @@ class ClosedLoop:
         res = self.residual(q)
         for _ in range(max_iter):
             if np.max(np.abs(res)) <= POSITION_TOL:
-                return q
+                return self._unwrap(q, dep)
             jd = self.jacobian(q)[:, dep]
             if _rcond(jd) < SINGULAR_RCOND:
                 break
@@ -399,13 +411,24 @@ class ClosedLoop:
             q = pin.integrate(self.model, q, step)
             res = self.residual(q)
         if np.max(np.abs(res)) <= POSITION_TOL:
-            return q
+            return self._unwrap(q, dep)
         worst = int(np.argmax(np.abs(res)))
         closure = self._row_closure(worst)
         where = f" at k = {k}" if k is not None else ""
         raise ClosureError(f"loop closure {closure!r} cannot be met{where}: residual {np.max(np.abs(res)):.3g} m "
                            "after Newton (the pose is out of the loop's reach)", k=k, closure=closure,
                            residual=float(np.max(np.abs(res))))
+
+    def _unwrap(self, q: np.ndarray, dep: np.ndarray) -> np.ndarray:
+        """Dependent revolute angles shifted by whole turns to the turn nearest the middle of their travel
+        (the same pose; Newton may land a turn or more away after a large step)."""
+        for iv in dep:
+            joint = self._joint_of_v[int(iv)]
+            if joint is None:
+                continue
+            iq, mid = joint
+            q[iq] -= 2.0 * np.pi * np.round((q[iq] - mid) / (2.0 * np.pi))
+        return q
 
     def _row_closure(self, row: int) -> str:
         r = 0

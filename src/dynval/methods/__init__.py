@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from . import kinetostatics, method1, method2
+from . import kinetostatics, method1, method1_6r2t, method2
 
 
 @dataclass(frozen=True)
@@ -33,4 +33,9 @@ METHODS: dict[str, MethodSpec] = {
                           title="Method 1, classical improved (section 2.1, eq. 1, Appendix step 7): J*, omega^D, eps^D"),
     "method2": MethodSpec("method2", method2.VARIANTS, method2.run,
                           title="Method 2, finite differences (section 2.2, eqs. 2-5): omega^D, eps^D, and its RA = 0"),
+    # the 6R2T arm (section 4): the same 12 readings of Method 1, four elements or six bodies
+    "method1-4": MethodSpec("method1-4", method1_6r2t.VARIANTS, method1_6r2t.run_four,
+                            title="Method 1 on the 6R2T arm, four elements (eqs. 6-14): J_A*, J_B*, J_G*, J_E*"),
+    "method1-6": MethodSpec("method1-6", method1_6r2t.VARIANTS, method1_6r2t.run_six,
+                            title="Method 1 on the 6R2T arm, 2T over its six real bodies"),
 }

@@ -315,3 +315,19 @@ def planar_part(arm: SixR2T):
                     bc=float(model.frames[model.getFrameId("C")].placement.translation[0]),
                     as1=float(ia.lever[0]), bs2=float(ib.lever[0]), m1=float(ia.mass), m2=float(ib.mass),
                     js1=float(ia.inertia[2, 2]), js2=float(ib.inertia[2, 2]))
+
+
+def sixr2t_samplings(robot: Robot, case: PaperCase = PAPER, *, trajectory: str = "paper-path") -> dict[str, Samples]:
+    """Every sampling of a paper trajectory on the 6R2T arm: ``{"paper-fd": ..., "exact": ...}``.
+
+    Raises:
+        TrajectoryError: a trajectory other than ``paper-path`` (the paper drives its 6R2T arm along the
+            same path with eq. 17 kinematics; the eq. 16 speed law commands the 2R arm's motors).
+    """
+    from ..errors import TrajectoryError
+    from .path import SAMPLINGS
+
+    if trajectory != "paper-path":
+        raise TrajectoryError(f"{trajectory} is not defined for the 6R2T arm (its inputs are the paper-path "
+                              "kinematics of links 1 and 2)", trajectory=trajectory)
+    return {s: sixr2t_samples(robot, case, sampling=s) for s in SAMPLINGS}

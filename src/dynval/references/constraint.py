@@ -24,10 +24,10 @@ sampling of the paper's path on the 6R2T arm): the inverse-dynamics forces of th
 evaluated at the solver's time t (continuous, not held between samples), applied
 open-loop by ``pin.constraintDynamics`` (proximal solver; Baumgarte stabilisation
 :class:`dynval.closures.Baumgarte`), integrated with scipy's ``solve_ivp`` (DOP853, rtol 1e-10,
-atol 1e-12) on each straight run of the path from its exact start state. Series variant
-``forward-replay``: ``xC``, ``yC`` of the simulated motion; :func:`forward_replay` also returns the
-closure drift (max |residual|, m) and the drift of C from the plan (m). These series are compared
-with no method (``applies_to=()``): the paper preset turns them into replay rows.
+atol 1e-12) on each straight run of the path from its exact start state. Series ``xC``, ``yC`` of
+the simulated motion, with their targets (source ``plan``, variant ``path``: the planned C), which the
+study turns into drift rows; :func:`forward_replay` also returns the closure drift (max |residual|,
+m), which the 6R2T report states.
 """
 
 from __future__ import annotations
@@ -45,7 +45,8 @@ from ..trajectories import Samples
 
 #: The integrator's tolerances for the forward replay.
 RTOL, ATOL = 1e-10, 1e-12
-REPLAY = "forward-replay"
+#: ``source`` of target series (what a simulated motion should equal): :data:`dynval.study.TARGET_SOURCE`.
+TARGET = "plan"
 
 
 def _names(robot: Robot, actuated: tuple[str, ...]) -> list[tuple[str, str, int]]:
@@ -234,8 +235,37 @@ def forward_replay(robot: Robot, samples: Samples, *, settings: Settings, baumga
                         message="; ".join(messages))
 
 
+#: The last forward replays, so that a report can state their closure drift without integrating twice:
+#: (robot sha256, gravity, load, id(samples)) -> (samples, ReplayResult); the samples are kept alive so
+#: that their id is not reused.
+_REPLAYS: dict[tuple, tuple[Samples, ReplayResult]] = {}
+
+
+def _replay_key(robot: Robot, samples: Samples, settings: Settings) -> tuple:
+    load = None if settings.load is None else (settings.load.frame, tuple(settings.load.force))
+    return (robot.sha256, tuple(settings.gravity), load, id(samples))
+
+
+def replay_for(robot: Robot, samples: Samples, *, settings: Settings) -> ReplayResult:
+    """:func:`forward_replay` of these samples, computed once (the ``constraint`` reference's own run)."""
+    key = _replay_key(robot, samples, settings)
+    hit = _REPLAYS.get(key)
+    if hit is not None and hit[0] is samples:
+        return hit[1]
+    result = forward_replay(robot, samples, settings=settings)
+    while len(_REPLAYS) >= 8:
+        _REPLAYS.pop(next(iter(_REPLAYS)))
+    _REPLAYS[key] = (samples, result)
+    return result
+
+
 def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
-    """The ``constraint`` reference: actuator forces (and for the paper path's exact sampling, the replay)."""
+    """The ``constraint`` reference: actuator forces; with the exact motion, the forward replay too.
+
+    Replay series: ``xC``, ``yC`` (m, ``absolute``) of the simulated motion (this reference's own series)
+    and their targets (source ``plan``, variant ``path``: the planned C), so that the study's rows say
+    how far the replay drifts from the path.
+    """
     loop = _loop(robot, settings)
     names = _names(robot, loop.actuated)
     sol = inverse_dynamics(robot, samples, settings=settings)
@@ -243,17 +273,14 @@ def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
     common = dict(source="constraint", variant="", sampling=samples.sampling, k=samples.k, t=samples.t)
     series = [Series(quantity=q, unit=u, coordinates="joint", values=sol["F"][:, i], defined=sol["defined"],
                      why_undefined=why, **common) for i, (q, u, _) in enumerate(names)]
-    if not robot.model.existFrame("C"):
+    if samples.extra.get("motion") is None or not robot.model.existFrame("C"):
         return series
-    c = end_point(robot, samples.q)
+    rep = replay_for(robot, samples, settings=settings)
+    ok = np.full(samples.n, rep.success)
+    why_rep = "" if rep.success else f"the integration failed: {rep.message}"
     for axis, name in enumerate(("xC", "yC")):
-        series.append(Series(quantity=name, unit="m", coordinates="absolute", values=c[:, axis], applies_to=(),
-                             **common))
-    if samples.extra.get("motion") is not None:
-        rep = forward_replay(robot, samples, settings=settings)
-        if rep.success:
-            for axis, name in enumerate(("xC", "yC")):
-                series.append(Series(quantity=name, unit="m", source="constraint", variant=REPLAY,
-                                     sampling=samples.sampling, coordinates="absolute", k=rep.k, t=rep.t,
-                                     values=rep.c[:, axis], applies_to=()))
+        series.append(Series(quantity=name, unit="m", coordinates="absolute", values=rep.c[:, axis], defined=ok,
+                             why_undefined=why_rep, **common))
+        series.append(Series(quantity=name, unit="m", source=TARGET, variant="path", sampling=samples.sampling,
+                             coordinates="absolute", k=samples.k, t=samples.t, values=rep.c_plan[:, axis]))
     return series

@@ -91,5 +91,9 @@ class PaperSpec:
         from ..paper.case import PAPER
 
         case = PAPER if case is None else case
+        if getattr(robot, "closures", ()):  # the 6R2T arm: the same path, through its loop closures
+            from ..paper.sixr2t import sixr2t_samplings
+
+            return sixr2t_samplings(robot, case, trajectory=self.kind)
         check_paper_arm(robot, case, trajectory=self.kind)
         return PAPER_TRAJECTORIES[self.kind](case)
