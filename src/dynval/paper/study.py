@@ -45,8 +45,12 @@ def canonical_command(*, model: str, cg: int, rt: float, trajectory: str, urdf: 
 
 def paper_study(*, model: str = "literal", cg: int = 1, rt: float | None = None, trajectory: str = "paper-path",
                 methods: Sequence[str] | None = None, references: Sequence[str] | None = None,
-                case: PaperCase = PAPER, urdf: str | None = None, servo: Servo | None = None) -> Study:
+                case: PaperCase = PAPER, urdf: str | None = None, servo: Servo | None = None,
+                robot: str = "2r") -> Study:
     """The paper's 2R study: both samplings of the paper's path, every method and reference.
+
+    ``robot``: ``2r`` (default) or ``6r2t``, the paper's section-4 arm driven by two linear actuators
+    (:func:`dynval.paper.study_6r2t.sixr2t_study`; ``urdf`` and ``servo`` do not apply to it).
 
     ``urdf`` replaces the shipped model file by a user's URDF of the same planar 2R arm (e.g. with
     changed inertias); the report then names that file. ``servo``: the PD drives of ``aba-servo``
@@ -57,6 +61,15 @@ def paper_study(*, model: str = "literal", cg: int = 1, rt: float | None = None,
         SettingsError: unknown model, cg not 0/1, unknown trajectory.
         ModelError: the URDF does not exist, is unsafe or does not parse.
     """
+    if robot in ("6r2t", "paper-6r2t"):
+        if urdf is not None:
+            raise SettingsError("--urdf replaces the 2R arm's file; it does not apply to --robot 6r2t", urdf=urdf)
+        from .study_6r2t import sixr2t_study
+
+        return sixr2t_study(model=model, cg=cg, rt=rt, trajectory=trajectory, methods=methods,
+                            references=references, case=case)
+    if robot not in ("2r", "paper-2r"):
+        raise SettingsError(f"unknown paper robot {robot!r}: choose 2r or 6r2t", robot=robot)
     if model not in MODELS:
         raise SettingsError(f"unknown model {model!r}: choose literal or uniform", model=model)
     if cg not in (0, 1):

@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from . import aba, crba, premise, rnea
+from . import aba, constraint, crba, premise, rnea
 from . import lagrange, mujoco
 
 
@@ -42,4 +42,7 @@ REFERENCES: dict[str, ReferenceSpec] = {
                               title="Euler-Lagrange equations derived symbolically from the URDF (yourdfpy), not Pinocchio"),
     "mujoco": ReferenceSpec("mujoco", mujoco.run,
                             title="MuJoCo (optional extra): mj_inverse on the same URDF, quirks handled (see references/mujoco.py)"),
+    "constraint": ReferenceSpec("constraint", constraint.run,
+                                title="Closed-loop arms: constrained inverse dynamics (KKT from CRBA, nonLinearEffects and "
+                                      "the closure Jacobians) and its forward replay with constraintDynamics"),
 }
