@@ -21,10 +21,8 @@ import yaml
 CORPUS = Path(__file__).parent / "bad_inputs"
 MANIFEST = yaml.safe_load((CORPUS / "manifest.yaml").read_text(encoding="utf-8"))
 NOT_CASES = {"manifest.yaml", "README.md"}
-
-
-def _case_id(entry: dict) -> str:
-    return entry.get("file") or re.sub(r"\W+", "_", entry["case"]).strip("_")
+for _entry in MANIFEST:  # a test id per case: the file name, or the case's words
+    _entry["_id"] = _entry.get("file") or re.sub(r"\W+", "_", _entry["case"]).strip("_")
 
 
 @pytest.fixture(scope="module")
@@ -33,7 +31,8 @@ def previous_report(tmp_path_factory):
     from dynval.cli import main
 
     out = tmp_path_factory.mktemp("previous") / "out"
-    assert main(["paper", "--out", str(out), "--methods", "kinetostatics", "--references", "rnea"]) == 0
+    assert main(["paper", "--out", str(out), "--methods", "kinetostatics", "--references", "rnea",
+                 "--no-figures"]) == 0
     return out
 
 
@@ -70,13 +69,35 @@ def test_the_corpus_is_complete():
         assert entry["words"] and all(isinstance(w, str) for w in entry["words"]), entry
 
 
-@pytest.mark.parametrize("entry", MANIFEST, ids=[_case_id(e) for e in MANIFEST])
-def test_bad_input_is_refused_in_one_line(entry, tmp_path, previous_report):
-    work, places, token = _scratch(tmp_path, entry, previous_report)
-    before = _snapshot(work)
-    args = [a.format(**places) for a in entry["command"].split()]
-    proc = subprocess.run([sys.executable, "-m", "dynval", *args], cwd=work, capture_output=True, text=True,
-                          timeout=120, env=_clean_env())
+@pytest.fixture(scope="module")
+def runs(request, tmp_path_factory, previous_report):
+    """Every selected case, started at once on a small thread pool (each is its own subprocess):
+    case id -> future of (scratch folder, snapshot before, token, CompletedProcess)."""
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+
+    selected = {item.callspec.params["entry"]["_id"] for item in request.session.items
+                if getattr(item, "originalname", "") == "test_bad_input_is_refused_in_one_line"
+                and hasattr(item, "callspec")}
+
+    def run_case(entry):
+        tmp = tmp_path_factory.mktemp(entry["_id"][:40])
+        work, places, token = _scratch(tmp, entry, previous_report)
+        before = _snapshot(work)
+        args = [a.format(**places) for a in entry["command"].split()]
+        proc = subprocess.run([sys.executable, "-m", "dynval", *args], cwd=work, capture_output=True, text=True,
+                              timeout=300, env=_clean_env())
+        return work, before, token, proc
+
+    pool = ThreadPoolExecutor(max_workers=max(2, min(4, os.cpu_count() or 2)))
+    futures = {e["_id"]: pool.submit(run_case, e) for e in MANIFEST if e["_id"] in selected}
+    yield futures
+    pool.shutdown(wait=True, cancel_futures=True)
+
+
+@pytest.mark.parametrize("entry", MANIFEST, ids=[e["_id"] for e in MANIFEST])
+def test_bad_input_is_refused_in_one_line(entry, runs):
+    work, before, token, proc = runs[entry["_id"]].result()
     assert proc.returncode == 2, (proc.returncode, proc.stderr)
     lines = proc.stderr.splitlines()
     assert len(lines) == 1 and proc.stderr.endswith("\n"), proc.stderr
@@ -111,7 +132,7 @@ def test_every_bad_urdf_is_refused_by_the_paper_command_too(entry, tmp_path, pre
     work, places, token = _scratch(tmp_path, entry, previous_report)
     before = _snapshot(work)
     code = main(["paper", "--urdf", str(work / places["file"]), "--out", str(work / "out"), "--force",
-                 "--methods", "kinetostatics", "--references", "rnea"])
+                 "--methods", "kinetostatics", "--references", "rnea", "--no-figures"])
     captured = capsys.readouterr()
     assert code == 2
     line = captured.err.strip()

@@ -24,7 +24,7 @@ def previous_report(tmp_path_factory):
     from dynval.cli import main
 
     out = tmp_path_factory.mktemp("previous") / "report"
-    assert main(["paper", "--out", str(out), *QUICK]) == 0
+    assert main(["paper", "--out", str(out), *QUICK, "--no-figures"]) == 0
     return out
 
 
@@ -35,7 +35,8 @@ def snapshot(root: Path) -> dict[str, bytes | None]:
 def start_slow_run(parent: Path, *extra: str) -> subprocess.Popen:
     env = {k: v for k, v in os.environ.items() if not k.startswith("DYNVAL_")}
     env[PAUSE_ENV] = "8"  # seconds after each report file: the signal lands between files
-    return subprocess.Popen([sys.executable, "-m", "dynval", "paper", "--out", "report", "--cg", "0", *QUICK, *extra],
+    return subprocess.Popen([sys.executable, "-m", "dynval", "paper", "--out", "report", "--cg", "0", *QUICK,
+                             "--no-figures", *extra],
                             cwd=parent, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 

@@ -148,6 +148,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("dynval: interrupted (a report folder is never left half-written)", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader of stdout went away (`dynval ... | head`): stop quietly
+        import os
+
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # so that the final flush does not complain either
+        return 141
     except Exception as exc:  # a bug: say so briefly
         if debug:
             import traceback

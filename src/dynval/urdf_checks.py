@@ -64,6 +64,8 @@ MOVABLE_TYPES = ("revolute", "continuous", "prismatic")
 TRIANGLE_RTOL = 1e-6
 #: Largest URDF file read (bytes): real arms are a few hundred kB; anything larger is refused.
 MAX_URDF_BYTES = 32 * 1024 * 1024
+#: Deepest element nesting accepted (robot/link/visual/geometry/mesh is 5 levels).
+MAX_DEPTH = 64
 
 _NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
 _SCHEME = re.compile(r"^([A-Za-z][A-Za-z0-9+.\-]+)://")
@@ -193,6 +195,14 @@ class _Checker:
             self.fail(MalformedURDFError, f"not well-formed XML: {' '.join(str(exc).split())}")
         if root.tag != "robot":
             self.fail(MalformedURDFError, f"the root element is <{root.tag}>, not <robot>: not a URDF")
+        stack, deepest = [(root, 1)], 1  # iterative: a hostile file may nest thousands of levels
+        while stack:
+            el, depth = stack.pop()
+            deepest = max(deepest, depth)
+            if deepest > MAX_DEPTH:
+                self.fail(MalformedURDFError, f"refused: elements nested more than {MAX_DEPTH} levels deep "
+                          "(a URDF needs about 6)")
+            stack.extend((child, depth + 1) for child in el)
         return root
 
     def links(self, root: Any) -> dict[str, LinkInfo]:
@@ -407,13 +417,18 @@ class _Checker:
 
     def meshes(self, root: Any) -> None:
         root_dir: Path | None = None
+        owners: dict[int, tuple[str, str]] = {}
+        for tag in ("link", "joint"):
+            for el in root.findall(tag):
+                for sub in el.iter():
+                    owners[id(sub)] = (tag, str(el.get("name")))
         for el in root.iter():
             if el.tag not in ("mesh", "texture"):
                 continue
             name = el.get("filename")
             if not name:
                 continue
-            owner = self.owner_of(root, el)
+            owner = owners.get(id(el))
             scheme = _SCHEME.match(name)
             if scheme and scheme.group(1).lower() == "package":
                 self.check_package_uri(name, owner)
@@ -452,14 +467,6 @@ class _Checker:
         tag, element = owner if owner else (None, None)
         self.fail(UnsafeFileError, f"refused: mesh file {name!r} {why} (meshes are never loaded)", tag=tag,
                   element=element)
-
-    @staticmethod
-    def owner_of(root: Any, target: Any) -> tuple[str, str] | None:
-        for tag in ("link", "joint"):
-            for el in root.findall(tag):
-                if any(sub is target for sub in el.iter()):
-                    return tag, str(el.get("name"))
-        return None
 
 
 @contextlib.contextmanager

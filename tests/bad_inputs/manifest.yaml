@@ -172,3 +172,94 @@
 - case: an existing report, replaced only with --force
   command: paper --out {out} --methods kinetostatics --references rnea
   words: [holds a report already, --force]
+- file: deep_nesting.urdf
+  case: 3000 nested elements (lxml and TinyXML2 have depth limits that fail in odd ways)
+  command: check-urdf {file}
+  words: [deep_nesting.urdf, refused, nested more than 64 levels]
+
+# --- trajectories (dynval validate ROBOT --trajectory FILE) -------------------------------------
+- file: traj_nan.csv
+  case: NaN in a CSV trajectory
+  command: validate paper-2r --trajectory {file} --out {out} --force --methods kinetostatics --references rnea
+  words: [traj_nan.csv, "'joint_A'", not finite, k = 6]
+- file: traj_inf.csv
+  case: inf in a CSV trajectory
+  command: validate paper-2r --trajectory {file} --out {out} --force --methods kinetostatics --references rnea
+  words: [traj_inf.csv, "'joint_B'", not finite, k = 3]
+- file: traj_fourier_nan.json
+  case: NaN in a JSON spec (not JSON at all)
+  command: validate paper-2r --trajectory {file} --out {out} --force --methods kinetostatics --references rnea
+  words: [NaN, not a number JSON allows]
+- file: traj_time_not_increasing.csv
+  case: time not strictly increasing
+  command: validate paper-2r --trajectory {file} --out {out} --force --methods kinetostatics --references rnea
+  words: [t is not strictly increasing, k = 5]
+- file: traj_missing_joint.csv
+  case: a joint of the robot missing from a CSV
+  command: validate paper-2r --trajectory {file} --out {out} --force --methods kinetostatics --references rnea
+  words: [joint 'joint_B' is missing]
+- file: traj_quintic_missing_joint.yaml
+  case: a joint missing from a quintic spec's start
+  command: validate paper-2r --trajectory {file} --out {out} --force --methods kinetostatics --references rnea
+  words: [start, joint 'joint_B' is missing]
+- file: traj_unknown_joint.csv
+  case: a column for a joint the robot does not have
+  command: validate paper-2r --trajectory {file} --out {out} --force --methods kinetostatics --references rnea
+  words: [unknown joint 'joint_Z']
+- file: traj_too_few_samples.csv
+  case: too few samples for the differencing scheme (2 rows)
+  command: validate paper-2r --trajectory {file} --out {out} --force --methods kinetostatics --references rnea
+  words: [traj_too_few_samples.csv, at least three samples, got 2]
+- file: traj_quintic_too_few_samples.json
+  case: a spec with 2 samples
+  command: validate paper-2r --trajectory {file} --out {out} --force --methods kinetostatics --references rnea
+  words: [at least three samples, got 2]
+- file: traj_joint_limit.csv
+  case: positions beyond the URDF joint limits
+  command: validate paper-2r --trajectory {file} --out {out} --force --methods kinetostatics --references rnea
+  words: [joint 'joint_A', URDF position limits, k = 7, --allow-limits]
+- file: traj_quintic_beyond_limits.yaml
+  case: a quintic whose goal is beyond a joint limit
+  command: validate paper-2r --trajectory {file} --out {out} --force --methods kinetostatics --references rnea
+  words: [joint 'joint_A', URDF position limits, --allow-limits]
+- file: traj_negative_duration.json
+  case: a negative duration
+  command: validate paper-2r --trajectory {file} --out {out} --force --methods kinetostatics --references rnea
+  words: [duration must be positive]
+- file: traj_unknown_kind.yaml
+  case: an unknown spec kind
+  command: validate paper-2r --trajectory {file} --out {out} --force --methods kinetostatics --references rnea
+  words: [unknown kind 'spline-through-points']
+- file: traj_not_utf8.csv
+  case: a CSV that is not UTF-8
+  command: validate paper-2r --trajectory {file} --out {out} --force --methods kinetostatics --references rnea
+  words: [traj_not_utf8.csv, not UTF-8]
+- file: traj_deep_nesting.json
+  case: JSON nested 50000 levels deep (Python's parser would raise RecursionError)
+  command: validate paper-2r --trajectory {file} --out {out} --force --methods kinetostatics --references rnea
+  words: [traj_deep_nesting.json, refused, nested too deeply]
+- file: yaml_python_object.yaml
+  case: a YAML python/object tag that would run a shell command under an unsafe loader
+  command: validate paper-2r --trajectory {file} --out {out} --force --methods kinetostatics --references rnea
+  words: [yaml_python_object.yaml, not valid YAML, python/object]
+- file: yaml_alias_bomb.yaml
+  case: a YAML alias bomb (4e8 values if expanded; hung dynval before the size check)
+  command: validate paper-2r --trajectory {file} --out {out} --force --methods kinetostatics --references rnea
+  words: [yaml_alias_bomb.yaml, refused, once YAML aliases are expanded]
+- file: yaml_recursive_alias.yaml
+  case: a YAML alias inside its own anchor (a list that contains itself)
+  command: validate paper-2r --trajectory {file} --out {out} --force --methods kinetostatics --references rnea
+  words: [yaml_recursive_alias.yaml, refused, refers to itself]
+- case: the paper's path on an arm that is not the paper's 2R arm
+  command: validate ur5 --trajectory paper-path --out {out} --force --methods kinetostatics --references rnea
+  words: [paper-path, planar 2R arm]
+
+# --- closure files (the 6R2T arm) ----------------------------------------------------------------
+- file: closures_unknown_frame.yaml
+  case: a closure naming a frame the URDF does not have
+  command: validate paper-6r2t --closures {file} --trajectory paper-path --out {out} --force --methods method1-4 --references constraint
+  words: [closures_unknown_frame.yaml, pin_D, unknown frame 'D_prime']
+- file: closures_cannot_be_met.yaml
+  case: a closure that cannot be met at the start pose
+  command: validate paper-6r2t --closures {file} --trajectory paper-path --out {out} --force --methods method1-4 --references constraint
+  words: [loop closure 'pin_CD' cannot be met, k = 0, residual]

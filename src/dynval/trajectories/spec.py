@@ -34,6 +34,8 @@ KINDS: dict[str, type] = {"quintic": QuinticSpec, "fourier": FourierSpec, "csv":
 SPEC_SUFFIXES = (".json", ".yaml", ".yml")
 #: Largest spec file read (bytes).
 MAX_SPEC_BYTES = 4 * 1024 * 1024
+#: Most values a spec may hold with its YAML aliases expanded (an alias bomb is small on disk).
+MAX_SPEC_VALUES = 100_000
 
 
 def parse_spec(spec: Mapping[str, Any], *, base_dir: str | os.PathLike[str] | None = None) -> TrajectorySpec:
@@ -52,6 +54,33 @@ def parse_spec(spec: Mapping[str, Any], *, base_dir: str | os.PathLike[str] | No
 
 def _no_constant(name: str) -> Any:
     raise TrajectoryError(f"trajectory spec: {name} is not a number JSON allows")
+
+
+def _check_expanded_size(doc: Any, path: Path) -> None:
+    """Refuse a document that holds itself (a recursive YAML alias) or too many values once aliases are
+    expanded (a YAML "billion laughs"); shared nodes are counted once per reference, each computed once."""
+    sizes: dict[int, int] = {}
+    busy: set[int] = set()
+
+    def size(node: Any) -> int:
+        key = id(node)
+        if key in sizes:
+            return sizes[key]
+        if not isinstance(node, (Mapping, list, tuple)):
+            return 1
+        if key in busy:
+            raise TrajectoryError(f"{path.name}: refused: a YAML alias refers to itself", path=str(path))
+        busy.add(key)
+        items = [x for kv in node.items() for x in kv] if isinstance(node, Mapping) else list(node)
+        total = 1 + sum(size(x) for x in items)
+        busy.discard(key)
+        sizes[key] = total
+        return total
+
+    total = size(doc)
+    if total > MAX_SPEC_VALUES:
+        raise TrajectoryError(f"{path.name}: refused: {total} values once YAML aliases are expanded "
+                              f"(at most {MAX_SPEC_VALUES})", path=str(path))
 
 
 def load_spec(path: str | os.PathLike[str]) -> TrajectorySpec:
@@ -78,6 +107,8 @@ def load_spec(path: str | os.PathLike[str]) -> TrajectorySpec:
             doc = json.loads(text, parse_constant=_no_constant)
         except ValueError as exc:
             raise TrajectoryError(f"{path.name}: not valid JSON: {exc}", path=str(path)) from None
+        except RecursionError:
+            raise TrajectoryError(f"{path.name}: refused: nested too deeply", path=str(path)) from None
     else:
         import yaml
 
@@ -86,6 +117,12 @@ def load_spec(path: str | os.PathLike[str]) -> TrajectorySpec:
         except yaml.YAMLError as exc:
             raise TrajectoryError(f"{path.name}: not valid YAML: {' '.join(str(exc).split())}",
                                   path=str(path)) from None
+        except RecursionError:
+            raise TrajectoryError(f"{path.name}: refused: nested too deeply", path=str(path)) from None
+        try:
+            _check_expanded_size(doc, path)
+        except RecursionError:
+            raise TrajectoryError(f"{path.name}: refused: nested too deeply", path=str(path)) from None
     if not isinstance(doc, Mapping):
         raise TrajectoryError(f"{path.name}: a trajectory spec is a mapping with a 'kind'", path=str(path))
     return parse_spec(doc, base_dir=path.parent)

@@ -1,0 +1,3 @@
+# dynval bad-input corpus: a spec kind that does not exist
+kind: spline-through-points
+name: x
