@@ -18,12 +18,15 @@ dynamics are derived from the links' kinetic and potential energy:
 * the Euler-Lagrange equations ``d/dt(dT/dqd) - dT/dq + dV/dq = tau + Q_load``:
   ``tau = M(q) qdd + C(q, qd) qd + g(q) - J_p(q)^T F`` with ``C qd = Mdot qd - dT/dq``
   (``Mdot qd = sum_k dM/dq_k qd_k qd``), ``g = dV/dq``, and the load F (N, world) at the origin of a
-  named frame entering by virtual work through ``J_p = d p_frame / dq``.
+  named frame entering by virtual work through the point Jacobian of this module's own kinematics,
+  ``J_p`` with columns ``a_j x (p - o_j)`` (rotational ancestor j) or ``a_j`` (prismatic).
 
 The derivation is symbolic (sympy) and exact: every quantity is a node of one expression graph (a
 straight-line program in which each node is a small sympy expression of earlier nodes; identical
 expressions are shared, which is common-subexpression elimination by construction), and the
-derivatives d/dq_k are taken symbolically node by node with the chain rule (no finite differences).
+derivatives are taken symbolically node by node with the chain rule, no finite differences:
+``Mdot qd`` by one forward sweep along the motion (d/dt at fixed qd), ``dT/dq`` and ``dV/dq`` by one
+reverse (adjoint) sweep each.
 Revolute joints enter through ``cos(theta)``, ``sin(theta)`` (inputs ``c``, ``s`` with
 ``d c/d theta = -s``, ``d s/d theta = c``), so the graph is polynomial and Pinocchio's continuous-joint
 coordinates ``(cos theta, sin theta)`` feed it directly. The graph is printed as numpy code,
