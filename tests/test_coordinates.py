@@ -30,3 +30,18 @@ def test_2r_force_map_by_hand():
     Q = np.array([[3.0, 5.0]])
     np.testing.assert_allclose(forces_absolute_to_relative(Q), [[8.0, 5.0]])
     np.testing.assert_allclose(forces_relative_to_absolute(np.array([[8.0, 5.0]])), Q)
+
+
+def test_generalized_force_units_follow_the_joint_type():
+    # Panda: seven revolute arm joints and two prismatic fingers (URDF joint types read with yourdfpy)
+    import yourdfpy
+
+    from dynval.quantities import joint_force_units
+    from dynval.robots import load_robot
+
+    robot = load_robot("panda")
+    urdf = yourdfpy.URDF.load(str(robot.path), build_scene_graph=False, load_meshes=False)
+    kinds = {j.name: j.type for j in urdf.robot.joints}
+    expected = tuple("N" if kinds[name] == "prismatic" else "N*m" for name in robot.joint_names)
+    assert joint_force_units(robot.model) == expected
+    assert expected.count("N") == 2

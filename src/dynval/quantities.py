@@ -15,17 +15,35 @@ from .metrics import Series
 from .trajectories import Samples
 
 
+def joint_force_units(model) -> tuple[str, ...]:
+    """The unit of each generalized force of a Pinocchio model, in v's order: ``N`` for a prismatic
+    degree of freedom, ``N*m`` for everything else (revolute, continuous, ...)."""
+    units: list[str] = []
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        kind = joint.shortname()
+        unit = "N" if "Prismatic" in kind or kind.startswith("JointModelP") else "N*m"
+        units += [unit] * joint.nv
+    return tuple(units)
+
+
 def generalized_force_series(samples: Samples, tau: np.ndarray, *, source: str, variant: str = "",
                              sampling: str | None = None, defined: np.ndarray | None = None,
-                             why_undefined: str = "", applies_to: tuple[str, ...] | None = None) -> list[Series]:
-    """Series of joint torques ``tau`` ((N, nv), N*m, Pinocchio's coordinates) under the schema's names."""
+                             why_undefined: str = "", applies_to: tuple[str, ...] | None = None,
+                             units: tuple[str, ...] | None = None) -> list[Series]:
+    """Series of generalized forces ``tau`` ((N, nv), Pinocchio's coordinates) under the schema's names.
+
+    ``units`` gives each coordinate's unit (see :func:`joint_force_units`); default N*m for all.
+    """
     sampling = samples.sampling if sampling is None else sampling
     tau = np.asarray(tau, dtype=float)
-    common = dict(unit="N*m", source=source, variant=variant, sampling=sampling, k=samples.k, t=samples.t,
+    units = ("N*m",) * tau.shape[1] if units is None else tuple(units)
+    common = dict(source=source, variant=variant, sampling=sampling, k=samples.k, t=samples.t,
                   defined=defined, why_undefined=why_undefined, applies_to=applies_to)
     if samples.phi is None:
-        return [Series(quantity=f"tau{i + 1}", coordinates="joint", values=tau[:, i], **common)
+        return [Series(quantity=f"tau{i + 1}", coordinates="joint", unit=units[i], values=tau[:, i], **common)
                 for i in range(tau.shape[1])]
+    common["unit"] = "N*m"  # the paper's planar arms: all revolute
     absolute = forces_relative_to_absolute(tau)
     out = []
     for i in range(tau.shape[1]):

@@ -61,7 +61,7 @@ import numpy as np
 
 from ..errors import ModelError, NotApplicableError, SettingsError
 from ..metrics import Series
-from ..quantities import generalized_force_series
+from ..quantities import generalized_force_series, joint_force_units
 from ..robots import Robot
 from ..settings import Settings
 from ..trajectories import Samples
@@ -887,7 +887,8 @@ def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
     tau, terms = inverse_dynamics(robot, samples.q, samples.v, samples.a, settings=settings,
                                   defined=samples.a_defined)
     why = "" if samples.a_defined.all() else "the acceleration is an impulse there (no finite torque)"
-    series = generalized_force_series(samples, tau, source="lagrange", defined=samples.a_defined, why_undefined=why)
+    series = generalized_force_series(samples, tau, source="lagrange", defined=samples.a_defined, why_undefined=why,
+                                      units=joint_force_units(robot.model))
     series.append(Series(quantity="T", unit="J", source="lagrange", variant="", sampling=samples.sampling,
                          coordinates=energy_coordinates(samples), k=samples.k, t=samples.t, values=terms["T"]))
     return series

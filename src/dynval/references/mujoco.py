@@ -40,7 +40,7 @@ import numpy as np
 
 from ..errors import ModelError, NotApplicableError, SettingsError
 from ..metrics import Series
-from ..quantities import generalized_force_series
+from ..quantities import generalized_force_series, joint_force_units
 from ..robots import Robot, check_xml_safe
 from ..settings import Settings
 from ..trajectories import Samples
@@ -237,7 +237,7 @@ def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
     out = evaluate(robot, samples.q, samples.v, samples.a, settings=settings, defined=samples.a_defined)
     why = "" if samples.a_defined.all() else "the acceleration is an impulse there (no finite torque)"
     series = generalized_force_series(samples, out["tau"], source="mujoco", defined=samples.a_defined,
-                                      why_undefined=why)
+                                      why_undefined=why, units=joint_force_units(robot.model))
     series.append(Series(quantity="T", unit="J", source="mujoco", variant="", sampling=samples.sampling,
                          coordinates=energy_coordinates(samples), k=samples.k, t=samples.t, values=out["T"]))
     return series
@@ -251,7 +251,7 @@ def compare_series(robot: Robot, samples: Samples, *, settings: Settings, kinds:
     out = evaluate(robot, samples.q, samples.v, samples.a, settings=settings, defined=samples.a_defined)
     why = "" if samples.a_defined.all() else "the acceleration is an impulse there (no finite torque)"
     series = generalized_force_series(samples, out["tau"], source="mujoco", defined=samples.a_defined,
-                                      why_undefined=why)
+                                      why_undefined=why, units=joint_force_units(robot.model))
     series.append(Series(quantity="T", unit="J", source="mujoco", variant="", sampling=samples.sampling,
                          coordinates=energy_coordinates(samples), k=samples.k, t=samples.t, values=out["T"]))
     series += matrix_series(samples, out["M"], source="mujoco", kinds=kinds)
