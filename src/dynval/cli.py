@@ -2,7 +2,8 @@
 
 Exit codes: 0 success; 2 bad input (a DynvalError or a bad option: one line on stderr, no traceback);
 1 an unexpected error (a bug: a short message and a hint; the traceback only with ``--debug``);
-130 interrupted; 3 ``dynval compare`` wrote its report but two exact engines disagree (failing rows).
+130 interrupted; 3 ``dynval compare`` wrote its report but two exact engines disagree (failing rows);
+4 ``dynval sweep`` wrote its tables but some cases failed or were lost.
 """
 
 from __future__ import annotations
@@ -59,6 +60,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .cli_compare import add_subcommand as add_compare  # compare
 
     add_compare(sub)
+    from .cli_sweep import add_subcommand as add_sweep  # sweep
+
+    add_sweep(sub)
 
     for subparser in sub.choices.values():  # --debug after the subcommand too; SUPPRESS keeps the top one
         try:
@@ -139,9 +143,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             build_parser().print_help()
             return 2
         from .cli_compare import COMMANDS as compare_commands
+        from .cli_sweep import COMMANDS as sweep_commands
 
         return {"paper": _cmd_paper, "check-urdf": _cmd_check_urdf, **_validate_commands(),
-                **compare_commands}[args.command](args)
+                **compare_commands, **sweep_commands}[args.command](args)
     except DynvalError as exc:
         print(f"dynval: error: {exc}", file=sys.stderr)
         return 2

@@ -1,0 +1,186 @@
+"""Sweep throughput on Dask: cases per second against the number of workers, and where the time goes.
+
+Run: ``python benchmarks/sweep_scaling.py [--workers 1,2] [--fv 16] [--heavy] [--json out.json]``.
+The sweep is the paper's 2R arm on its path at ``--fv`` speeds x 3 mass factors (0.9, 1.0, 1.1);
+methods kinetostatics + method1 against rnea + crba (``--heavy``: every method and reference, the
+real-world load of one case). For each worker count it measures, on a fresh LocalCluster:
+
+* cluster start (scheduler + worker processes until the client sees them all);
+* imports in the workers (the first use of dynval, Pinocchio, SciPy in a fresh worker process,
+  timed inside the worker);
+* the sweep proper on warm workers (``run_sweep(summary=False)``: submit, run, gather, write each
+  result atomically) -> cases per second;
+* scheduler round trip: no-op tasks through the same client (submit + as_completed), per task;
+
+and once, in this process: the case itself (``run_case`` on a warm process, split into robot load +
+URDF perturbation and the study), pickling of a payload and a result document (what Dask moves), and
+the client's write of one result (JSON + fsync + rename), and the tables + summary (with figures).
+A measurement, not a test: nothing is asserted. The machine's load average is printed with it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pickle
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+
+def spec_doc(n_fv: int, heavy: bool) -> dict:
+    fvs = [round(20.0 + 5.0 * i, 6) for i in range(n_fv)]
+    doc = {"name": "bench", "robots": ["paper-2r"], "trajectories": [{"kind": "paper-path", "vary": {"fv": fvs}}],
+           "perturbations": [{"kind": "scale", "name": "mass", "mass": [0.9, 1.0, 1.1]}],
+           "reports": {"worst": 0}}
+    if not heavy:
+        doc.update(methods=["kinetostatics", "method1"], references=["rnea", "crba"])
+    return doc
+
+
+def _timed_import() -> float:
+    t0 = time.perf_counter()
+    import dynval.sweep_case  # noqa: F401
+    from dynval import methods, references  # noqa: F401
+    from dynval.paper import study  # noqa: F401
+
+    return time.perf_counter() - t0
+
+
+def _noop(x):
+    return x
+
+
+def measure_cluster(n: int, doc: dict, tmp: Path) -> dict:
+    import logging
+
+    from distributed import Client, LocalCluster, as_completed
+
+    from dynval.sweep import parse_sweep
+    from dynval.sweep_run import run_sweep
+
+    t0 = time.perf_counter()
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                           silence_logs=logging.ERROR)
+    client = Client(cluster)
+    client.wait_for_workers(n)
+    t_start = time.perf_counter() - t0
+    try:
+        imports = list(client.run(_timed_import).values())
+        # the first case on each worker still pays lazy first-use costs: warm every worker with one sweep
+        warm_spec = parse_sweep({**doc, "name": "warm",
+                                 "trajectories": [{"kind": "paper-path", "vary": {"fv": [33.0 + i for i in range(n)]}}]})
+        run_sweep(warm_spec, tmp / f"warm-{n}", scheduler=client, progress=False, summary=False)
+        spec = parse_sweep(doc)
+        t0 = time.perf_counter()
+        outcome = run_sweep(spec, tmp / f"sweep-{n}", scheduler=client, progress=False, summary=False)
+        t_sweep = time.perf_counter() - t0
+        m = 200
+        t0 = time.perf_counter()
+        futs = [client.submit(_noop, i, pure=False) for i in range(m)]
+        for _ in as_completed(futs):
+            pass
+        t_noop = (time.perf_counter() - t0) / m
+    finally:
+        client.close()
+        cluster.close()
+    ncases = len(outcome.cases)
+    return {"workers": n, "cases": ncases, "cluster_start_s": t_start, "worker_import_s": imports,
+            "sweep_s": t_sweep, "cases_per_s": ncases / t_sweep, "noop_task_ms": 1e3 * t_noop,
+            "errors": len(outcome.errors)}
+
+
+def measure_in_process(doc: dict, tmp: Path) -> dict:
+    from dynval.sweep import expand, parse_sweep
+    from dynval.sweep_case import build_study, case_robot, run_case
+    from dynval.sweep_run import store_result
+
+    cases = expand(parse_sweep(doc))
+    run_case(cases[0].payload)  # warm: imports, lazy caches
+    total, robot_t, study_t = [], [], []
+    for c in cases[: min(len(cases), 12)]:
+        t0 = time.perf_counter()
+        with case_robot(c.payload) as (robot, _):
+            t1 = time.perf_counter()
+            build_study(c.payload, robot)
+            t2 = time.perf_counter()
+        robot_t.append(t1 - t0)
+        study_t.append(t2 - t1)
+        t0 = time.perf_counter()
+        doc_ = run_case(c.payload)
+        total.append(time.perf_counter() - t0)
+    payload_bytes = pickle.dumps(dict(cases[0].payload), protocol=5)
+    t0 = time.perf_counter()
+    for _ in range(200):
+        pickle.loads(pickle.dumps(doc_, protocol=5))
+    t_pickle = (time.perf_counter() - t0) / 200
+    t0 = time.perf_counter()
+    for i in range(20):
+        store_result(tmp / "store", cases[i % len(cases)], doc_)
+    t_store = (time.perf_counter() - t0) / 20
+    return {"case_s": statistics.median(total), "robot_and_perturbation_s": statistics.median(robot_t),
+            "study_s": statistics.median(study_t), "payload_bytes": len(payload_bytes),
+            "result_bytes": len(pickle.dumps(doc_, protocol=5)), "result_rows": len(doc_["rows"]),
+            "pickle_roundtrip_ms": 1e3 * t_pickle, "store_result_ms": 1e3 * t_store}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--workers", default="1,2")
+    parser.add_argument("--fv", type=int, default=16, help="number of speeds FV (cases = 3 x this)")
+    parser.add_argument("--heavy", action="store_true", help="every method and reference in each case")
+    parser.add_argument("--json", default=None, help="also write the numbers to this file")
+    args = parser.parse_args(argv)
+    doc = spec_doc(args.fv, args.heavy)
+    counts = [int(x) for x in args.workers.split(",")]
+    os.environ.setdefault("DYNVAL_CACHE", tempfile.mkdtemp(prefix="dynval-bench-cache-"))
+    with tempfile.TemporaryDirectory(prefix="dynval-sweep-bench-") as tmpdir:
+        tmp = Path(tmpdir)
+        load0 = os.getloadavg()
+        local = measure_in_process(doc, tmp)
+        runs = [measure_cluster(n, doc, tmp) for n in counts]
+        from dynval.sweep import expand, parse_sweep
+        from dynval.sweep_report import write_outputs
+        from dynval.sweep_run import SweepOutcome, read_result
+
+        spec = parse_sweep(doc)
+        cases = expand(spec)
+        out = tmp / f"sweep-{counts[0]}"
+        results = {c.id: read_result(out, c) for c in cases}
+        outcome = SweepOutcome(out=out, spec=spec, cases=cases, results=results)
+        t0 = time.perf_counter()
+        write_outputs(outcome, figures=True)
+        t_summary = time.perf_counter() - t0
+        load1 = os.getloadavg()
+    print(f"load average before/after: {load0[0]:.2f} / {load1[0]:.2f} (cores: {os.cpu_count()})")
+    print(f"one case in this process: {local['case_s'] * 1e3:.1f} ms (robot load + URDF perturbation "
+          f"{local['robot_and_perturbation_s'] * 1e3:.1f} ms, study {local['study_s'] * 1e3:.1f} ms); "
+          f"{local['result_rows']} rows")
+    print(f"serialization: payload {local['payload_bytes']} B, result {local['result_bytes']} B, "
+          f"pickle round trip of a result {local['pickle_roundtrip_ms']:.2f} ms; client writes a result "
+          f"(JSON + fsync + rename) in {local['store_result_ms']:.2f} ms")
+    print(f"tables + summary with figures: {t_summary:.2f} s")
+    print()
+    print(f"{'workers':>7} {'cases':>5} {'start s':>8} {'imports s (per worker)':>24} {'sweep s':>8} "
+          f"{'cases/s':>8} {'speed-up':>8} {'no-op task ms':>13}")
+    base = runs[0]["cases_per_s"]
+    for r in runs:
+        imports = ", ".join(f"{x:.2f}" for x in r["worker_import_s"])
+        print(f"{r['workers']:>7} {r['cases']:>5} {r['cluster_start_s']:>8.2f} {imports:>24} {r['sweep_s']:>8.2f} "
+              f"{r['cases_per_s']:>8.2f} {r['cases_per_s'] / base:>8.2f} {r['noop_task_ms']:>13.2f}")
+    for r in runs:
+        per_case = r["workers"] / r["cases_per_s"]
+        overhead = per_case - local["case_s"]
+        print(f"{r['workers']} worker(s): {per_case * 1e3:.1f} ms of worker time per case, of which the case itself "
+              f"{local['case_s'] * 1e3:.1f} ms and the rest (scheduling, transfer, result write, contention) "
+              f"{overhead * 1e3:.1f} ms")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"in_process": local, "clusters": runs, "summary_s": t_summary,
+                                               "load": [load0, load1]}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,339 @@
+"""Sweeps on Dask (dynval.sweep, sweep_case, sweep_run, sweep_report).
+
+One LocalCluster (2 worker processes) serves the whole module. The sweeps are tiny (the paper's 2R
+arm, cheap methods and references). What is checked, and against what:
+
+* the table of a 2-worker sweep against the same cases run one by one in this process, without Dask,
+  on URDFs this test writes itself (masses scaled by its own text substitution);
+* the perturbation against a physical law: the printed kinetostatics M1 differs from the exact one
+  only by (|Fi_S1| - Fix_S1)*(yS1 - yA), a term linear in m1, so its error grows exactly by the mass
+  factor;
+* a worker killed mid-sweep, and a sweep interrupted in a subprocess and rerun: every case ends in the
+  tables exactly once, with the numbers of an uninterrupted run;
+* random draws against numpy's generator used as documented; spec errors by name.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pd = pytest.importorskip("pandas")
+pytest.importorskip("pyarrow")
+distributed = pytest.importorskip("distributed")
+
+from dynval.errors import SettingsError  # noqa: E402
+from dynval.sweep import expand, parse_sweep  # noqa: E402
+from dynval.sweep_run import run_sweep  # noqa: E402
+
+FVS = [25.0, 40.0, 50.0, 80.0, 100.0]
+MASS = [0.9, 1.0, 1.1]
+METHODS = ["kinetostatics", "method1"]
+REFERENCES = ["rnea", "crba"]
+KEY = ["quantity", "source", "variant", "reference", "sampling", "coordinates"]
+NUMBERS = ["max_abs_error", "k_at_max", "rms_error", "max_rel_error", "samples_compared"]
+
+
+def small_spec(**over):
+    doc = {"name": "paper-2r-speeds-masses", "robots": ["paper-2r"],
+           "trajectories": [{"kind": "paper-path", "vary": {"fv": FVS}}],
+           "perturbations": [{"kind": "scale", "name": "mass", "mass": MASS}],
+           "methods": METHODS, "references": REFERENCES, "reports": {"worst": 1, "figures": False}}
+    doc.update(over)
+    return doc
+
+
+@pytest.fixture(scope="module")
+def client():
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                           silence_logs=logging.ERROR)
+    c = Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
+@pytest.fixture(scope="module")
+def main_sweep(client, tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep") / "out"
+    outcome = run_sweep(parse_sweep(small_spec()), out, scheduler=client, progress=False)
+    return outcome, out
+
+
+def _table(out: Path, name: str = "metrics"):
+    return pd.read_parquet(out / f"{name}.parquet")
+
+
+def _scaled_urdf(tmp: Path, factor: float) -> Path:
+    """The shipped literal 2R URDF with both masses scaled, written by this test's own substitution."""
+    from dynval.robots import URDF_DIR
+
+    text = (URDF_DIR / "paper_2r_literal.urdf").read_text()
+    text, n = re.subn(r'<mass value="([0-9.]+)"/>', lambda m: f'<mass value="{float(m.group(1)) * factor!r}"/>', text)
+    assert n == 2
+    path = tmp / f"paper_2r_mass_{factor}.urdf"
+    path.write_text(text)
+    return path
+
+
+def test_two_worker_table_matches_cases_run_one_by_one_without_dask(main_sweep, tmp_path):
+    from dynval.paper.case import PAPER
+    from dynval.paper.study import paper_study
+
+    outcome, out = main_sweep
+    assert not outcome.errors and not outcome.missing and len(outcome.cases) == len(FVS) * len(MASS)
+    table = _table(out)
+    for fv in FVS:
+        for f in MASS:
+            study = paper_study(case=dataclasses.replace(PAPER, fv=fv), methods=METHODS, references=REFERENCES,
+                                urdf=str(_scaled_urdf(tmp_path, f)))
+            expected = pd.DataFrame([r.to_dict() for r in study.rows]).sort_values(KEY).reset_index(drop=True)
+            got = table[(table.case_fv == fv) & (table.case_mass_scale == f)].sort_values(KEY).reset_index(drop=True)
+            assert len(got) == len(expected) > 0
+            assert (got[KEY].to_numpy() == expected[KEY].to_numpy()).all()
+            assert (got["verdict"].to_numpy() == expected["verdict"].to_numpy()).all()
+            for col in NUMBERS:
+                a = got[col].to_numpy(dtype=float)
+                b = expected[col].astype(float).to_numpy()
+                assert np.array_equal(np.isnan(a), np.isnan(b)), col
+                assert np.allclose(a[~np.isnan(a)], b[~np.isnan(b)], rtol=1e-12, atol=0.0), (fv, f, col)
+    # every row carries its case's parameters
+    assert set(table.case_fv) == set(FVS) and set(table.case_mass_scale) == set(MASS)
+    assert set(table.case_robot) == {"paper-2r"} and set(table.case_rt) == {PAPER.rt}
+
+
+def test_mass_factor_scales_the_printed_m1_error_exactly(main_sweep):
+    """Printed minus exact M1 = (|Fi_S1| - Fix_S1)*(yS1 - yA): linear in m1 (weight and inertia force
+    alike), independent of the inertias and of RT; so at each FV its max |error| scales by the factor."""
+    _, out = main_sweep
+    t = _table(out)
+    sel = t[(t.source == "kinetostatics") & (t.variant == "printed") & (t.reference == "rnea")
+            & (t.quantity == "M1") & (t.coordinates == "absolute") & (t.sampling == "paper-fd")]
+    for fv in FVS:
+        err = {f: float(sel[(sel.case_fv == fv) & (sel.case_mass_scale == f)].max_abs_error.iloc[0]) for f in MASS}
+        assert err[1.0] > 1.0  # the printed form is wrong by newton-metres, not round-off
+        for f in (0.9, 1.1):
+            assert err[f] / err[1.0] == pytest.approx(f, rel=1e-9)
+    # the x-component reading is exact with the same samples, whatever the masses: both sides were perturbed
+    xc = t[(t.source == "kinetostatics") & (t.variant == "x-component") & (t.reference == "rnea")
+           & (t.sampling == "paper-fd")]
+    assert len(xc) and float(xc.max_rel_error.max()) < 1e-12
+
+
+def test_perturbed_urdf_and_summary_are_in_the_folder(main_sweep):
+    outcome, out = main_sweep
+    by_params = {(c.params["fv"], c.params["mass_scale"]): c for c in outcome.cases}
+    case = by_params[(50.0, 1.1)]
+    text = (out / "cases" / case.id / "robot.urdf").read_text()
+    masses = sorted(float(x) for x in re.findall(r'<mass value="([^"]+)"', text))
+    assert masses == pytest.approx([15.0 * 1.1, 18.0 * 1.1], rel=1e-15)
+    cases = _table(out, "cases")
+    assert list(cases.case_index) == list(range(len(outcome.cases)))
+    assert set(cases.status) == {"ok"}
+    summary = (out / "summary.md").read_text()
+    assert "## Error distributions by method and variant" in summary and "![" in summary
+    assert (out / "summary.html").read_text().count("data:image/png;base64,") >= 2
+    # the worst cases are linked to report folders that hold the same rows as their results
+    links = re.findall(r"\(cases/([0-9a-f]{16})/report/report\.md\)", summary)
+    assert links and set(links) <= set(outcome.reports)
+    cid = links[0]
+    metrics = json.loads((out / "cases" / cid / "report" / "metrics.json").read_text())
+    result = json.loads((out / "cases" / cid / "result.json").read_text())
+    assert metrics["rows"] == result["rows"]
+
+
+def test_same_spec_gives_the_same_bytes(main_sweep, client, tmp_path):
+    _, out = main_sweep
+    again = tmp_path / "again"
+    run_sweep(parse_sweep(small_spec()), again, scheduler=client, progress=False, figures=False)
+    for name in ("metrics.csv", "metrics.parquet", "cases.csv"):
+        assert (again / name).read_bytes() == (out / name).read_bytes(), name
+    # a rerun into the same folder computes nothing and rewrites the same tables
+    before = (again / "metrics.parquet").read_bytes()
+    outcome = run_sweep(parse_sweep(small_spec()), again, scheduler=client, progress=False, figures=False)
+    assert outcome.computed == [] and len(outcome.skipped) == len(outcome.cases)
+    assert (again / "metrics.parquet").read_bytes() == before
+
+
+def _expected_rows(main_out: Path, source: str):
+    t = _table(main_out)
+    t = t[t.source == source]
+    return t.sort_values(["case_fv", "case_mass_scale", *KEY]).reset_index(drop=True)
+
+
+def test_a_worker_killed_mid_sweep_loses_no_case_and_duplicates_none(main_sweep, client, tmp_path):
+    _, main_out = main_sweep
+    spec = parse_sweep(small_spec(methods=["kinetostatics"], references=["rnea"], reports={"worst": 0}))
+    before = set(client.run(os.getpid).values())
+    killed = []
+
+    def kill_one(case, result):
+        if not killed:
+            pid = sorted(before)[0]
+            os.kill(pid, signal.SIGKILL)
+            killed.append(pid)
+
+    outcome = run_sweep(spec, tmp_path / "killed", scheduler=client, progress=False, on_result=kill_one,
+                        figures=False)
+    assert killed and outcome.missing == [] and not outcome.errors
+    client.wait_for_workers(2, timeout=60)
+    after = set(client.run(os.getpid).values())
+    assert killed[0] not in after  # the worker did die (its nanny started a new one)
+    cases = _table(tmp_path / "killed", "cases")
+    assert sorted(cases.case_id) == sorted(c.id for c in outcome.cases) and cases.case_id.is_unique
+    t = _table(tmp_path / "killed")
+    assert not t.duplicated(["case_id", *KEY]).any()
+    assert t.groupby("case_id").size().nunique() == 1 and t.case_id.nunique() == len(outcome.cases)
+    got = t.sort_values(["case_fv", "case_mass_scale", *KEY]).reset_index(drop=True)
+    want = _expected_rows(main_out, "kinetostatics")
+    assert (got[KEY].to_numpy() == want[KEY].to_numpy()).all()
+    assert np.array_equal(got.max_abs_error.to_numpy(), want.max_abs_error.to_numpy())
+
+
+def test_an_interrupted_sweep_resumes_and_ends_with_every_case_once(main_sweep, client, tmp_path):
+    _, main_out = main_sweep
+    doc = small_spec(methods=["kinetostatics"], references=["crba", "rnea"], reports={"worst": 0})
+    spec_file = tmp_path / "sweep.json"
+    spec_file.write_text(json.dumps(doc))
+    out = tmp_path / "out"
+    env = {**os.environ, "DYNVAL_TEST_WRITE_PAUSE": "0.4"}
+    proc = subprocess.Popen([sys.executable, "-m", "dynval", "sweep", str(spec_file), "--out", str(out),
+                             "--scheduler", client.scheduler_info()["address"], "--no-figures"],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and len(list(out.glob("cases/*/result.json"))) < 2:
+            assert proc.poll() is None, proc.stderr.read().decode()
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err.decode()
+    done = {p.parent.name for p in out.glob("cases/*/result.json")}
+    assert 2 <= len(done) < len(FVS) * len(MASS)
+    assert not list(out.glob("cases/*/.*tmp*"))  # no half-written result
+    outcome = run_sweep(spec_file, out, scheduler=client, progress=False, figures=False)
+    assert set(outcome.skipped) == done and set(outcome.computed) == {c.id for c in outcome.cases} - done
+    t = _table(out)
+    assert t.case_id.nunique() == len(outcome.cases) and not t.duplicated(["case_id", *KEY]).any()
+    got = t[t.source == "kinetostatics"].sort_values(["case_fv", "case_mass_scale", *KEY]).reset_index(drop=True)
+    want = _expected_rows(main_out, "kinetostatics")
+    assert (got[KEY].to_numpy() == want[KEY].to_numpy()).all()
+    assert np.array_equal(got.max_abs_error.to_numpy(), want.max_abs_error.to_numpy())
+
+
+def test_a_failing_case_records_its_named_error_and_the_others_run(client, tmp_path):
+    doc = {"name": "one-bad", "robots": ["paper-2r"], "methods": ["kinetostatics"], "references": ["rnea"],
+           "trajectories": [{"kind": "paper-path", "fv": 50},
+                            {"kind": "quintic", "name": "bad", "duration": 1.0, "samples": 11,
+                             "start": {"joint_A": 0.0, "no_such_joint": 0.0}, "goal": {"joint_A": 0.5}}],
+           "reports": {"worst": 0}}
+    outcome = run_sweep(parse_sweep(doc), tmp_path / "o", scheduler=client, progress=False, figures=False)
+    cases = _table(tmp_path / "o", "cases").set_index("case_trajectory")
+    assert cases.loc["paper-path", "status"] == "ok" and cases.loc["paper-path", "rows"] > 0
+    assert cases.loc["bad", "status"] == "error" and cases.loc["bad", "error_type"] == "TrajectoryError"
+    assert "no_such_joint" in cases.loc["bad", "error_message"] and not cases.loc["bad", "error_internal"]
+    assert "no_such_joint" in (tmp_path / "o" / "summary.md").read_text()
+    assert len(outcome.errors) == 1
+
+
+def test_random_draws_follow_numpy_as_documented_and_ids_are_stable():
+    doc = small_spec(perturbations=[{"kind": "random", "seed": 11, "count": 3,
+                                     "mass": {"distribution": "uniform", "low": 0.8, "high": 1.2},
+                                     "inertia": {"distribution": "normal", "mean": 1.0, "std": 0.05}}])
+    cases = expand(parse_sweep(doc))
+    rng = np.random.default_rng(11)
+    per_draw = []
+    for _ in range(3):
+        per_draw.append((rng.uniform(0.8, 1.2, 2), rng.normal(1.0, 0.05, 2)))
+    for c in cases:
+        m, i = per_draw[c.params["perturbation_draw"]]
+        assert [c.params["mass_scale.link1"], c.params["mass_scale.link2"]] == list(m)
+        assert [c.params["inertia_scale.link1"], c.params["inertia_scale.link2"]] == list(i)
+    assert len({c.id for c in cases}) == len(cases) == 3 * len(FVS)
+    # the same spec: the same ids; an extended sweep keeps the old cases' ids; other methods: new ids
+    assert [c.id for c in expand(parse_sweep(doc))] == [c.id for c in cases]
+    wider = {**doc, "trajectories": [{"kind": "paper-path", "vary": {"fv": [*FVS, 60.0]}}]}
+    assert {c.id for c in cases} < {c.id for c in expand(parse_sweep(wider))}
+    other = {**doc, "methods": ["kinetostatics"]}
+    assert not {c.id for c in cases} & {c.id for c in expand(parse_sweep(other))}
+
+
+def test_random_fourier_draws_and_quintic_durations():
+    doc = {"robots": ["double_pendulum"], "methods": ["kinetostatics"], "references": ["rnea"],
+           "trajectories": [{"kind": "random-fourier", "name": "excite", "seed": 5, "count": 2, "harmonics": 3,
+                             "amplitude": 0.4, "base_frequency": 0.5, "duration": 2.0, "samples": 21},
+                            {"kind": "quintic", "name": "reach", "samples": 11,
+                             "start": {"joint1": 0.0, "joint2": 0.0}, "goal": {"joint1": 1.0, "joint2": -0.5},
+                             "vary": {"duration": {"from": 1.0, "to": 2.0, "num": 3}}}]}
+    try:
+        cases = expand(parse_sweep(doc))
+    except SettingsError as exc:
+        pytest.skip(f"example-robot-data's double pendulum: {exc}")
+    fourier = [c for c in cases if c.params["trajectory_kind"] == "random-fourier"]
+    names = ("joint1", "joint2")
+    for c in fourier:
+        rng = np.random.default_rng([5, c.params["trajectory_draw"]])
+        spec = c.payload["trajectory"]["spec"]
+        for name in names:
+            draws = rng.uniform(-0.4, 0.4, size=(3, 2))
+            assert spec["a"][name] == list(draws[:, 0]) and spec["b"][name] == list(draws[:, 1])
+    assert sorted(c.params["duration"] for c in cases if c.params["trajectory"] == "reach") == [1.0, 1.5, 2.0]
+
+
+@pytest.mark.parametrize("change, words", [
+    ({"colour": 1}, "unknown field 'colour'"),
+    ({"methods": ["method9"]}, "unknown id 'method9'"),
+    ({"settings": {"cg": [2]}}, "must be 0 or 1"),
+    ({"robots": ["no-such-robot"]}, "neither a known name nor a file"),
+    ({"trajectories": [{"kind": "spiral"}]}, "unknown kind 'spiral'"),
+    ({"trajectories": [{"kind": "paper-path", "vary": {"fv": {"from": 10, "to": 20}}}]}, "missing 'num'"),
+    ({"trajectories": [{"kind": "paper-path", "fv": -5}]}, "must be positive"),
+    ({"perturbations": [{"kind": "random", "count": 2, "mass": {"distribution": "uniform", "low": 0.9,
+                                                                "high": 1.1}}]}, "need a seed"),
+    ({"perturbations": [{"kind": "random", "seed": 1, "count": 2,
+                         "mass": {"distribution": "uniform", "low": 1.1, "high": 0.9}}]}, "0 < low < high"),
+    ({"perturbations": [{"kind": "scale", "mass": [0.0]}]}, "must be positive"),
+    ({"reports": {"worst": -1}}, "reports.worst"),
+])
+def test_bad_specs_are_named_settings_errors(change, words):
+    with pytest.raises(SettingsError, match=re.escape(words)):
+        parse_sweep(small_spec(**change))
+
+
+def test_errors_found_at_expansion_are_named():
+    bad_link = small_spec(perturbations=[{"kind": "scale", "mass": 1.1, "links": ["link7"]}])
+    with pytest.raises(SettingsError, match="no link 'link7' with mass"):
+        expand(parse_sweep(bad_link))
+    wide = small_spec(perturbations=[{"kind": "random", "seed": 0, "count": 50,
+                                      "mass": {"distribution": "normal", "mean": 1.0, "std": 2.0}}])
+    with pytest.raises(SettingsError, match="factors must be > 0"):
+        expand(parse_sweep(wide))
+
+
+def test_sweep_folder_refuses_a_foreign_folder(tmp_path):
+    from dynval.cli import main
+
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "notes.txt").write_text("keep")
+    spec = tmp_path / "s.json"
+    spec.write_text(json.dumps(small_spec()))
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "mine")]) == 2
+    assert (tmp_path / "mine" / "notes.txt").read_text() == "keep"
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "x"), "--workers", "0"]) == 2
