@@ -14,7 +14,9 @@ real-world load of one case). For each worker count it measures, on a fresh Loca
 
 and once, in this process: the case itself (``run_case`` on a warm process, split into robot load +
 URDF perturbation and the study), pickling of a payload and a result document (what Dask moves), and
-the client's write of one result (JSON + fsync + rename), and the tables + summary (with figures).
+the client's write of one result (JSON + rename), and the tables + summary (with figures).
+``--saturation inf,1.1`` compares dynval's scheduler setting (every task sent to a worker at once)
+with Dask's default queuing.
 A measurement, not a test: nothing is asserted. The machine's load average is printed with it.
 """
 
@@ -53,7 +55,7 @@ def _noop(x):
     return x
 
 
-def measure_cluster(n: int, doc: dict, tmp: Path) -> dict:
+def measure_cluster(n: int, doc: dict, tmp: Path, saturation: float = float("inf")) -> dict:
     import logging
 
     from distributed import Client, LocalCluster, as_completed
@@ -61,9 +63,12 @@ def measure_cluster(n: int, doc: dict, tmp: Path) -> dict:
     from dynval.sweep import parse_sweep
     from dynval.sweep_run import run_sweep
 
+    import dask
+
     t0 = time.perf_counter()
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=logging.ERROR)
+    with dask.config.set({"distributed.scheduler.worker-saturation": saturation}):  # as dynval sweep does
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                               silence_logs=logging.ERROR)
     client = Client(cluster)
     client.wait_for_workers(n)
     t_start = time.perf_counter() - t0
@@ -87,7 +92,7 @@ def measure_cluster(n: int, doc: dict, tmp: Path) -> dict:
         client.close()
         cluster.close()
     ncases = len(outcome.cases)
-    return {"workers": n, "cases": ncases, "cluster_start_s": t_start, "worker_import_s": imports,
+    return {"workers": n, "saturation": saturation, "cases": ncases, "cluster_start_s": t_start, "worker_import_s": imports,
             "sweep_s": t_sweep, "cases_per_s": ncases / t_sweep, "noop_task_ms": 1e3 * t_noop,
             "errors": len(outcome.errors)}
 
@@ -131,6 +136,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workers", default="1,2")
     parser.add_argument("--fv", type=int, default=16, help="number of speeds FV (cases = 3 x this)")
     parser.add_argument("--heavy", action="store_true", help="every method and reference in each case")
+    parser.add_argument("--saturation", default="inf",
+                        help="Dask worker-saturation values to compare (dynval sweep uses inf; Dask's default 1.1)")
     parser.add_argument("--json", default=None, help="also write the numbers to this file")
     args = parser.parse_args(argv)
     doc = spec_doc(args.fv, args.heavy)
@@ -140,14 +147,15 @@ def main(argv: list[str] | None = None) -> int:
         tmp = Path(tmpdir)
         load0 = os.getloadavg()
         local = measure_in_process(doc, tmp)
-        runs = [measure_cluster(n, doc, tmp) for n in counts]
+        saturations = [float(x) for x in args.saturation.split(",")]
+        runs = [measure_cluster(n, doc, tmp / f"s{sat}", sat) for sat in saturations for n in counts]
         from dynval.sweep import expand, parse_sweep
         from dynval.sweep_report import write_outputs
         from dynval.sweep_run import SweepOutcome, read_result
 
         spec = parse_sweep(doc)
         cases = expand(spec)
-        out = tmp / f"sweep-{counts[0]}"
+        out = tmp / f"s{saturations[0]}" / f"sweep-{counts[0]}"
         results = {c.id: read_result(out, c) for c in cases}
         outcome = SweepOutcome(out=out, spec=spec, cases=cases, results=results)
         t0 = time.perf_counter()
@@ -160,22 +168,22 @@ def main(argv: list[str] | None = None) -> int:
           f"{local['result_rows']} rows")
     print(f"serialization: payload {local['payload_bytes']} B, result {local['result_bytes']} B, "
           f"pickle round trip of a result {local['pickle_roundtrip_ms']:.2f} ms; client writes a result "
-          f"(JSON + fsync + rename) in {local['store_result_ms']:.2f} ms")
+          f"(JSON + rename) in {local['store_result_ms']:.2f} ms")
     print(f"tables + summary with figures: {t_summary:.2f} s")
     print()
-    print(f"{'workers':>7} {'cases':>5} {'start s':>8} {'imports s (per worker)':>24} {'sweep s':>8} "
+    print(f"{'workers':>7} {'satur.':>6} {'cases':>5} {'start s':>8} {'imports s (per worker)':>24} {'sweep s':>8} "
           f"{'cases/s':>8} {'speed-up':>8} {'no-op task ms':>13}")
-    base = runs[0]["cases_per_s"]
     for r in runs:
+        base = next(x for x in runs if x["saturation"] == r["saturation"])["cases_per_s"]
         imports = ", ".join(f"{x:.2f}" for x in r["worker_import_s"])
-        print(f"{r['workers']:>7} {r['cases']:>5} {r['cluster_start_s']:>8.2f} {imports:>24} {r['sweep_s']:>8.2f} "
-              f"{r['cases_per_s']:>8.2f} {r['cases_per_s'] / base:>8.2f} {r['noop_task_ms']:>13.2f}")
+        print(f"{r['workers']:>7} {r['saturation']:>6} {r['cases']:>5} {r['cluster_start_s']:>8.2f} {imports:>24} "
+              f"{r['sweep_s']:>8.2f} {r['cases_per_s']:>8.2f} {r['cases_per_s'] / base:>8.2f} {r['noop_task_ms']:>13.2f}")
     for r in runs:
         per_case = r["workers"] / r["cases_per_s"]
         overhead = per_case - local["case_s"]
-        print(f"{r['workers']} worker(s): {per_case * 1e3:.1f} ms of worker time per case, of which the case itself "
-              f"{local['case_s'] * 1e3:.1f} ms and the rest (scheduling, transfer, result write, contention) "
-              f"{overhead * 1e3:.1f} ms")
+        print(f"{r['workers']} worker(s), saturation {r['saturation']}: {per_case * 1e3:.1f} ms of worker time per "
+              f"case, of which the case itself {local['case_s'] * 1e3:.1f} ms and the rest (scheduling, transfer, "
+              f"result write, CPU shared with the client and scheduler) {overhead * 1e3:.1f} ms")
     if args.json:
         Path(args.json).write_text(json.dumps({"in_process": local, "clusters": runs, "summary_s": t_summary,
                                                "load": [load0, load1]}, indent=1))

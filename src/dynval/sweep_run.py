@@ -5,7 +5,10 @@ already in ``out`` and submits every other case as one task (:func:`dynval.sweep
 a ``dask.distributed`` cluster: a :class:`~distributed.LocalCluster` by default (worker processes,
 one thread each, no dashboard, its logs silenced), or an existing scheduler (``scheduler =
 "tcp://host:8786"``, or a :class:`~distributed.Client`). There is no process pool or queue of our own:
-Dask schedules, retries a task whose worker died (on another worker), and moves the data.
+Dask schedules, retries a task whose worker died (on another worker), and moves the data. The local
+cluster's scheduler sends every task to a worker at once (``worker-saturation: inf``): the cases are
+independent, so there is nothing to gain from holding them back, and a worker never waits for the
+scheduler between two cases (``benchmarks/sweep_scaling.py`` measures the difference).
 
 The output folder (a *sweep folder*, marked by ``sweep.json``)::
 
@@ -20,7 +23,8 @@ The output folder (a *sweep folder*, marked by ``sweep.json``)::
 
 Safety. ``result.json`` is written to a temporary file and renamed when its case finishes (by the
 client, as each task completes), so an interrupted sweep (Ctrl-C, SIGTERM, a killed worker or
-client) leaves only whole results; a rerun skips every case with a result (same id: same spec part,
+client) leaves only whole results (a result that does not read back whole, e.g. after a power cut,
+counts as not done); a rerun skips every case with a result (same id: same spec part,
 code versions; see :func:`dynval.sweep.case_id`) and runs the rest. A case that fails records its
 error in its result and the others go on; ``retry_errors`` runs those again. A task lost with its
 worker after Dask's retries (``KilledWorker``) has no result: the tables list it as ``missing``
@@ -111,10 +115,8 @@ def write_atomically(path: Path, data: bytes | str) -> None:
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
     payload = data.encode("utf-8") if isinstance(data, str) else data
     try:
-        with open(tmp, "wb") as fh:
-            fh.write(payload)
-            fh.flush()
-            os.fsync(fh.fileno())
+        with open(tmp, "wb") as fh:  # no fsync: after a power cut a result may read back empty or cut,
+            fh.write(payload)       # and read_result() then takes the case as not done (it runs again)
         os.replace(tmp, path)
     except OSError as exc:
         with contextlib.suppress(OSError):
@@ -237,8 +239,12 @@ def dask_client(scheduler: Any = None, workers: int | None = None) -> Iterator[A
         n = default_workers() if workers is None else int(workers)
         if n < 1:
             raise SettingsError(f"--workers must be >= 1, got {n}", workers=n)
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                               silence_logs=logging.ERROR)
+        import dask
+
+        # every task is sent to a worker at once (no scheduler-side queue): no idle gap between two cases
+        with dask.config.set({"distributed.scheduler.worker-saturation": float("inf")}):
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                                   silence_logs=logging.ERROR)
         client = Client(cluster)
         try:
             yield client
