@@ -212,13 +212,20 @@ def integrate(arm: Arm, pieces: Sequence[Piece], t: np.ndarray, nv: int, *, rtol
                 out = np.empty(2 * nv)
                 out[:nv] = vv
                 out[nv:] = arm.accel(qq, vv, torque(time, qq, vv))
+                if not np.isfinite(out).all():  # scipy's step control would loop on NaN: stop here
+                    raise _NotFinite(time)
                 return out
 
             span = abs(piece.t1 - piece.t0)
             end_only = len(ks) == 1 and t[ks[0]] == piece.t1
             options = {"first_step": min(step, span)} if step else {}
-            sol = solve_ivp(rhs, (piece.t0, piece.t1), y, method=METHOD, rtol=rtol, atol=atol,
-                            t_eval=None if end_only else t[ks], **options)
+            try:
+                sol = solve_ivp(rhs, (piece.t0, piece.t1), y, method=METHOD, rtol=rtol, atol=atol,
+                                t_eval=None if end_only else t[ks], **options)
+            except _NotFinite as exc:
+                why = (f"the integrator ({METHOD}) failed between t = {piece.t0:.6g} s and {piece.t1:.6g} s: "
+                       f"the state's derivative is not finite at t = {exc.args[0]:.6g} s")
+                break
             got = sol.y[:, -1:] if end_only else sol.y
             if sol.status != 0 or got.shape[1] != len(ks) or not np.all(np.isfinite(got)):
                 reached = float(sol.t[-1]) if len(sol.t) else piece.t0
@@ -359,6 +366,10 @@ def coast_pieces(samples: Samples) -> list[Piece]:
     zero = _zero_torque(nv)
     return [Piece(float(t[1]), float(t[0]), np.array([0]), zero, start),
             Piece(float(t[1]), float(t[-1]), np.arange(1, samples.n), zero, start)]
+
+
+class _NotFinite(Exception):
+    """The right-hand side gave a non-finite derivative (args: the time, s)."""
 
 
 class _Skip(Exception):
