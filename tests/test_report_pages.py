@@ -86,7 +86,6 @@ class DomReader(HTMLParser):
         self.body: dict[str, str] = {}
         self.links: list[str] = []
         self.metric_rows: list[list[str]] = []
-        self._table = 0
         self._row: list[str] | None = None
         self._cell: list[str] | None = None
 
@@ -99,11 +98,7 @@ class DomReader(HTMLParser):
         for attr in ("src", "href"):
             if attr in a and not a[attr].startswith(("data:", "#")):
                 self.links.append(a[attr])
-        if tag == "table" and a.get("id") == "metrics-table":
-            self._table = 1
-        elif tag == "table" and self._table:
-            self._table += 1
-        if self._table == 1 and tag == "tr" and "metric" in a.get("class", "").split():
+        if tag == "tr" and "metric" in a.get("class", "").split():  # a line of the metrics tables
             self._row = []
         if self._row is not None and tag == "td":
             self._cell = []
@@ -115,8 +110,6 @@ class DomReader(HTMLParser):
         if tag == "tr" and self._row is not None:
             self.metric_rows.append(self._row)
             self._row = None
-        if tag == "table" and self._table:
-            self._table -= 1
 
     def handle_data(self, data):
         if self._cell is not None:

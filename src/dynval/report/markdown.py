@@ -26,6 +26,13 @@ def metrics_table_rows(study) -> list[list[str]]:
     return out
 
 
+#: What the ranking section measures (report.md and report.html say the same).
+RANKING_INTRO = ("For every source with several variants (readings of an ambiguous formula), against each "
+                 "reference and sampling: each quantity's RMS and largest error relative to the reference's "
+                 "range (|error| / max |reference|, %); the score is the geometric mean of the RMS ones over the "
+                 "quantities in which the variants differ (RMS, so that one start-up or corner sample does not "
+                 "decide alone).")
+
 METRICS_HEADER = ["quantity", "unit", "source", "variant", "reference", "sampling", "coordinates",
                   "max abs error", "k at max", "RMS error", "max rel error", "tolerance", "verdict"]
 
@@ -61,12 +68,7 @@ def render_markdown(study, figures=None) -> str:
 
     ranked = merged_rankings(study.rows)
     if ranked:
-        lines += ["## Readings ranked by error", "",
-                  "For every source with several variants (readings of an ambiguous formula), against each "
-                  "reference and sampling: each quantity's RMS and largest error relative to the reference's "
-                  "range (|error| / max |reference|, %); the score is the geometric mean of the RMS ones over the "
-                  "quantities in which the variants differ (RMS, so that one start-up or corner sample does not "
-                  "decide alone).", ""]
+        lines += ["## Readings ranked by error", "", RANKING_INTRO, ""]
         lines += [f"- {s}" for s in ranking_sentences(study.rows)]
         lines.append("")
         for source, reference, samplings, scores, _ in ranked:

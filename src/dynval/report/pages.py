@@ -70,6 +70,21 @@ def _num(x) -> str:
     return "" if x is None else repr(float(x))
 
 
+def _ranking_intro() -> str:
+    from . import markdown
+
+    return getattr(markdown, "RANKING_INTRO", "Every source's variants ranked by their errors.")
+
+
+def _rankings(rows) -> list[tuple[str, str, list[str], Any]]:
+    """(source, reference, samplings, scores) of the variant rankings, as report.md lists them."""
+    from . import summary
+
+    if hasattr(summary, "merged_rankings"):
+        return [(src, ref, list(samplings), scores) for src, ref, samplings, scores, _ in summary.merged_rankings(rows)]
+    return [(src, ref, [smp], scores) for (src, ref, smp), scores, _ in rank_variants(rows)]
+
+
 def page_content(study, figures: Sequence[FigureFile | SkippedFigure] | None = None) -> dict[str, Any]:
     """Everything the pages show, as plain data (strings, numbers, lists, dicts)."""
     from .files import versions
@@ -79,13 +94,12 @@ def page_content(study, figures: Sequence[FigureFile | SkippedFigure] | None = N
     own = own_sampling(study)
     rows = list(study.rows)
     counts = {v: sum(r.verdict == v for r in rows) for v in ("pass", "fail", "undefined")}
-    ranked = rank_variants(rows)
+    ranked = _rankings(rows)
     rankings = []
-    for (source, reference, sampling), scores, _ in ranked:
+    for source, reference, samplings, scores in ranked:
         header, body = ranking_table(scores)
-        rankings.append({"title": f"{source} against {reference}, {sampling} samples", "source": source,
-                         "reference": reference, "sampling": sampling, "header": header,
-                         "rows": [[c.strip("`") for c in row] for row in body]})
+        rankings.append({"title": f"{source} against {reference}, {' and '.join(samplings)} samples",
+                         "header": header, "rows": [[c.strip("`") for c in row] for row in body]})
     budget = []
     for b in error_budget(rows, own_sampling=own):
         budget.append([b.source, b.variant or "-", b.reference, f"{b.quantity} ({b.coordinates})", b.unit,
@@ -111,10 +125,12 @@ def page_content(study, figures: Sequence[FigureFile | SkippedFigure] | None = N
         "counts": counts,
         "n_rows": len(rows),
         "ranking_sentences": ranking_sentences(rows) if ranked else [],
+        "ranking_intro": _ranking_intro(),
         "rankings": rankings,
         "budget": budget,
         "columns": list(METRICS_COLUMNS),
         "groups": metric_groups(rows),
+        "open_limit": 60,  # groups with more rows start folded (the page stays readable with hundreds of rows)
         "sections": sections,
         "figures_written": sum(isinstance(f, FigureFile) for f in figures),
         "figures_skipped": sum(isinstance(f, SkippedFigure) for f in figures),
