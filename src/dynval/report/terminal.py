@@ -17,7 +17,7 @@ from .summary import fmt
 
 
 def _pct(x: float | None) -> str:
-    return "-" if x is None else f"{fmt(100 * x)} %"
+    return "-" if x is None else fmt(100 * x)
 
 
 def summary_rows(rows: Sequence[Any], *, own_sampling: str = "paper-fd") -> list[list[str]]:
@@ -54,15 +54,16 @@ def print_summary(study, report_path, *, file=None) -> None:
     counts = {v: sum(r.verdict == v for r in study.rows) for v in ("pass", "fail", "undefined")}
     table = Table(title=f"{study.robot.name} on {study.trajectory}: {len(study.rows)} rows", title_justify="left")
     for name, justify in (("source", "left"), ("rows", "right"), ("pass", "right"), ("fail", "right"),
-                          ("undefined", "right"), (f"max rel. error ({own})", "right"),
-                          ("max rel. error (other samples)", "right")):
-        table.add_column(name, justify=justify)
+                          ("undefined", "right"), (f"worst % ({own})", "right"), ("worst % (other)", "right")):
+        table.add_column(name, justify=justify, no_wrap=True)
     for cells in summary_rows(study.rows, own_sampling=own):
         cells[2] = f"[green]{cells[2]}[/green]"
         cells[3] = f"[red]{cells[3]}[/red]" if cells[3] != "0" else cells[3]
         cells[4] = f"[yellow]{cells[4]}[/yellow]" if cells[4] != "0" else cells[4]
         table.add_row(*cells)
     console.print(table)
+    console.print("worst %: the largest relative error (max |error| / max |reference|) of the source's rows, on "
+                  f"the methods' own '{own}' samples and on the other samplings")
     console.print(f"{len(study.rows)} rows: {counts['pass']} pass, {counts['fail']} fail, "
                   f"{counts['undefined']} undefined")
     for key in sorted(study.notes):
