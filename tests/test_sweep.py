@@ -253,6 +253,35 @@ def test_a_failing_case_records_its_named_error_and_the_others_run(client, tmp_p
     assert len(outcome.errors) == 1
 
 
+def test_lagrange_reads_the_same_perturbed_arm_as_pinocchio():
+    """The lagrange reference re-reads the URDF; Pinocchio's RNEA uses the model. On a perturbed case they
+    agree to round-off, which they would not (by the 20 % of the masses) if only one side were perturbed;
+    and the perturbed model's inertias are the nominal ones times the factors."""
+    import pinocchio as pin
+
+    from dynval.robots import load_robot
+    from dynval.sweep_case import case_robot, run_case
+
+    doc = small_spec(trajectories=[{"kind": "paper-path", "fv": 50}], methods=["kinetostatics"],
+                     references=["rnea", "crba", "lagrange"],
+                     perturbations=[{"kind": "scale", "name": "heavy", "mass": 1.2, "inertia": 0.7}])
+    (case,) = expand(parse_sweep(doc))
+    result = run_case(case.payload)
+    assert result["status"] == "ok", result["error"]
+    cross = [r for r in result["rows"] if r["source"] in ("rnea", "crba") and r["reference"] == "lagrange"]
+    assert {r["source"] for r in cross} == {"rnea", "crba"}
+    assert max(r["max_rel_error"] for r in cross) < 1e-12
+    nominal = load_robot("paper-2r").model
+    with case_robot(case.payload) as (robot, text):
+        assert text is not None and "<visual" not in text
+        for j in (1, 2):
+            a, b = nominal.inertias[j], robot.model.inertias[j]
+            assert b.mass == pytest.approx(1.2 * a.mass, rel=1e-15)
+            assert np.allclose(b.lever, a.lever, rtol=0, atol=0)
+            assert np.allclose(b.inertia, 0.7 * a.inertia, rtol=1e-13, atol=0)  # rotational inertia about the COM
+            assert isinstance(b, pin.Inertia)
+
+
 def test_random_draws_follow_numpy_as_documented_and_ids_are_stable():
     doc = small_spec(perturbations=[{"kind": "random", "seed": 11, "count": 3,
                                      "mass": {"distribution": "uniform", "low": 0.8, "high": 1.2},

@@ -794,7 +794,8 @@ def expand(spec: SweepSpec) -> list[Case]:
                         raise SettingsError(f"sweep spec: cases {seen[cid]} and {len(cases)} are the same case "
                                             "(a value listed twice?)", field="trajectories")
                     seen[cid] = len(cases)
-                    params = {"robot": robot.entry.label, "model": robot.entry.model, **tparams, **pparams,
+                    params = {"robot": robot.entry.label, "model": robot.entry.model if robot.is_paper else "",
+                              **tparams, **pparams,
                               "cg": cg, "rt": rt}
                     payload = {"id": cid, "index": len(cases),
                                "robot": {"arg": robot.entry.arg, "model": robot.entry.model,
