@@ -85,3 +85,35 @@ def test_the_files_say_undefined_and_hold_no_nan(study):
     probe = {int(line.split(",")[0]): line.rsplit(",", 1)[1] for line in csv if ",M1,N*m,probe," in line}
     assert {k for k, v in probe.items() if v == "undefined"} >= set(OVERFLOW_AT) | {0}
     assert all(v == "undefined" or np.isfinite(float(v)) for v in probe.values())
+
+
+def _series(values, source):
+    n = len(values)
+    return Series(quantity="Jred1", unit="kg*m^2", source=source, variant="", sampling="exact", coordinates="joint",
+                  k=np.arange(n), t=np.arange(n) * 0.1, values=values)
+
+
+def test_huge_but_finite_values_never_give_an_inf_in_a_row():
+    """Found by the property test: Jred = 2T/omega^2 near omega = 0 reaches 1e285 on both sides; the
+    squared errors overflowed the RMS to inf (and metrics.json then refused to be written)."""
+    from dynval.metrics import compare
+    from dynval.report.files import dumps_json
+
+    method = _series([1.0, 3e285, -1e308, 2.0], "m")
+    reference = _series([1.5, 1e285, 1e308, 2.0], "r")
+    row = compare(method, reference)
+    # k = 2: -1e308 - 1e308 overflows a double: that sample cannot be compared
+    assert row.verdict == "undefined" and list(row.undefined_at) == [2] and "overflows" in row.note
+    errors = np.array([0.5, 2e285, 0.0])  # the compared samples k = 0, 1, 3, written out
+    assert row.max_abs_error == pytest.approx(2e285, rel=1e-15) and row.k_at_max == 1
+    assert row.rms_error == pytest.approx(2e285 / np.sqrt(3), rel=1e-12)
+    assert row.rms_error == pytest.approx(float(np.sqrt(np.mean((errors / 1e285) ** 2))) * 1e285, rel=1e-12)
+    assert row.max_rel_error == pytest.approx(2e285 / 1e285)
+    dumps_json(row.to_dict())  # allow_nan=False: would raise on inf
+
+
+def test_a_ratio_that_overflows_is_left_out_not_written_as_inf():
+    from dynval.metrics import compare
+
+    row = compare(_series([1e300, 0.0], "m"), _series([1e-300, 0.0], "r"))
+    assert row.verdict == "fail" and row.max_abs_error == pytest.approx(1e300) and row.max_rel_error is None

@@ -145,35 +145,47 @@ def compare(method: Series, reference: Series, tolerance: Tolerance | None = Non
     """Compare two series of the same quantity on the samples k they share.
 
     error = method - reference. ``max_rel_error`` = max|error| / max|reference| over the compared
-    samples (None when the reference is identically zero). Samples where either side is undefined
-    are listed in ``undefined_at`` and make the verdict ``undefined``.
+    samples (None when the reference is identically zero, or the ratio overflows a double). Samples
+    where either side is undefined are listed in ``undefined_at`` and make the verdict ``undefined``;
+    so are samples where both sides exist but their difference overflows a double (|values| near
+    1e308): a row never carries an inf. The RMS is computed scaled by the largest error, so that it
+    does not overflow where the errors themselves are finite.
     """
     tolerance = tolerance or Tolerance()
     if method.quantity != reference.quantity or method.coordinates != reference.coordinates:
         raise ValueError(f"cannot compare {method.key} with {reference.key}")
     common, im, ir = np.intersect1d(method.k, reference.k, return_indices=True)
     both = method.defined[im] & reference.defined[ir]
+    with np.errstate(over="ignore", invalid="ignore"):
+        diff = method.values[im] - reference.values[ir]
+    overflow = both & ~np.isfinite(diff)
+    both = both & ~overflow
     tol = tolerance.for_unit(method.unit)
     undefined = tuple(int(k) for k in common[~both])
     notes = [note] if note else []
     why = "; ".join(s for s in (method.why_undefined, reference.why_undefined) if s)
     if undefined and why:
         notes.append(why)
+    if np.any(overflow):
+        notes.append("the difference overflows a double at k = " + ", ".join(str(int(k)) for k in common[overflow]))
     if not np.any(both):
         return Row(method.quantity, method.unit, method.source, method.variant, reference.source,
                    reference.sampling, method.coordinates, None, None, None, None, tol, "undefined", 0,
                    undefined, None, "; ".join(notes))
-    err = method.values[im][both] - reference.values[ir][both]
+    err = diff[both]
     ks = common[both]
     abs_err = np.abs(err)
     i = int(np.argmax(abs_err))
     ref_scale = float(np.max(np.abs(reference.values[ir][both])))
     max_abs = float(abs_err[i])
     rel = max_abs / ref_scale if ref_scale > 0 else None
+    if rel is not None and not np.isfinite(rel):
+        rel = None
+    rms = max_abs * float(np.sqrt(np.mean((abs_err / max_abs) ** 2))) if max_abs > 0 else 0.0
     verdict_defined = "pass" if max_abs <= tol else "fail"
     verdict = "undefined" if undefined else verdict_defined
     return Row(method.quantity, method.unit, method.source, method.variant, reference.source,
-               reference.sampling, method.coordinates, max_abs, int(ks[i]), float(np.sqrt(np.mean(err**2))),
+               reference.sampling, method.coordinates, max_abs, int(ks[i]), rms,
                rel, tol, verdict, int(len(ks)), undefined, verdict_defined, "; ".join(notes))
 
 

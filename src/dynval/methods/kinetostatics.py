@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import SettingsError
+from ..errors import NotApplicableError, SettingsError
 from ..metrics import Series
 from ..quantities import generalized_force_series, world_force_series
 from ..robots import Robot
@@ -108,7 +108,7 @@ def run(robot: Robot, samples: Samples, *, variant: str, settings: Settings) -> 
     p = Planar2R.from_robot(robot)
     gy, rt = planar_loads(settings, robot.name)
     if samples.phi is None:
-        raise SettingsError("kinetostatics needs the paper's absolute angles (a paper trajectory)")
+        raise NotApplicableError("kinetostatics needs the paper's absolute angles (a paper trajectory)")
     out = kinetostatics_arrays(p, samples.phi, samples.omega, samples.eps, gy=gy, rt=rt, variant=variant)
     tau = forces_absolute_to_relative(np.stack([out["M1"], out["M2"]], axis=1))
     series = generalized_force_series(samples, tau, source="kinetostatics", variant=variant)
