@@ -213,7 +213,7 @@ def test_failed_integration_leaves_the_rest_undefined_with_a_reason(robot, setti
     t = np.array([0.0, 0.1, 0.2])
     good = aba.Piece(0.0, 0.1, np.array([0, 1]), lambda time, q, v: np.zeros(2), np.array([0.3, 0.2, 0.0, 0.0]))
     bad = aba.Piece(0.1, 0.2, np.array([2]), lambda time, q, v: np.full(2, np.nan))
-    sim = aba.integrate(arm, [good, bad], t, 2, rtol=1e-8, atol=1e-10)
+    sim = aba.integrate(arm, [good, bad], t, 2, {"smooth": ("DOP853", 1e-8, 1e-10)})
     assert list(sim.defined) == [True, True, False]
     assert "failed" in sim.why_undefined and "t = 0.1" in sim.why_undefined
 

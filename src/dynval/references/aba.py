@@ -6,10 +6,11 @@ One implementation, the scenario as a parameter (:func:`run`); the registry's ``
 The state is y = [q, v] in Pinocchio's relative joint coordinates (rad, rad/s); dy/dt = [v, ABA(q, v,
 tau + J(q)^T F)] with gravity from the settings (m/s^2, world) and the load F (N, world, at a frame's
 origin) as its generalized force J^T F - the same as RNEA's ``fext`` on the frame's parent joint (see
-:class:`Arm`). Integrator: scipy's ``solve_ivp`` with :data:`METHOD` (DOP853) at the scenario's
-:data:`TOLERANCES` (rtol 1e-10, atol 1e-12; the servo 1e-8, 1e-10), output at the sample times. Where a
-torque is discontinuous (a segment boundary, a held torque changing at a sample) the integration is
-restarted there, so the integrator never steps across a jump.
+:class:`Arm`). Integrator: scipy's ``solve_ivp`` with the method and tolerances of :data:`INTEGRATORS`
+(DOP853 at rtol 1e-10, atol 1e-12; the servo's smooth runs LSODA at the same tolerances, its held
+intervals DOP853 at rtol 1e-8, atol 1e-10), output at the sample times. Where a torque is discontinuous
+(a segment boundary, a held torque changing at a sample) the integration is restarted there, so the
+integrator never steps across a jump.
 
 What each scenario drives the arm with, and from which state (``samples`` = the sampling it is fed):
 
@@ -57,6 +58,7 @@ from that piece on undefined, with the time and the solver's message in ``why_un
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
@@ -71,14 +73,19 @@ from ..trajectories import Samples
 
 SCENARIOS = ("replay", "paper-torques", "free-coast", "servo")
 
-#: scipy ``solve_ivp`` method of every scenario.
-METHOD = "DOP853"
-
-#: (rtol, atol) per scenario (atol on q in rad and v in rad/s). The servo's deviations from the plan are
-#: millimetres and tenths of rad/s, and its loop (omega_n) sets the step: 1e-8 keeps its own error
-#: below 1e-10 rad and 1e-8 rad/s (checked against 1e-12 runs) at half the cost of 1e-10.
-TOLERANCES = {"replay": (1e-10, 1e-12), "paper-torques": (1e-10, 1e-12), "free-coast": (1e-10, 1e-12),
-              "servo": (1e-8, 1e-10)}
+#: scipy ``solve_ivp`` (method, rtol, atol) per scenario and kind of piece (atol on q in rad, v in rad/s):
+#: ``smooth`` = a segment of a continuous motion or a coast, ``held`` = one sample interval under a held
+#: torque or set-point. The servo's closed loop is mildly stiff (with gains diag(M)*omega_n^2 the coupled
+#: loop frequencies are up to ~2.3*omega_n on the paper's arm), where LSODA (switching to BDF) needs a
+#: third of DOP853's work; its 0.02 s held intervals are too short for LSODA's start-up, and there 1e-8
+#: keeps the servo's own error below 1e-10 rad and 1e-8 rad/s (against 1e-12 runs), far below the
+#: millimetres and tenths of rad/s it deviates from the plan.
+INTEGRATORS = {
+    "replay": {"smooth": ("DOP853", 1e-10, 1e-12)},
+    "paper-torques": {"held": ("DOP853", 1e-10, 1e-12)},
+    "free-coast": {"smooth": ("DOP853", 1e-10, 1e-12)},
+    "servo": {"smooth": ("LSODA", 1e-10, 1e-12), "held": ("DOP853", 1e-8, 1e-10)},
+}
 
 #: The end-effector frame whose x, y are reported (the paper's point C).
 TIP_FRAME = "C"
@@ -88,7 +95,8 @@ Torque = Callable[[float, np.ndarray, np.ndarray], np.ndarray]
 #: What the report says about the forward-dynamics references (the paper's study prints them).
 REPORT_NOTES = (
     "Forward dynamics (`aba-*`): Pinocchio's ABA with gravity and the load at C, integrated by scipy's "
-    "solve_ivp (DOP853; rtol 1e-10, atol 1e-12; the servo rtol 1e-8, atol 1e-10), restarted wherever the "
+    "solve_ivp (DOP853, rtol 1e-10, atol 1e-12; the servo: LSODA at the same tolerances on smooth runs, "
+    "DOP853 at rtol 1e-8, atol 1e-10 on held intervals), restarted wherever the "
     "torque jumps. omega, eps are the ABSOLUTE link speeds (as the methods' omega^D); eps at a sample is the "
     "acceleration under the torque acting up to it.",
     "`aba-replay` (on `exact` only): the exact path's RNEA torque evaluated at the integrator's t, open loop, "
@@ -146,9 +154,11 @@ class Arm:
 
     def accel(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """ABA: the joint accelerations (rad/s^2) under tau (N*m), gravity and the load."""
+        pin = self.pin
         if self.load is None:
-            return np.array(self.pin.aba(self.model, self.data, q, v, tau))
-        return np.array(self.pin.aba(self.model, self.data, q, v, tau - self.load_torque(q)))
+            return pin.aba(self.model, self.data, q, v, tau).copy()
+        return pin.aba(self.model, self.data, q, v, tau - pin.rnea(self.load, self.load_data, q, self.zero,
+                                                                  self.zero)).copy()
 
     def torque(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """RNEA: the joint torques (N*m) that give accelerations a (rad/s^2) under gravity and the load."""
@@ -161,7 +171,8 @@ class Piece:
     """One integration piece: from t0 to t1 (s; t1 < t0 integrates backward) under ``torque``.
 
     ``ks``: the sample indices whose states this piece gives (times in [t0, t1]); ``start``: the state
-    [q, v] to start from, or None to continue from the previous piece's end state.
+    [q, v] to start from, or None to continue from the previous piece's end state; ``kind``: ``smooth``
+    or ``held`` (which integrator settings apply, :data:`INTEGRATORS`).
     """
 
     t0: float
@@ -169,6 +180,7 @@ class Piece:
     ks: np.ndarray
     torque: Torque
     start: np.ndarray | None = None
+    kind: str = "smooth"
 
 
 @dataclass(frozen=True)
@@ -182,8 +194,10 @@ class Simulation:
     why_undefined: str = ""
 
 
-def integrate(arm: Arm, pieces: Sequence[Piece], t: np.ndarray, nv: int, *, rtol: float, atol: float) -> Simulation:
-    """Integrate the pieces in order (DOP853 at rtol, atol); states and ABA accelerations at their samples.
+def integrate(arm: Arm, pieces: Sequence[Piece], t: np.ndarray, nv: int,
+              integrators: dict[str, tuple[str, float, float]]) -> Simulation:
+    """Integrate the pieces in order (``integrators[piece.kind]`` = solve_ivp's method, rtol, atol); the
+    states and ABA accelerations at their samples.
 
     A piece that reports only its end sample (a held-torque interval) takes the integrator's end state
     and hands its last step size on as the next piece's first step; others use dense output at the
@@ -209,27 +223,27 @@ def integrate(arm: Arm, pieces: Sequence[Piece], t: np.ndarray, nv: int, *, rtol
 
             def rhs(time: float, state: np.ndarray) -> np.ndarray:
                 qq, vv = state[:nv], state[nv:]
-                out = np.empty(2 * nv)
-                out[:nv] = vv
-                out[nv:] = arm.accel(qq, vv, torque(time, qq, vv))
-                if not np.isfinite(out).all():  # scipy's step control would loop on NaN: stop here
+                acc = arm.accel(qq, vv, torque(time, qq, vv))
+                if not math.isfinite(acc.dot(acc)):  # scipy's step control would loop on NaN: stop here
                     raise _NotFinite(time)
-                return out
+                return np.concatenate((vv, acc))
+
+            method, rtol, atol = integrators[piece.kind]
 
             span = abs(piece.t1 - piece.t0)
             end_only = len(ks) == 1 and t[ks[0]] == piece.t1
             options = {"first_step": min(step, span)} if step else {}
             try:
-                sol = solve_ivp(rhs, (piece.t0, piece.t1), y, method=METHOD, rtol=rtol, atol=atol,
+                sol = solve_ivp(rhs, (piece.t0, piece.t1), y, method=method, rtol=rtol, atol=atol,
                                 t_eval=None if end_only else t[ks], **options)
             except _NotFinite as exc:
-                why = (f"the integrator ({METHOD}) failed between t = {piece.t0:.6g} s and {piece.t1:.6g} s: "
+                why = (f"the integrator ({method}) failed between t = {piece.t0:.6g} s and {piece.t1:.6g} s: "
                        f"the state's derivative is not finite at t = {exc.args[0]:.6g} s")
                 break
             got = sol.y[:, -1:] if end_only else sol.y
             if sol.status != 0 or got.shape[1] != len(ks) or not np.all(np.isfinite(got)):
                 reached = float(sol.t[-1]) if len(sol.t) else piece.t0
-                why = (f"the integrator ({METHOD}) failed between t = {piece.t0:.6g} s and {piece.t1:.6g} s "
+                why = (f"the integrator ({method}) failed between t = {piece.t0:.6g} s and {piece.t1:.6g} s "
                        f"(reached {reached:.6g} s): {' '.join(str(sol.message).split())}")
                 break
             states = got.T
@@ -259,8 +273,9 @@ def _hold_pieces(samples: Samples, torque_at: Callable[[int], Torque]) -> list[P
     """Sample k's torque over (t_k-1, t_k]; k = 0 is the start state (torque_at(0) gives its eps)."""
     start = np.concatenate([samples.q[0], samples.v[0]])
     t = samples.t
-    pieces = [Piece(float(t[0]), float(t[0]), np.array([0]), torque_at(0), start)]
-    pieces += [Piece(float(t[k - 1]), float(t[k]), np.array([k]), torque_at(k)) for k in range(1, samples.n)]
+    pieces = [Piece(float(t[0]), float(t[0]), np.array([0]), torque_at(0), start, kind="held")]
+    pieces += [Piece(float(t[k - 1]), float(t[k]), np.array([k]), torque_at(k), kind="held")
+               for k in range(1, samples.n)]
     return pieces
 
 
@@ -343,13 +358,16 @@ def servo_pieces(robot: Robot, arm: Arm, samples: Samples, settings: Settings) -
     t = samples.t
 
     def torque_at(k: int) -> Torque:
+        # ff_k + Kp*(q_ref(t) - q) + Kd*(v_k - v) with q_ref(t) = q_k-1 + (t - t_k-1)*slope, as c0 + c1*t - ...
         k_prev = max(k - 1, 0)
-        q_prev, q_k, v_k, ff_k = samples.q[k_prev], samples.q[k], samples.v[k], ff[k]
-        t_prev, span = float(t[k_prev]), float(t[k] - t[k_prev])
+        span = float(t[k] - t[k_prev])
+        slope = np.zeros(nv) if span == 0 else (samples.q[k] - samples.q[k_prev]) / span
+        q_at_zero = samples.q[k] - float(t[k]) * slope  # q_ref extrapolated to t = 0
+        c0 = ff[k] + kp * q_at_zero + kd * samples.v[k]
+        c1 = kp * slope
 
         def torque(time: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-            qr = q_k if span == 0 else q_prev + (time - t_prev) / span * (q_k - q_prev)
-            return ff_k + kp * (qr - q) + kd * (v_k - v)
+            return c0 + c1 * time - kp * q - kd * v
 
         return torque
 
@@ -465,10 +483,10 @@ def simulate(robot: Robot, samples: Samples, *, settings: Settings, scenario: st
         raise SettingsError(f"unknown ABA scenario {scenario!r}: choose {', '.join(SCENARIOS)}", scenario=scenario)
     _check_robot(robot, scenario)
     nv = robot.model.nv
-    rtol, atol = TOLERANCES[scenario]
+    integrators = INTEGRATORS[scenario]
     if scenario == "free-coast":
         arm = Arm(robot, gravity=np.zeros(3), load_frame=None, load_force=np.zeros(3))
-        return integrate(arm, coast_pieces(samples), samples.t, nv, rtol=rtol, atol=atol)
+        return integrate(arm, coast_pieces(samples), samples.t, nv, integrators)
     load_frame = settings.load.frame if settings.load is not None else None
     arm = Arm(robot, gravity=settings.gravity_vector, load_frame=load_frame, load_force=settings.load_force)
     try:
@@ -486,7 +504,7 @@ def simulate(robot: Robot, samples: Samples, *, settings: Settings, scenario: st
             pieces = servo_pieces(robot, arm, samples, settings)
     except _Skip:
         return None
-    return integrate(arm, pieces, samples.t, nv, rtol=rtol, atol=atol)
+    return integrate(arm, pieces, samples.t, nv, integrators)
 
 
 def run(robot: Robot, samples: Samples, *, settings: Settings, scenario: str) -> list[Series]:
