@@ -40,6 +40,10 @@ from ..report.figures import (Curve, FigureJob, SkipFigure, clamp_to, draw_marks
 PAPER_READING = {"kinetostatics": "printed", "method1": "med-midrange-inst", "method2": "omega-mean",
                  "method1-4": "med-midrange-inst", "method1-6": "med-midrange-inst"}
 
+#: Which reference a figure draws as "the exact answer" when several are compared (the first present):
+#: Pinocchio's inverse dynamics and CRBA before the independent Lagrangian that checks them.
+PREFERRED_REFERENCES = ("rnea", "crba", "premise", "constraint", "lagrange")
+
 OWN = "paper-fd"
 EXACT = "exact"
 
@@ -140,7 +144,9 @@ class PaperData:
         """(reference id, its series on ``sampling``) for every reference the rows compare this output with."""
         variant = self.variant(source) if variant is None else variant
         out = []
-        for ref in sorted(self.refs.get((quantity, source, variant, coordinates), ())):
+        order = {r: i for i, r in enumerate(PREFERRED_REFERENCES)}
+        for ref in sorted(self.refs.get((quantity, source, variant, coordinates), ()),
+                          key=lambda r: (order.get(r, len(order)), r)):
             # the reference's series for this source: a premise of one method is not another's (applies_to)
             cands = [v for k, v in sorted(self.index.items())
                      if k[0] == quantity and k[1] == ref and k[3] == sampling and k[4] == coordinates
@@ -186,8 +192,9 @@ def finish(ax, axd, *, title: str, ylabel: str, dlabel: str, marks, undefined: S
     axd.set_xlim(ax.get_xlim())
     if legend and ax.get_legend_handles_labels()[0]:
         ax.legend(loc=legend, fontsize=6.8, ncol=2 if len(ax.get_legend_handles_labels()[0]) > 4 else 1)
-    if axd.get_legend_handles_labels()[0]:
-        axd.legend(loc="best", fontsize=6.3, ncol=2 if len(axd.get_legend_handles_labels()[0]) > 3 else 1)
+    handles = axd.get_legend_handles_labels()[0]
+    if len(handles) > 1 and axd.get_legend() is None:
+        axd.legend(loc="best", fontsize=6.3, ncol=2 if len(handles) > 3 else 1)
 
 
 def paper_style(i: int, **extra: Any) -> dict[str, Any]:
@@ -220,10 +227,8 @@ def compare_panel(ax, axd, pairs: Sequence[tuple[Curve, Curve]], *, extra: Seque
     diffs = []
     for i, (paper, exact) in enumerate(pairs):
         label = diff_label(paper, exact) if diff_label else paper.label.split(" (")[0]
-        diffs.append(paper.minus(exact, label, **diff_style(i)))
-    plot_curves(axd, diffs, legend=None)
-    if len(diffs) > 1:
-        axd.legend(loc="best", fontsize=6.3)
+        diffs.append(paper.minus(exact, "_" + label, **diff_style(i)))  # "_": not in a legend
+    plot_curves(axd, diffs, legend=None)  # same colours as the curves above: their legend serves (and is cheaper)
     return tops
 
 
@@ -470,7 +475,7 @@ def _a9(d: PaperData):
                 extra_diff.append((extra[-1], pairs[-1][1]))
     tops = compare_panel(ax, axd, pairs, extra=extra + same_refs)
     for j, (mo, r) in enumerate(extra_diff):
-        c = mo.minus(r, mo.label.replace(" paper ", " "), color=mo.style["color"], linewidth=0.9, alpha=0.55)
+        c = mo.minus(r, "_" + mo.label, color=mo.style["color"], linewidth=0.9, alpha=0.55)
         axd.plot(c.k, c.plotted(), label=c.label, **c.style)
     finish(ax, axd, title="Motor moments M1 (red), M2 (blue), absolute coordinates", ylabel="N·m",
            dlabel="paper - exact (N·m)", marks=d.marks, undefined=undefined_k(tops))
