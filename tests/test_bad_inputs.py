@@ -125,22 +125,26 @@ URDF_CASES = [e for e in MANIFEST if e.get("file", "").endswith(".urdf")]
 
 
 @pytest.mark.parametrize("entry", URDF_CASES, ids=[e["file"] for e in URDF_CASES])
-def test_every_bad_urdf_is_refused_by_the_paper_command_too(entry, tmp_path, previous_report, capsys):
-    """In-process: `dynval paper --urdf BAD --out OUT --force` refuses with the same words, OUT intact."""
+def test_every_bad_urdf_is_refused_by_paper_and_validate_too(entry, tmp_path, previous_report, capsys):
+    """In-process: `dynval paper --urdf BAD --out OUT --force` and `dynval validate BAD ... --out OUT --force`
+    refuse with the same words, OUT intact."""
     from dynval.cli import main
 
     work, places, token = _scratch(tmp_path, entry, previous_report)
     before = _snapshot(work)
-    code = main(["paper", "--urdf", str(work / places["file"]), "--out", str(work / "out"), "--force",
-                 "--methods", "kinetostatics", "--references", "rnea", "--no-figures"])
-    captured = capsys.readouterr()
-    assert code == 2
-    line = captured.err.strip()
-    assert "\n" not in line and line.startswith("dynval: error: ")
-    for word in entry["words"]:
-        assert word in line
-    assert token not in captured.out + captured.err
-    assert _snapshot(work) == before
+    urdf, out = str(work / places["file"]), str(work / "out")
+    for argv in (["paper", "--urdf", urdf, "--out", out, "--force", "--methods", "kinetostatics",
+                  "--references", "rnea", "--no-figures"],
+                 ["validate", urdf, "--trajectory", "paper-path", "--out", out, "--force", "--references", "rnea"]):
+        code = main(argv)
+        captured = capsys.readouterr()
+        assert code == 2, argv
+        line = captured.err.strip()
+        assert "\n" not in line and line.startswith("dynval: error: ")
+        for word in entry["words"]:
+            assert word in line
+        assert token not in captured.out + captured.err
+        assert _snapshot(work) == before
 
 
 def test_the_xxe_payload_is_real(tmp_path):
@@ -190,3 +194,13 @@ def test_billion_laughs_is_refused_quickly_and_small(tmp_path):
                           capture_output=True, text=True, timeout=60, preexec_fn=limit, env=_clean_env())
     assert proc.returncode == 2 and "refused" in proc.stderr, proc.stderr
     assert time.monotonic() - start < 30
+
+
+def test_yaml_aliases_that_do_not_explode_still_load(tmp_path):
+    """The alias-bomb check counts expanded values; a spec that reuses a mapping by alias is fine."""
+    from dynval.trajectories.spec import load_spec
+
+    (tmp_path / "s.yaml").write_text("kind: quintic\nname: there-and-back\nduration: 1.0\nsamples: 11\n"
+                                     "start: &home {joint_A: 0.0, joint_B: 0.0}\ngoal: *home\n", encoding="utf-8")
+    spec = load_spec(tmp_path / "s.yaml")
+    assert spec.start == spec.goal == {"joint_A": 0.0, "joint_B": 0.0}
