@@ -39,6 +39,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--trajectory", default="paper-path",
                    help="paper-path (eq. 17 kinematics) or paper-speed-law (eq. 16's constant-modulus speeds)")
     p.add_argument("--urdf", default=None, help="a URDF of the paper's 2R arm to use instead of the shipped one")
+    p.add_argument("--robot", default="2r",
+                   help="2r (the paper's arm with rotary motors) or 6r2t (section 4: driven by two linear actuators)")
     p.add_argument("--methods", type=_csv_list, default=None, help="comma-separated method ids (default: all)")
     p.add_argument("--references", type=_csv_list, default=None, help="comma-separated reference ids (default: all)")
     p.add_argument("--servo-omega-n", default=None,
@@ -111,7 +113,7 @@ def _cmd_paper(args: argparse.Namespace) -> int:
         status("computing the study")
         study = paper_study(model=args.model, cg=int(args.cg), rt=_number(args.rt, "rt"),
                             trajectory=args.trajectory, methods=args.methods, references=args.references,
-                            urdf=args.urdf, servo=_servo(args))
+                            urdf=args.urdf, servo=_servo(args), robot=args.robot)
         status("writing the report")
         path = write_report(study, out, force=args.force, figures=args.figures, progress=advance)
     print_summary(study, path)
