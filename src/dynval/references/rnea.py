@@ -85,6 +85,11 @@ def joint_torques(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, 
 def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
     """The ``rnea`` reference: generalized forces (and for the paper's arms, the joint forces at A and B)."""
     ok = samples.a_defined
+    if robot.closures:  # open-tree torques would ignore the loops (the 6R2T arm: see the constraint reference)
+        from ..errors import NotApplicableError
+
+        raise NotApplicableError(f"rnea: {robot.name} has loop closures; the tree's RNEA ignores them (the "
+                                 "constraint reference solves the closed loop)")
     a = np.where(ok[:, None], samples.a, 0.0)
     tau = joint_torques(robot, samples.q, samples.v, a, settings=settings)
     why = "" if ok.all() else "the acceleration is an impulse there (no finite torque)"
