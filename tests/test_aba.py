@@ -256,3 +256,21 @@ def test_cli_servo_options_are_recorded_and_checked(tmp_path, capsys):
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and words in err[0]
         assert not (tmp_path / "x").exists()
+
+
+def test_report_sentence_gives_the_drift_of_c_from_the_printed_path(robot, samples, settings):
+    """The report's sentence on aba-paper-torques quotes the largest |xC - XC|, |yC - YC| against the
+    printed path (computed here from the simulated series), at its k."""
+    from dynval.paper.study import paper_study
+    from dynval.report.summary import fmt, target_sentences
+
+    out = aba.run(robot, samples["paper-fd"], settings=settings, scenario="paper-torques")
+    k = np.arange(101)
+    errors = {"xC": np.abs(series_of(out, "xC", "aba-paper-torques").values - np.where(k <= 50, 10 - 0.05 * k, 7.5)),
+              "yC": np.abs(series_of(out, "yC", "aba-paper-torques").values
+                           - np.where(k <= 50, 3.0, 3 + 0.05 * (k - 50)))}
+    name = max(errors, key=lambda q: errors[q].max())
+    study = paper_study(methods=["kinetostatics"], references=["aba-paper-torques"])
+    (text,) = [s for s in target_sentences(study.rows) if s.startswith("`aba-paper-torques`")]
+    assert "leaves the motion" in text
+    assert f"C {fmt(errors[name].max())} m ({name}, k = {int(np.argmax(errors[name]))})" in text

@@ -66,6 +66,17 @@ def render_markdown(study, figures=None) -> str:
     und_n = sum(r.verdict == "undefined" for r in study.rows)
     lines += ["", f"{len(study.rows)} rows: {pass_n} pass, {fail_n} fail, {und_n} undefined.", ""]
 
+    from .summary import target_sentences
+
+    drift = target_sentences(study.rows)
+    if drift:
+        lines += ["## Simulations against the motion asked for", "",
+                  "Forward-dynamics references integrate the arm's equations of motion; each is compared here with "
+                  "the motion it was asked to follow (source `plan`: the samples' own C, speeds and energy, or "
+                  "for a free coast its energy at k = 1). Largest |error| over the samples.", ""]
+        lines += [f"- {s}" for s in drift]
+        lines.append("")
+
     ranked = merged_rankings(study.rows)
     if ranked:
         lines += ["## Readings ranked by error", "", RANKING_INTRO, ""]

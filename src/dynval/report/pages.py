@@ -22,7 +22,7 @@ from typing import Any, Sequence
 
 from .figures import SECTIONS, FigureFile, SkippedFigure
 from .summary import error_budget, fmt, headline_sentences, rank_variants, ranking_sentences, ranking_table, \
-    summary_sentences
+    summary_sentences, target_sentences
 
 #: Column headers of the metrics table (the Markdown table uses the same).
 METRICS_COLUMNS = ("quantity", "unit", "source", "variant", "reference", "sampling", "coordinates",
@@ -120,6 +120,7 @@ def page_content(study, figures: Sequence[FigureFile | SkippedFigure] | None = N
                   + ", ".join(f"`{s}`" for s in sorted(study.samples)) + "."),
         "headline": headline_sentences(rows, own_sampling=own),
         "details": summary_sentences(rows, own_sampling=own),
+        "simulations": target_sentences(rows),
         "not_run": [{"id": k, "why": study.notes[k]} for k in sorted(study.notes)],
         "warnings": list(study.meta.get("warnings", ())),
         "counts": counts,

@@ -409,3 +409,52 @@ def _cross_text(cross: Sequence[Row], own_sampling: str) -> str:
         text += (", which agree within the tolerance" if ok else ", which DISAGREE") + \
             f" (largest difference {fmt(worst.max_abs_error)} {worst.unit}, {_where(worst)})"
     return text
+
+
+def target_sentences(rows: Sequence[Row]) -> list[str]:
+    """One sentence per simulated reference and sampling: how far its motion is from the motion it was
+    asked to follow (rows whose source is the study's target source, ``plan``; see :mod:`dynval.study`).
+
+    C's drift is the largest error of the ``xC``/``yC`` rows, the speeds' of the ``omega*`` rows, the
+    energy's of the ``T`` row (relative for a conserved energy, variant ``coast``). Read from the rows only.
+    """
+    from ..study import TARGET_SOURCE
+
+    groups: dict[tuple[str, str], list[Row]] = defaultdict(list)
+    for r in rows:
+        if r.source == TARGET_SOURCE:
+            groups[(r.reference, r.sampling)].append(r)
+    out = []
+    for (reference, sampling), grp in sorted(groups.items()):
+        numbered = [r for r in grp if r.max_abs_error is not None]
+        ok = all((r.verdict_where_defined or r.verdict) == "pass" for r in grp)
+        head = f"`{reference}` (`{sampling}` samples)"
+
+        def worst(prefixes: tuple[str, ...]) -> Row | None:
+            cands = [r for r in numbered if r.quantity.startswith(prefixes) and r.variant != "coast"]
+            return max(cands, key=lambda r: r.max_abs_error, default=None)
+
+        parts = []
+        for prefixes, what, unit in ((("xC", "yC"), "C", "m"), (("omega",), "speeds", "rad/s"),
+                                     (("eps",), "accelerations", "rad/s^2"), (("T",), "kinetic energy", "J")):
+            r = worst(prefixes)
+            if r is not None:
+                parts.append(f"{what} {fmt(r.max_abs_error)} {unit} ({r.quantity}, k = {r.k_at_max}"
+                             + (f", {_pct(r.max_rel_error)} of its range" if unit == "J" else "") + ")")
+        sentences = []
+        if parts:
+            sentences.append(head + (" follows the motion it was given, every row within its tolerance: largest "
+                                     "errors " if ok else " leaves the motion it was given: largest errors ")
+                             + ", ".join(parts) + ".")
+        for t in (r for r in numbered if r.quantity == "T" and r.variant == "coast"):
+            sentences.append(f"{head} keeps the kinetic energy of its state at k = 1 to {fmt(t.max_rel_error)} "
+                             f"relative ({fmt(t.max_abs_error)} J at k = {t.k_at_max}; the row's absolute tolerance "
+                             f"is {fmt(t.tolerance)} J, verdict {t.verdict}).")
+        if not sentences:
+            continue
+        text = " ".join(sentences)
+        undefined = sorted({k for r in grp for k in r.undefined_at})
+        if undefined:
+            text += f" Undefined at k = {_klist(undefined)} (the plan's acceleration is an impulse there)."
+        out.append(text)
+    return out
