@@ -56,6 +56,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("robot", help="a URDF file, or a known name (paper-2r, ur5, panda, ...)")
     c.add_argument("--model", default="literal", help="literal or uniform (the paper's arms only)")
 
+    from .bench import add_subcommand as add_bench  # bench
+
+    add_bench(sub)
     from .cli_validate import add_subcommands  # validate, robots
 
     add_subcommands(sub)
@@ -144,6 +147,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command is None:
             build_parser().print_help()
             return 2
+        if args.command == "bench":
+            from .bench import run as run_bench
+
+            return run_bench(args)
         from .cli_compare import COMMANDS as compare_commands
         from .cli_sweep import COMMANDS as sweep_commands
 

@@ -103,15 +103,22 @@ def kinetostatics_arrays(p: Planar2R, phi: np.ndarray, omega: np.ndarray, eps: n
 
 def run(robot: Robot, samples: Samples, *, variant: str, settings: Settings) -> list[Series]:
     """The kinetostatics method: M1, M2 (both coordinate sets), RAx, RAy, RBx, RBy."""
+    from ..blocks import blocks
     from ..coordinates import forces_absolute_to_relative
 
     p = Planar2R.from_robot(robot)
     gy, rt = planar_loads(settings, robot.name)
     if samples.phi is None:
         raise NotApplicableError("kinetostatics needs the paper's absolute angles (a paper trajectory)")
-    out = kinetostatics_arrays(p, samples.phi, samples.omega, samples.eps, gy=gy, rt=rt, variant=variant)
-    tau = forces_absolute_to_relative(np.stack([out["M1"], out["M2"]], axis=1))
+    n = samples.n
+    moments, ra, rb = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2))
+    for sl in blocks(n):  # per-sample formulas, evaluated on cache-sized blocks (dynval.blocks)
+        out = kinetostatics_arrays(p, samples.phi[sl], samples.omega[sl], samples.eps[sl], gy=gy, rt=rt,
+                                   variant=variant)
+        moments[sl, 0], moments[sl, 1] = out["M1"], out["M2"]
+        ra[sl], rb[sl] = out["RA"], out["RB"]
+    tau = forces_absolute_to_relative(moments)
     series = generalized_force_series(samples, tau, source="kinetostatics", variant=variant)
-    series += world_force_series(samples, out["RA"], name="RA", source="kinetostatics", variant=variant)
-    series += world_force_series(samples, out["RB"], name="RB", source="kinetostatics", variant=variant)
+    series += world_force_series(samples, ra, name="RA", source="kinetostatics", variant=variant)
+    series += world_force_series(samples, rb, name="RB", source="kinetostatics", variant=variant)
     return series

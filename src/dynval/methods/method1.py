@@ -228,11 +228,16 @@ def planar2r_two_t(p, phi: np.ndarray, omega: np.ndarray) -> np.ndarray:
     2T = m1*|v_S1|^2 + JS1*omega1^2 + m2*|v_S2|^2 + JS2*omega2^2, with v_S1, v_S2 from
     :func:`dynval.methods.kinetostatics.point_kinematics` (absolute angles phi, rad; speeds, rad/s).
     """
+    from ..blocks import blocks
     from .kinetostatics import point_kinematics
 
-    kin = point_kinematics(p, phi, omega, np.zeros_like(omega))
-    return (p.m1 * np.sum(kin["vS1"] ** 2, axis=1) + p.js1 * omega[:, 0] ** 2
-            + p.m2 * np.sum(kin["vS2"] ** 2, axis=1) + p.js2 * omega[:, 1] ** 2)
+    out = np.empty(len(phi))
+    for sl in blocks(len(phi)):  # per-sample formulas, evaluated on cache-sized blocks (dynval.blocks)
+        w = omega[sl]
+        kin = point_kinematics(p, phi[sl], w, np.zeros_like(w))
+        out[sl] = (p.m1 * np.sum(kin["vS1"] ** 2, axis=1) + p.js1 * w[:, 0] ** 2
+                   + p.m2 * np.sum(kin["vS2"] ** 2, axis=1) + p.js2 * w[:, 1] ** 2)
+    return out
 
 
 def _why(out: dict[str, np.ndarray], i: int, v: Method1Variant, key: str, number: int | None = None) -> str:

@@ -180,20 +180,10 @@ def _average(x: np.ndarray, avg: str) -> float:
     return float((np.max(x) + np.min(x)) / 2.0)
 
 
-def method2_arrays(p: Planar2R, phi: np.ndarray, omega: np.ndarray, *, fv: float, gy: float, rt: float,
-                   variant: Method2Variant | str) -> dict[str, np.ndarray]:
-    """Eq. 5 on arrays (phi, omega: (N, 2) absolute, rad and rad/s; fv in 1/s; gy m/s^2; rt N).
-
-    Returns a dict: ``N1``, ``n1``, ``N2``, ``n2`` (eq. 5's numerators and denominators),
-    ``system`` (N, 2, 2) and ``rhs`` (N, 2): the linear system in d_omega that eq. 5 solves;
-    ``cond`` its condition numbers; ``eq3_cond`` the condition numbers of eq. 3's matrix E(phi);
-    ``defined`` (N,) where d_omega exists; ``domega`` (N, 2, 0 where undefined); ``omega_m`` (2,);
-    ``omegaD``, ``epsD`` (N, 2) with masks ``omegaD_defined``, ``epsD_defined`` (N,);
-    ``eps_eq4`` = FV*d_omega (eq. 4's eps_d, not emitted).
-    """
-    if isinstance(variant, str):
-        variant = Method2Variant.parse(variant)
-    a1, b2, g = eq3_coefficients(p, gy=gy, rt=rt)
+def _eq5_per_sample(phi: np.ndarray, omega: np.ndarray, *, fv: float,
+                    coeffs: tuple[float, float, float]) -> dict[str, np.ndarray]:
+    """The per-sample part of :func:`method2_arrays` (row k needs only row k of phi and omega)."""
+    a1, b2, g = coeffs
     c1, s1 = np.cos(phi[:, 0]), np.sin(phi[:, 0])
     c2, s2 = np.cos(phi[:, 1]), np.sin(phi[:, 1])
     w1, w2 = omega[:, 0], omega[:, 1]
@@ -214,6 +204,40 @@ def method2_arrays(p: Planar2R, phi: np.ndarray, omega: np.ndarray, *, fv: float
     domega = np.zeros_like(omega, dtype=float)
     np.divide(N1, n1, out=domega[:, 0], where=defined)
     np.divide(N2, n2, out=domega[:, 1], where=defined)
+    eq3_E, _ = eq3_system(phi, omega, coeffs)
+    return {"N1": N1, "n1": n1, "N2": N2, "n2": n2, "system": system, "rhs": rhs, "cond": cond,
+            "eq3_cond": cond_2x2(eq3_E), "inputs_ok": inputs_ok, "defined": defined, "domega": domega}
+
+
+def method2_arrays(p: Planar2R, phi: np.ndarray, omega: np.ndarray, *, fv: float, gy: float, rt: float,
+                   variant: Method2Variant | str) -> dict[str, np.ndarray]:
+    """Eq. 5 on arrays (phi, omega: (N, 2) absolute, rad and rad/s; fv in 1/s; gy m/s^2; rt N).
+
+    Returns a dict: ``N1``, ``n1``, ``N2``, ``n2`` (eq. 5's numerators and denominators),
+    ``system`` (N, 2, 2) and ``rhs`` (N, 2): the linear system in d_omega that eq. 5 solves;
+    ``cond`` its condition numbers; ``eq3_cond`` the condition numbers of eq. 3's matrix E(phi);
+    ``defined`` (N,) where d_omega exists; ``domega`` (N, 2, 0 where undefined); ``omega_m`` (2,);
+    ``omegaD``, ``epsD`` (N, 2) with masks ``omegaD_defined``, ``epsD_defined`` (N,);
+    ``eps_eq4`` = FV*d_omega (eq. 4's eps_d, not emitted).
+
+    The per-sample part (eq. 5 at each sample) is evaluated on cache-sized blocks (:mod:`dynval.blocks`),
+    the averages and the backward difference over all samples.
+    """
+    from ..blocks import blocks
+
+    if isinstance(variant, str):
+        variant = Method2Variant.parse(variant)
+    coeffs = eq3_coefficients(p, gy=gy, rt=rt)
+    phi, omega = np.asarray(phi, dtype=float), np.asarray(omega, dtype=float)
+    n = len(phi)
+    out: dict[str, np.ndarray] = {}
+    for sl in blocks(n):
+        part = _eq5_per_sample(phi[sl], omega[sl], fv=fv, coeffs=coeffs)
+        if not out:
+            out = {key: np.empty((n,) + value.shape[1:], dtype=value.dtype) for key, value in part.items()}
+        for key, value in part.items():
+            out[key][sl] = value
+    inputs_ok, defined, domega = out.pop("inputs_ok"), out["defined"], out["domega"]
     if variant.base == "inst":
         omega_m = np.full(2, np.nan)
         base = np.where(inputs_ok[:, None], omega, 0.0)
@@ -225,11 +249,8 @@ def method2_arrays(p: Planar2R, phi: np.ndarray, omega: np.ndarray, *, fv: float
     eps_d[1:] = fv * (omega_d[1:] - omega_d[:-1])
     eps_defined = defined.copy()
     eps_defined[1:] &= defined[:-1]
-    eq3_E, _ = eq3_system(phi, omega, (a1, b2, g))
-    return {"N1": N1, "n1": n1, "N2": N2, "n2": n2, "system": system, "rhs": rhs, "cond": cond,
-            "eq3_cond": cond_2x2(eq3_E), "defined": defined, "domega": domega, "omega_m": omega_m,
-            "omegaD": omega_d, "omegaD_defined": defined, "epsD": eps_d, "epsD_defined": eps_defined,
-            "eps_eq4": fv * domega}
+    return {**out, "omega_m": omega_m, "omegaD": omega_d, "omegaD_defined": defined, "epsD": eps_d,
+            "epsD_defined": eps_defined, "eps_eq4": fv * domega}
 
 
 def link_motion(samples: Samples) -> tuple[np.ndarray, np.ndarray]:

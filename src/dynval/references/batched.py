@@ -12,30 +12,78 @@ using three identities of inverse dynamics tau = RNEA_g(q, v, a) = M(q) a + C(q,
 
 Arrays are (N, nq) / (N, nv) in and out (samples along the first axis, Pinocchio's joint order);
 units SI (N*m for revolute joints, N for prismatic ones).
+
+Cost: one ``rneaInParallel`` pass per quantity (torques, load, M v), each costing about what Pinocchio's
+RNEA costs per joint and sample; no copies: a C-ordered (N, nv) array is passed as its transposed view,
+which is the column-stacked (nv, N) array Pinocchio reads, and the result is written in place into a
+C-ordered (N, nv) array the same way. Threads: :func:`default_threads` (``$DYNVAL_THREADS``, else one),
+fewer for small batches; the numbers do not depend on it (each sample is its own RNEA). One thread is the
+default because on a machine whose cores are busy (other processes, a sweep's workers, figure workers)
+Pinocchio's OpenMP threads wait for each other and a call gets slower, not faster (measured in
+``benchmarks/``: 2.5x slower at 10^4 samples on a loaded 2-core machine).
 """
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
+#: A batched call uses at most one thread per this many samples (starting threads costs more below).
+MIN_SAMPLES_PER_THREAD = 8192
+#: The most threads a batched call uses by default.
+MAX_THREADS = 8
 
-def _pool(model):
+
+def default_threads() -> int:
+    """Threads of the batched calls: ``$DYNVAL_THREADS`` if set (a whole number >= 1, at most
+    :data:`MAX_THREADS`), else 1 (module docstring)."""
+    env = os.environ.get("DYNVAL_THREADS", "").strip()
+    try:
+        return max(1, min(int(env), MAX_THREADS)) if env else 1
+    except ValueError:
+        return 1
+
+
+def available_cpus() -> int:
+    """The CPUs this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def batch_threads(n: int, threads: int | None = None) -> int:
+    """The threads a batch of ``n`` samples runs on: ``threads`` (default :func:`default_threads`), at most
+    one per :data:`MIN_SAMPLES_PER_THREAD` samples, at least 1."""
+    t = default_threads() if threads is None else max(1, int(threads))
+    return max(1, min(t, n // MIN_SAMPLES_PER_THREAD))
+
+
+def _columns(x: np.ndarray) -> np.ndarray:
+    """(N, n) -> the column-stacked (n, N) view Pinocchio's batched calls take (no copy for C-ordered input)."""
+    return np.ascontiguousarray(x, dtype=float).T
+
+
+def rnea_batch(model, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, threads: int | None = None,
+               out: np.ndarray | None = None) -> np.ndarray:
+    """RNEA on every sample (N, nv), gravity as set in ``model``.
+
+    ``threads``: see :func:`batch_threads`. ``out``: a C-ordered float (N, nv) array to write into
+    (returned); default a new one.
+    """
     import pinocchio as pin
 
-    return pin.ModelPool(model, 1)
-
-
-def rnea_batch(model, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, threads: int = 1) -> np.ndarray:
-    """RNEA on every sample (N, nv), gravity as set in ``model``."""
-    import pinocchio as pin
-
-    q = np.asfortranarray(np.asarray(q, dtype=float).T)
-    v = np.asfortranarray(np.asarray(v, dtype=float).T)
-    a = np.asfortranarray(np.asarray(a, dtype=float).T)
-    if q.shape[1] == 0:
-        return np.zeros((0, model.nv))
-    out = pin.rneaInParallel(threads, _pool(model), q, v, a)
-    return np.asarray(out).T.copy()
+    n = len(q)
+    if out is None:
+        out = np.empty((n, model.nv))
+    elif out.shape != (n, model.nv) or out.dtype != np.float64 or not out.flags.c_contiguous:
+        raise ValueError(f"out must be a C-ordered float64 array of shape {(n, model.nv)}")
+    if n == 0:
+        return out
+    t = batch_threads(n, threads)
+    pin.rneaInParallel(t, pin.ModelPool(model, t), _columns(q), _columns(v), _columns(a), out.T)
+    return out
 
 
 def zero_gravity(model):
@@ -65,22 +113,26 @@ def load_model(model, frame: str, force: np.ndarray):
     return m
 
 
-def load_torques(model, q: np.ndarray, *, frame: str, force: np.ndarray) -> np.ndarray:
+def load_torques(model, q: np.ndarray, *, frame: str, force: np.ndarray, threads: int | None = None) -> np.ndarray:
     """-J(q)^T F per sample (N, nv): the joint torques that balance a world force F at ``frame``."""
     n = len(q)
     lm = load_model(model, frame, force)
     zeros = np.zeros((n, model.nv))
-    return rnea_batch(lm, q, zeros, zeros)
+    return rnea_batch(lm, q, zeros, zeros, threads=threads)
 
 
-def kinetic_energy(model, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+def mass_times(model, q: np.ndarray, x: np.ndarray, *, threads: int | None = None) -> np.ndarray:
+    """M(q) x per sample (N, nv), from RNEA_0(q, 0, x) (gravity off; ``x`` (N, nv))."""
+    return rnea_batch(zero_gravity(model), q, np.zeros((len(q), model.nv)), x, threads=threads)
+
+
+def kinetic_energy(model, q: np.ndarray, v: np.ndarray, *, threads: int | None = None) -> np.ndarray:
     """T = 1/2 v^T M(q) v per sample (J), from RNEA_0(q, 0, v) = M(q) v."""
-    m0 = zero_gravity(model)
-    mv = rnea_batch(m0, q, np.zeros_like(v), v)
-    return 0.5 * np.einsum("ij,ij->i", v, mv)
+    v = np.asarray(v, dtype=float)
+    return 0.5 * np.einsum("ij,ij->i", v, mass_times(model, q, v, threads=threads))
 
 
-def mass_matrices(model, q: np.ndarray) -> np.ndarray:
+def mass_matrices(model, q: np.ndarray, *, threads: int | None = None) -> np.ndarray:
     """M(q) per sample, (N, nv, nv), column j from RNEA_0(q, 0, e_j)."""
     m0 = zero_gravity(model)
     n, nv = len(q), model.nv
@@ -89,8 +141,9 @@ def mass_matrices(model, q: np.ndarray) -> np.ndarray:
     for j in range(nv):
         e = np.zeros((n, nv))
         e[:, j] = 1.0
-        out[:, :, j] = rnea_batch(m0, q, zeros, e)
+        out[:, :, j] = rnea_batch(m0, q, zeros, e, threads=threads)
     return out
 
 
-__all__ = ["rnea_batch", "load_torques", "kinetic_energy", "mass_matrices", "zero_gravity", "load_model"]
+__all__ = ["rnea_batch", "load_torques", "kinetic_energy", "mass_matrices", "mass_times", "zero_gravity", "load_model",
+           "default_threads", "batch_threads", "available_cpus"]

@@ -4,6 +4,10 @@
   its upper triangle (pin 4.1.0 fills both triangles, older releases only the upper one; completing
   from the upper triangle is right for both).
 * ``T = 1/2 * qd^T M(q) qd`` (J), in Pinocchio's joint coordinates (the energy does not depend on them).
+  The reference computes the product ``M(q) qd`` batched over the samples, as RNEA without gravity at zero
+  velocity with ``qd`` as the acceleration (:func:`dynval.references.batched.mass_times`; the same M(q)
+  as ``pin.crba``, a test checks it), so that no Python loop runs per sample; :func:`mass_matrices` (the
+  full matrices, one ``pin.crba`` per sample) is for callers that need M itself.
 * ``Jred_i = 2T / omega_i^2`` (kg*m^2): the exact moment of inertia of the whole machine reduced to
   element i, i.e. the inertia a single body turning at omega_i must have to carry the machine's
   kinetic energy. For the paper's arms omega_i is the ABSOLUTE speed of link i (the paper's
@@ -46,21 +50,28 @@ def mass_matrices(model, q: np.ndarray) -> np.ndarray:
     return upper + np.swapaxes(np.triu(out, 1), 1, 2)
 
 
+def _quadratic_form(model, q: np.ndarray, x: np.ndarray, mass: np.ndarray | None) -> np.ndarray:
+    """x^T M(q) x per sample: with precomputed ``mass`` (N, nv, nv), else batched M(q) x (module docstring)."""
+    x = np.asarray(x, dtype=float)
+    if mass is not None:
+        return np.einsum("ni,nij,nj->n", x, mass, x)
+    from .batched import mass_times
+
+    return np.einsum("ni,ni->n", x, mass_times(model, q, x))
+
+
 def kinetic_energy(model, q: np.ndarray, v: np.ndarray, *, mass: np.ndarray | None = None) -> np.ndarray:
-    """T = 1/2 v^T M(q) v per sample (J), (N,). ``mass`` = precomputed :func:`mass_matrices`."""
-    mass = mass_matrices(model, q) if mass is None else mass
-    v = np.asarray(v, dtype=float)
-    return 0.5 * np.einsum("ni,nij,nj->n", v, mass, v)
+    """T = 1/2 v^T M(q) v per sample (J), (N,). ``mass`` = precomputed :func:`mass_matrices` (optional)."""
+    return 0.5 * _quadratic_form(model, q, v, mass)
 
 
 def path_inertia(model, q: np.ndarray, dq_ds: np.ndarray, *, mass: np.ndarray | None = None) -> np.ndarray:
     """Jpath(s) = q'^T M(q) q' per sample, the inertia reduced to the path parameter s.
 
     Units: kg*m^2 * (rad per unit of s)^2, e.g. kg when s is an arc length in m.
+    ``mass`` = precomputed :func:`mass_matrices` (optional).
     """
-    mass = mass_matrices(model, q) if mass is None else mass
-    d = np.asarray(dq_ds, dtype=float)
-    return np.einsum("ni,nij,nj->n", d, mass, d)
+    return _quadratic_form(model, q, dq_ds, mass)
 
 
 def reduced_inertia(two_t: np.ndarray, speed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -86,8 +97,7 @@ def small_speed_samples(speed: np.ndarray, k: np.ndarray) -> list[list[int]]:
 def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
     """The ``crba`` reference: T (J) and Jred_i = 2T/omega_i^2 (kg*m^2) on every sample."""
     model = robot.model
-    mass = mass_matrices(model, samples.q)
-    energy = kinetic_energy(model, samples.q, samples.v, mass=mass)
+    energy = kinetic_energy(model, samples.q, samples.v)
     if samples.phi is not None:
         speed, coords, numbers = samples.omega, "absolute", list(range(1, samples.omega.shape[1] + 1))
     else:

@@ -47,7 +47,7 @@ from ..metrics import Series
 from ..robots import Robot
 from ..settings import Settings
 from ..trajectories import Samples
-from .crba import kinetic_energy, mass_matrices, path_inertia
+from .crba import kinetic_energy, path_inertia
 
 #: A change of direction of the path of C by more than this (rad) is a corner.
 CORNER_TOL = 1e-9
@@ -105,8 +105,7 @@ def path_geometry(robot: Robot, p, c: np.ndarray, u: np.ndarray, branch: np.ndar
 
     phi, dphi, ddphi = link_geometry(p, c, u, branch)
     q, dq, ddq = absolute_to_relative(phi), absolute_to_relative(dphi), absolute_to_relative(ddphi)
-    mass = mass_matrices(robot.model, q)
-    m = path_inertia(robot.model, q, dq, mass=mass)
+    m = path_inertia(robot.model, q, dq)  # q'^T M(q) q', batched (no loop of pin.crba per point)
     tau0 = rnea_batch(zero_gravity(robot.model), q, dq, ddq)  # M q'' + C(q, q') q', no gravity, no load
     dm = 2.0 * np.einsum("ni,ni->n", dq, tau0)
     return PathGeometry(phi, dphi, ddphi, m, dm)

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import SettingsError
 from ..metrics import Series
-from ..quantities import generalized_force_series, world_force_series
+from ..quantities import generalized_force_series, joint_force_units, world_force_series
 from ..robots import Robot, with_gravity
 from ..settings import Settings
 from ..trajectories import Samples
@@ -64,36 +64,38 @@ def inverse_dynamics(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, 
     return tau, base
 
 
-def joint_torques(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, settings: Settings) -> np.ndarray:
+def joint_torques(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, settings: Settings,
+                  threads: int | None = None) -> np.ndarray:
     """Joint torques (N, nv) with gravity and the load, batched (no Python loop per sample).
 
-    tau = RNEA_g(q, v, a) + tau_load(q), tau_load = -J(q)^T F (see :mod:`dynval.references.batched`).
-    Equal to :func:`inverse_dynamics`'s torques to round-off (a test checks it).
+    tau = RNEA_g(q, v, a) + tau_load(q), tau_load = -J(q)^T F (see :mod:`dynval.references.batched`;
+    ``threads`` as there). Equal to :func:`inverse_dynamics`'s torques to round-off (a test checks it).
     """
     from .batched import load_torques, rnea_batch
 
     model = with_gravity(robot.model, settings.gravity_vector)
-    tau = rnea_batch(model, q, v, a)
+    if settings.load is not None and not model.existFrame(settings.load.frame):
+        raise SettingsError(f"{robot.name}: no frame {settings.load.frame!r} for the load",
+                            frame=settings.load.frame)
+    tau = rnea_batch(model, q, v, a, threads=threads)
     if settings.load is not None:
-        if not model.existFrame(settings.load.frame):
-            raise SettingsError(f"{robot.name}: no frame {settings.load.frame!r} for the load",
-                                frame=settings.load.frame)
-        tau += load_torques(model, q, frame=settings.load.frame, force=settings.load_force)
+        tau += load_torques(model, q, frame=settings.load.frame, force=settings.load_force, threads=threads)
     return tau
 
 
 def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
     """The ``rnea`` reference: generalized forces (and for the paper's arms, the joint forces at A and B)."""
-    ok = samples.a_defined
     if robot.closures:  # open-tree torques would ignore the loops (the 6R2T arm: see the constraint reference)
         from ..errors import NotApplicableError
 
         raise NotApplicableError(f"rnea: {robot.name} has loop closures; the tree's RNEA ignores them (the "
                                  "constraint reference solves the closed loop)")
+    ok = samples.a_defined
     a = np.where(ok[:, None], samples.a, 0.0)
     tau = joint_torques(robot, samples.q, samples.v, a, settings=settings)
     why = "" if ok.all() else "the acceleration is an impulse there (no finite torque)"
-    series = generalized_force_series(samples, tau, source="rnea", defined=ok, why_undefined=why)
+    series = generalized_force_series(samples, tau, source="rnea", defined=ok, why_undefined=why,
+                                      units=joint_force_units(robot.model))
     if samples.phi is not None:
         _, forces = inverse_dynamics(robot, samples.q, samples.v, a, settings=settings, defined=ok)
         for j, name in enumerate(("RA", "RB")):

@@ -1,0 +1,100 @@
+"""Batched rigid-body quantities (references/batched.py) against Pinocchio's per-sample algorithms: the same
+numbers with any thread count, written in place without copies, M(q) x equal to CRBA's matrix times x, the
+kinetic energy equal to Pinocchio's own computeKineticEnergy, and the load torque equal to RNEA with fext."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+
+@pytest.fixture(scope="module")
+def ur5_case():
+    from dynval.robots import load_robot, with_gravity
+
+    robot = load_robot("ur5")
+    rng = np.random.default_rng(3)
+    from dynval.references.batched import MIN_SAMPLES_PER_THREAD
+
+    n = 2 * MIN_SAMPLES_PER_THREAD + 10  # so that two threads really run
+    q = rng.uniform(-2.0, 2.0, (n, robot.nq))
+    v = rng.uniform(-1.5, 1.5, (n, robot.nv))
+    a = rng.uniform(-3.0, 3.0, (n, robot.nv))
+    return robot, with_gravity(robot.model, np.array([0.0, 0.0, -9.81])), q, v, a
+
+
+def test_rnea_batch_is_pinocchios_rnea_on_any_number_of_threads(ur5_case):
+    from dynval.references.batched import batch_threads, rnea_batch
+
+    robot, model, q, v, a = ur5_case
+    assert batch_threads(len(q), 2) == 2 and batch_threads(100, 2) == 1
+    one = rnea_batch(model, q, v, a, threads=1)
+    two = rnea_batch(model, q, v, a, threads=2)
+    np.testing.assert_array_equal(one, two)
+    data = model.createData()
+    for i in (0, 1234, len(q) - 1):
+        np.testing.assert_allclose(one[i], pin.rnea(model, data, q[i], v[i], a[i]), atol=1e-10, rtol=0)
+    out = np.full_like(one, np.nan)
+    assert rnea_batch(model, q, v, a, out=out) is out
+    np.testing.assert_array_equal(out, one)
+    with pytest.raises(ValueError):
+        rnea_batch(model, q, v, a, out=np.empty_like(one, order="F"))
+
+
+def test_mass_times_and_kinetic_energy_against_crba_and_compute_kinetic_energy(ur5_case):
+    from dynval.references import crba as crba_ref
+    from dynval.references.batched import kinetic_energy, mass_times
+
+    robot, model, q, v, _ = ur5_case
+    q, v = q[:300], v[:300]
+    mv = mass_times(model, q, v)
+    energy = kinetic_energy(model, q, v)
+    data = model.createData()
+    for i in range(0, 300, 37):
+        m = pin.crba(model, data, q[i])
+        np.testing.assert_allclose(mv[i], m @ v[i], atol=1e-10, rtol=0)
+        pin.forwardKinematics(model, data, q[i], v[i])
+        expected = pin.computeKineticEnergy(model, data)
+        assert energy[i] == pytest.approx(expected, rel=1e-12)
+    # the crba reference's T and q'^T M q' (now batched) are the same quadratic form
+    np.testing.assert_allclose(crba_ref.kinetic_energy(robot.model, q, v), energy, rtol=1e-12)
+    np.testing.assert_allclose(crba_ref.path_inertia(robot.model, q, v), 2 * energy, rtol=1e-12)
+    full = crba_ref.mass_matrices(robot.model, q[:5])
+    np.testing.assert_allclose(crba_ref.kinetic_energy(robot.model, q[:5], v[:5], mass=full), energy[:5], rtol=1e-12)
+
+
+def test_joint_torques_with_a_load_are_rnea_with_fext(ur5_case):
+    """tau + load from the batched passes = pin.rnea with the force as fext on the frame's joint (local axes)."""
+    from dynval.references.rnea import joint_torques
+    from dynval.settings import Load, Settings
+
+    robot, model, q, v, a = ur5_case
+    q, v, a = q[:200], v[:200], a[:200]
+    force = np.array([3.0, -4.0, -10.0])
+    settings = Settings(gravity=(0.0, 0.0, -9.81), load=Load(frame="tool0", force=tuple(force)))
+    tau = joint_torques(robot, q, v, a, settings=settings, threads=2)
+    data = model.createData()
+    fid = model.getFrameId("tool0")
+    frame = model.frames[fid]
+    for i in (0, 77, 199):
+        pin.forwardKinematics(model, data, q[i])
+        rot = data.oMi[frame.parentJoint].rotation
+        f_local = rot.T @ force
+        fext = [pin.Force.Zero() for _ in range(model.njoints)]
+        fext[frame.parentJoint] = pin.Force(f_local, np.cross(frame.placement.translation, f_local))
+        expected = pin.rnea(model, data, q[i], v[i], a[i], fext)
+        np.testing.assert_allclose(tau[i], expected, atol=1e-9, rtol=0)
+
+
+def test_default_threads_follow_the_environment(monkeypatch):
+    from dynval.references.batched import MAX_THREADS, default_threads
+
+    monkeypatch.delenv("DYNVAL_THREADS", raising=False)
+    assert default_threads() == 1
+    monkeypatch.setenv("DYNVAL_THREADS", "3")
+    assert default_threads() == 3
+    monkeypatch.setenv("DYNVAL_THREADS", "999")
+    assert default_threads() == MAX_THREADS
+    monkeypatch.setenv("DYNVAL_THREADS", "many")
+    assert default_threads() == 1
