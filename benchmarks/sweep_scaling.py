@@ -1,6 +1,6 @@
 """Sweep throughput on Dask: cases per second against the number of workers, and where the time goes.
 
-Run: ``python benchmarks/sweep_scaling.py [--workers 1,2] [--fv 16] [--heavy] [--json out.json]``.
+Run: ``python benchmarks/sweep_scaling.py [--workers 1,2] [--fv 16] [--repeat 3] [--heavy] [--json out.json]``.
 The sweep is the paper's 2R arm on its path at ``--fv`` speeds x 3 mass factors (0.9, 1.0, 1.1);
 methods kinetostatics + method1 against rnea + crba (``--heavy``: every method and reference, the
 real-world load of one case). For each worker count it measures, on a fresh LocalCluster:
@@ -131,6 +131,22 @@ def measure_in_process(doc: dict, tmp: Path) -> dict:
             "pickle_roundtrip_ms": 1e3 * t_pickle, "store_result_ms": 1e3 * t_store}
 
 
+def _medians(trials: list[dict], saturations, counts) -> list[dict]:
+    """One row per (saturation, workers): the median of every timing over the repeats (and their spread)."""
+    out = []
+    for sat in saturations:
+        for n in counts:
+            rs = [t for t in trials if t["saturation"] == sat and t["workers"] == n]
+            row = dict(rs[0])
+            for key in ("cluster_start_s", "sweep_s", "noop_task_ms"):
+                row[key] = statistics.median(t[key] for t in rs)
+            row["worker_import_s"] = [statistics.median(t["worker_import_s"][i] for t in rs) for i in range(n)]
+            row["cases_per_s"] = row["cases"] / row["sweep_s"]
+            row["cases_per_s_all"] = [t["cases_per_s"] for t in rs]
+            out.append(row)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", default="1,2")
@@ -138,6 +154,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--heavy", action="store_true", help="every method and reference in each case")
     parser.add_argument("--saturation", default="inf",
                         help="Dask worker-saturation values to compare (dynval sweep uses inf; Dask's default 1.1)")
+    parser.add_argument("--repeat", type=int, default=1,
+                        help="run every configuration this many times (interleaved); the table shows medians")
     parser.add_argument("--json", default=None, help="also write the numbers to this file")
     args = parser.parse_args(argv)
     doc = spec_doc(args.fv, args.heavy)
@@ -148,14 +166,16 @@ def main(argv: list[str] | None = None) -> int:
         load0 = os.getloadavg()
         local = measure_in_process(doc, tmp)
         saturations = [float(x) for x in args.saturation.split(",")]
-        runs = [measure_cluster(n, doc, tmp / f"s{sat}", sat) for sat in saturations for n in counts]
+        trials = [measure_cluster(n, doc, tmp / f"r{rep}-s{sat}", sat) for rep in range(args.repeat)
+                  for sat in saturations for n in counts]
+        runs = _medians(trials, saturations, counts)
         from dynval.sweep import expand, parse_sweep
         from dynval.sweep_report import write_outputs
         from dynval.sweep_run import SweepOutcome, read_result
 
         spec = parse_sweep(doc)
         cases = expand(spec)
-        out = tmp / f"s{saturations[0]}" / f"sweep-{counts[0]}"
+        out = tmp / f"r0-s{saturations[0]}" / f"sweep-{counts[0]}"
         results = {c.id: read_result(out, c) for c in cases}
         outcome = SweepOutcome(out=out, spec=spec, cases=cases, results=results)
         t0 = time.perf_counter()
@@ -176,8 +196,10 @@ def main(argv: list[str] | None = None) -> int:
     for r in runs:
         base = next(x for x in runs if x["saturation"] == r["saturation"])["cases_per_s"]
         imports = ", ".join(f"{x:.2f}" for x in r["worker_import_s"])
+        spread = ", ".join(f"{x:.1f}" for x in r["cases_per_s_all"])
         print(f"{r['workers']:>7} {r['saturation']:>6} {r['cases']:>5} {r['cluster_start_s']:>8.2f} {imports:>24} "
-              f"{r['sweep_s']:>8.2f} {r['cases_per_s']:>8.2f} {r['cases_per_s'] / base:>8.2f} {r['noop_task_ms']:>13.2f}")
+              f"{r['sweep_s']:>8.2f} {r['cases_per_s']:>8.2f} {r['cases_per_s'] / base:>8.2f} {r['noop_task_ms']:>13.2f}"
+              f"   (cases/s of each run: {spread})")
     for r in runs:
         per_case = r["workers"] / r["cases_per_s"]
         overhead = per_case - local["case_s"]

@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import os
 import tempfile
 from pathlib import Path
 from typing import Any, Iterator, Mapping
@@ -214,9 +213,3 @@ def _report_files(study, *, figures: bool) -> dict[str, bytes]:
                 files[path.relative_to(out).as_posix()] = path.read_bytes()
         return files
 
-
-def worker_warmup() -> int:
-    """Import what a case needs (for measuring import cost on the workers); returns the process id."""
-    from . import paper, references, methods, report  # noqa: F401
-
-    return os.getpid()
