@@ -252,28 +252,33 @@ class _Graph:
         self.deps[s] = self.deps_of(e)
         return s
 
-    def d(self, e: Any, k: int) -> Any:
+    def _derive(self, e: Any, leaf: Any) -> Any:
+        """Sum, product and integer-power rules over an expression; ``leaf(symbol)`` differentiates a symbol."""
         sp = self.sp
         if e.is_Symbol:
-            return self.dsym(e, k)
+            return leaf(e)
         if e.is_Number:
             return self.zero
         if e.is_Add:
-            return sp.Add(*[self.d(t, k) for t in e.args])
+            return sp.Add(*[self._derive(t, leaf) for t in e.args])
         if e.is_Mul:
             args = e.args
             terms = []
             for i, a in enumerate(args):
                 if a.is_Number:
                     continue
-                da = self.d(a, k)
+                da = self._derive(a, leaf)
                 if da != 0:
                     terms.append(sp.Mul(*args[:i], da, *args[i + 1:]))
             return sp.Add(*terms)
         if e.is_Pow and e.exp.is_Integer and e.exp > 0:
-            db = self.d(e.base, k)
+            db = self._derive(e.base, leaf)
             return e.exp * e.base ** (e.exp - 1) * db if db != 0 else self.zero
         raise TypeError(f"lagrange: cannot differentiate {type(e).__name__}")  # a generator bug
+
+    def d(self, e: Any, k: int) -> Any:
+        """d e / d q_k by the chain rule through the nodes."""
+        return self._derive(e, lambda y: self.dsym(y, k))
 
     def dsym(self, y: Any, k: int) -> Any:
         """d y / d q_k for a node or an input (a node, or a number)."""
@@ -288,27 +293,8 @@ class _Graph:
 
     def partial(self, e: Any, z: Any) -> Any:
         """The partial derivative of one small expression with respect to one symbol (no chain rule)."""
-        sp = self.sp
-        if e.is_Symbol:
-            return sp.Integer(1) if e == z else self.zero
-        if e.is_Number:
-            return self.zero
-        if e.is_Add:
-            return sp.Add(*[self.partial(t, z) for t in e.args])
-        if e.is_Mul:
-            args = e.args
-            terms = []
-            for i, a in enumerate(args):
-                if a.is_Number:
-                    continue
-                da = self.partial(a, z)
-                if da != 0:
-                    terms.append(sp.Mul(*args[:i], da, *args[i + 1:]))
-            return sp.Add(*terms)
-        if e.is_Pow and e.exp.is_Integer and e.exp > 0:
-            db = self.partial(e.base, z)
-            return e.exp * e.base ** (e.exp - 1) * db if db != 0 else self.zero
-        raise TypeError(f"lagrange: cannot differentiate {type(e).__name__}")  # a generator bug
+        one = self.sp.Integer(1)
+        return self._derive(e, lambda y: one if y == z else self.zero)
 
     def gradient(self, y: Any) -> dict[Any, Any]:
         """Reverse mode: d y / d (every input y depends on), one sweep over the nodes y needs.

@@ -230,11 +230,10 @@ def evaluate(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, setti
     return {"tau": tau, "M": mass, "h": bias, "T": energy}
 
 
-def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
-    """The ``mujoco`` reference: generalized forces and T, as the ``lagrange`` reference names them."""
+def _series(robot: Robot, samples: Samples, out: dict) -> list[Series]:
+    """Generalized forces and T of one evaluation, named as the ``lagrange`` reference names them."""
     from .lagrange import energy_coordinates
 
-    out = evaluate(robot, samples.q, samples.v, samples.a, settings=settings, defined=samples.a_defined)
     why = "" if samples.a_defined.all() else "the acceleration is an impulse there (no finite torque)"
     series = generalized_force_series(samples, out["tau"], source="mujoco", defined=samples.a_defined,
                                       why_undefined=why, units=joint_force_units(robot.model))
@@ -243,17 +242,18 @@ def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
     return series
 
 
+def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
+    """The ``mujoco`` reference: generalized forces and T, as the ``lagrange`` reference names them."""
+    out = evaluate(robot, samples.q, samples.v, samples.a, settings=settings, defined=samples.a_defined)
+    return _series(robot, samples, out)
+
+
 def compare_series(robot: Robot, samples: Samples, *, settings: Settings, kinds: Sequence[str]) -> list[Series]:
     """Everything ``dynval compare`` compares: generalized forces, T, M entries, h."""
     from ..crosscheck import bias_series, matrix_series
-    from .lagrange import energy_coordinates
 
     out = evaluate(robot, samples.q, samples.v, samples.a, settings=settings, defined=samples.a_defined)
-    why = "" if samples.a_defined.all() else "the acceleration is an impulse there (no finite torque)"
-    series = generalized_force_series(samples, out["tau"], source="mujoco", defined=samples.a_defined,
-                                      why_undefined=why, units=joint_force_units(robot.model))
-    series.append(Series(quantity="T", unit="J", source="mujoco", variant="", sampling=samples.sampling,
-                         coordinates=energy_coordinates(samples), k=samples.k, t=samples.t, values=out["T"]))
+    series = _series(robot, samples, out)
     series += matrix_series(samples, out["M"], source="mujoco", kinds=kinds)
     series += bias_series(samples, out["h"], source="mujoco", kinds=kinds)
     return series
