@@ -154,8 +154,20 @@ def new_figure(width: float, height: float):
     return Figure(figsize=(width, height), dpi=DPI)
 
 
+def thin_ticks(fig, nbins: int = 5) -> None:
+    """At most ``nbins`` intervals on every linear axis still on matplotlib's automatic locator (ticks,
+    their labels and grid lines are most of a figure's drawing time; five per axis read well)."""
+    from matplotlib.ticker import AutoLocator, MaxNLocator
+
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            if type(axis.get_major_locator()) is AutoLocator:
+                axis.set_major_locator(MaxNLocator(nbins=nbins, steps=[1, 2, 2.5, 5, 10]))
+
+
 def save_png(fig, path: Path) -> tuple[int, int]:
     """Write ``fig`` as a PNG without metadata; returns its size in pixels (width, height)."""
+    thin_ticks(fig)
     fig.savefig(path, format="png", dpi=DPI, metadata={"Software": None})
     w, h = fig.get_size_inches() * DPI
     return int(round(w)), int(round(h))
