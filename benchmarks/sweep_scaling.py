@@ -12,9 +12,10 @@ real-world load of one case). For each worker count it measures, on a fresh Loca
   result atomically) -> cases per second;
 * scheduler round trip: no-op tasks through the same client (submit + as_completed), per task;
 
-and once, in this process: the case itself (``run_case`` on a warm process, split into robot load +
-URDF perturbation and the study), pickling of a payload and a result document (what Dask moves), and
-the client's write of one result (JSON + rename), and the tables + summary (with figures).
+and once, in this process: the case itself (every case once through ``run_case``, one after the other,
+no Dask, after a warm-up case; split into robot load + URDF perturbation and the study), pickling of a payload and a result document (what Dask moves), and
+the client's write of one result (JSON + rename), and the tables + summary (with figures, drawn here
+and on each cluster's workers).
 ``--saturation inf,1.1`` compares dynval's scheduler setting (every task sent to a worker at once)
 with Dask's default queuing.
 A measurement, not a test: nothing is asserted. The machine's load average is printed with it.
@@ -82,6 +83,11 @@ def measure_cluster(n: int, doc: dict, tmp: Path, saturation: float = float("inf
         t0 = time.perf_counter()
         outcome = run_sweep(spec, tmp / f"sweep-{n}", scheduler=client, progress=False, summary=False)
         t_sweep = time.perf_counter() - t0
+        from dynval.sweep_report import write_outputs
+
+        t0 = time.perf_counter()
+        write_outputs(outcome, figures=True, client=client)  # the box plots drawn on the workers
+        t_summary = time.perf_counter() - t0
         m = 200
         t0 = time.perf_counter()
         futs = [client.submit(_noop, i, pure=False) for i in range(m)]
@@ -93,18 +99,24 @@ def measure_cluster(n: int, doc: dict, tmp: Path, saturation: float = float("inf
         cluster.close()
     ncases = len(outcome.cases)
     return {"workers": n, "saturation": saturation, "cases": ncases, "cluster_start_s": t_start, "worker_import_s": imports,
-            "sweep_s": t_sweep, "cases_per_s": ncases / t_sweep, "noop_task_ms": 1e3 * t_noop,
+            "sweep_s": t_sweep, "cases_per_s": ncases / t_sweep, "noop_task_ms": 1e3 * t_noop, "summary_s": t_summary,
             "errors": len(outcome.errors)}
 
 
 def measure_in_process(doc: dict, tmp: Path) -> dict:
+    """Every case of the sweep once, one after the other in this process (no Dask), after one warm-up case."""
     from dynval.sweep import expand, parse_sweep
     from dynval.sweep_case import build_study, case_robot, run_case
     from dynval.sweep_run import store_result
 
     cases = expand(parse_sweep(doc))
     run_case(cases[0].payload)  # warm: imports, lazy caches
-    total, robot_t, study_t = [], [], []
+    total = []
+    for c in cases:
+        t0 = time.perf_counter()
+        doc_ = run_case(c.payload)
+        total.append(time.perf_counter() - t0)
+    robot_t, study_t = [], []
     for c in cases[: min(len(cases), 12)]:
         t0 = time.perf_counter()
         with case_robot(c.payload) as (robot, _):
@@ -113,9 +125,6 @@ def measure_in_process(doc: dict, tmp: Path) -> dict:
             t2 = time.perf_counter()
         robot_t.append(t1 - t0)
         study_t.append(t2 - t1)
-        t0 = time.perf_counter()
-        doc_ = run_case(c.payload)
-        total.append(time.perf_counter() - t0)
     payload_bytes = pickle.dumps(dict(cases[0].payload), protocol=5)
     t0 = time.perf_counter()
     for _ in range(200):
@@ -125,10 +134,10 @@ def measure_in_process(doc: dict, tmp: Path) -> dict:
     for i in range(20):
         store_result(tmp / "store", cases[i % len(cases)], doc_)
     t_store = (time.perf_counter() - t0) / 20
-    return {"case_s": statistics.median(total), "robot_and_perturbation_s": statistics.median(robot_t),
-            "study_s": statistics.median(study_t), "payload_bytes": len(payload_bytes),
-            "result_bytes": len(pickle.dumps(doc_, protocol=5)), "result_rows": len(doc_["rows"]),
-            "pickle_roundtrip_ms": 1e3 * t_pickle, "store_result_ms": 1e3 * t_store}
+    return {"case_s": sum(total) / len(total), "case_median_s": statistics.median(total), "serial_s": sum(total),
+            "robot_and_perturbation_s": statistics.median(robot_t), "study_s": statistics.median(study_t),
+            "payload_bytes": len(payload_bytes), "result_bytes": len(pickle.dumps(doc_, protocol=5)),
+            "result_rows": len(doc_["rows"]), "pickle_roundtrip_ms": 1e3 * t_pickle, "store_result_ms": 1e3 * t_store}
 
 
 def _medians(trials: list[dict], saturations, counts) -> list[dict]:
@@ -138,7 +147,7 @@ def _medians(trials: list[dict], saturations, counts) -> list[dict]:
         for n in counts:
             rs = [t for t in trials if t["saturation"] == sat and t["workers"] == n]
             row = dict(rs[0])
-            for key in ("cluster_start_s", "sweep_s", "noop_task_ms"):
+            for key in ("cluster_start_s", "sweep_s", "noop_task_ms", "summary_s"):
                 row[key] = statistics.median(t[key] for t in rs)
             row["worker_import_s"] = [statistics.median(t["worker_import_s"][i] for t in rs) for i in range(n)]
             row["cases_per_s"] = row["cases"] / row["sweep_s"]
@@ -183,13 +192,16 @@ def main(argv: list[str] | None = None) -> int:
         t_summary = time.perf_counter() - t0
         load1 = os.getloadavg()
     print(f"load average before/after: {load0[0]:.2f} / {load1[0]:.2f} (cores: {os.cpu_count()})")
-    print(f"one case in this process: {local['case_s'] * 1e3:.1f} ms (robot load + URDF perturbation "
+    print(f"the cases one by one in this process, no Dask: {local['serial_s']:.2f} s, "
+          f"{1 / local['case_s']:.2f} cases/s; a case {local['case_s'] * 1e3:.1f} ms on average (median "
+          f"{local['case_median_s'] * 1e3:.1f} ms: robot load + URDF perturbation "
           f"{local['robot_and_perturbation_s'] * 1e3:.1f} ms, study {local['study_s'] * 1e3:.1f} ms); "
           f"{local['result_rows']} rows")
     print(f"serialization: payload {local['payload_bytes']} B, result {local['result_bytes']} B, "
           f"pickle round trip of a result {local['pickle_roundtrip_ms']:.2f} ms; client writes a result "
           f"(JSON + rename) in {local['store_result_ms']:.2f} ms")
-    print(f"tables + summary with figures: {t_summary:.2f} s")
+    print(f"tables + summary with figures: {t_summary:.2f} s drawn in this process; on the cluster's workers: "
+          + ", ".join(f"{r['summary_s']:.2f} s ({r['workers']} worker(s), saturation {r['saturation']})" for r in runs))
     print()
     print(f"{'workers':>7} {'satur.':>6} {'cases':>5} {'start s':>8} {'imports s (per worker)':>24} {'sweep s':>8} "
           f"{'cases/s':>8} {'speed-up':>8} {'no-op task ms':>13}")

@@ -26,7 +26,8 @@ A sweep spec is a YAML or JSON file (or a dict from Python) with these fields (o
     references: [rnea, crba]                           # default: every registered reference
     derivatives: central                               # CSV trajectories only
     allow_limits: false
-    reports: {worst: 3, figures: false}                # report folders for the worst cases per source
+    reports: {worst: 3, figures: false, max_figures: 16}   # worst cases' report folders (figures in them
+                                                           # or not); box plots in the summary at most
 
 Trajectory entries. ``vary`` maps fields of the entry to a list of values or ``{from, to, num}``
 (``num`` evenly spaced values, both ends included); the entry gives one trajectory per point of the
@@ -224,6 +225,7 @@ class SweepSpec:
     allow_limits: bool = False
     worst: int = 3
     figures: bool = False
+    max_figures: int = 16
     base_dir: str | None = None
     document: Mapping[str, Any] = field(default_factory=dict)
 
@@ -309,7 +311,7 @@ def parse_sweep(doc: Any, *, base_dir: str | os.PathLike[str] | None = None, def
     if not isinstance(allow_limits, bool):
         raise SettingsError(f"sweep spec: allow_limits must be true or false, got {allow_limits!r}",
                             field="allow_limits")
-    reports = _mapping(doc.get("reports", {}), where=_where("reports"), allowed=("worst", "figures"))
+    reports = _mapping(doc.get("reports", {}), where=_where("reports"), allowed=("worst", "figures", "max_figures"))
     worst = reports.get("worst", 3)
     if isinstance(worst, bool) or not isinstance(worst, int) or worst < 0:
         raise SettingsError(f"sweep spec: reports.worst must be a whole number >= 0, got {worst!r}",
@@ -318,9 +320,14 @@ def parse_sweep(doc: Any, *, base_dir: str | os.PathLike[str] | None = None, def
     if not isinstance(figures, bool):
         raise SettingsError(f"sweep spec: reports.figures must be true or false, got {figures!r}",
                             field="reports.figures")
+    max_figures = reports.get("max_figures", 16)
+    if isinstance(max_figures, bool) or not isinstance(max_figures, int) or max_figures < 0:
+        raise SettingsError(f"sweep spec: reports.max_figures must be a whole number >= 0, got {max_figures!r}",
+                            field="reports.max_figures")
     return SweepSpec(name=name.strip(), robots=robots, trajectories=trajectories, perturbations=perturbations,
                      cg=cg, rt=rt, methods=methods, references=references, derivatives=derivatives,
-                     allow_limits=allow_limits, worst=int(worst), figures=figures, base_dir=str(base),
+                     allow_limits=allow_limits, worst=int(worst), figures=figures, max_figures=int(max_figures),
+                     base_dir=str(base),
                      document=json.loads(json.dumps(doc, default=str)))
 
 

@@ -12,8 +12,9 @@ Tables (written with pyarrow; CSV by this module, floats by ``repr`` so they rea
 
 The summary measures a case by its *case error*: for each (source, variant, reference, sampling),
 the largest ``max_rel_error`` (max |error| / max |reference|, dimensionless) over that case's rows of
-that group (every quantity and coordinate set). Its distributions over the cases are drawn as box
-plots against every swept parameter (a parameter with 2 to :data:`MAX_LEVELS` values); worst cases are
+that group (every quantity and coordinate set). For every method (a source in the METHODS registry)
+its distributions over the cases are drawn as box plots against every swept parameter (a parameter
+with 2 to :data:`MAX_LEVELS` values; references checked against each other are in the tables only); worst cases are
 the ``worst`` cases with the largest case error of each source; they get their own report folders.
 """
 
@@ -38,8 +39,8 @@ ROW_KEY = ("quantity", "source", "variant", "reference", "sampling", "coordinate
 CASE_FIELDS = ("status", "error_type", "error_message", "error_internal", "rows", "notes", "warnings", "report")
 #: A parameter with more distinct values than this is not drawn as boxes.
 MAX_LEVELS = 12
-#: At most this many summary figures.
-MAX_FIGURES = 48
+#: At most this many summary figures by default (the spec's ``reports.max_figures``).
+MAX_FIGURES = 16
 #: Where a zero case error is drawn on a log axis.
 LOG_FLOOR = 1e-17
 
@@ -275,15 +276,21 @@ def _draw_boxes(ax, stats: Sequence[Mapping[str, Any]], positions: Sequence[floa
 
 
 def draw_box_figure(source: str, reference: str, parameter: str, levels: Sequence[Any],
-                    groups: Mapping[tuple[str, str], Mapping[str, tuple]], cases: Sequence[Case], path: Path
+                    groups: Mapping[tuple[str, str], Mapping[str, float]], level_of: Mapping[str, Any], path
                     ) -> tuple[int, int, bool]:
-    """One figure: a panel per variant, a box per (parameter value, sampling) of the case errors;
-    returns (width, height in pixels, whether the y axis is logarithmic)."""
+    """One figure: a panel per variant, a box per (parameter value, sampling) of the case errors.
+
+    Args:
+        groups: (variant, sampling) -> case id -> case error. level_of: case id -> its parameter value.
+        path: a file name or a binary file object the PNG is written to.
+
+    Returns:
+        (width, height in pixels, whether the y axis is logarithmic).
+    """
     import numpy as np
 
     from .report.figures import PALETTE, figure_style, log_helps, new_figure, save_png, set_log_y
 
-    by_id = {c.id: c for c in cases}
     variants = sorted({v for v, _ in groups})
     samplings = sorted({s for _, s in groups})
     ncol = min(4, len(variants))
@@ -292,7 +299,7 @@ def draw_box_figure(source: str, reference: str, parameter: str, levels: Sequenc
     width, height = min(panel * ncol, 16.0), 2.3 * nrow + 0.9
     with figure_style():
         fig = new_figure(width, height)
-        everything = [x for g in groups.values() for x, _ in g.values()]
+        everything = [x for g in groups.values() for x in g.values()]
         use_log = log_helps(np.asarray(everything, dtype=float))
         axes = fig.subplots(nrow, ncol, squeeze=False, sharey=True)
         fig.subplots_adjust(left=0.75 / width, right=1 - 0.15 / width, bottom=0.75 / height, top=1 - 0.75 / height,
@@ -304,8 +311,7 @@ def draw_box_figure(source: str, reference: str, parameter: str, levels: Sequenc
             for j, sampling in enumerate(samplings):
                 stats, pos = [], []
                 for li, level in enumerate(levels):
-                    vals = [x for cid, (x, _) in groups.get((variant, sampling), {}).items()
-                            if by_id[cid].params.get(parameter) == level]
+                    vals = [x for cid, x in groups.get((variant, sampling), {}).items() if level_of.get(cid) == level]
                     if vals:
                         arr = np.asarray(vals, dtype=float)
                         stats.append(box_stats(np.maximum(arr, LOG_FLOOR) if use_log else arr))
@@ -342,9 +348,11 @@ def draw_box_figure(source: str, reference: str, parameter: str, levels: Sequenc
         return w, h, use_log
 
 
-def summary_figures(cases: Sequence[Case], errors: Mapping[tuple, Mapping[str, tuple]], folder: Path
-                    ) -> tuple[list[dict[str, Any]], list[str]]:
-    """Draw the box plots; returns (figures: name, file, title, caption, width, height; notes)."""
+def figure_jobs(cases: Sequence[Case], errors: Mapping[tuple, Mapping[str, tuple]], *,
+                max_figures: int = MAX_FIGURES) -> tuple[list[dict[str, Any]], list[str]]:
+    """The box plots to draw, as plain data (so that a Dask worker can draw them), and the notes."""
+    from .methods import METHODS
+
     notes = []
     params = []
     for p, values in swept_parameters(cases):
@@ -354,27 +362,70 @@ def summary_figures(cases: Sequence[Case], errors: Mapping[tuple, Mapping[str, t
         else:
             params.append((p, values))
     pairs: dict[tuple[str, str], dict[tuple[str, str], dict]] = defaultdict(dict)
+    others = set()
     for (source, variant, reference, sampling), per in errors.items():
-        pairs[(source, reference)][(variant, sampling)] = per
-    figures = []
+        if source in METHODS:  # the methods under test; references checked against each other: tables only
+            pairs[(source, reference)][(variant, sampling)] = {cid: x for cid, (x, _) in per.items()}
+        else:
+            others.add(source)
+    if others:
+        notes.append(f"Rows whose source is not a method ({', '.join(f'`{x}`' for x in sorted(others))}: references "
+                     "checked against each other, simulated motions against their plan) are in the tables, not drawn.")
     if not params:
         notes.append("No parameter takes two or more values: no box plots.")
-        return figures, notes
-    folder.mkdir(parents=True, exist_ok=True)
-    for (source, reference) in sorted(pairs):
+        return [], notes
+    from .references import REFERENCES
+
+    # the core references first (registry order: rnea, crba, premise, ...), every method at each
+    ref_rank = {r: i for i, r in enumerate(REFERENCES)}
+    src_rank = {m: i for i, m in enumerate(METHODS)}
+    order = sorted(pairs, key=lambda sr: (ref_rank.get(sr[1], len(ref_rank)), sr[1], src_rank.get(sr[0], 0), sr[0]))
+    jobs = []
+    left = []
+    for (source, reference) in order:
         for p, values in params:
-            if len(figures) >= MAX_FIGURES:
-                notes.append(f"More than {MAX_FIGURES} figures: the rest are left out (see the tables).")
-                return figures, notes
-            name = _slug(f"box-{source}-{reference}-{p}")
-            w, h, log = draw_box_figure(source, reference, p, values, pairs[(source, reference)], cases,
-                                   folder / f"{name}.png")
-            figures.append({"name": name, "file": f"figures/{name}.png", "width": w, "height": h,
-                            "title": f"{source} vs {reference} against {p}",
-                            "caption": (f"Case error (largest max_rel_error of the case's {source} rows against "
-                                        f"{reference}, per variant and sampling) for each value of `{p}`; each box "
-                                        "spans the cases at that value (all other parameters)."
-                                        + (f" Log scale; a zero is drawn at {LOG_FLOOR:g}." if log else ""))})
+            if len(jobs) >= max_figures:
+                left.append(f"{source} vs {reference} against `{p}`")
+                continue
+            jobs.append({"name": _slug(f"box-{source}-{reference}-{p}"), "source": source, "reference": reference,
+                         "parameter": p, "levels": list(values), "groups": pairs[(source, reference)],
+                         "level_of": {c.id: c.params.get(p) for c in cases}})
+    if left:
+        notes.append(f"At most {max_figures} figures (reports.max_figures in the spec): not drawn, see the tables: "
+                     + "; ".join(left) + ".")
+    return jobs, notes
+
+
+def render_job(job: Mapping[str, Any]) -> dict[str, Any]:
+    """Draw one job of :func:`figure_jobs` -> its page entry and the PNG bytes (``png``)."""
+    buf = io.BytesIO()
+    w, h, log = draw_box_figure(job["source"], job["reference"], job["parameter"], job["levels"], job["groups"],
+                                job["level_of"], buf)
+    source, reference, p = job["source"], job["reference"], job["parameter"]
+    return {"name": job["name"], "file": f"figures/{job['name']}.png", "width": w, "height": h,
+            "title": f"{source} vs {reference} against {p}", "png": buf.getvalue(),
+            "caption": (f"Case error (largest max_rel_error of the case's {source} rows against {reference}, per "
+                        f"variant and sampling) for each value of `{p}`; each box spans the cases at that value (all "
+                        "other parameters)." + (f" Log scale; a zero is drawn at {LOG_FLOOR:g}." if log else ""))}
+
+
+def summary_figures(cases: Sequence[Case], errors: Mapping[tuple, Mapping[str, tuple]], folder: Path, *,
+                    client=None, max_figures: int = MAX_FIGURES) -> tuple[list[dict[str, Any]], list[str]]:
+    """Draw the box plots into ``folder`` (on the Dask ``client``'s workers when one is given, one task
+    per figure; else here); returns (figures: name, file, title, caption, width, height; notes)."""
+    jobs, notes = figure_jobs(cases, errors, max_figures=max_figures)
+    if not jobs:
+        return [], notes
+    if client is not None and len(jobs) > 1:
+        futures = client.map(render_job, jobs, key=[f"dynval-figure-{j['name']}" for j in jobs], pure=False)
+        drawn = client.gather(futures)
+    else:
+        drawn = [render_job(j) for j in jobs]
+    folder.mkdir(parents=True, exist_ok=True)
+    figures = []
+    for f in drawn:
+        (folder / f"{f['name']}.png").write_bytes(f.pop("png"))
+        figures.append(f)
     return figures, notes
 
 
@@ -592,8 +643,9 @@ def render_html(d: Mapping[str, Any], folder: Path) -> str:
     return env.from_string(HTML_TEMPLATE).render(d=d, images=images, g=_g, link=link, md=md)
 
 
-def write_outputs(outcome, *, lost: Mapping[str, str] | None = None, figures: bool = True) -> None:
-    """Write the tables, the figures and the summary pages into the sweep folder (each file atomically)."""
+def write_outputs(outcome, *, lost: Mapping[str, str] | None = None, figures: bool = True, client=None) -> None:
+    """Write the tables, the figures and the summary pages into the sweep folder (each file atomically);
+    the figures are drawn on ``client``'s workers when a Dask client is given."""
     import shutil
 
     from .sweep_run import write_atomically
@@ -610,7 +662,8 @@ def write_outputs(outcome, *, lost: Mapping[str, str] | None = None, figures: bo
     shutil.rmtree(tmp, ignore_errors=True)
     try:
         if figures:
-            drawn, notes = summary_figures(outcome.cases, case_errors(outcome.cases, outcome.results), tmp / "figures")
+            drawn, notes = summary_figures(outcome.cases, case_errors(outcome.cases, outcome.results), tmp / "figures",
+                                           client=client, max_figures=outcome.spec.max_figures)
         else:
             drawn, notes = [], ["Figures not drawn (--no-figures)."]
         data = page_data(outcome, lost=lost, figures=drawn, notes=notes)

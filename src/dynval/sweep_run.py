@@ -382,12 +382,13 @@ def run_sweep(spec: SweepSpec | str | os.PathLike[str], out: str | os.PathLike[s
                 _gather(client(), todo, report=False, figures=False, on_done=done)
         if summary and spec.worst > 0:
             _write_worst_reports(client, outcome, progress)
-    outcome.missing = [c.id for c in cases if c.id not in results]
-    outcome.reports = [c.id for c in cases if has_report(out, c)]
-    if summary:
-        from .sweep_report import write_outputs
+        outcome.missing = [c.id for c in cases if c.id not in results]
+        outcome.reports = [c.id for c in cases if has_report(out, c)]
+        if summary:
+            from .sweep_report import write_outputs
 
-        write_outputs(outcome, lost=lost, figures=figures)
+            # the box plots are drawn on the workers when the cluster is up anyway (else here)
+            write_outputs(outcome, lost=lost, figures=figures, client=clients[0] if clients else None)
     return outcome
 
 
