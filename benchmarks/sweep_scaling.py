@@ -19,6 +19,20 @@ and on each cluster's workers).
 ``--saturation inf,1.1`` compares dynval's scheduler setting (every task sent to a worker at once)
 with Dask's default queuing.
 A measurement, not a test: nothing is asserted. The machine's load average is printed with it.
+
+Measured on the 2-core development machine (shared with other users' test runs; medians of 2-3 runs):
+
+* light cases (kinetostatics + method1 vs rnea + crba, 34 ms each), 72 cases, load average 1.2-3.4:
+  one by one in-process 29.7 cases/s; 1 worker 23.0; 2 workers 23.1 (no gain). Per case the client
+  receives and writes a 16 kB result (1.5 ms), the scheduler round trip of a no-op task is 2-3 ms,
+  and the client + scheduler process competes with the two workers for the two cores: for cases this
+  small the client side is the bottleneck, not the workers.
+* full cases (every method and reference, 0.39 s each, 858 rows, 110 kB results), 18 cases, load
+  average ~3: one by one 2.54 cases/s; 1 worker 2.13; 2 workers 3.02 (1.42x one worker).
+* cluster start 0.5-0.9 s (1-2 workers); dynval's imports in a fresh worker 0.1-0.3 s (more under load);
+  the summary's box plots 6-8 s for 16 twelve-panel figures (drawn on the workers when the cluster is up).
+* worker-saturation inf against Dask's 1.1: no difference at low load; under a load average of 5-10
+  inf gave 18-21 cases/s against 14-16 (noisy: the runs' spread is printed).
 """
 
 from __future__ import annotations
