@@ -81,6 +81,27 @@ def test_quintic_boundary_conditions_and_derivatives(ur5):
     assert ex.coordinates == "joint" and ex.phi is None
 
 
+def test_exact_sampling_carries_its_continuous_motion(branch):
+    """``extra["motion"]`` (what the ABA replay integrates) agrees with the exact samples at the sample
+    times, and between samples with the closed form of the quintic."""
+    spec = quintic_spec(branch, samples=11)
+    out = build_trajectory(branch, spec)
+    ex = out["exact"]
+    motion = ex.extra["motion"]
+    assert motion.segments == ((0, ex.n - 1),) and "motion" not in out["paper-fd"].extra
+    for k in (0, 3, 10):
+        q, v, a = motion.state(float(ex.t[k]), 0)
+        np.testing.assert_allclose(q, ex.q[k], atol=1e-14)
+        np.testing.assert_allclose(v, ex.v[k], atol=1e-14)
+        np.testing.assert_allclose(a, ex.a[k], atol=1e-14)
+    t, T = 0.37, spec["duration"]
+    _, v, _ = motion.state(t, 0)
+    s = t / T
+    j = v_index(branch, "j_pitch")
+    d = spec["goal"]["j_pitch"] - spec["start"]["j_pitch"]
+    assert v[j] == pytest.approx(d * 30 * s**2 * (1 - s) ** 2 / T, abs=1e-14)
+
+
 def test_quintic_paper_fd_is_eq17_on_the_same_positions(ur5):
     out = build_trajectory(ur5, quintic_spec(ur5))
     fd, ex = out["paper-fd"], out["exact"]
@@ -255,6 +276,17 @@ def test_paper_path_by_name_is_the_paper_module_samples():
         ref = paper_path(sampling=s)
         np.testing.assert_array_equal(out[s].phi, ref.phi)
         np.testing.assert_array_equal(out[s].omega, ref.omega)
+
+
+def test_paper_speed_law_by_name_is_the_paper_module_samples():
+    from dynval.paper.path import speed_law_samplings
+
+    out = build_trajectory(load_robot("paper-2r"), {"kind": "paper-speed-law"})
+    ref = speed_law_samplings()
+    assert sorted(out) == sorted(ref)
+    for s in ref:
+        assert out[s].name == "paper-speed-law"
+        np.testing.assert_array_equal(out[s].omega, ref[s].omega)
 
 
 def test_paper_path_refuses_another_arm(ur5):

@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 import warnings
 from pathlib import Path
 from typing import Callable
@@ -37,6 +38,8 @@ def add_subcommands(sub) -> None:
     v.add_argument("--gravity", default=None, help="GX,GY,GZ in m/s^2 (default 0,0,-9.81; the paper's arms: -y)")
     v.add_argument("--load", default=None, help="FRAME:FX,FY,FZ, a force in N (world axes) at a frame's origin")
     v.add_argument("--force", action="store_true", help="replace an existing dynval report in --out")
+    v.add_argument("--no-figures", dest="figures", action="store_false",
+                   help="write the numbers and pages without figures (faster)")
 
     sub.add_parser("robots", help="list the robot names dynval knows and whether each is available")
 
@@ -44,27 +47,30 @@ def add_subcommands(sub) -> None:
 def cmd_validate(args: argparse.Namespace) -> int:
     from .report import write_report
     from .report.files import check_target
+    from .trajectories.common import JointLimitWarning
     from .validate import parse_gravity, parse_load, validate
 
     out = Path(args.out)
     check_target(out, force=args.force)  # fail before computing anything
     gravity = parse_gravity(args.gravity) if args.gravity is not None else None
     load = parse_load(args.load) if args.load is not None else None
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        study = validate(args.robot, args.trajectory, model=args.model, closures=args.closures, methods=args.methods,
-                         references=args.references, derivatives=args.derivatives, allow_limits=args.allow_limits,
-                         gravity=gravity, load=load)
-    import sys
+    from .report.terminal import print_summary, progress
 
-    for w in sorted({str(w.message) for w in caught}):
-        print(f"dynval: warning: {w}", file=sys.stderr)
-    path = write_report(study, out, force=args.force)
-    counts = {v: sum(r.verdict == v for r in study.rows) for v in ("pass", "fail", "undefined")}
-    print(f"{len(study.rows)} rows: {counts['pass']} pass, {counts['fail']} fail, {counts['undefined']} undefined")
-    for key in sorted(study.notes):
-        print(f"{key}: {study.notes[key]}")
-    print(f"report: {path / 'report.md'}")
+    with progress() as (status, advance):  # on stderr, and only on a terminal
+        status("computing the study")
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", JointLimitWarning)
+            study = validate(args.robot, args.trajectory, model=args.model, closures=args.closures,
+                             methods=args.methods, references=args.references, derivatives=args.derivatives,
+                             allow_limits=args.allow_limits, gravity=gravity, load=load)
+        for text in sorted({str(w.message) for w in caught if issubclass(w.category, JointLimitWarning)}):
+            print(f"dynval: warning: {text}", file=sys.stderr)
+        for w in caught:  # anything else goes on as it came
+            if not issubclass(w.category, JointLimitWarning):
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+        status("writing the report")
+        path = write_report(study, out, force=args.force, figures=args.figures, progress=advance)
+    print_summary(study, path)
     return 0
 
 

@@ -28,6 +28,9 @@ from .study import Study, run_study
 
 #: Gravity of a URDF arm (m/s^2, world frame, z up).
 DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
+#: Reference-vs-reference rows of every study (when both references run): Pinocchio's RNEA and CRBA
+#: against the Lagrangian derived independently of Pinocchio.
+DEFAULT_CROSS = (("rnea", "lagrange"), ("crba", "lagrange"))
 
 
 def parse_load(text: str) -> Load:
@@ -178,7 +181,8 @@ def validate(robot: str | os.PathLike[str] | Robot, trajectory: Any, *, model: s
              references: Sequence[str] | None = None, derivatives: str | None = None, allow_limits: bool = False,
              gravity: Sequence[float] | None = None, load: Load | str | None = None,
              settings: Settings | None = None, tolerance=None, command: str | None = None,
-             meta: Mapping[str, Any] | None = None, case=None, cross: Sequence[tuple[str, str]] = ()) -> Study:
+             meta: Mapping[str, Any] | None = None, case=None,
+             cross: Sequence[tuple[str, str]] | None = None) -> Study:
     """Validate the methods on a robot along a trajectory against the references.
 
     Args:
@@ -201,7 +205,8 @@ def validate(robot: str | os.PathLike[str] | Robot, trajectory: Any, *, model: s
         command, meta: what the report records (default: the equivalent ``dynval validate`` command).
         case: the paper's case (paper trajectories only).
         cross: reference-vs-reference pairs, e.g. ``(("rnea", "lagrange"),)`` (see
-            :func:`~dynval.study.cross_rows`).
+            :func:`~dynval.study.cross_rows`); default :data:`DEFAULT_CROSS`, the pairs whose two
+            references both run.
 
     Raises:
         DynvalError: bad robot, trajectory, option (one line naming the problem).
@@ -235,5 +240,10 @@ def validate(robot: str | os.PathLike[str] | Robot, trajectory: Any, *, model: s
         extra = dict(meta)
         info["conventions"] = list(extra.pop("conventions", [])) + info["conventions"]
         info.update(extra)
+    if cross is None:
+        from .references import REFERENCES
+
+        selected = set(REFERENCES) if references is None else set(references)
+        cross = tuple(pair for pair in DEFAULT_CROSS if set(pair) <= selected)
     return run_study(rob, samples, settings=settings, methods=methods, references=references,
                      tolerance=tolerance, command=command, meta=info, cross=cross)

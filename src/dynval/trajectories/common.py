@@ -11,7 +11,7 @@ a continuous joint the angle, from which q = (cos, sin) is written).
 from __future__ import annotations
 
 import warnings
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
@@ -166,17 +166,47 @@ def joint_samples(jmap: JointMap, *, name: str, sampling: str, t: np.ndarray, th
                    extra={"theta": np.asarray(theta, dtype=float), "joint_names": jmap.names, **dict(extra or {})})
 
 
+class AnalyticMotion:
+    """The exact motion of an analytic trajectory at any time t: what ``Samples.extra["motion"]`` holds
+    on the ``exact`` sampling (the continuous-motion protocol of the ABA references, see
+    :class:`dynval.paper.path.PathMotion`).
+
+    ``segments`` = ``((0, N - 1),)`` (one smooth piece over all samples); ``state(t, segment)`` gives
+    Pinocchio's (q (nq,), v (nv,), a (nv,)) at time t (s), in rad, rad/s, rad/s^2 (m... for prismatic
+    joints); a float t gives one state, an array of times stacked states.
+    """
+
+    def __init__(self, jmap: JointMap, n: int, fn: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]):
+        self.segments = ((0, n - 1),)
+        self._jmap = jmap
+        self._fn = fn
+
+    def state(self, t, segment: int = 0):
+        times = np.atleast_1d(np.asarray(t, dtype=float))
+        theta, v, a = self._fn(times)
+        q = self._jmap.configuration(theta)
+        if np.ndim(t) == 0:
+            return q[0], v[0], a[0]
+        return q, v, a
+
+
 def analytic_samplings(jmap: JointMap, *, name: str, samplings: tuple[str, ...], t: np.ndarray,
                        theta: np.ndarray, v: np.ndarray, a: np.ndarray, allow_limits: bool,
-                       extra: Mapping[str, Any] | None = None) -> dict[str, Samples]:
-    """``exact`` (the given analytic v, a) and/or ``paper-fd`` (eq. 17 on the same positions)."""
+                       extra: Mapping[str, Any] | None = None,
+                       motion: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None,
+                       ) -> dict[str, Samples]:
+    """``exact`` (the given analytic v, a; with ``motion``, the function t -> (theta, v, a) that gave them,
+    kept as ``extra["motion"]``) and/or ``paper-fd`` (eq. 17 on the same positions)."""
     warn = check_limits(jmap, theta, v, name=name, allow=allow_limits, sampling="exact")
     out = {}
     for s in samplings:
+        more: dict[str, Any] = {"warnings": tuple(warn)}
         if s == "exact":
             vv, aa = v, a
+            if motion is not None:
+                more["motion"] = AnalyticMotion(jmap, len(t), motion)
         else:
             vv, aa = paper_fd(t, theta)
         out[s] = joint_samples(jmap, name=name, sampling=s, t=t, theta=theta, v=vv, a=aa,
-                               extra={**dict(extra or {}), "warnings": tuple(warn)})
+                               extra={**dict(extra or {}), **more})
     return out

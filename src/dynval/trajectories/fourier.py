@@ -101,9 +101,11 @@ class FourierSpec:
         jmap = JointMap.from_model(robot.model, robot_name=robot.name)
         offset, a, b = self.coefficient_arrays(jmap)
         t = time_grid(self.duration, self.samples)
-        theta, v, acc = fourier_series(t, offset, a, b, 2 * np.pi * self.base_frequency)
+        wf = 2 * np.pi * self.base_frequency
+        theta, v, acc = fourier_series(t, offset, a, b, wf)
         return analytic_samplings(jmap, name=self.name, samplings=self.samplings, t=t, theta=theta, v=v, a=acc,
-                                  allow_limits=allow_limits, extra={"kind": KIND})
+                                  allow_limits=allow_limits, extra={"kind": KIND},
+                                  motion=lambda times: fourier_series(times, offset, a, b, wf))
 
 
 def fourier_series(t: np.ndarray, offset: np.ndarray, a: np.ndarray, b: np.ndarray,

@@ -66,8 +66,10 @@ class QuinticSpec:
         q1 = jmap.vector(self.goal, what=f"{KIND} trajectory {self.name!r}: goal")
         t = time_grid(self.duration, self.samples)
         theta, v, a = quintic(t, q0, q1, self.duration)
+        duration = self.duration
         return analytic_samplings(jmap, name=self.name, samplings=self.samplings, t=t, theta=theta, v=v, a=a,
-                                  allow_limits=allow_limits, extra={"kind": KIND})
+                                  allow_limits=allow_limits, extra={"kind": KIND},
+                                  motion=lambda times: quintic(times, q0, q1, duration))
 
 
 def quintic(t: np.ndarray, q0: np.ndarray, q1: np.ndarray, duration: float) -> tuple[np.ndarray, np.ndarray,
