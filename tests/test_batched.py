@@ -98,3 +98,55 @@ def test_default_threads_follow_the_environment(monkeypatch):
     assert default_threads() == MAX_THREADS
     monkeypatch.setenv("DYNVAL_THREADS", "many")
     assert default_threads() == 1
+
+
+@pytest.mark.parametrize("name", ["paper-2r", "ur5", "panda"])
+def test_joint_forces_from_probe_joints_are_pinocchios_joint_forces(name):
+    """The forces every joint transmits (zero-motion translation joints inserted before them) against the loop
+    of pin.rnea with fext and data.f[j] in world axes (rnea.inverse_dynamics), torques too, load included."""
+    from dynval.paper.case import PAPER
+    from dynval.references.batched import probe_model, torques_and_joint_forces
+    from dynval.references.rnea import inverse_dynamics
+    from dynval.robots import load_robot, with_gravity
+    from dynval.settings import Load, Settings
+
+    robot = load_robot(name)
+    if name == "paper-2r":
+        settings = PAPER.settings()
+    else:
+        frame = str(robot.model.frames[len(robot.model.frames) - 1].name)
+        settings = Settings(gravity=(0.0, 0.0, -9.81), load=Load(frame, (1.0, 2.0, -30.0)))
+    rng = np.random.default_rng(11)
+    q = rng.uniform(-1.0, 1.0, (40, robot.nq))
+    v = rng.uniform(-1.0, 1.0, (40, robot.nv))
+    a = rng.uniform(-2.0, 2.0, (40, robot.nv))
+    model = with_gravity(robot.model, settings.gravity_vector)
+    joints = list(range(1, model.njoints))
+    tau, forces = torques_and_joint_forces(model, q, v, a, joints, load=(settings.load.frame, settings.load_force))
+    tau_loop, forces_loop = inverse_dynamics(robot, q, v, a, settings=settings)
+    scale = max(1.0, float(np.abs(forces_loop).max()))
+    np.testing.assert_allclose(tau, tau_loop, atol=1e-10 * scale, rtol=0)
+    np.testing.assert_allclose(forces, forces_loop, atol=1e-11 * scale, rtol=0)
+    probed, _, _, probe_cols = probe_model(model, joints)
+    assert probed.nv == model.nv + 3 * len(joints) and [len(c) for c in probe_cols] == [3] * len(joints)
+
+
+def test_base_forces_fall_back_to_the_loop_where_a_rotation_is_not_written():
+    """Continuous joints (cos, sin coordinates) are not written by the batched rotations: the loop is used."""
+    from dynval.references.batched import torques_and_joint_forces
+    from dynval.references.rnea import inverse_dynamics, torques_and_base_forces
+    from dynval.robots import load_robot, with_gravity
+    from dynval.settings import Settings
+
+    robot = load_robot("double_pendulum_continuous")
+    settings = Settings(gravity=(0.0, 0.0, -9.81))
+    angles = np.linspace(0.1, 1.3, 12)
+    q = np.stack([np.cos(angles), np.sin(angles), np.cos(2 * angles), np.sin(2 * angles)], axis=1)
+    v = np.stack([angles, -angles], axis=1)
+    a = np.stack([np.ones_like(angles), angles], axis=1)
+    model = with_gravity(robot.model, settings.gravity_vector)
+    assert torques_and_joint_forces(model, q, v, a, (1, 2)) is None
+    tau, forces = torques_and_base_forces(robot, q, v, a, settings=settings)
+    tau_loop, forces_loop = inverse_dynamics(robot, q, v, a, settings=settings)
+    np.testing.assert_allclose(tau, tau_loop, atol=1e-10)
+    np.testing.assert_array_equal(forces, forces_loop[:, :2])

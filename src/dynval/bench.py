@@ -97,7 +97,7 @@ class Budget:
     max_bytes: float = 2e9
 
 
-FULL = Budget(run_s=1.5, total_s=3.0, min_repeats=3, max_repeats=9)
+FULL = Budget(run_s=1.5, total_s=2.0, min_repeats=3, max_repeats=5)
 QUICK = Budget(run_s=0.2, total_s=0.25, min_repeats=3, max_repeats=5, max_bytes=5e8)
 
 
@@ -540,6 +540,7 @@ class _State:
     returned: int | None = None  # series (or arrays) the first call returned
     spent_s: float = 0.0  # wall time spent on this item (first call, repeats, memory run)
     probe: tuple[int, float] | None = None  # (n, wall s) of one extra call at a smaller size, for predict()
+    memory_factor: float | None = None  # wall time of the tracemalloc run / of a timed call (last size)
     bytes_per_sample: float | None = None
     capped: str = ""
     sizes: list[dict[str, Any]] = field(default_factory=list)
@@ -558,7 +559,11 @@ class _State:
         if len(points) == 1:
             return t2 * n / n2
         n1, t1 = points[-2]
-        slope = min(max((t2 - t1) / (n2 - n1), 0.05 * t2 / n2), t2 / n2)
+        rate1, rate2 = t1 / n1, t2 / n2
+        if rate2 > 1.2 * rate1:  # the cost per sample grows (e.g. an integrator whose steps shrink): follow it
+            alpha = np.log(rate2 / rate1) / np.log(n2 / n1)
+            return t2 * (n / n2) ** (1.0 + alpha)
+        slope = min(max((t2 - t1) / (n2 - n1), 0.05 * rate2), rate2)
         return t2 + slope * (n - n2)
 
 
@@ -651,20 +656,29 @@ def _measure_size(states: Sequence[_State], ctx: Context, samples, budget: Budge
         repeats = int(np.clip(budget.total_s / max(predicted or 0.0, 1e-9), budget.min_repeats, budget.max_repeats))
         active.append((st, entry, fn, repeats, []))
     for r in range(max((a[3] for a in active), default=0)):
-        for st, entry, fn, repeats, times in active:
+        for i, (st, entry, fn, repeats, times) in enumerate(active):
             if r >= repeats or st.status != "ok":
                 continue
             try:
                 times.append(_timed(fn))
             except Exception as exc:
                 fail(st, entry, exc)
-            st.spent_s += times[-1][0] if times else 0.0
+                continue
+            st.spent_s += times[-1][0]
+            if r == 0:  # the repeats from the real time of a call, not the prediction
+                wall = times[0][0]
+                repeats = 1 if wall > budget.run_s else int(np.clip(budget.total_s / max(wall, 1e-9),
+                                                                     budget.min_repeats, budget.max_repeats))
+                active[i] = (st, entry, fn, repeats, times)
+                if wall > 2 * budget.run_s:
+                    st.capped = f"capped above N = {n}: one call took {wall:.3g} s (budget {budget.run_s:g} s)"
     for st, entry, fn, repeats, times in active:
         if st.status != "ok":
             continue
         entry["status"] = "measured"
         _timings(entry, times, n)
-        if memory and entry["run_s"]["min"] <= budget.run_s / 2:
+        call = entry["run_s"]["min"]
+        if memory and call * (st.memory_factor or 1.0) <= budget.run_s / 2:
             t0 = time.perf_counter()
             try:
                 peak = _peak_bytes(fn)
@@ -673,6 +687,7 @@ def _measure_size(states: Sequence[_State], ctx: Context, samples, budget: Budge
                 continue
             finally:
                 st.spent_s += time.perf_counter() - t0
+            st.memory_factor = (time.perf_counter() - t0) / max(call, 1e-9)
             entry.update(peak_bytes=peak, bytes_per_sample=peak / n)
             st.bytes_per_sample = peak / n
         else:
@@ -812,15 +827,17 @@ def bench_robot(spec: str, sizes: Sequence[int], budget: Budget, *, threads: int
 
 # --- the paper study -------------------------------------------------------------------------------
 
-def bench_paper_study(*, repeats: int, figures: bool = True) -> dict[str, Any]:
-    """Wall time of the full paper study (every method, variant and reference, both trajectories) without
-    report files, and with ``write_report`` (figures included), literal model; medians of ``repeats``."""
+def bench_paper_study(*, repeats: int, figures: bool = True, figure_repeats: int = 1) -> dict[str, Any]:
+    """Wall and CPU time of the full paper study (every method, variant and reference, both trajectories)
+    without report files (medians of ``repeats``), and wall time with ``write_report`` (figures included;
+    ``figure_repeats`` runs), literal model."""
     import tempfile
 
     from .paper.study import TRAJECTORIES, paper_study
     from .report import write_report
 
-    doc: dict[str, Any] = {"trajectories": list(TRAJECTORIES), "model": "literal", "repeats": repeats}
+    doc: dict[str, Any] = {"trajectories": list(TRAJECTORIES), "model": "literal", "repeats": repeats,
+                           "figure_repeats": figure_repeats if figures else 0}
     cold = {}
     for trajectory in TRAJECTORIES:
         t0 = time.perf_counter()
@@ -836,7 +853,7 @@ def bench_paper_study(*, repeats: int, figures: bool = True) -> dict[str, Any]:
         runs = []
         try:
             with tempfile.TemporaryDirectory() as tmp:
-                for r in range(repeats):
+                for r in range(figure_repeats):
                     total = 0.0
                     for tr in TRAJECTORIES:
                         t0 = time.perf_counter()
@@ -1172,18 +1189,21 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"N = {', '.join(str(n) for n in QUICK_SIZES)} and a small time budget (about a minute)")
     p.add_argument("--robots", default=None,
                    help=f"comma-separated name[:model] (default: {','.join(ROBOTS)})")
-    p.add_argument("--sizes", default=None, help="comma-separated sample counts (default: 1e2..1e6, quick: 1e2..1e4)")
+    p.add_argument("--sizes", default=None, help="comma-separated sample counts (default: 1e2..1e6; --quick: 1e1..1e4)")
     p.add_argument("--items", default=None,
                    help="comma-separated item ids or kinds (method, reference, pipeline, baseline) to time")
     p.add_argument("--out", default="benchmarks/results", help="folder for <robot>.json and <robot>.png")
-    p.add_argument("--budget", default=None, help="the longest one call may take, s (default 1.5, quick 0.25)")
-    p.add_argument("--threads", default=None, help="threads of the batched Pinocchio calls (default: the CPUs here)")
+    p.add_argument("--budget", default=None,
+                   help=f"the longest one call may take, s (default {FULL.run_s:g}; --quick {QUICK.run_s:g}); "
+                        "an item whose next size would take longer is capped")
+    p.add_argument("--threads", default=None,
+                   help="threads of the references' batched Pinocchio calls (default: $DYNVAL_THREADS, else 1)")
     p.add_argument("--no-memory", dest="memory", action="store_false", help="skip the tracemalloc runs")
     p.add_argument("--no-plot", dest="plot", action="store_false", help="write no PNG")
     p.add_argument("--no-paper-study", dest="paper_study", action="store_false",
                    help="skip the timing of the full paper study")
     p.add_argument("--no-figures", dest="figures", action="store_false",
-                   help="time the paper study without write_report's figures")
+                   help="time the paper study without write_report's figures (always so with --quick)")
     p.add_argument("--verbose", action="store_true", help="log each measurement on stderr")
 
 
@@ -1226,6 +1246,12 @@ def run(args: argparse.Namespace) -> int:
         os.environ["DYNVAL_THREADS"] = str(threads)
     threads = default_threads()
     robots = [r.strip() for r in args.robots.split(",") if r.strip()] if args.robots else list(ROBOTS)
+    if args.robots:  # robots asked for by name must exist (the default list reports one that does not load)
+        from .robots import resolve_robot
+
+        for spec in robots:
+            name, model, _ = _robot_label(spec)
+            resolve_robot(name, model=model or "literal")
     only = [x.strip() for x in args.items.split(",") if x.strip()] if args.items else None
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -1249,7 +1275,8 @@ def run(args: argparse.Namespace) -> int:
     paper = None
     if args.paper_study:
         try:
-            paper = bench_paper_study(repeats=1 if args.quick else 3, figures=args.figures)
+            # --quick times the study without figures (drawing them takes longer than the rest of --quick)
+            paper = bench_paper_study(repeats=1 if args.quick else 3, figures=args.figures and not args.quick)
         except Exception as exc:
             paper = {"error": _error_text(exc)}
         paper.update({"schema": SCHEMA, **common})

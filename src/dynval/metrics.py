@@ -154,7 +154,12 @@ def compare(method: Series, reference: Series, tolerance: Tolerance | None = Non
     tolerance = tolerance or Tolerance()
     if method.quantity != reference.quantity or method.coordinates != reference.coordinates:
         raise ValueError(f"cannot compare {method.key} with {reference.key}")
-    common, im, ir = np.intersect1d(method.k, reference.k, return_indices=True)
+    if len(method.k) == len(reference.k) and np.array_equal(method.k, reference.k) and \
+            (len(method.k) < 2 or bool(np.all(method.k[1:] > method.k[:-1]))):
+        common = method.k  # the same samples (the usual case): what intersect1d gives, without sorting
+        im = ir = np.arange(len(common))
+    else:
+        common, im, ir = np.intersect1d(method.k, reference.k, return_indices=True)
     both = method.defined[im] & reference.defined[ir]
     with np.errstate(over="ignore", invalid="ignore"):
         diff = method.values[im] - reference.values[ir]

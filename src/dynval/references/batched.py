@@ -132,6 +132,102 @@ def kinetic_energy(model, q: np.ndarray, v: np.ndarray, *, threads: int | None =
     return 0.5 * np.einsum("ij,ij->i", v, mass_times(model, q, v, threads=threads))
 
 
+# --- forces transmitted by joints ---------------------------------------------------------------
+#
+# The force that joint j transmits from its parent body to its child body is what a joint with no motion
+# placed just before it would carry: a translation joint ("probe") at joint j's placement, with q = 0,
+# v = 0, a = 0, does not change the motion of anything, and RNEA's generalized force of its three
+# coordinates is that force, in the probe's axes (the parent body's axes turned by joint j's placement).
+# Its world axes need the parent body's rotation, a product of the ancestors' joint rotations.
+
+#: Joint types whose rotation :func:`_joint_rotations` can write (revolute about x, y, z; prismatic).
+_AXES = {"JointModelRX": 0, "JointModelRY": 1, "JointModelRZ": 2}
+_PRISMATIC = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
+
+
+def _parent_rotations(model, q: np.ndarray, joint: int) -> np.ndarray | None:
+    """World rotation (N, 3, 3) of joint ``joint``'s probe frame (parent body's frame times the joint's
+    placement), or None when an ancestor's joint type is not one of :data:`_AXES` / prismatic."""
+    chain = []
+    j = int(model.parents[joint])
+    while j > 0:
+        chain.append(j)
+        j = int(model.parents[j])
+    n = len(q)
+    rot = np.broadcast_to(np.eye(3), (n, 3, 3))
+    for j in reversed(chain):
+        kind = model.joints[j].shortname()
+        rot = rot @ np.asarray(model.jointPlacements[j].rotation)
+        if kind in _AXES:
+            angle = q[:, int(model.joints[j].idx_q)]
+            c, s = np.cos(angle), np.sin(angle)
+            r = np.zeros((n, 3, 3))
+            i = _AXES[kind]
+            a, b = (i + 1) % 3, (i + 2) % 3  # cyclic: Rx, Ry, Rz by the right-hand rule
+            r[:, i, i] = 1.0
+            r[:, a, a], r[:, a, b], r[:, b, a], r[:, b, b] = c, -s, s, c
+            rot = rot @ r
+        elif kind not in _PRISMATIC:
+            return None
+    return rot @ np.asarray(model.jointPlacements[joint].rotation)
+
+
+def probe_model(model, joints) -> tuple:
+    """A copy of ``model`` with a zero-motion translation joint before each joint id in ``joints``.
+
+    Returns (probed model, q columns of the original joints' coordinates, v columns of them, v columns of
+    each probe (3 per joint, in ``joints`` order)). Frames are copied (same names, parents mapped), gravity kept.
+    """
+    import pinocchio as pin
+
+    joints = [int(j) for j in joints]
+    new = pin.Model()
+    new.name = model.name
+    new.gravity = model.gravity
+    ids = {0: 0}
+    probes = {}
+    for j in range(1, model.njoints):
+        parent, placement = ids[int(model.parents[j])], model.jointPlacements[j]
+        if j in joints:
+            probes[j] = new.addJoint(parent, pin.JointModelTranslation(), placement, f"probe:{model.names[j]}")
+            parent, placement = probes[j], pin.SE3.Identity()
+        ids[j] = new.addJoint(parent, model.joints[j], placement, str(model.names[j]))
+        new.appendBodyToJoint(ids[j], model.inertias[j], pin.SE3.Identity())
+    for f in list(model.frames)[1:]:
+        if not new.existFrame(f.name):
+            new.addFrame(pin.Frame(f.name, ids[int(f.parentJoint)], f.placement, f.type), False)
+    q_cols = np.concatenate([np.arange(new.joints[ids[j]].idx_q, new.joints[ids[j]].idx_q + model.joints[j].nq)
+                             for j in range(1, model.njoints)]).astype(int)
+    v_cols = np.concatenate([np.arange(new.joints[ids[j]].idx_v, new.joints[ids[j]].idx_v + model.joints[j].nv)
+                             for j in range(1, model.njoints)]).astype(int)
+    probe_cols = [np.arange(new.joints[probes[j]].idx_v, new.joints[probes[j]].idx_v + 3) for j in joints]
+    return new, q_cols, v_cols, probe_cols
+
+
+def torques_and_joint_forces(model, q: np.ndarray, v: np.ndarray, a: np.ndarray, joints, *,
+                             load: tuple[str, np.ndarray] | None = None,
+                             threads: int | None = None) -> tuple[np.ndarray, np.ndarray] | None:
+    """Joint torques (N, nv) with gravity (as set in ``model``) and a load, and the force (N, len(joints), 3;
+    N, world axes) that each joint in ``joints`` transmits from its parent body to its child body, batched.
+
+    ``load``: (frame, force): a constant world force (N) at a frame's origin (tau gets -J^T F, as
+    :func:`load_torques`; the forces include its share). Returns None when a joint on the way to a probed
+    joint is of a type whose rotation is not written here (the caller then loops over the samples).
+    """
+    rotations = [_parent_rotations(model, np.asarray(q, dtype=float), j) for j in joints]
+    if any(r is None for r in rotations):
+        return None
+    new, q_cols, v_cols, probe_cols = probe_model(model, joints)
+    n = len(q)
+    qq, vv, aa = np.zeros((n, new.nq)), np.zeros((n, new.nv)), np.zeros((n, new.nv))
+    qq[:, q_cols], vv[:, v_cols], aa[:, v_cols] = q, v, a
+    out = rnea_batch(new, qq, vv, aa, threads=threads)
+    if load is not None:
+        out += rnea_batch(load_model(new, load[0], load[1]), qq, np.zeros_like(vv), np.zeros_like(aa), threads=threads)
+    forces = np.stack([np.einsum("nij,nj->ni", r, out[:, cols]) for r, cols in zip(rotations, probe_cols)], axis=1)
+    return out[:, v_cols], forces
+
+
 def mass_matrices(model, q: np.ndarray, *, threads: int | None = None) -> np.ndarray:
     """M(q) per sample, (N, nv, nv), column j from RNEA_0(q, 0, e_j)."""
     m0 = zero_gravity(model)
@@ -146,4 +242,4 @@ def mass_matrices(model, q: np.ndarray, *, threads: int | None = None) -> np.nda
 
 
 __all__ = ["rnea_batch", "load_torques", "kinetic_energy", "mass_matrices", "mass_times", "zero_gravity", "load_model",
-           "default_threads", "batch_threads", "available_cpus"]
+           "default_threads", "batch_threads", "available_cpus", "probe_model", "torques_and_joint_forces"]

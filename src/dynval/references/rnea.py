@@ -83,6 +83,31 @@ def joint_torques(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, 
     return tau
 
 
+def torques_and_base_forces(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, settings: Settings,
+                            threads: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Joint torques (N, nv) with gravity and the load, and the forces joints 1 and 2 transmit (N, 2, 3; N,
+    world axes; for the paper's arm RA at A and RB at B), batched: zero-motion translation joints inserted
+    before joints 1 and 2 carry those forces (:func:`dynval.references.batched.torques_and_joint_forces`).
+    The same numbers as :func:`inverse_dynamics` to round-off (a test checks it); that loop is used where the
+    batched form cannot write a joint's rotation.
+    """
+    from .batched import torques_and_joint_forces
+
+    model = with_gravity(robot.model, settings.gravity_vector)
+    load = None
+    if settings.load is not None:
+        if not model.existFrame(settings.load.frame):
+            raise SettingsError(f"{robot.name}: no frame {settings.load.frame!r} for the load",
+                                frame=settings.load.frame)
+        load = (settings.load.frame, settings.load_force)
+    joints = tuple(range(1, min(3, model.njoints)))
+    out = torques_and_joint_forces(model, q, v, a, joints, load=load, threads=threads)
+    if out is None:
+        tau = joint_torques(robot, q, v, a, settings=settings, threads=threads)
+        return tau, inverse_dynamics(robot, q, v, a, settings=settings)[1][:, :2]
+    return out
+
+
 def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
     """The ``rnea`` reference: generalized forces (and for the paper's arms, the joint forces at A and B)."""
     if robot.closures:  # open-tree torques would ignore the loops (the 6R2T arm: see the constraint reference)
@@ -92,12 +117,14 @@ def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
                                  "constraint reference solves the closed loop)")
     ok = samples.a_defined
     a = np.where(ok[:, None], samples.a, 0.0)
-    tau = joint_torques(robot, samples.q, samples.v, a, settings=settings)
+    if samples.phi is not None:  # the paper's arms: the torques and the joint forces at A and B, batched
+        tau, forces = torques_and_base_forces(robot, samples.q, samples.v, a, settings=settings)
+    else:
+        tau, forces = joint_torques(robot, samples.q, samples.v, a, settings=settings), None
     why = "" if ok.all() else "the acceleration is an impulse there (no finite torque)"
     series = generalized_force_series(samples, tau, source="rnea", defined=ok, why_undefined=why,
                                       units=joint_force_units(robot.model))
-    if samples.phi is not None:
-        _, forces = inverse_dynamics(robot, samples.q, samples.v, a, settings=settings, defined=ok)
+    if forces is not None:
         for j, name in enumerate(("RA", "RB")):
             series += world_force_series(samples, forces[:, j, :2], name=name, source="rnea",
                                          defined=ok, why_undefined=why)
