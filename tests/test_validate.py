@@ -317,7 +317,7 @@ def test_dataframes(tmp_path):
 
 def test_readme_python_api_example_runs(tmp_path, monkeypatch):
     text = README.read_text()
-    section = text.split("\n## Python API", 1)[1]
+    section = text.split("\n## Python API", 1)[1].split("\n## ", 1)[0]  # this section only
     blocks = re.findall(r"```python\n(.*?)```", section, flags=re.S)
     assert blocks, "the README's Python API section has no python code block"
     monkeypatch.chdir(tmp_path)
@@ -325,3 +325,18 @@ def test_readme_python_api_example_runs(tmp_path, monkeypatch):
     exec(compile("\n".join(blocks), str(README), "exec"), namespace)  # noqa: S102 - our own README
     assert (tmp_path / "ur5-report" / "metrics.json").is_file()
     assert namespace["study"].rows
+
+
+def test_method1_on_nonuniform_samples_is_a_visible_note(tmp_path):
+    from dynval import validate
+
+    t = np.array([0.0, 0.1, 0.25, 0.3, 0.5, 0.62, 0.8])
+    cols = {"j_yaw": t**2, "j_pitch": 0.1 * t, "j_roll": t, "j_side": -t**2}
+    lines = ["t," + ",".join(cols)] + [",".join([repr(float(t[k]))] + [repr(float(cols[c][k])) for c in cols])
+                                       for k in range(len(t))]
+    (tmp_path / "nu.csv").write_text("\n".join(lines) + "\n")
+    study = validate(DATA / "branch_arm.urdf", tmp_path / "nu.csv", references=["rnea", "lagrange"])
+    assert "not uniformly spaced" in study.notes["method1"]
+    assert not [r for r in study.rows if r.source == "method1"]
+    tau = [r for r in study.rows if r.source == "rnea" and r.reference == "lagrange"]
+    assert len(tau) == 4 and all(r.verdict == "pass" for r in tau)
