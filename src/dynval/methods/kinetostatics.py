@@ -42,27 +42,36 @@ def point_kinematics(p: Planar2R, phi: np.ndarray, omega: np.ndarray, eps: np.nd
 
     Returns a dict of (N, 2) arrays: ``B``, ``C``, ``S1``, ``S2`` (positions), ``vB`` ... and ``aB`` ....
     """
+    n = len(phi)
     c1, s1 = np.cos(phi[:, 0]), np.sin(phi[:, 0])
     c2, s2 = np.cos(phi[:, 1]), np.sin(phi[:, 1])
     w1, w2 = omega[:, 0], omega[:, 1]
     e1, e2 = eps[:, 0], eps[:, 1]
+    w1s, w2s = w1**2, w2**2
 
-    def on_link1(r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        pos = np.stack([r * c1, r * s1], axis=1)
-        vel = np.stack([-r * s1 * w1, r * c1 * w1], axis=1)
-        acc = np.stack([-r * c1 * w1**2 - r * s1 * e1, -r * s1 * w1**2 + r * c1 * e1], axis=1)
+    def on_link(r: float, c, s, w, ws, e, base=None):
+        # relative to the link's joint: r*(c, s), r*(-s, c)*w, r*(-c*w^2 - s*e, -s*w^2 + c*e); the arrays are
+        # filled column by column (no stacking copies), the products r*c, r*s computed once
+        pos, vel, acc = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2))
+        rc, rs = r * c, r * s
+        np.multiply(-rs, w, out=vel[:, 0])
+        np.multiply(rc, w, out=vel[:, 1])
+        np.subtract(-rc * ws, rs * e, out=acc[:, 0])
+        np.add(-rs * ws, rc * e, out=acc[:, 1])
+        if base is None:
+            pos[:, 0], pos[:, 1] = rc, rs
+        else:
+            bpos, bvel, bacc = base
+            np.add(bpos[:, 0], rc, out=pos[:, 0])
+            np.add(bpos[:, 1], rs, out=pos[:, 1])
+            vel += bvel
+            acc += bacc
         return pos, vel, acc
 
-    def on_link2(r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        pos = B + np.stack([r * c2, r * s2], axis=1)
-        vel = vB + np.stack([-r * s2 * w2, r * c2 * w2], axis=1)
-        acc = aB + np.stack([-r * c2 * w2**2 - r * s2 * e2, -r * s2 * w2**2 + r * c2 * e2], axis=1)
-        return pos, vel, acc
-
-    B, vB, aB = on_link1(p.ab)
-    S1, vS1, aS1 = on_link1(p.as1)
-    C, vC, aC = on_link2(p.bc)
-    S2, vS2, aS2 = on_link2(p.bs2)
+    B, vB, aB = on_link(p.ab, c1, s1, w1, w1s, e1)
+    S1, vS1, aS1 = on_link(p.as1, c1, s1, w1, w1s, e1)
+    C, vC, aC = on_link(p.bc, c2, s2, w2, w2s, e2, (B, vB, aB))
+    S2, vS2, aS2 = on_link(p.bs2, c2, s2, w2, w2s, e2, (B, vB, aB))
     return {"B": B, "C": C, "S1": S1, "S2": S2, "vB": vB, "vC": vC, "vS1": vS1, "vS2": vS2,
             "aB": aB, "aC": aC, "aS1": aS1, "aS2": aS2}
 
