@@ -190,9 +190,9 @@ def evaluate(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, setti
 
     tau is zero where ``defined`` is False (the caller marks it undefined).
     """
+    eng = engine(robot)  # NotApplicableError first when the extra is not installed
     import mujoco
 
-    eng = engine(robot)
     model = eng.model
     model.opt.gravity[:] = settings.gravity_vector
     data = mujoco.MjData(model)
