@@ -69,11 +69,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+from .documents import read_document
 from .errors import DynvalError, SettingsError
 
 SCHEMA = "dynval.sweep/1"
-#: Largest spec file read (bytes).
-MAX_SPEC_BYTES = 4 * 1024 * 1024
 TOP_FIELDS = ("name", "robots", "trajectories", "perturbations", "settings", "methods", "references",
               "derivatives", "allow_limits", "reports")
 PAPER_KINDS = ("paper-path", "paper-speed-law")
@@ -239,33 +238,8 @@ def load_sweep(path: str | os.PathLike[str]) -> SweepSpec:
         SettingsError: unreadable, not JSON/YAML, or any bad field (named).
     """
     path = Path(path)
-    if path.suffix.lower() not in (".json", ".yaml", ".yml"):
-        raise SettingsError(f"{path.name}: a sweep spec is a .yaml, .yml or .json file", path=str(path))
-    try:
-        if path.stat().st_size > MAX_SPEC_BYTES:
-            raise SettingsError(f"{path.name}: larger than {MAX_SPEC_BYTES} bytes", path=str(path))
-        text = path.read_text(encoding="utf-8-sig")
-    except OSError as exc:
-        raise SettingsError(f"sweep spec {path}: cannot read: {exc.strerror}", path=str(path)) from None
-    except UnicodeDecodeError:
-        raise SettingsError(f"{path.name}: not UTF-8 text", path=str(path)) from None
-    if path.suffix.lower() == ".json":
-        try:
-            doc = json.loads(text, parse_constant=lambda c: _refuse_constant(c, path))
-        except ValueError as exc:
-            raise SettingsError(f"{path.name}: not valid JSON: {exc}", path=str(path)) from None
-    else:
-        import yaml
-
-        try:
-            doc = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            raise SettingsError(f"{path.name}: not valid YAML: {' '.join(str(exc).split())}", path=str(path)) from None
+    doc = read_document(path, error=SettingsError, what="a sweep spec")
     return parse_sweep(doc, base_dir=path.resolve().parent, default_name=path.stem)
-
-
-def _refuse_constant(name: str, path: Path) -> Any:
-    raise SettingsError(f"{path.name}: {name} is not a number a sweep spec allows", path=str(path))
 
 
 def parse_sweep(doc: Any, *, base_dir: str | os.PathLike[str] | None = None, default_name: str = "sweep") -> SweepSpec:
@@ -434,13 +408,7 @@ def _read_trajectory_file(path: Path, where: str) -> tuple[dict[str, Any], Path]
 
     if path.suffix.lower() not in SPEC_SUFFIXES:
         raise SettingsError(f"{where}: a trajectory file is .csv, .json, .yaml or .yml", field="trajectories")
-    import yaml
-
-    try:
-        doc = yaml.safe_load(path.read_text(encoding="utf-8-sig"))  # JSON is YAML
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise SettingsError(f"{where}: cannot read {path.name}: {' '.join(str(exc).split())}",
-                            field="trajectories") from None
+    doc = read_document(path, error=SettingsError, what="a trajectory spec")
     if not isinstance(doc, Mapping):
         raise SettingsError(f"{where}: {path.name} is not a trajectory spec mapping", field="trajectories")
     return dict(doc), path.resolve().parent

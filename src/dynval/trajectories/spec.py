@@ -13,11 +13,11 @@ Kinds (one module each): :mod:`.quintic`, :mod:`.fourier`, :mod:`.csv_file`, :mo
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 from typing import Any, Mapping, Union
 
+from ..documents import SUFFIXES, read_document
 from ..errors import TrajectoryError
 from . import Samples
 from .csv_file import CsvSpec
@@ -31,11 +31,7 @@ TrajectorySpec = Union[QuinticSpec, FourierSpec, CsvSpec, PaperSpec]
 KINDS: dict[str, type] = {"quintic": QuinticSpec, "fourier": FourierSpec, "csv": CsvSpec,
                           **{name: PaperSpec for name in PAPER_TRAJECTORIES}}
 
-SPEC_SUFFIXES = (".json", ".yaml", ".yml")
-#: Largest spec file read (bytes).
-MAX_SPEC_BYTES = 4 * 1024 * 1024
-#: Most values a spec may hold with its YAML aliases expanded (an alias bomb is small on disk).
-MAX_SPEC_VALUES = 100_000
+SPEC_SUFFIXES = SUFFIXES
 
 
 def parse_spec(spec: Mapping[str, Any], *, base_dir: str | os.PathLike[str] | None = None) -> TrajectorySpec:
@@ -52,37 +48,6 @@ def parse_spec(spec: Mapping[str, Any], *, base_dir: str | os.PathLike[str] | No
     return KINDS[kind].from_dict(spec, base_dir=None if base_dir is None else Path(base_dir))
 
 
-def _no_constant(name: str) -> Any:
-    raise TrajectoryError(f"trajectory spec: {name} is not a number JSON allows")
-
-
-def _check_expanded_size(doc: Any, path: Path) -> None:
-    """Refuse a document that holds itself (a recursive YAML alias) or too many values once aliases are
-    expanded (a YAML "billion laughs"); shared nodes are counted once per reference, each computed once."""
-    sizes: dict[int, int] = {}
-    busy: set[int] = set()
-
-    def size(node: Any) -> int:
-        key = id(node)
-        if key in sizes:
-            return sizes[key]
-        if not isinstance(node, (Mapping, list, tuple)):
-            return 1
-        if key in busy:
-            raise TrajectoryError(f"{path.name}: refused: a YAML alias refers to itself", path=str(path))
-        busy.add(key)
-        items = [x for kv in node.items() for x in kv] if isinstance(node, Mapping) else list(node)
-        total = 1 + sum(size(x) for x in items)
-        busy.discard(key)
-        sizes[key] = total
-        return total
-
-    total = size(doc)
-    if total > MAX_SPEC_VALUES:
-        raise TrajectoryError(f"{path.name}: refused: {total} values once YAML aliases are expanded "
-                              f"(at most {MAX_SPEC_VALUES})", path=str(path))
-
-
 def load_spec(path: str | os.PathLike[str]) -> TrajectorySpec:
     """Read a JSON/YAML spec file (or take a CSV file as a ``csv`` spec).
 
@@ -94,35 +59,7 @@ def load_spec(path: str | os.PathLike[str]) -> TrajectorySpec:
         return CsvSpec.from_file(path)
     if path.suffix.lower() not in SPEC_SUFFIXES:
         raise TrajectoryError(f"{path.name}: a trajectory file is .csv, .json, .yaml or .yml", path=str(path))
-    try:
-        if path.stat().st_size > MAX_SPEC_BYTES:
-            raise TrajectoryError(f"{path.name}: larger than {MAX_SPEC_BYTES} bytes", path=str(path))
-        text = path.read_text(encoding="utf-8-sig")
-    except OSError as exc:
-        raise TrajectoryError(f"{path}: cannot read: {exc.strerror}", path=str(path)) from None
-    except UnicodeDecodeError:
-        raise TrajectoryError(f"{path.name}: not UTF-8 text", path=str(path)) from None
-    if path.suffix.lower() == ".json":
-        try:
-            doc = json.loads(text, parse_constant=_no_constant)
-        except ValueError as exc:
-            raise TrajectoryError(f"{path.name}: not valid JSON: {exc}", path=str(path)) from None
-        except RecursionError:
-            raise TrajectoryError(f"{path.name}: refused: nested too deeply", path=str(path)) from None
-    else:
-        import yaml
-
-        try:
-            doc = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            raise TrajectoryError(f"{path.name}: not valid YAML: {' '.join(str(exc).split())}",
-                                  path=str(path)) from None
-        except RecursionError:
-            raise TrajectoryError(f"{path.name}: refused: nested too deeply", path=str(path)) from None
-        try:
-            _check_expanded_size(doc, path)
-        except RecursionError:
-            raise TrajectoryError(f"{path.name}: refused: nested too deeply", path=str(path)) from None
+    doc = read_document(path, error=TrajectoryError, what="a trajectory spec")
     if not isinstance(doc, Mapping):
         raise TrajectoryError(f"{path.name}: a trajectory spec is a mapping with a 'kind'", path=str(path))
     return parse_spec(doc, base_dir=path.parent)

@@ -1,0 +1,93 @@
+"""Reading the JSON/YAML documents users give (trajectory specs, sweep specs), with the guards they need.
+
+One reader for every such file: a size cap, UTF-8, JSON without NaN/Infinity constants, YAML by
+``safe_load`` (no tags that build Python objects), and refusal of what is small on disk but huge or
+endless in memory: a YAML alias that refers to itself, a "billion laughs" of aliases, nesting deep
+enough to exhaust the recursion limit. Each refusal is the caller's ``DynvalError`` subclass, one line.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from .errors import DynvalError
+
+#: Largest document read (bytes).
+MAX_DOCUMENT_BYTES = 4 * 1024 * 1024
+#: Most values a document may hold with its YAML aliases expanded (an alias bomb is small on disk).
+MAX_DOCUMENT_VALUES = 100_000
+SUFFIXES = (".json", ".yaml", ".yml")
+
+
+def check_expanded_size(doc: Any, path: Path, *, error: type[DynvalError]) -> None:
+    """Refuse a document that holds itself (a recursive YAML alias) or too many values once aliases are
+    expanded (a YAML "billion laughs"); shared nodes are counted once per reference, each computed once."""
+    sizes: dict[int, int] = {}
+    busy: set[int] = set()
+
+    def size(node: Any) -> int:
+        key = id(node)
+        if key in sizes:
+            return sizes[key]
+        if not isinstance(node, (Mapping, list, tuple)):
+            return 1
+        if key in busy:
+            raise error(f"{path.name}: refused: a YAML alias refers to itself", path=str(path))
+        busy.add(key)
+        items = [x for kv in node.items() for x in kv] if isinstance(node, Mapping) else list(node)
+        total = 1 + sum(size(x) for x in items)
+        busy.discard(key)
+        sizes[key] = total
+        return total
+
+    total = size(doc)
+    if total > MAX_DOCUMENT_VALUES:
+        raise error(f"{path.name}: refused: {total} values once YAML aliases are expanded "
+                    f"(at most {MAX_DOCUMENT_VALUES})", path=str(path))
+
+
+def read_document(path: str | Path, *, error: type[DynvalError], what: str) -> Any:
+    """The parsed content of a ``.json``/``.yaml``/``.yml`` file ``path``.
+
+    Args:
+        error: the DynvalError subclass to raise (TrajectoryError, SettingsError, ...).
+        what: what the file is, for messages ("a trajectory spec", "a sweep spec").
+
+    Raises:
+        ``error``: a wrong suffix, unreadable, too large, not UTF-8, not valid JSON/YAML, a NaN/Infinity
+        constant in JSON, a self-referring or exploding YAML alias, nesting too deep.
+    """
+    path = Path(path)
+    if path.suffix.lower() not in SUFFIXES:
+        raise error(f"{path.name}: {what} is a .json, .yaml or .yml file", path=str(path))
+    try:
+        if path.stat().st_size > MAX_DOCUMENT_BYTES:
+            raise error(f"{path.name}: larger than {MAX_DOCUMENT_BYTES} bytes", path=str(path))
+        text = path.read_text(encoding="utf-8-sig")
+    except OSError as exc:
+        raise error(f"{path}: cannot read: {exc.strerror}", path=str(path)) from None
+    except UnicodeDecodeError:
+        raise error(f"{path.name}: not UTF-8 text", path=str(path)) from None
+
+    def no_constant(name: str) -> Any:
+        raise error(f"{path.name}: {name} is not a number JSON allows", path=str(path))
+
+    try:
+        if path.suffix.lower() == ".json":
+            try:
+                return json.loads(text, parse_constant=no_constant)
+            except ValueError as exc:
+                raise error(f"{path.name}: not valid JSON: {exc}", path=str(path)) from None
+        import yaml
+
+        try:
+            doc = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            raise error(f"{path.name}: not valid YAML: {' '.join(str(exc).split())}", path=str(path)) from None
+        check_expanded_size(doc, path, error=error)
+        return doc
+    except RecursionError:
+        raise error(f"{path.name}: refused: nested too deeply", path=str(path)) from None
