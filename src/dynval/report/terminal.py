@@ -43,6 +43,7 @@ def summary_rows(rows: Sequence[Any], *, own_sampling: str = "paper-fd") -> list
 def print_summary(study, report_path, *, file=None) -> None:
     """Print the summary table and the report's path (to ``file``, default stdout)."""
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
     from .pages import own_sampling
@@ -67,10 +68,10 @@ def print_summary(study, report_path, *, file=None) -> None:
     console.print(f"{len(study.rows)} rows: {counts['pass']} pass, {counts['fail']} fail, "
                   f"{counts['undefined']} undefined")
     for key in sorted(study.notes):
-        console.print(f"{key}: {study.notes[key]}")
-    console.print(f"report: {report_path / 'report.md'}")
+        console.print(escape(f"{key}: {study.notes[key]}"))  # notes hold text like ".[mujoco]", not markup
+    console.print(escape(f"report: {report_path / 'report.md'}"))
     if (report_path / "report.html").is_file():
-        console.print(f"report: {report_path / 'report.html'}")
+        console.print(escape(f"report: {report_path / 'report.html'}"))
 
 
 def stderr_is_terminal() -> bool:
