@@ -660,8 +660,24 @@ class LagrangeModel:
 
     def dynamics(self, c: np.ndarray, s: np.ndarray, x: np.ndarray, qd: np.ndarray,
                  gravity: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """M (N, n, n), C(q, qd) qd (N, n) and g(q) (N, n) (SI; the URDF's coordinate order)."""
-        return self.namespace["dynamics"](c, s, x, qd, np.asarray(gravity, dtype=float))
+        """M (N, n, n), C(q, qd) qd (N, n) and g(q) (N, n) (SI; the URDF's coordinate order).
+
+        The generated code is per sample; long trajectories are evaluated on cache-sized blocks
+        (:mod:`dynval.blocks`: its many temporaries then stay in the CPU cache).
+        """
+        from ..blocks import BLOCK, blocks
+
+        fn, gravity = self.namespace["dynamics"], np.asarray(gravity, dtype=float)
+        if len(c) <= BLOCK:
+            return fn(c, s, x, qd, gravity)
+        out = None
+        for sl in blocks(len(c)):
+            part = fn(c[sl], s[sl], x[sl], qd[sl], gravity)
+            if out is None:
+                out = tuple(np.empty((len(c),) + p.shape[1:]) for p in part)
+            for whole, p in zip(out, part):
+                whole[sl] = p
+        return out
 
     def frame(self, link: str, c: np.ndarray, s: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World origin (N, 3) of ``link`` (m) and its Jacobian d p / d q (N, 3, n).
