@@ -1114,6 +1114,7 @@ PLOT_STYLE = {"font.family": "DejaVu Sans", "font.size": 8.0, "axes.grid": True,
               "svg.hashsalt": "dynval", "path.simplify": False}
 PLOT_DPI = 100
 KIND_STYLE = {"method": "-", "reference": "-.", "pipeline": "-", "baseline": "--"}
+KIND_MARKER = {"method": "o", "reference": "s", "pipeline": "D", "baseline": "^"}
 
 
 def plot(doc: dict[str, Any], path: Path) -> Path:
@@ -1139,14 +1140,15 @@ def plot(doc: dict[str, Any], path: Path) -> Path:
             color = colors[i % len(colors)]
             style = KIND_STYLE.get(it["kind"], "-")
             width = 2.4 if it["id"] in (BARE, PIPELINE) else 1.2
-            ax.plot(n, med, style, marker="o", color=color, linewidth=width, label=f"{it['id']} ({it['kind']})")
+            ax.plot(n, med, style, marker=KIND_MARKER.get(it["kind"], "o"), color=color, linewidth=width,
+                    label=f"{it['id']} ({it['kind']})")
             ax.fill_between(n, lo, hi, color=color, alpha=0.15, linewidth=0)
             drawn += 1
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("N (samples)")
         ax.set_ylabel("CPU time per sample (s), median; band: min to max")
-        ax.set_title(f"{doc['robot']['file']}: time per sample against N")
+        ax.set_title(f"{doc['robot']['file']}: CPU time per sample against N")
         if drawn:
             ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
         fig.subplots_adjust(left=0.08, right=0.68, top=0.93, bottom=0.09)
