@@ -61,13 +61,21 @@ def main(argv: list[str] | None = None) -> int:
             runs.append(time.perf_counter() - t0)
         return min(runs) * 1e3
 
+    from dynval.errors import NotApplicableError
+
+    def timed(label: str, fn) -> None:
+        try:
+            print(f"  {label}: {best(fn):.2f} ms")
+        except NotApplicableError as exc:  # e.g. the 6R2T methods on the 2R arm
+            print(f"  {label}: not applicable ({exc})")
+
     for mid, spec in METHODS.items():
         inp = samples.get(spec.sampling, samples["paper-fd"])
-        ms = best(lambda: [spec.run(robot, inp, variant=v, settings=settings) for v in spec.variants])
-        print(f"  method {mid}: {ms:.2f} ms for {len(spec.variants)} variants")
+        timed(f"method {mid} ({len(spec.variants)} variants)",
+              lambda: [spec.run(robot, inp, variant=v, settings=settings) for v in spec.variants])
     for rid, spec in REFERENCES.items():
-        ms = best(lambda: [spec.run(robot, s, settings=settings) for s in samples.values()])
-        print(f"  reference {rid}: {ms:.2f} ms on {len(samples)} samplings")
+        timed(f"reference {rid} ({len(samples)} samplings)",
+              lambda: [spec.run(robot, s, settings=settings) for s in samples.values()])
     return 0
 
 
