@@ -219,19 +219,12 @@ def canonical_command(*, robot: Any, trajectory: Any, model: str | None, derivat
     """The ``dynval compare`` command that reproduces a study (without ``--out``)."""
     import shlex
 
-    from .validate import _label
+    from .validate import _label, _trajectory_options
 
     words = ["dynval", "compare", _label(robot), "--trajectory", _label(trajectory), "--sampling", sampling]
     if model:
         words += ["--model", model]
-    if derivatives:
-        words += ["--derivatives", derivatives]
-    if allow_limits:
-        words.append("--allow-limits")
-    if gravity is not None:
-        words += ["--gravity", ",".join(repr(float(x)) for x in gravity)]
-    if load is not None:
-        words += ["--load", f"{load.frame}:" + ",".join(repr(float(x)) for x in load.force)]
+    words += _trajectory_options(derivatives=derivatives, allow_limits=allow_limits, gravity=gravity, load=load)
     return " ".join(shlex.quote(w) for w in words)
 
 

@@ -144,6 +144,13 @@ def canonical_command(*, robot: Any, trajectory: Any, model: str | None, closure
         words += ["--methods", ",".join(methods)]
     if references is not None:
         words += ["--references", ",".join(references)]
+    words += _trajectory_options(derivatives=derivatives, allow_limits=allow_limits, gravity=gravity, load=load)
+    return " ".join(shlex.quote(w) for w in words)
+
+
+def _trajectory_options(*, derivatives, allow_limits, gravity, load) -> list[str]:
+    """The command-line words for the options `validate` and `compare` share (canonical commands)."""
+    words: list[str] = []
     if derivatives:
         words += ["--derivatives", derivatives]
     if allow_limits:
@@ -152,7 +159,7 @@ def canonical_command(*, robot: Any, trajectory: Any, model: str | None, closure
         words += ["--gravity", ",".join(repr(float(x)) for x in gravity)]
     if load is not None:
         words += ["--load", f"{load.frame}:" + ",".join(repr(float(x)) for x in load.force)]
-    return " ".join(shlex.quote(w) for w in words)
+    return words
 
 
 def _conventions(robot: Robot, samples) -> list[str]:
