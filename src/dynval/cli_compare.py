@@ -21,23 +21,13 @@ EXIT_DISAGREE = 3
 def add_subcommand(sub) -> None:
     c = sub.add_parser("compare", help="Pinocchio (RNEA, CRBA, nonLinearEffects) against the independent Lagrangian")
     c.add_argument("robot", help="paper-2r, an example-robot-data name (ur5, panda, ...) or a URDF file")
-    c.add_argument("--trajectory", required=True,
-                   help="paper-path, paper-speed-law, a .csv file or a .json/.yaml spec (quintic, fourier, csv)")
-    c.add_argument("--out", required=True, help="report folder to write (created atomically)")
-    c.add_argument("--model", default=None, help="literal or uniform (the paper's arms only)")
-    c.add_argument("--derivatives", default=None, choices=("central", "spline", "paper-fd"),
-                   help="how a CSV's missing qd:/qdd: columns are computed (default central)")
-    c.add_argument("--allow-limits", action="store_true",
-                   help="warn instead of refusing a trajectory that leaves the URDF joint limits")
-    c.add_argument("--gravity", default=None, help="GX,GY,GZ in m/s^2 (default 0,0,-9.81; the paper's arms: -y)")
-    c.add_argument("--load", default=None, help="FRAME:FX,FY,FZ, a force in N (world axes) at a frame's origin")
+    from .cli_validate import add_study_arguments
+
+    add_study_arguments(c)
     c.add_argument("--sampling", default=None,
                    help="which sampling of the trajectory both engines are fed (default: exact when it has one)")
     c.add_argument("--mujoco", default="auto", choices=("auto", "on", "off"),
                    help="also compare MuJoCo (auto: when the optional extra is installed)")
-    c.add_argument("--no-figures", dest="figures", action="store_false",
-                   help="write the numbers and pages without figures (faster)")
-    c.add_argument("--force", action="store_true", help="replace an existing dynval report in --out")
 
 
 def cmd_compare(args: argparse.Namespace) -> int:

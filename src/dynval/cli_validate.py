@@ -19,27 +19,33 @@ def _csv_list(text: str) -> list[str]:
     return [t.strip() for t in text.split(",") if t.strip()]
 
 
+def add_study_arguments(p) -> None:
+    """The options `validate` and `compare` share: trajectory, output, model, derivatives, limits, gravity,
+    load, --force, --no-figures."""
+    p.add_argument("--trajectory", required=True,
+                   help="paper-path, paper-speed-law, a .csv file or a .json/.yaml spec (quintic, fourier, csv)")
+    p.add_argument("--out", required=True, help="report folder to write (created atomically)")
+    p.add_argument("--model", default=None, help="literal or uniform (the paper's arms only)")
+    p.add_argument("--derivatives", default=None, choices=("central", "spline", "paper-fd"),
+                   help="how a CSV's missing qd:/qdd: columns are computed (default central)")
+    p.add_argument("--allow-limits", action="store_true",
+                   help="warn instead of refusing a trajectory that leaves the URDF joint limits")
+    p.add_argument("--gravity", default=None, help="GX,GY,GZ in m/s^2 (default 0,0,-9.81; the paper's arms: -y)")
+    p.add_argument("--load", default=None, help="FRAME:FX,FY,FZ, a force in N (world axes) at a frame's origin")
+    p.add_argument("--force", action="store_true", help="replace an existing dynval report in --out")
+    p.add_argument("--no-figures", dest="figures", action="store_false",
+                   help="write the numbers and pages without figures (faster)")
+
+
 def add_subcommands(sub) -> None:
     """Add ``validate`` and ``robots`` to the ``dynval`` subparsers."""
     v = sub.add_parser("validate", help="any fixed-base URDF arm on a trajectory: every method against every reference")
     v.add_argument("robot", help="a URDF file, an example-robot-data name (ur5, panda, ...) or paper-2r")
-    v.add_argument("--trajectory", required=True,
-                   help="paper-path, paper-speed-law, a .csv file or a .json/.yaml spec (quintic, fourier, csv)")
-    v.add_argument("--out", required=True, help="report folder to write (created atomically)")
+    add_study_arguments(v)
     v.add_argument("--methods", type=_csv_list, default=None, help="comma-separated method ids (default: all)")
     v.add_argument("--references", type=_csv_list, default=None,
                    help="comma-separated reference ids (default: all)")
-    v.add_argument("--model", default=None, help="literal or uniform (the paper's arms only)")
     v.add_argument("--closures", default=None, help="a loop-closure file (YAML/JSON) for a closed-loop arm")
-    v.add_argument("--derivatives", default=None, choices=("central", "spline", "paper-fd"),
-                   help="how a CSV's missing qd:/qdd: columns are computed (default central)")
-    v.add_argument("--allow-limits", action="store_true",
-                   help="warn instead of refusing a trajectory that leaves the URDF joint limits")
-    v.add_argument("--gravity", default=None, help="GX,GY,GZ in m/s^2 (default 0,0,-9.81; the paper's arms: -y)")
-    v.add_argument("--load", default=None, help="FRAME:FX,FY,FZ, a force in N (world axes) at a frame's origin")
-    v.add_argument("--force", action="store_true", help="replace an existing dynval report in --out")
-    v.add_argument("--no-figures", dest="figures", action="store_false",
-                   help="write the numbers and pages without figures (faster)")
 
     sub.add_parser("robots", help="list the robot names dynval knows and whether each is available")
 

@@ -16,12 +16,11 @@ Deterministic: same study and figures, same bytes.
 from __future__ import annotations
 
 import base64
-from collections import defaultdict
 from pathlib import Path
 from typing import Any, Sequence
 
 from .figures import SECTIONS, FigureFile, SkippedFigure
-from .summary import error_budget, fmt, headline_sentences, rank_variants, ranking_sentences, ranking_table, \
+from .summary import error_budget, rows_by_source, verdict_counts, fmt, headline_sentences, rank_variants, ranking_sentences, ranking_table, \
     summary_sentences, target_sentences
 
 #: Column headers of the metrics table (the Markdown table uses the same).
@@ -51,13 +50,9 @@ def metric_cells(r) -> list[str]:
 
 def metric_groups(rows: Sequence[Any]) -> list[dict[str, Any]]:
     """The rows grouped by source (in row order), with per-group verdict counts."""
-    groups: dict[str, list[Any]] = defaultdict(list)
-    for r in rows:
-        groups[r.source].append(r)
     out = []
-    for source in sorted(groups):
-        rs = groups[source]
-        counts = {v: sum(r.verdict == v for r in rs) for v in ("pass", "fail", "undefined")}
+    for source, rs in rows_by_source(rows):
+        counts = verdict_counts(rs)
         out.append({"source": source, "counts": counts, "n": len(rs),
                     "rows": [{"cells": metric_cells(r), "verdict": r.verdict,
                               "sort": [r.quantity, r.unit, r.source, r.variant, r.reference, r.sampling,

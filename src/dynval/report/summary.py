@@ -458,3 +458,19 @@ def target_sentences(rows: Sequence[Row]) -> list[str]:
             text += f" Undefined at k = {_klist(undefined)} (the plan's acceleration is an impulse there)."
         out.append(text)
     return out
+
+
+VERDICTS = ("pass", "fail", "undefined")
+
+
+def verdict_counts(rows: Sequence[Row]) -> dict[str, int]:
+    """How many rows have each verdict (pass, fail, undefined)."""
+    return {v: sum(r.verdict == v for r in rows) for v in VERDICTS}
+
+
+def rows_by_source(rows: Sequence[Row]) -> list[tuple[str, list[Row]]]:
+    """The rows grouped by source, sources sorted, rows in their given order."""
+    groups: dict[str, list[Row]] = defaultdict(list)
+    for r in rows:
+        groups[r.source].append(r)
+    return [(source, groups[source]) for source in sorted(groups)]

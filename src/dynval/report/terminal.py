@@ -9,11 +9,10 @@ pipes and CI logs stay clean.
 from __future__ import annotations
 
 import sys
-from collections import defaultdict
 from contextlib import contextmanager
 from typing import Any, Callable, Iterator, Sequence
 
-from .summary import fmt
+from .summary import fmt, rows_by_source, verdict_counts
 
 
 def _pct(x: float | None) -> str:
@@ -22,19 +21,15 @@ def _pct(x: float | None) -> str:
 
 def summary_rows(rows: Sequence[Any], *, own_sampling: str = "paper-fd") -> list[list[str]]:
     """[source, rows, pass, fail, undefined, largest rel. error on own samples, on other samples]."""
-    groups: dict[str, list[Any]] = defaultdict(list)
-    for r in rows:
-        groups[r.source].append(r)
     out = []
-    for source in sorted(groups):
-        rs = groups[source]
+    for source, rs in rows_by_source(rows):
+        counts = verdict_counts(rs)
 
         def worst(sel):
             vals = [r.max_rel_error for r in sel if r.max_rel_error is not None]
             return max(vals) if vals else None
 
-        out.append([source, str(len(rs)), str(sum(r.verdict == "pass" for r in rs)),
-                    str(sum(r.verdict == "fail" for r in rs)), str(sum(r.verdict == "undefined" for r in rs)),
+        out.append([source, str(len(rs)), str(counts["pass"]), str(counts["fail"]), str(counts["undefined"]),
                     _pct(worst([r for r in rs if r.sampling == own_sampling])),
                     _pct(worst([r for r in rs if r.sampling != own_sampling]))])
     return out
@@ -52,7 +47,7 @@ def print_summary(study, report_path, *, file=None) -> None:
     tty = bool(getattr(out, "isatty", lambda: False)())
     console = Console(file=out, highlight=False, soft_wrap=True, width=None if tty else 120)
     own = own_sampling(study)
-    counts = {v: sum(r.verdict == v for r in study.rows) for v in ("pass", "fail", "undefined")}
+    counts = verdict_counts(study.rows)
     table = Table(title=f"{study.robot.name} on {study.trajectory}: {len(study.rows)} rows", title_justify="left")
     for name, justify in (("source", "left"), ("rows", "right"), ("pass", "right"), ("fail", "right"),
                           ("undefined", "right"), (f"worst % ({own})", "right"), ("worst % (other)", "right")):
