@@ -374,15 +374,12 @@ def test_unsupported_urdf_is_a_named_error(kind, axis, words):
         parse_urdf(PLANAR.format(kind=kind, axis=axis).encode(), label="bad.urdf")
 
 
-def test_closed_loop_arm_is_not_applicable_and_changed_file_is_refused(tmp_path):
-    from dynval.errors import ModelError, NotApplicableError
+def test_changed_file_and_unknown_load_frame_are_refused(tmp_path):
+    from dynval.errors import ModelError
     from dynval.references import lagrange
     from dynval.robots import load_robot
     from dynval.settings import Load, Settings
 
-    six = load_robot("paper-6r2t")
-    with pytest.raises(NotApplicableError, match="closed loops"):
-        lagrange.bind(six)
     robot = load_robot(SPATIAL)
     moved = dataclasses.replace(robot, path=tmp_path / "x.urdf", sha256=robot.sha256)
     (tmp_path / "x.urdf").write_bytes(SPATIAL.read_bytes() + b"\n")

@@ -49,7 +49,7 @@ RTOL, ATOL = 1e-10, 1e-12
 TARGET = "plan"
 
 
-def _names(robot: Robot, actuated: tuple[str, ...]) -> list[tuple[str, str, int]]:
+def actuator_quantities(robot: Robot, actuated: tuple[str, ...]) -> list[tuple[str, str, int]]:
     """(quantity, unit, v index) of each actuated joint, in the order of the output."""
     from ..paper.sixr2t import ACTUATORS
 
@@ -95,7 +95,7 @@ def inverse_dynamics(robot: Robot, samples: Samples, *, settings: Settings,
                      independent: tuple[str, ...] | None = None) -> dict[str, np.ndarray]:
     """Actuator forces along the samples (KKT per sample).
 
-    Returns ``F`` (N, n_act) in the order of :func:`_names`, ``lam`` (N, nc) the closure forces
+    Returns ``F`` (N, n_act) in the order of :func:`actuator_quantities`, ``lam`` (N, nc) the closure forces
     (Pinocchio's convention), ``qdd`` (N, nv) the accelerations the KKT system solved for (equal to
     the samples' where they meet the closure), ``rcond`` (N,), ``defined`` (N,) = ``a_defined``.
     Rows where the acceleration is undefined are zero.
@@ -105,7 +105,7 @@ def inverse_dynamics(robot: Robot, samples: Samples, *, settings: Settings,
     """
     loop = _loop(robot, settings)
     actuated = loop.actuated
-    names = _names(robot, actuated)
+    names = actuator_quantities(robot, actuated)
     order = [next(i for i, j in enumerate(actuated) if int(v_index(robot.model, [j])[0]) == iv)
              for _, _, iv in names]
     independent = independent_of(robot, samples) if independent is None else independent
@@ -267,7 +267,7 @@ def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
     how far the replay drifts from the path.
     """
     loop = _loop(robot, settings)
-    names = _names(robot, loop.actuated)
+    names = actuator_quantities(robot, loop.actuated)
     sol = inverse_dynamics(robot, samples, settings=settings)
     why = "" if samples.a_defined.all() else "the acceleration is an impulse there (no finite force)"
     common = dict(source="constraint", variant="", sampling=samples.sampling, k=samples.k, t=samples.t)

@@ -42,8 +42,9 @@ ignored (a mimic joint is an independent coordinate); ``<dynamics>`` damping/fri
 limits do not enter the dynamics; massless links carry nothing; no armature. Rotation entries below
 1e-14 (the round-off of rpy = +-pi/2) are taken as exact zeros.
 
-Not supported (``ModelError``): floating and planar joints. Closed-loop arms: ``NotApplicableError``
-(the 6R2T arm's Lagrangian with closure multipliers is left for later).
+Not supported (``ModelError``): floating and planar joints. Closed-loop arms (a URDF spanning tree and
+a closure file, the 6R2T arm): this module gives the tree's Lagrangian and the pinned frames'
+kinematics (``points``); :mod:`dynval.references.lagrange_loops` adds the closures as multipliers.
 """
 
 from __future__ import annotations
@@ -67,7 +68,7 @@ from ..settings import Settings
 from ..trajectories import Samples
 
 #: Bump when the generated code's meaning changes (the cache key also hashes this file's source).
-CODE_VERSION = "1"
+CODE_VERSION = "2"
 #: Rotation-matrix and axis entries below this are exact zeros (round-off of rpy = +-pi/2).
 SNAP = 1e-14
 MOVING = ("revolute", "continuous", "prismatic")
@@ -185,6 +186,14 @@ def parse_urdf(data: bytes, *, label: str = "URDF") -> Tree:
         inertials[link.name] = Inertial(float(ine.mass), o[:3, 3].copy(), rot @ inertia @ rot.T)
     return Tree(name=str(robot.name), root=roots[0], joints=tuple(order), inertials=inertials,
                 coordinates=tuple(j.name for j in order if j.kind in MOVING))
+
+
+def link_of(tree: Tree, frame: str) -> str | None:
+    """The link whose origin is Pinocchio's frame ``frame``: a link of that name, or the child link of a
+    joint of that name (None: neither)."""
+    if frame in tree.links:
+        return frame
+    return next((j.child for j in tree.joints if j.name == frame), None)
 
 
 def _depth_first(root: str, joints: list[Joint]) -> list[Joint]:
@@ -374,7 +383,7 @@ def _skew(a: np.ndarray) -> np.ndarray:
 # The derivation: energies -> Euler-Lagrange -> numpy source
 # --------------------------------------------------------------------------------------------------
 
-def generate_source(tree: Tree, *, key: str = "") -> str:
+def generate_source(tree: Tree, *, key: str = "", points: tuple[str, ...] = ()) -> str:
     """Derive M(q), C(q, qd) qd, g(q) and the links' kinematics; return them as Python source.
 
     The source defines ``dynamics(c, s, x, qd, g) -> (M, Cqd, G)`` and ``kinematics(c, s, x) -> (P, Z, O)``
@@ -383,6 +392,12 @@ def generate_source(tree: Tree, *, key: str = "") -> str:
     (N, n) arrays in ``tree.coordinates`` order: ``c``, ``s`` the cosine and sine of revolute and
     continuous coordinates, ``x`` the prismatic displacements (m), ``qd`` the speeds; ``g`` the
     gravity vector (m/s^2, world). Unused columns of c, s, x are ignored.
+
+    ``points`` (link names; a closed loop's pinned frames): also ``points(c, s, x, qd) -> (P, R, J, A)``
+    for those links' origins, in ``POINTS`` order: position P (N, np, 3, m), rotation R (N, np, 3, 3,
+    link axes -> world), Jacobian J = dP/dq (N, np, 3, n; m/rad or m/m) and the convective acceleration
+    A = d^2 P/dt^2 at qdd = 0 (N, np, 3, m/s^2; the point's acceleration is ``J qdd + A``), all exact
+    derivatives of the graph (d/dq_k node by node, d/dt twice along the motion), no cross products.
     """
     G = _Graph()
     sp = G.sp
@@ -560,8 +575,40 @@ def generate_source(tree: Tree, *, key: str = "") -> str:
             for arr, vec in (("Z", axes[k][0]), ("O", axes[k][1])):
                 if vec[a] != 0:
                     lines.append(f"    {arr}[:, {k}, {a}] = {_code(vec[a])}")
-    lines += ["    return P, Z, O", "", f"LINKS = {list(tree.links)!r}", f"CHAINS = {chains!r}"]
+    lines += ["    return P, Z, O", "", f"LINKS = {list(tree.links)!r}", f"CHAINS = {chains!r}",
+              f"POINTS = {list(points)!r}"]
+    if points:
+        lines += [""] + _points_source(G, frames, points, n, body, unpack)
     return "\n".join(lines) + "\n"
+
+
+def _points_source(G: _Graph, frames: dict, points: tuple[str, ...], n: int, body, unpack) -> list[str]:
+    """The ``points`` function of :func:`generate_source` (position, rotation, Jacobian, convective
+    acceleration of each point link's origin)."""
+    outputs: list[tuple[str, Any]] = []
+    for i, link in enumerate(points):
+        R, p, _ = frames[link]
+        for a in range(3):
+            pa = p[a]
+            outputs.append((f"P[:, {i}, {a}]", pa))
+            for b in range(3):
+                outputs.append((f"R[:, {i}, {a}, {b}]", R[a][b]))
+            for k in range(n):
+                outputs.append((f"J[:, {i}, {a}, {k}]", G.let(G.d(pa, k))))
+            velocity = G.let(G.d(pa, TIME))  # J qd: d/dt along the motion at fixed qd
+            outputs.append((f"A[:, {i}, {a}]", G.let(G.d(velocity, TIME))))  # qd^T (d J/dq) qd
+    code, used = body([e for _, e in outputs])
+    m = len(points)
+    lines = ["def points(c, s, x, qd):",
+             '    """Point links\' origins: P (N, np, 3), R (N, np, 3, 3), J (N, np, 3, n), A (N, np, 3); world, SI."""']
+    lines += unpack(used, True) + code
+    lines += [f"    P = np.zeros((N, {m}, 3))", f"    R = np.zeros((N, {m}, 3, 3))", f"    J = np.zeros((N, {m}, 3, {n}))",
+              f"    A = np.zeros((N, {m}, 3))"]
+    for target, e in outputs:
+        if e != 0:
+            lines.append(f"    {target} = {_code(e)}")
+    lines.append("    return P, R, J, A")
+    return lines
 
 
 # --------------------------------------------------------------------------------------------------
@@ -578,9 +625,11 @@ def _generator_id() -> str:
     return CODE_VERSION + "-" + hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:16]
 
 
-def cache_key(urdf_sha256: str) -> str:
-    """The key of one URDF's generated code: its sha256 and this generator's version and source."""
-    return hashlib.sha256(f"dynval-lagrange\0{_generator_id()}\0{urdf_sha256}".encode()).hexdigest()
+def cache_key(urdf_sha256: str, points: tuple[str, ...] = ()) -> str:
+    """The key of one URDF's generated code: its sha256, the point links asked for (see
+    :func:`generate_source`) and this generator's version and source."""
+    extra = "\0".join(points)
+    return hashlib.sha256(f"dynval-lagrange\0{_generator_id()}\0{urdf_sha256}\0{extra}".encode()).hexdigest()
 
 
 _HEADER = "# dynval-lagrange-cache key={key} body-sha256={body}\n"
@@ -620,7 +669,7 @@ def _write_cache(path: Path, key: str, body: str) -> str:
     return "written"
 
 
-def _compile(body: str, key: str) -> dict[str, Any] | None:
+def _compile(body: str, key: str, points: tuple[str, ...] = ()) -> dict[str, Any] | None:
     namespace: dict[str, Any] = {}
     try:
         exec(compile(body, f"<dynval-lagrange {key[:12]}>", "exec"), namespace)
@@ -628,6 +677,8 @@ def _compile(body: str, key: str) -> dict[str, Any] | None:
         return None
     if namespace.get("KEY") != key or not callable(namespace.get("dynamics")) or \
             not callable(namespace.get("kinematics")) or not isinstance(namespace.get("CHAINS"), dict):
+        return None
+    if namespace.get("POINTS", []) != list(points) or (points and not callable(namespace.get("points"))):
         return None
     return namespace
 
@@ -695,35 +746,57 @@ class LagrangeModel:
                 J[:, :, k] = np.cross(Z[:, k], p - O[:, k])
         return p, J
 
+    def points(self, c: np.ndarray, s: np.ndarray, x: np.ndarray, qd: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The point links' origins (``namespace["POINTS"]`` order; see :func:`generate_source`):
+        P (N, np, 3) m, R (N, np, 3, 3), J (N, np, 3, n) and convective acceleration A (N, np, 3) m/s^2.
+
+        Raises:
+            NotApplicableError: the model was generated without points.
+        """
+        if not self.namespace.get("POINTS"):
+            raise NotApplicableError("this lagrange model was generated without point links")
+        return self.namespace["points"](c, s, x, qd)
+
 
 _MEMORY: dict[str, LagrangeModel] = {}
 
 
-def load_model(data: bytes, *, label: str = "URDF", use_disk: bool = True) -> LagrangeModel:
+def load_model(data: bytes, *, label: str = "URDF", use_disk: bool = True,
+               points: tuple[str, ...] = ()) -> LagrangeModel:
     """The :class:`LagrangeModel` of a URDF (bytes): from memory, the disk cache, or derived now.
+
+    ``points``: frames (link names, or joint names for their child links, as Pinocchio names frames)
+    whose origins' position, rotation, Jacobian and convective acceleration are generated too
+    (:meth:`LagrangeModel.points`, in this order; a closed loop's pinned frames).
 
     A cache entry that is incomplete, altered or does not compile is derived again and replaced.
     The cache holds Python source that is executed when loaded: it is as trusted as the venv.
     """
     sha = hashlib.sha256(data).hexdigest()
-    key = cache_key(sha)
+    points = tuple(points)
+    key = cache_key(sha, points)
     if key in _MEMORY:
         hit = _MEMORY[key]
         return LagrangeModel(hit.tree, hit.key, hit.sha256, hit.namespace, cache="memory")
     tree = parse_urdf(data, label=label)
+    links = tuple(link_of(tree, p) for p in points)
+    for name, link in zip(points, links):
+        if link is None:
+            raise ModelError(f"{label}: no link or joint {name!r} (asked for as a point)", path=label, element=name)
     path = cache_dir() / f"lagrange-{key[:32]}.py"
     status = ""
     if use_disk:
         body = _read_cache(path, key)
-        namespace = _compile(body, key) if body is not None else None
+        namespace = _compile(body, key, links) if body is not None else None
         if namespace is not None and namespace.get("COORDINATES") == list(tree.coordinates):
             model = LagrangeModel(tree, key, sha, namespace, cache="disk")
             _MEMORY[key] = model
             return model
         status = "regenerated (corrupt entry; {})" if path.exists() else "generated ({})"
     start = time.perf_counter()
-    body = generate_source(tree, key=key)
-    namespace = _compile(body, key)
+    body = generate_source(tree, key=key, points=links)
+    namespace = _compile(body, key, links)
     elapsed = time.perf_counter() - start
     if namespace is None:  # pragma: no cover - a generator bug, not a user error
         raise RuntimeError("lagrange: the generated code does not compile")
@@ -804,7 +877,7 @@ class Bound:
             SettingsError: no such link or joint.
         """
         tree = self.model.tree
-        link = frame if frame in tree.links else next((j.child for j in tree.joints if j.name == frame), None)
+        link = link_of(tree, frame)
         if link is None:
             raise SettingsError(f"{tree.name}: no frame {frame!r} for the load", frame=frame)
         c, s, x = self.split(q)
@@ -815,17 +888,23 @@ class Bound:
 _BOUND: dict[tuple[str, str, tuple[str, ...]], Bound] = {}
 
 
+def closure_frames(robot: Robot) -> tuple[str, ...]:
+    """The frames a robot's loop closures pin together (frame1, frame2 of each, in closure order)."""
+    return tuple(dict.fromkeys(name for c in robot.closures for name in (c.frame1, c.frame2)))
+
+
 def bind(robot: Robot, model: LagrangeModel | None = None) -> Bound:
     """The lagrange model of ``robot``'s URDF (read again from ``robot.path``), bound to its q layout.
 
+    For a closed-loop arm this is its spanning tree (the URDF), with the closures' pinned frames
+    generated as points (:func:`closure_frames`); :mod:`dynval.references.lagrange_loops` adds the
+    closures.
+
     Raises:
-        NotApplicableError: a closed-loop arm (closures), or no URDF file behind the robot.
+        NotApplicableError: no URDF file behind the robot.
         ModelError: the URDF changed since the robot was loaded, or its joints differ from the
             model's (then they do not describe the same machine).
     """
-    if robot.closures:
-        raise NotApplicableError(f"{robot.name}: the lagrange reference covers open trees; closed loops "
-                                 "(loop-closure multipliers) are not implemented yet", robot=robot.name)
     if model is None:
         if robot.path is None:
             raise NotApplicableError(f"{robot.name}: no URDF file to derive the Lagrangian from", robot=robot.name)
@@ -835,7 +914,7 @@ def bind(robot: Robot, model: LagrangeModel | None = None) -> Bound:
             raise ModelError(f"{robot.source}: cannot read: {exc.strerror}", path=robot.source) from None
         if hashlib.sha256(data).hexdigest() != robot.sha256:
             raise ModelError(f"{robot.source}: the file changed since the robot was loaded", path=robot.source)
-        model = load_model(data, label=Path(robot.path).name)
+        model = load_model(data, label=Path(robot.path).name, points=closure_frames(robot))
     key = (model.key, robot.sha256, robot.joint_names)
     hit = _BOUND.get(key)
     if hit is not None and hit.model is model:
@@ -885,7 +964,15 @@ def energy_coordinates(samples: Samples) -> str:
 
 
 def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
-    """The ``lagrange`` reference: generalized forces (as :func:`generalized_force_series` names them) and T (J)."""
+    """The ``lagrange`` reference: generalized forces (as :func:`generalized_force_series` names them) and T (J).
+
+    A closed-loop arm (closures): the actuator forces and T of the closed loop, from the tree's
+    Lagrangian with the closures as multipliers (:func:`dynval.references.lagrange_loops.run`).
+    """
+    if robot.closures:
+        from .lagrange_loops import run as run_closed
+
+        return run_closed(robot, samples, settings=settings)
     tau, terms = inverse_dynamics(robot, samples.q, samples.v, samples.a, settings=settings,
                                   defined=samples.a_defined)
     why = "" if samples.a_defined.all() else "the acceleration is an impulse there (no finite torque)"

@@ -1,0 +1,307 @@
+"""The Lagrangian of a closed-loop arm: the spanning tree's Euler-Lagrange equations with the loop
+closures as Lagrange multipliers (the ``lagrange`` reference on an arm with closures: the 6R2T arm).
+
+Nothing here comes from Pinocchio's model or from :mod:`dynval.closures`' kinematics: the tree's
+M(q), C(q, qd) qd, g(q), the load's generalized force and the pinned frames' positions, rotations,
+Jacobians and convective accelerations are all :mod:`dynval.references.lagrange`'s (the URDF read
+again with yourdfpy, exact symbolic derivatives). From the closure file only its data are used: which
+frames each closure pins together, its type and pin axis, and which joints are actuated.
+
+Equations (tree coordinates q, n of them, in Pinocchio's v order by joint name; SI units: m, rad, s,
+kg, N, N*m):
+
+* closure i pins the origin p2 of ``frame2`` to the origin p1 of ``frame1``:
+  ``Phi_i(q) = B_i (p1(q) - p2(q)) = 0`` (m, world axes), with ``B_i = I`` for a ``point`` closure
+  and, for a ``planar-pin``, the two world directions orthogonal to the pin axis ``a = R1 axis``
+  (the component along the axis is identically zero in a planar loop and is dropped). ``B_i`` is taken
+  at the sample and the vector equations below are projected on it, so no derivative of ``B`` enters;
+* velocities: ``Phi_q qd = 0`` with ``Phi_q = B (J1 - J2)``; accelerations:
+  ``Phi_q qdd + B (A1 - A2) = 0`` with ``A = d^2 p/dt^2`` at ``qdd = 0`` (the convective
+  acceleration, ``qd^T (dJ/dq) qd``);
+* dynamics: ``M qdd + C qd + g - Q_load = S^T F + Phi_q^T lambda``: F the actuated joints' generalized
+  forces (N for a prismatic joint, N*m for a revolute one; every other joint is passive), ``lambda``
+  (N) the closure forces: ``B_i^T lambda_i`` is the force (world axes) that closure i applies to
+  ``frame1``'s body at p1, and its opposite acts on ``frame2``'s at p2.
+
+Given the independent coordinates' motion (``samples.extra["independent"]``, else the actuated joints;
+the 6R2T arm: joints A and B, whose motion the paper's path gives), the other coordinates' positions
+are found by Newton on ``Phi`` starting from the samples' pose (to :data:`POSITION_TOL`), their
+velocities and accelerations from the two linear systems, and ``[S^T Phi_q^T] [F; lambda] = M qdd + C qd
++ g - Q_load`` is solved per sample (batched over samples). The samples' dependent rates, which the
+trajectory builder completed with Pinocchio, are not used.
+
+Series (as the ``constraint`` reference names them, so that the rows pair up): the actuator forces
+(``F3``, ``F4`` for the 6R2T arm, ``joint`` coordinates, N; ``tau<i>`` otherwise) and the closed motion's
+kinetic energy ``T = 1/2 qd^T M qd`` (J) with this module's own completed velocities.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..closures import ClosureError, DeadPointError
+from ..errors import ModelError
+from ..metrics import Series
+from ..robots import Robot
+from ..settings import Settings
+from ..trajectories import Samples
+from .lagrange import Bound, bind, energy_coordinates
+
+#: Newton on the closure positions stops when every |Phi| is below this (m).
+POSITION_TOL = 1e-12
+#: Newton iterations before a closure counts as not met.
+MAX_NEWTON = 30
+#: A linear system whose reciprocal condition number (smallest / largest singular value) is below
+#: this is singular (a dead point of the mechanism).
+SINGULAR_RCOND = 1e-12
+
+
+@dataclass(frozen=True)
+class Pin:
+    """One closure as this module uses it: names, type, the two point indices and the pin axis."""
+
+    name: str
+    kind: str
+    point1: int
+    point2: int
+    axis: np.ndarray
+
+    @property
+    def size(self) -> int:
+        return 3 if self.kind == "point" else 2
+
+
+def _basis(axis_world: np.ndarray) -> np.ndarray:
+    """(N, 2, 3): two orthonormal world directions orthogonal to each (N, 3) unit axis."""
+    helper = np.eye(3)[np.argmin(np.abs(axis_world), axis=1)]
+    e1 = np.cross(axis_world, helper)
+    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
+    e2 = np.cross(axis_world, e1)
+    return np.stack([e1, e2], axis=1)
+
+
+@dataclass(frozen=True, eq=False)
+class LoopLagrangian:
+    """A closed-loop arm's Lagrangian: the tree (``bound``) and its closures.
+
+    ``independent``, ``actuated``: joint names; ``iv_ind``, ``iv_dep``, ``iv_act``: their places in v.
+    """
+
+    robot: Robot
+    bound: Bound
+    pins: tuple[Pin, ...]
+    independent: tuple[str, ...]
+    actuated: tuple[str, ...]
+    iv_ind: np.ndarray
+    iv_dep: np.ndarray
+    iv_act: np.ndarray
+
+    @property
+    def nc(self) -> int:
+        return sum(p.size for p in self.pins)
+
+    # -- kinematics ---------------------------------------------------------------------------------
+    def closure(self, q: np.ndarray, v: np.ndarray | None = None
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Phi (N, nc) m, Phi_q (N, nc, nv) in v's order, the drift B (A1 - A2) (N, nc) m/s^2 (zero
+        without ``v``) and the projections B (N, nc, 3) (row r of closure i: a world direction)."""
+        bound = self.bound
+        c, s, x = bound.split(q)
+        n = len(c)
+        qd = np.zeros((n, bound.model.n)) if v is None else bound.to_urdf_v(v)
+        P, R, J, A = bound.model.points(c, s, x, qd)
+        rows_phi, rows_jac, rows_acc, rows_b = [], [], [], []
+        for pin in self.pins:
+            if pin.kind == "point":
+                B = np.broadcast_to(np.eye(3), (n, 3, 3))
+            else:
+                B = _basis(np.einsum("nab,b->na", R[:, pin.point1], pin.axis))
+            rows_phi.append(np.einsum("nra,na->nr", B, P[:, pin.point1] - P[:, pin.point2]))
+            rows_jac.append(np.einsum("nra,nak->nrk", B, J[:, pin.point1] - J[:, pin.point2]))
+            rows_acc.append(np.einsum("nra,na->nr", B, A[:, pin.point1] - A[:, pin.point2]))
+            rows_b.append(B)
+        jac = np.zeros((n, self.nc, bound.nv))
+        jac[:, :, list(bound.idx_v)] = np.concatenate(rows_jac, axis=1)
+        drift = np.concatenate(rows_acc, axis=1) if v is not None else np.zeros((n, self.nc))
+        return np.concatenate(rows_phi, axis=1), jac, drift, np.concatenate(rows_b, axis=1)
+
+    def _coordinate(self, name: str) -> tuple[str, int]:
+        tree = self.bound.model.tree
+        i = tree.coordinates.index(name)
+        return tree.kinds[i], self.bound.idx_q[i]
+
+    def close_positions(self, q: np.ndarray, k: np.ndarray) -> np.ndarray:
+        """The samples' pose with the dependent coordinates moved onto the closures (Newton, batched).
+
+        Raises:
+            ClosureError: a sample where Newton does not bring every |Phi| below :data:`POSITION_TOL`.
+            DeadPointError: the dependent coordinates are not determined by the closures there.
+        """
+        q = np.array(np.atleast_2d(q), dtype=float, copy=True)
+        names = self.bound.model.tree.coordinates
+        by_v = {self.bound.idx_v[i]: names[i] for i in range(len(names))}
+        dep = [(int(iv), *self._coordinate(by_v[int(iv)])) for iv in self.iv_dep]
+        for _ in range(MAX_NEWTON):
+            phi, jac, _, _ = self.closure(q)
+            err = np.max(np.abs(phi), axis=1)
+            if np.all(err < POSITION_TOL):
+                return q
+            jd = jac[:, :, self.iv_dep]
+            self._check_rank(jd, k, "the closures do not determine the dependent coordinates "
+                                    f"({', '.join(by_v[int(i)] for i in self.iv_dep)})")
+            step = -np.einsum("nij,nj->ni", np.linalg.pinv(jd), phi)
+            for col, (_, kind, iq) in enumerate(dep):
+                if kind == "continuous":
+                    angle = np.arctan2(q[:, iq + 1], q[:, iq]) + step[:, col]
+                    q[:, iq], q[:, iq + 1] = np.cos(angle), np.sin(angle)
+                else:
+                    q[:, iq] += step[:, col]
+        phi, _, _, _ = self.closure(q)
+        err = np.max(np.abs(phi), axis=1)
+        i = int(np.argmax(err))
+        row = int(np.argmax(np.abs(phi[i])))
+        raise ClosureError(f"the loop closure {self._row_closure(row)!r} cannot be met at k = {int(k[i])} "
+                           f"(|residual| {err[i]:.3g} m after {MAX_NEWTON} Newton steps)", k=int(k[i]),
+                           closure=self._row_closure(row), residual=float(err[i]))
+
+    def _row_closure(self, row: int) -> str:
+        for pin in self.pins:
+            if row < pin.size:
+                return pin.name
+            row -= pin.size
+        return self.pins[-1].name
+
+    @staticmethod
+    def _check_rank(a: np.ndarray, k: np.ndarray, what: str, rows: np.ndarray | None = None) -> np.ndarray:
+        """Reciprocal condition numbers (N,); DeadPointError at the first singular sample."""
+        sv = np.linalg.svd(a, compute_uv=False)
+        rcond = np.where(sv[:, 0] > 0, sv[:, -1] / np.where(sv[:, 0] > 0, sv[:, 0], 1.0), 0.0)
+        bad = rcond < SINGULAR_RCOND
+        if rows is not None:
+            bad &= rows
+        if np.any(bad):
+            i = int(np.flatnonzero(bad)[0])
+            raise DeadPointError(f"dead point at k = {int(k[i])}: {what} (reciprocal condition {rcond[i]:.3g})",
+                                 k=int(k[i]), rcond=float(rcond[i]))
+        return rcond
+
+    # -- the solve ----------------------------------------------------------------------------------
+    def solve(self, samples: Samples, *, settings: Settings) -> dict[str, np.ndarray]:
+        """Actuator forces and closure forces along the samples (module docstring).
+
+        Returns ``F`` (N, n_act) in ``actuated`` order (N or N*m), ``lam`` (N, nc) (N),
+        ``pin_force`` (N, n_closures, 3): the force each closure applies to frame1's body (N, world),
+        ``q``, ``v``, ``a`` the completed closed motion (Pinocchio's layout), ``T`` (N,) J, ``rcond``
+        (N,) of the dynamics system and ``defined`` (N,) (= the samples' ``a_defined``); F, lam, a are
+        zero where undefined.
+
+        Raises:
+            ClosureError, DeadPointError: see :meth:`close_positions`; DeadPointError also where the
+                actuators cannot drive the motion (the system for F, lambda is singular).
+        """
+        k = np.asarray(samples.k)
+        defined = np.asarray(samples.a_defined, dtype=bool).copy()
+        q = self.close_positions(samples.q, k)
+        n = len(q)
+        _, jac, _, _ = self.closure(q)
+        jd, ji = jac[:, :, self.iv_dep], jac[:, :, self.iv_ind]
+        pinv = np.linalg.pinv(jd)
+        v = np.zeros((n, self.bound.nv))
+        v[:, self.iv_ind] = np.asarray(samples.v, dtype=float)[:, self.iv_ind]
+        v[:, self.iv_dep] = -np.einsum("nij,nj->ni", pinv, np.einsum("nij,nj->ni", ji, v[:, self.iv_ind]))
+        _, _, drift, basis = self.closure(q, v)
+        a = np.zeros((n, self.bound.nv))
+        a[:, self.iv_ind] = np.where(defined[:, None], np.asarray(samples.a, dtype=float)[:, self.iv_ind], 0.0)
+        a[:, self.iv_dep] = -np.einsum("nij,nj->ni", pinv, np.einsum("nij,nj->ni", ji, a[:, self.iv_ind]) + drift)
+        a[~defined] = 0.0
+        terms = self.bound.terms(q, v, settings.gravity_vector)
+        rhs = np.einsum("nij,nj->ni", terms["M"], a) + terms["Cqd"] + terms["g"]
+        if settings.load is not None:
+            rhs = rhs - self.bound.load_torque(q, settings.load.frame, settings.load_force)
+        na = len(self.iv_act)
+        system = np.zeros((n, self.bound.nv, na + self.nc))
+        system[:, self.iv_act, np.arange(na)] = 1.0
+        system[:, :, na:] = np.transpose(jac, (0, 2, 1))
+        rcond = self._check_rank(system, k, f"the actuators {', '.join(self.actuated)} cannot drive "
+                                            f"{', '.join(self.independent)} there", rows=defined)
+        x = np.einsum("nij,nj->ni", np.linalg.pinv(system), rhs)
+        miss = np.abs(np.einsum("nij,nj->ni", system, x) - rhs).max(axis=1)
+        scale = 1.0 + np.abs(rhs).max(axis=1)
+        if np.any((miss > 1e-9 * scale) & defined):
+            i = int(np.flatnonzero((miss > 1e-9 * scale) & defined)[0])
+            raise ModelError(f"{self.robot.name}: the actuators {', '.join(self.actuated)} cannot balance the "
+                             f"motion at k = {int(k[i])} (residual {miss[i]:.3g}): fewer drives than degrees of "
+                             "freedom", robot=self.robot.name, k=int(k[i]))
+        x[~defined] = 0.0
+        lam = x[:, na:]
+        pin_force = np.zeros((n, len(self.pins), 3))
+        row = 0
+        for i, pin in enumerate(self.pins):
+            pin_force[:, i] = np.einsum("nr,nra->na", lam[:, row:row + pin.size], basis[:, row:row + pin.size])
+            row += pin.size
+        energy = 0.5 * np.einsum("ni,nij,nj->n", v, terms["M"], v)
+        return {"F": x[:, :na], "lam": lam, "pin_force": pin_force, "q": q, "v": v, "a": a, "T": energy,
+                "rcond": rcond, "defined": defined}
+
+
+def loop_lagrangian(robot: Robot, samples: Samples | None = None, *, bound: Bound | None = None) -> LoopLagrangian:
+    """The :class:`LoopLagrangian` of a closed-loop robot (its URDF read again, its closure file's data).
+
+    ``samples`` give the independent coordinates (``extra["independent"]``); without them, or without
+    that entry, the actuated joints are independent.
+
+    Raises:
+        ModelError: no closures, a closure frame the URDF does not have, or as many independent
+            coordinates as needed but not as many actuators.
+    """
+    from .constraint import independent_of
+
+    if not robot.closures:
+        raise ModelError(f"{robot.name}: no loop closures", robot=robot.name)
+    bound = bind(robot) if bound is None else bound
+    points = list(bound.model.namespace.get("POINTS") or [])
+    from .lagrange import link_of
+
+    tree = bound.model.tree
+    pins = []
+    for c in robot.closures:
+        links = [link_of(tree, name) for name in (c.frame1, c.frame2)]
+        if any(link not in points for link in links):
+            raise ModelError(f"{robot.source}: closure {c.name!r} pins frames the lagrange model lacks", path=robot.source,
+                             element=c.name)
+        axis = np.asarray(c.axis, dtype=float)
+        pins.append(Pin(c.name, c.type, points.index(links[0]), points.index(links[1]), axis / np.linalg.norm(axis)))
+    actuated = tuple(dict.fromkeys(j for c in robot.closures for j in c.actuated))
+    independent = tuple(independent_of(robot, samples)) if samples is not None else actuated
+    index = {name: bound.idx_v[i] for i, name in enumerate(tree.coordinates)}
+    for name in (*independent, *actuated):
+        if name not in index:
+            raise ModelError(f"{robot.source}: {name!r} is not a moving joint of the URDF", path=robot.source,
+                             element=name)
+    if len(actuated) != len(independent):
+        raise ModelError(f"{robot.name}: {len(actuated)} actuated joints for {len(independent)} independent "
+                         "coordinates: the inverse dynamics needs as many drives as degrees of freedom",
+                         robot=robot.name)
+    iv_ind = np.array([index[n] for n in independent], dtype=int)
+    iv_dep = np.array(sorted(set(range(bound.nv)) - set(iv_ind.tolist())), dtype=int)
+    return LoopLagrangian(robot=robot, bound=bound, pins=tuple(pins), independent=independent, actuated=actuated,
+                          iv_ind=iv_ind, iv_dep=iv_dep, iv_act=np.array([index[n] for n in actuated], dtype=int))
+
+
+def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
+    """The ``lagrange`` reference on a closed-loop arm: actuator forces and T (module docstring)."""
+    from .constraint import actuator_quantities
+
+    loop = loop_lagrangian(robot, samples)
+    sol = loop.solve(samples, settings=settings)
+    order = {name: i for i, name in enumerate(loop.actuated)}
+    names = actuator_quantities(robot, loop.actuated)
+    by_v = {int(iv): name for name, iv in zip(loop.actuated, loop.iv_act)}
+    why = "" if samples.a_defined.all() else "the acceleration is an impulse there (no finite force)"
+    common = dict(source="lagrange", variant="", sampling=samples.sampling, k=samples.k, t=samples.t)
+    series = [Series(quantity=q, unit=u, coordinates="joint", values=sol["F"][:, order[by_v[iv]]],
+                     defined=sol["defined"], why_undefined=why, **common) for q, u, iv in names]
+    series.append(Series(quantity="T", unit="J", coordinates=energy_coordinates(samples), values=sol["T"], **common))
+    return series
