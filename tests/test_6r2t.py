@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import sympy as sp
 import yaml
 import yourdfpy
 
@@ -22,17 +21,8 @@ from dynval.paper.path import paper_path
 from dynval.robots import URDF_DIR, load_robot
 from dynval.trajectories import Samples
 
-# --- the spec's table (shared/spec/6R2T.md), written out ------------------------------------------------
-G = (2.0, 0.0)
-AD, AE, AB, BF, BC = 3.0, 4.0, 6.0, 1.5, 5.0
-BODIES = {  # name: (mass kg, centre of mass in the body frame m, izz kg*m^2 {literal, uniform})
-    "link1": (18.0, 3.0, {"literal": 9.0, "uniform": 54.0}),
-    "link2": (15.0, 2.5, {"literal": 6.25, "uniform": 31.25}),
-    "cylinder3": (4.0, 0.5, {"literal": 0.4, "uniform": 0.4}),
-    "rod3": (2.0, -0.6, {"literal": 0.2, "uniform": 0.2}),  # 0.6 behind the tip (the rod frame's origin)
-    "cylinder4": (4.0, 0.5, {"literal": 0.4, "uniform": 0.4}),
-    "rod4": (2.0, -0.6, {"literal": 0.2, "uniform": 0.2}),
-}
+from closed_form_6r2t import AB, AD, AE, BC, BF, BODIES, G, closed_form, evaluate, rates, virtual_work_forces
+
 MODELS = ("literal", "uniform")
 
 
@@ -59,67 +49,9 @@ def samples_literal(study):
     return dict(study.samples)
 
 
-# --- the arm's closed form, from the points (independent of Pinocchio and of dynval's closure code) ------
-
-def _closed_form(model: str):
-    """Lambdified positions, Jacobians and second derivatives of every body of the 6R2T arm in (phi1, phi2)."""
-    p1, p2 = sp.symbols("p1 p2")
-    e1 = sp.Matrix([sp.cos(p1), sp.sin(p1)])
-    e2 = sp.Matrix([sp.cos(p2), sp.sin(p2)])
-    g = sp.Matrix(G)
-    d, e, b = AD * e1, AE * e1, AB * e1
-    f, c = b + BF * e2, b + BC * e2
-    d3, d4 = d - g, f - e
-    l3, l4 = sp.sqrt(d3.dot(d3)), sp.sqrt(d4.dot(d4))
-    u3, u4 = d3 / l3, d4 / l4
-    th3, th4 = sp.atan2(d3[1], d3[0]), sp.atan2(d4[1], d4[0])
-    bodies = {  # centre of mass, angle
-        "link1": (BODIES["link1"][1] * e1, p1),
-        "link2": (b + BODIES["link2"][1] * e2, p2),
-        "cylinder3": (g + BODIES["cylinder3"][1] * u3, th3),
-        "rod3": (d + BODIES["rod3"][1] * u3, th3),
-        "cylinder4": (e + BODIES["cylinder4"][1] * u4, th4),
-        "rod4": (f + BODIES["rod4"][1] * u4, th4),
-    }
-    q = sp.Matrix([p1, p2])
-    out = {}
-
-    def pack(name, expr):
-        expr = sp.Matrix([expr]) if not isinstance(expr, sp.MatrixBase) else expr
-        jac = expr.jacobian(q)
-        hess = [jac[r, :].jacobian(q) for r in range(expr.shape[0])]
-        out[name] = (sp.lambdify((p1, p2), expr, "numpy"), sp.lambdify((p1, p2), jac, "numpy"),
-                     [sp.lambdify((p1, p2), h, "numpy") for h in hess])
-
-    for name, (com, angle) in bodies.items():
-        pack(name + ":com", com)
-        pack(name + ":angle", angle)
-    pack("C", c)
-    pack("L3", l3)
-    pack("L4", l4)
-    pack("theta3", th3)
-    pack("theta4", th4)
-    return out
-
-
 @pytest.fixture(scope="module")
 def geometry():
-    return _closed_form("literal")
-
-
-def _evaluate(fun, phi):
-    value, jac, hess = fun
-    return (np.array([np.asarray(value(*p), float).ravel() for p in phi]),
-            np.array([np.asarray(jac(*p), float) for p in phi]),
-            np.array([[np.asarray(h(*p), float) for h in hess] for p in phi]))
-
-
-def _rates(fun, phi, omega, eps):
-    """value, velocity, acceleration of one closed-form expression along (phi, omega, eps)."""
-    value, jac, hess = _evaluate(fun, phi)
-    vel = np.einsum("nij,nj->ni", jac, omega)
-    acc = np.einsum("nij,nj->ni", jac, eps) + np.einsum("nijk,nj,nk->ni", hess, omega, omega)
-    return value, vel, acc, jac
+    return closed_form("literal")
 
 
 # --- URDF and closure file vs the spec ---------------------------------------------------------------------
@@ -195,7 +127,7 @@ def test_prismatic_travel_contains_the_path(literal, geometry):
     phi = paper_path(sampling="exact").phi
     m = literal.model
     for name in ("L3", "L4"):
-        values = _evaluate(geometry[name], phi)[0][:, 0]
+        values = evaluate(geometry[name], phi)[0][:, 0]
         iq = m.joints[m.getJointId(f"joint_{name}")].idx_q
         assert m.lowerPositionLimit[iq] < values.min() and values.max() < m.upperPositionLimit[iq]
 
@@ -244,7 +176,7 @@ def test_closure_residual_along_the_path(literal, samples_literal, sampling):
 
 
 @pytest.mark.parametrize("sampling", ["paper-fd", "exact"])
-def test_tree_coordinates_match_the_closed_form(literal, samples_literal, geometry, sampling):
+def test_tree_coordinates_match_theclosed_form(literal, samples_literal, geometry, sampling):
     s = samples_literal[sampling]
     m = literal.model
     col = {n: m.joints[m.getJointId(n)].idx_v for n in literal.joint_names}
@@ -252,17 +184,17 @@ def test_tree_coordinates_match_the_closed_form(literal, samples_literal, geomet
     base = paper_path(sampling=sampling)
     np.testing.assert_allclose(phi, base.phi, atol=0)
     for name, joint in (("L3", "joint_L3"), ("L4", "joint_L4"), ("theta3", "joint_G")):
-        val, vel, acc, _ = _rates(geometry[name], phi, omega, eps)
+        val, vel, acc, _ = rates(geometry[name], phi, omega, eps)
         np.testing.assert_allclose(s.q[:, col[joint]], val[:, 0], atol=1e-12)
         np.testing.assert_allclose(s.v[:, col[joint]], vel[:, 0], atol=1e-11)
         np.testing.assert_allclose(s.a[:, col[joint]], acc[:, 0], atol=1e-9)
-    val, vel, acc, _ = _rates(geometry["theta4"], phi, omega, eps)  # joint_E is relative to link 1
+    val, vel, acc, _ = rates(geometry["theta4"], phi, omega, eps)  # joint_E is relative to link 1
     np.testing.assert_allclose(s.q[:, col["joint_E"]], val[:, 0] - phi[:, 0], atol=1e-12)
     np.testing.assert_allclose(s.v[:, col["joint_E"]], vel[:, 0] - omega[:, 0], atol=1e-11)
     np.testing.assert_allclose(s.a[:, col["joint_E"]], acc[:, 0] - eps[:, 0], atol=1e-9)
     # the four elements' absolute angles and the transmission angles
     np.testing.assert_allclose(s.phi[:, 3], val[:, 0], atol=1e-12)
-    th3 = _evaluate(geometry["theta3"], phi)[0][:, 0]
+    th3 = evaluate(geometry["theta3"], phi)[0][:, 0]
     np.testing.assert_allclose(s.extra["mu"][:, 0], th3 - phi[:, 0], atol=1e-12)
     np.testing.assert_allclose(s.extra["mu"][:, 1], val[:, 0] - phi[:, 1], atol=1e-12)
 
@@ -342,26 +274,6 @@ def test_a_closure_that_cannot_be_met_is_a_named_error(literal):
 
 # --- constrained dynamics -------------------------------------------------------------------------------
 
-def _virtual_work_forces(model_label: str, geometry_model, phi, omega, eps, *, gy: float, rt: float):
-    """F3, F4 (N) from the principle of virtual work on the closed-form arm (no Pinocchio):
-
-    for each independent virtual displacement dphi_j, F3*dL3 + F4*dL4 + sum_b [(m_b*g - m_b*a_b).dr_b
-    - JS_b*alpha_b*dtheta_b] + RT_force.dr_C = 0.
-    """
-    n = len(phi)
-    rhs = np.zeros((n, 2))
-    for name, (mass, _, izz) in BODIES.items():
-        _, _, acc, jac = _rates(geometry_model[name + ":com"], phi, omega, eps)
-        _, _, alpha, jac_a = _rates(geometry_model[name + ":angle"], phi, omega, eps)
-        force = mass * (np.array([0.0, gy])[None] - acc)  # weight + inertia force, N
-        rhs += np.einsum("ni,nij->nj", force, jac) - izz[model_label] * alpha[:, :1] * jac_a[:, 0]
-    _, _, _, jac_c = _rates(geometry_model["C"], phi, omega, eps)
-    rhs += np.einsum("i,nij->nj", np.array([0.0, -rt]), jac_c)
-    dl = np.stack([_evaluate(geometry_model["L3"], phi)[1][:, 0], _evaluate(geometry_model["L4"], phi)[1][:, 0]],
-                  axis=1)  # (n, actuator, phi_j)
-    return np.linalg.solve(np.swapaxes(dl, 1, 2), -rhs[..., None])[..., 0]
-
-
 @pytest.mark.parametrize("sampling", ["paper-fd", "exact"])
 @pytest.mark.parametrize("cg", [1, 0])
 def test_constraint_inverse_dynamics_equals_virtual_work(robot, geometry, sampling, cg):
@@ -371,7 +283,7 @@ def test_constraint_inverse_dynamics_equals_virtual_work(robot, geometry, sampli
     s = sixr2t_samples(robot, sampling=sampling)
     settings = PAPER.settings(cg=cg)
     out = inverse_dynamics(robot, s, settings=settings)
-    vw = _virtual_work_forces(robot.model_label, geometry, s.phi[:, :2], s.omega[:, :2], s.eps[:, :2],
+    vw = virtual_work_forces(robot.model_label, geometry, s.phi[:, :2], s.omega[:, :2], s.eps[:, :2],
                               gy=-PAPER.g * cg, rt=PAPER.rt)
     away = out["defined"] & (s.k != PAPER.k_corner)
     assert away.sum() >= 100
@@ -388,7 +300,7 @@ def test_paper_fd_corner_and_startup_spikes_are_the_inputs(literal, samples_lite
 
     s = samples_literal["paper-fd"]
     f = inverse_dynamics(literal, s, settings=PAPER.settings())["F"]
-    vw = _virtual_work_forces("literal", geometry, s.phi[:, :2], s.omega[:, :2], s.eps[:, :2], gy=-PAPER.g, rt=PAPER.rt)
+    vw = virtual_work_forces("literal", geometry, s.phi[:, :2], s.omega[:, :2], s.eps[:, :2], gy=-PAPER.g, rt=PAPER.rt)
     for k in (1, PAPER.k_corner, PAPER.k_corner + 1):
         np.testing.assert_allclose(f[k], vw[k], atol=1e-8)
     smooth = np.median(np.abs(np.diff(f[2:50], axis=0)), axis=0)
@@ -408,7 +320,7 @@ def test_forward_replay_follows_the_path(literal, samples_literal, replay, geome
     assert replay.success
     assert replay.max_closure_drift <= 1e-6
     s = samples_literal["exact"]
-    c = _evaluate(geometry["C"], s.phi[:, :2])[0]  # the path of C from the closed form
+    c = evaluate(geometry["C"], s.phi[:, :2])[0]  # the path of C from the closed form
     np.testing.assert_allclose(c, np.stack([s.extra["xc"], s.extra["yc"]], axis=1), atol=1e-12)
     assert np.max(np.linalg.norm(replay.c - c, axis=1)) <= 1e-6
     assert replay.baumgarte.kp > 0 and replay.baumgarte.kd > 0
@@ -447,13 +359,13 @@ def _two_t_closed_form(model_label: str, geometry_model, phi, omega):
     """2T of the six bodies and the actuators' sliding terms mu*dL^2 (J), from the closed form."""
     two_t = np.zeros(len(phi))
     for name, (mass, _, izz) in BODIES.items():
-        _, vel, _, _ = _rates(geometry_model[name + ":com"], phi, omega, omega * 0)
-        _, rate, _, _ = _rates(geometry_model[name + ":angle"], phi, omega, omega * 0)
+        _, vel, _, _ = rates(geometry_model[name + ":com"], phi, omega, omega * 0)
+        _, rate, _, _ = rates(geometry_model[name + ":angle"], phi, omega, omega * 0)
         two_t += mass * np.sum(vel**2, axis=1) + izz[model_label] * rate[:, 0] ** 2
     mu3 = BODIES["cylinder3"][0] * BODIES["rod3"][0] / (BODIES["cylinder3"][0] + BODIES["rod3"][0])
     mu4 = BODIES["cylinder4"][0] * BODIES["rod4"][0] / (BODIES["cylinder4"][0] + BODIES["rod4"][0])
-    dl3 = _rates(geometry_model["L3"], phi, omega, omega * 0)[1][:, 0]
-    dl4 = _rates(geometry_model["L4"], phi, omega, omega * 0)[1][:, 0]
+    dl3 = rates(geometry_model["L3"], phi, omega, omega * 0)[1][:, 0]
+    dl4 = rates(geometry_model["L4"], phi, omega, omega * 0)[1][:, 0]
     return two_t, mu3 * dl3**2 + mu4 * dl4**2
 
 
@@ -479,9 +391,9 @@ def test_six_bodies_carry_the_exact_energy_and_four_elements_miss_the_sliding(sa
     np.testing.assert_allclose(2 * four["T"].values, two_t - sliding, rtol=1e-11, atol=1e-9)
     assert np.max(sliding) > 0  # the four-element model really loses something
     # DEN = inst: J* = 2T/omega_i^2 with the element speeds (absolute, theta3 = G->D, theta4 = E->F)
-    rates = [s.omega[:, 0], s.omega[:, 1], _rates(geometry["theta3"], s.phi[:, :2], s.omega[:, :2], s.omega[:, :2] * 0)[1][:, 0],
-             _rates(geometry["theta4"], s.phi[:, :2], s.omega[:, :2], s.omega[:, :2] * 0)[1][:, 0]]
-    for i, w in enumerate(rates):
+    speeds = [s.omega[:, 0], s.omega[:, 1], rates(geometry["theta3"], s.phi[:, :2], s.omega[:, :2], s.omega[:, :2] * 0)[1][:, 0],
+             rates(geometry["theta4"], s.phi[:, :2], s.omega[:, :2], s.omega[:, :2] * 0)[1][:, 0]]
+    for i, w in enumerate(speeds):
         j6 = six[f"Jred{i + 1}"]
         ok = j6.defined
         assert not ok[0] and ok[1:].all()  # k = 0: every speed is zero on the backward differences
@@ -515,10 +427,10 @@ def test_premise_moves_with_constant_energy_on_the_6r2t_arm(literal, samples_lit
     omega = np.stack([series["omega1"].values, series["omega2"].values], axis=1)
     two_t, _ = _two_t_closed_form("literal", geometry, s.phi[:, :2], omega)
     np.testing.assert_allclose(0.5 * two_t, t_const, rtol=1e-10)
-    th3 = _rates(geometry["theta3"], s.phi[:, :2], omega, omega * 0)[1][:, 0]
+    th3 = rates(geometry["theta3"], s.phi[:, :2], omega, omega * 0)[1][:, 0]
     np.testing.assert_allclose(series["omega3"].values, th3, rtol=1e-10, atol=1e-12)
     # the traverse takes the plan's time: integral ds / sdot over the path of C equals t_N - t_0
-    speed = np.linalg.norm(_rates(geometry["C"], s.phi[:, :2], omega, omega * 0)[1], axis=1)  # |dC/dt|, m/s
+    speed = np.linalg.norm(rates(geometry["C"], s.phi[:, :2], omega, omega * 0)[1], axis=1)  # |dC/dt|, m/s
     arc = 0.05  # each sample interval of the paper's path is 0.05 m long
     assert np.sum(arc / (0.5 * (speed[1:] + speed[:-1]))) == pytest.approx(2.0, rel=2e-3)
 
@@ -538,6 +450,11 @@ def test_6r2t_study_rows_and_report_sentences(study):
     drift = [r for r in rows if r.reference == "constraint" and r.quantity in ("xC", "yC")]
     assert len(drift) == 2 and all(r.max_abs_error <= 1e-6 for r in drift)
     assert any(r.reference == "premise" and r.source == "method1-4" for r in rows)
+    # the second derivation: Pinocchio's KKT forces against the Lagrangian with closure multipliers, both samplings
+    second = [r for r in rows if r.source == "constraint" and r.reference == "lagrange"]
+    assert {(r.quantity, r.sampling) for r in second} == {(q, s) for q in ("F3", "F4") for s in ("paper-fd", "exact")}
+    assert all((r.verdict_where_defined or r.verdict) == "pass" and r.max_abs_error <= 1e-6 for r in second)
+    assert study.meta["sixr2t"]["lagrange"]["F_max_rel"] <= 1e-12
     text = " ".join(study.meta["conventions"])
     assert "reconstruction" in text and "k = 51" in text and "impulse" in text
     numbers = study.meta["sixr2t"]

@@ -15,6 +15,13 @@ Four comparisons, each a row per quantity, coordinates and sampling (``reference
   from MuJoCo (``mj_inverse``, ``mj_energyVel``, ``mj_fullM``, ``qfrc_bias``; see
   :mod:`dynval.references.mujoco`).
 
+A closed-loop arm (a URDF spanning tree and its closure file: the 6R2T arm) has no joint torques to
+compare with RNEA: instead ``constraint`` (Pinocchio's constrained inverse dynamics) vs ``lagrange``
+(the tree's Lagrangian with the closures as multipliers, :mod:`dynval.references.lagrange_loops`) on
+the actuator forces (``F3``, ``F4``), and ``crba``/``nle`` vs ``lagrange`` on the spanning tree's M and
+h at the samples' closed states; T is the closed motion's (each side completing the dependent
+velocities its own way).
+
 ``M_i_j`` and ``h_i`` are not in REPORT-SCHEMA.md's quantity list: they are added by this command
 (a schema addition, no rename). ``coordinates`` of M and h: the samples' own (``relative`` for the
 paper's arms, ``joint`` otherwise); T: ``absolute`` for the paper's arms (as the ``crba`` reference
@@ -37,6 +44,8 @@ from .study import Study, cross_rows
 
 #: The comparisons of the report: (source, reference) pairs.
 PAIRS = (("rnea", "lagrange"), ("crba", "lagrange"), ("nle", "lagrange"))
+#: A closed-loop arm's: the actuator forces of the constrained dynamics instead of RNEA's torques.
+CLOSED_LOOP_PAIRS = (("constraint", "lagrange"), ("crba", "lagrange"), ("nle", "lagrange"))
 #: With the optional extra: MuJoCo's tau, T, M entries and h against the Lagrangian.
 MUJOCO_PAIRS = (("mujoco", "lagrange"),)
 
@@ -48,6 +57,14 @@ CONVENTIONS = (
     "(kg*m^2 between rotational coordinates, kg*m rotational-prismatic, kg prismatic-prismatic).",
     "`h_i`: the bias force h = C(q, qd) qd + g(q) (gravity included, no load); `T` = 1/2 qd^T M qd (J).",
     "Torques include gravity and the load (a world force at a frame's origin, -J^T F on the Lagrangian side).",
+)
+#: Added for a closed-loop arm.
+CLOSED_LOOP_CONVENTIONS = (
+    "Closed loop: `constraint` (Pinocchio: KKT system from crba, nonLinearEffects and the closure Jacobians) against "
+    "`lagrange` (the spanning tree's Euler-Lagrange equations with the closures as Lagrange multipliers, the dependent "
+    "coordinates' positions, velocities and accelerations completed from its own closure kinematics) on the actuator "
+    "forces (N, conjugate to the actuator lengths; the independent coordinates' motion is imposed on both); `M_i_j` "
+    "and `h_i` are the spanning tree's (every URDF joint, Pinocchio's joint order) at the samples' closed states.",
 )
 
 
@@ -89,14 +106,18 @@ def bias_series(samples, h: np.ndarray, *, source: str, kinds: Sequence[str]) ->
 
 
 def pinocchio_series(robot: Robot, samples, *, settings: Settings, kinds: Sequence[str]) -> list[Series]:
-    """rnea (generalized forces), crba (M entries, T) and nle (h) series of one sampling."""
+    """rnea (generalized forces), crba (M entries, T) and nle (h) series of one sampling; for a
+    closed-loop arm the ``constraint`` reference's actuator forces instead of rnea's."""
     import pinocchio as pin
 
     from .references import crba, rnea
     from .references.lagrange import energy_coordinates
 
-    out = [s for s in rnea.run(robot, samples, settings=settings)
-           if s.quantity.startswith("tau") or s.quantity in ("M1", "M2")]
+    if robot.closures:
+        out = constraint_force_series(robot, samples, settings=settings)
+    else:
+        out = [s for s in rnea.run(robot, samples, settings=settings)
+               if s.quantity.startswith("tau") or s.quantity in ("M1", "M2")]
     mass = crba.mass_matrices(robot.model, samples.q)
     energy = crba.kinetic_energy(robot.model, samples.q, samples.v, mass=mass)
     out += matrix_series(samples, mass, source="crba", kinds=kinds)
@@ -108,6 +129,14 @@ def pinocchio_series(robot: Robot, samples, *, settings: Settings, kinds: Sequen
         len(samples.q), model.nv)
     out += bias_series(samples, h, source="nle", kinds=kinds)
     return out
+
+
+def constraint_force_series(robot: Robot, samples, *, settings: Settings) -> list[Series]:
+    """The ``constraint`` reference's actuator forces alone (its forward replay is not a comparison of
+    the two engines)."""
+    from .references import constraint
+
+    return constraint.run(robot, samples, settings=settings, replay=False)
 
 
 def lagrange_series(robot: Robot, samples, *, settings: Settings, kinds: Sequence[str]) -> list[Series]:
@@ -122,7 +151,10 @@ def lagrange_series(robot: Robot, samples, *, settings: Settings, kinds: Sequenc
 
 
 def family(quantity: str) -> str:
-    """The group a quantity is summarized in: ``tau`` (generalized forces), ``M``, ``h`` or ``T``."""
+    """The group a quantity is summarized in: ``tau`` (generalized forces), ``F`` (a closed loop's
+    actuator forces), ``M``, ``h`` or ``T``."""
+    if quantity[:1] == "F" and quantity[1:].isdigit():
+        return "F"
     if quantity.startswith("M_"):
         return "M"
     if quantity.startswith("h"):
@@ -169,8 +201,8 @@ def crosscheck_samples(robot: Robot, samples: Mapping[str, Any], *, settings: Se
     else a note says why not; True: required; False: never).
 
     Raises:
-        NotApplicableError: a closed-loop arm (the Lagrangian covers open trees only so far), or
-            ``mujoco=True`` and MuJoCo cannot be used (not installed, or it refuses the URDF).
+        NotApplicableError: ``mujoco=True`` and MuJoCo cannot be used (not installed, or it refuses
+            the URDF or a closed loop).
     """
     from .references import mujoco as mujoco_reference
 
@@ -178,7 +210,7 @@ def crosscheck_samples(robot: Robot, samples: Mapping[str, Any], *, settings: Se
     kinds = _kinds(robot)
     notes: dict[str, str] = {}
     series: list[Series] = []
-    pairs = list(PAIRS)
+    pairs = list(CLOSED_LOOP_PAIRS if robot.closures else PAIRS)
     use_mujoco = mujoco_reference.available() if mujoco is None else bool(mujoco)
     if mujoco is None and not use_mujoco:
         notes["mujoco"] = "the optional extra is not installed (pip install -e \".[mujoco]\")"
@@ -202,8 +234,9 @@ def crosscheck_samples(robot: Robot, samples: Mapping[str, Any], *, settings: Se
     first = next(iter(samples.values()))
     info: dict[str, Any] = {"title": f"dynval compare: {robot.name} on {first.name}: Pinocchio"
                                      + (" and MuJoCo" if use_mujoco else "") + " against the Lagrangian",
-                            "conventions": list(CONVENTIONS) + (list(mujoco_reference.CONVENTIONS) if use_mujoco
-                                                                else [])}
+                            "conventions": list(CONVENTIONS) + (list(CLOSED_LOOP_CONVENTIONS) if robot.closures
+                                                                else [])
+                                           + (list(mujoco_reference.CONVENTIONS) if use_mujoco else [])}
     info["agreement"] = agreement(series, pairs)
     if meta:
         extra = dict(meta)

@@ -28,9 +28,9 @@ from .study import Study, run_study
 
 #: Gravity of a URDF arm (m/s^2, world frame, z up).
 DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
-#: Reference-vs-reference rows of every study (when both references run): Pinocchio's RNEA and CRBA
-#: against the Lagrangian derived independently of Pinocchio.
-DEFAULT_CROSS = (("rnea", "lagrange"), ("crba", "lagrange"))
+#: Reference-vs-reference rows of every study (when both references run): Pinocchio's RNEA, CRBA and
+#: constrained dynamics (closed loops) against the Lagrangian derived independently of Pinocchio.
+DEFAULT_CROSS = (("rnea", "lagrange"), ("crba", "lagrange"), ("constraint", "lagrange"))
 
 
 def parse_load(text: str) -> Load:

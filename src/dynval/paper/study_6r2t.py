@@ -4,8 +4,9 @@ The study is the general machinery's (:func:`dynval.validate.validate`) on the 6
 paper's path, with Method 1 on four elements (``method1-4``) and on six bodies (``method1-6``)
 against the exact reduced inertias (``crba``: 2T/omega_i^2 with T the closed loop's kinetic energy,
 since the samples' velocities meet the closures), Method 1's premise (constant kinetic energy, solved
-exactly on the 6R2T arm) and the constrained dynamics (``constraint``: actuator forces, forward
-replay). The report's 6R2T-specific sentences are generated here from the numbers (``meta``:
+exactly on the 6R2T arm), the constrained dynamics (``constraint``: actuator forces, forward
+replay) and its second derivation (``lagrange``: the tree's Lagrangian with the closures as
+multipliers, compared with ``constraint`` and ``crba`` row by row). The report's 6R2T-specific sentences are generated here from the numbers (``meta``:
 ``conventions`` for the page, ``sixr2t`` for metrics.json).
 """
 
@@ -23,7 +24,7 @@ from ..study import Study
 from .case import PAPER, PaperCase
 
 METHODS = ("method1-4", "method1-6")
-REFERENCES = ("constraint", "crba", "premise")
+REFERENCES = ("constraint", "crba", "premise", "lagrange")
 #: The variant whose DEN reading gives J* = 2T/omega^2 exactly: the four- vs six-body difference is then
 #: the energy model's alone. And the Appendix reading.
 EXACT_READING = "inst-midrange-inst"
@@ -141,6 +142,16 @@ def findings(study: Study, case: PaperCase = PAPER) -> tuple[list[str], dict[str
                      f"{_newton(at['F3'][1])} N, F4 = {_newton(at['F4'][1])} N.")
             numbers["startup"] = {"k": 1, "F_paper_fd_N": [float(at["F3"][1]), float(at["F4"][1])]}
         lines.append(text)
+    # the second derivation of the closed loop
+    second = _lagrange_agreement(study)
+    if second:
+        numbers["lagrange"] = second
+        lines.append(f"6R2T second derivation (`constraint` vs `lagrange` rows): the spanning tree's Lagrangian, derived "
+                     "from the URDF read by yourdfpy (not Pinocchio), with the two pins as Lagrange multipliers and the "
+                     "dependent coordinates' positions, velocities and accelerations completed from its own closure "
+                     f"kinematics, gives F3, F4 within {_fmt(second['F_max_abs_N'])} N of Pinocchio's KKT solution "
+                     f"(relative {_fmt(second['F_max_rel'])}) on {', '.join(second['samplings'])}, and the closed "
+                     f"loop's T within {_fmt(second['T_max_abs_J'])} J of `crba`.")
     # forward replay
     if ex is not None and ex.extra.get("motion") is not None and "constraint" in _ran(study):
         rep = replay_for(robot, ex, settings=study.settings)
@@ -179,6 +190,21 @@ def findings(study: Study, case: PaperCase = PAPER) -> tuple[list[str], dict[str
                      + f" for i = 1..4); with the Appendix reading `{APPENDIX_READING}` omega1..4^D differ by up to "
                      + ", ".join(f"{_fmt(om[i])}" for i in range(4)) + " rad/s." + against)
     return lines, numbers
+
+
+def _lagrange_agreement(study: Study) -> dict[str, Any]:
+    """Largest |constraint - lagrange| on F3, F4 (N, and relative to the largest force) and |crba - lagrange| on T."""
+    forces = [r for r in study.rows if r.reference == "lagrange" and r.source == "constraint"
+              and r.quantity in ("F3", "F4")]
+    energy = [r for r in study.rows if r.reference == "lagrange" and r.source == "crba" and r.quantity == "T"]
+    if not forces:
+        return {}
+    scale = max(float(np.max(np.abs(s.values[s.defined]))) for s in study.series
+                if s.source == "lagrange" and s.quantity in ("F3", "F4") and s.defined.any())
+    worst = max(r.max_abs_error for r in forces)
+    return {"F_max_abs_N": worst, "F_max_rel": worst / scale if scale > 0 else None,
+            "T_max_abs_J": max((r.max_abs_error for r in energy), default=None),
+            "samplings": sorted({r.sampling for r in forces})}
 
 
 def _ran(study: Study) -> set[str]:

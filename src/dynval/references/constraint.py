@@ -259,8 +259,9 @@ def replay_for(robot: Robot, samples: Samples, *, settings: Settings) -> ReplayR
     return result
 
 
-def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
-    """The ``constraint`` reference: actuator forces; with the exact motion, the forward replay too.
+def run(robot: Robot, samples: Samples, *, settings: Settings, replay: bool = True) -> list[Series]:
+    """The ``constraint`` reference: actuator forces; with the exact motion (and ``replay``), the
+    forward replay too.
 
     Replay series: ``xC``, ``yC`` (m, ``absolute``) of the simulated motion (this reference's own series)
     and their targets (source ``plan``, variant ``path``: the planned C), so that the study's rows say
@@ -273,7 +274,7 @@ def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
     common = dict(source="constraint", variant="", sampling=samples.sampling, k=samples.k, t=samples.t)
     series = [Series(quantity=q, unit=u, coordinates="joint", values=sol["F"][:, i], defined=sol["defined"],
                      why_undefined=why, **common) for i, (q, u, _) in enumerate(names)]
-    if samples.extra.get("motion") is None or not robot.model.existFrame("C"):
+    if not replay or samples.extra.get("motion") is None or not robot.model.existFrame("C"):
         return series
     rep = replay_for(robot, samples, settings=settings)
     ok = np.full(samples.n, rep.success)

@@ -1,0 +1,224 @@
+"""The Lagrangian of the closed-loop 6R2T arm (the ``lagrange`` reference with closure multipliers).
+
+Independent values: the arm's closed form and the principle of virtual work (tests/closed_form_6r2t.py,
+no Pinocchio, no dynval code); Pinocchio's constrained dynamics (the ``constraint`` reference: a KKT
+system from crba, nonLinearEffects and Pinocchio's closure Jacobians) and its closure forces; the
+power balance of the tree from Pinocchio's RNEA (the closure forces do no work on an admissible
+motion). A perturbed inertia given to the Lagrangian alone must fail the comparison.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from closed_form_6r2t import closed_form, rates, virtual_work_forces
+from dynval.paper.case import PAPER
+from dynval.robots import load_robot
+from dynval.trajectories import Samples
+
+MODELS = ("literal", "uniform")
+
+
+@pytest.fixture(scope="module", params=MODELS)
+def robot(request):
+    return load_robot("paper-6r2t", model=request.param)
+
+
+@pytest.fixture(scope="module")
+def geometry():
+    return closed_form("literal")
+
+
+def _samples(robot, sampling):
+    from dynval.paper.sixr2t import sixr2t_samples
+
+    return sixr2t_samples(robot, sampling=sampling)
+
+
+def _solve(robot, samples, settings):
+    from dynval.references.lagrange_loops import loop_lagrangian
+
+    return loop_lagrangian(robot, samples).solve(samples, settings=settings)
+
+
+def _random_base(n: int, seed: int) -> Samples:
+    """Random 2R states (absolute angles) around the paper's path, away from the dead points."""
+    from dynval.coordinates import absolute_to_relative
+
+    rng = np.random.default_rng(seed)
+    phi = np.stack([rng.uniform(0.55, 1.25, n), rng.uniform(-0.5, 0.4, n)], axis=1)
+    omega = rng.uniform(-1.5, 1.5, (n, 2))
+    eps = rng.uniform(-4.0, 4.0, (n, 2))
+    return Samples(name="random", sampling="random", k=np.arange(n), t=np.arange(n) * 0.01,
+                   q=absolute_to_relative(phi), v=absolute_to_relative(omega), a=absolute_to_relative(eps),
+                   a_defined=np.ones(n, bool), coordinates="relative", phi=phi, omega=omega, eps=eps, extra={})
+
+
+@pytest.mark.parametrize("sampling", ["paper-fd", "exact"])
+@pytest.mark.parametrize("cg", [1, 0])
+def test_actuator_forces_equal_virtual_work(robot, geometry, sampling, cg):
+    s = _samples(robot, sampling)
+    sol = _solve(robot, s, PAPER.settings(cg=cg))
+    vw = virtual_work_forces(robot.model_label, geometry, s.phi[:, :2], s.omega[:, :2], s.eps[:, :2],
+                             gy=-PAPER.g * cg, rt=PAPER.rt)
+    ok = sol["defined"]
+    assert ok.sum() >= 100 and (sampling == "paper-fd") == ok.all()  # exact: the corner impulse is undefined
+    scale = np.max(np.abs(vw[ok]))
+    assert np.max(np.abs(sol["F"][ok] - vw[ok])) <= 1e-9 * scale
+    # its own velocity and acceleration completion against the closed form's actuator rates
+    names = robot.joint_names
+    for joint, expr in (("joint_L3", "L3"), ("joint_L4", "L4")):
+        iv = names.index(joint)
+        _, vel, acc, _ = rates(geometry[expr], s.phi[:, :2], s.omega[:, :2], s.eps[:, :2])
+        np.testing.assert_allclose(sol["v"][:, iv], vel[:, 0], atol=1e-12)
+        np.testing.assert_allclose(sol["a"][ok, iv], acc[ok, 0], atol=1e-9)
+
+
+def test_agrees_with_pinocchio_constraint_dynamics_on_random_states(robot):
+    """F to round-off, and the closure forces: Pinocchio's lambda (frame1's axes) turned into the world."""
+    import pinocchio as pin
+
+    from dynval.paper.sixr2t import sixr2t_samples
+    from dynval.references.constraint import inverse_dynamics
+
+    s = sixr2t_samples(robot, base=_random_base(40, seed=3))
+    settings = PAPER.settings(cg=1)
+    sol = _solve(robot, s, settings)
+    ref = inverse_dynamics(robot, s, settings=settings)
+    scale = np.max(np.abs(ref["F"]))
+    assert scale > 100.0
+    assert np.max(np.abs(sol["F"] - ref["F"])) <= 1e-9 * scale
+    model, data = robot.model, robot.model.createData()
+    world = np.zeros((s.n, len(robot.closures), 3))
+    for i, q in enumerate(s.q):
+        pin.framesForwardKinematics(model, data, q)
+        row = 0
+        for j, c in enumerate(robot.closures):
+            rot = data.oMf[model.getFrameId(c.frame1)].rotation
+            world[i, j] = rot @ (c.rows.T @ ref["lam"][i, row:row + c.size])
+            row += c.size
+    np.testing.assert_allclose(sol["pin_force"], world, atol=1e-9 * np.max(np.abs(world)))
+    assert np.max(np.abs(world)) > 100.0  # the pins carry real loads
+
+
+def test_closure_forces_do_no_work(robot):
+    """Power balance with Pinocchio's RNEA of the tree: F3*dL3 + F4*dL4 = tau_tree . v - f_load . v_C."""
+    import pinocchio as pin
+
+    from dynval.robots import with_gravity
+
+    s = _samples(robot, "exact")
+    settings = PAPER.settings(cg=1)
+    sol = _solve(robot, s, settings)
+    model = with_gravity(robot.model, settings.gravity_vector)
+    data = model.createData()
+    frame = model.getFrameId(settings.load.frame)
+    ok = sol["defined"]
+    lhs, rhs = [], []
+    act = [robot.joint_names.index(j) for j in ("joint_L3", "joint_L4")]
+    for i in np.flatnonzero(ok):
+        q, v, a = s.q[i], s.v[i], s.a[i]
+        tau = pin.rnea(model, data, q, v, a)
+        pin.forwardKinematics(model, data, q, v)
+        pin.updateFramePlacements(model, data)
+        v_c = pin.getFrameVelocity(model, data, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).linear
+        lhs.append(sol["F"][i] @ sol["v"][i, act])
+        rhs.append(tau @ v - np.asarray(settings.load_force) @ v_c)
+    lhs, rhs = np.array(lhs), np.array(rhs)
+    assert np.max(np.abs(rhs)) > 1000.0  # watts: the actuators do real work
+    np.testing.assert_allclose(lhs, rhs, atol=1e-9 * np.max(np.abs(rhs)))
+
+
+def test_newton_closes_a_displaced_pose_by_itself(robot):
+    """The dependent coordinates are its own: moved off the closure, they come back."""
+    s = _samples(robot, "exact")
+    settings = PAPER.settings(cg=1)
+    good = _solve(robot, s, settings)
+    q = s.q.copy()
+    for joint in ("joint_G", "joint_L3", "joint_E", "joint_L4"):
+        q[:, robot.model.joints[robot.model.getJointId(joint)].idx_q] += 2e-3
+    moved = _solve(robot, dataclasses.replace(s, q=q), settings)
+    np.testing.assert_allclose(moved["q"], s.q, atol=1e-10)
+    ok = good["defined"]
+    np.testing.assert_allclose(moved["F"][ok], good["F"][ok], atol=1e-7)
+
+
+def test_dead_point_and_unclosable_loops_are_named_errors(robot):
+    from dynval.closures import DeadPointError, parse_closures
+    from dynval.errors import DynvalError
+    from dynval.paper.sixr2t import INDEPENDENT, SixR2T
+
+    arm = SixR2T.from_robot(robot)
+    m = robot.model
+    q = np.array(m.lowerPositionLimit + m.upperPositionLimit) / 2
+    q[m.joints[m.getJointId("joint_A")].idx_q] = 0.5
+    q[m.joints[m.getJointId("joint_B")].idx_q] = 0.0  # elbow straight: actuator 4 lined up with link 2
+    q = arm.loop.solve_positions(q, INDEPENDENT)
+    n = 3
+    s = Samples(name="dead", sampling="test", k=np.arange(4, 4 + n), t=np.zeros(n), q=np.tile(q, (n, 1)),
+                v=np.zeros((n, m.nv)), a=np.zeros((n, m.nv)), a_defined=np.ones(n, bool), coordinates="joint",
+                extra={"independent": INDEPENDENT})
+    with pytest.raises(DeadPointError, match="dead point at k = 4") as info:
+        _solve(robot, s, PAPER.settings())
+    assert info.value.k == 4
+    # a pin between link 1 and link 2 only: no dependent coordinate can close it
+    doc = {"closures": [{"name": "pin_D", "type": "planar-pin", "frame1": "D", "frame2": "rod3_tip",
+                         "actuated": ["joint_L3"]},
+                        {"name": "impossible", "type": "planar-pin", "frame1": "D", "frame2": "F",
+                         "actuated": ["joint_L4"]}]}
+    odd = dataclasses.replace(robot, closures=tuple(parse_closures(doc, m)))
+    with pytest.raises(DynvalError, match="k = 0"):
+        _solve(odd, _samples(robot, "exact"), PAPER.settings())
+
+
+def _perturbed(robot, tmp_path: Path, old: str, new: str):
+    """The same robot (Pinocchio's model untouched) whose URDF file, read by the Lagrangian only, differs."""
+    text = Path(robot.path).read_text(encoding="utf-8")
+    assert text.count(old) == 1
+    data = text.replace(old, new).encode("utf-8")
+    path = tmp_path / Path(robot.path).name
+    path.write_bytes(data)
+    return dataclasses.replace(robot, path=path, sha256=hashlib.sha256(data).hexdigest())
+
+
+def test_a_wrong_parameter_on_one_side_fails_loudly(tmp_path):
+    """Rod 3's mass 1 % larger in the Lagrangian's URDF only: F3 and T fail. F4 does not: link 2 with
+    actuator 4 balances about B without rod 3 (moments about B of link 2's loads and RT only)."""
+    from dynval.crosscheck import crosscheck
+
+    robot = load_robot("paper-6r2t")
+    text = Path(robot.path).read_text(encoding="utf-8")
+    start = text.index('<link name="rod3">')
+    old = text[start:text.index("</link>", start)]
+    assert old.count('<mass value="2"/>') == 1
+    wrong = _perturbed(robot, tmp_path, old, old.replace('<mass value="2"/>', '<mass value="2.02"/>'))
+    study = crosscheck(wrong, "paper-path")
+    failing = {(r.quantity, r.source) for r in study.rows if (r.verdict_where_defined or r.verdict) == "fail"}
+    assert {("F3", "constraint"), ("T", "crba")} <= failing and ("F4", "constraint") not in failing
+    forces = next(a for a in study.meta["agreement"] if a["quantities"] == "F")
+    assert forces["max_rel_error"] > 1e-5  # 0.02 kg on a 5 kN scale; round-off is 1e-15
+
+
+def test_compare_command_on_the_closed_loop(tmp_path, capsys):
+    from dynval import cli
+
+    out = tmp_path / "report"
+    assert cli.main(["compare", "paper-6r2t", "--trajectory", "paper-path", "--out", str(out), "--no-figures"]) == 0
+    printed = capsys.readouterr().out
+    assert "constraint vs lagrange (F)" in printed
+    rows = json.loads((out / "metrics.json").read_text())["rows"]
+    pairs = {(r["source"], r["reference"]) for r in rows}
+    assert pairs == {("constraint", "lagrange"), ("crba", "lagrange"), ("nle", "lagrange")}
+    forces = [r for r in rows if r["quantity"] in ("F3", "F4")]
+    assert len(forces) == 2 and all(r["unit"] == "N" and r["coordinates"] == "joint" for r in forces)
+    # the corner of the exact sampling: an impulse, reported as undefined with the sample
+    assert all(r["verdict"] == "undefined" and r["verdict_where_defined"] == "pass" for r in forces)
+    assert all(r["undefined_at"] == [PAPER.k_corner] for r in forces)
+    nv = load_robot("paper-6r2t").nv
+    assert sum(r["quantity"].startswith("M_") for r in rows) == nv * (nv + 1) // 2
