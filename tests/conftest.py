@@ -24,6 +24,14 @@ def paper_robot(request):
     return load_robot("paper-2r", model=request.param)
 
 
+@pytest.fixture(scope="session", params=["literal", "uniform"])
+def sixr2t_robot(request):
+    """The paper's closed-loop 6R2T arm (URDF spanning tree + closure file), both models."""
+    from dynval.robots import load_robot
+
+    return load_robot("paper-6r2t", model=request.param)
+
+
 @pytest.fixture(scope="session")
 def paper_samples():
     from dynval.paper.path import paper_path

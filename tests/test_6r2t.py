@@ -26,11 +26,6 @@ from closed_form_6r2t import AB, AD, AE, BC, BF, BODIES, G, closed_form, evaluat
 MODELS = ("literal", "uniform")
 
 
-@pytest.fixture(scope="module", params=MODELS)
-def robot(request):
-    return load_robot("paper-6r2t", model=request.param)
-
-
 @pytest.fixture(scope="module")
 def study():
     """The paper's 6R2T study (literal model), computed once: its robot, samples and replay are shared."""
@@ -91,7 +86,8 @@ def test_urdf_matches_spec_table_yourdfpy(model):
         assert inertial.inertia[2, 2] == izz[model]
 
 
-def test_urdf_matches_spec_table_pinocchio(robot):
+def test_urdf_matches_spec_table_pinocchio(sixr2t_robot):
+    robot = sixr2t_robot
     m = robot.model
     by_joint = {"link1": "joint_A", "link2": "joint_B", "cylinder3": "joint_G", "rod3": "joint_L3",
                 "cylinder4": "joint_E", "rod4": "joint_L4"}
@@ -276,7 +272,8 @@ def test_a_closure_that_cannot_be_met_is_a_named_error(literal):
 
 @pytest.mark.parametrize("sampling", ["paper-fd", "exact"])
 @pytest.mark.parametrize("cg", [1, 0])
-def test_constraint_inverse_dynamics_equals_virtual_work(robot, geometry, sampling, cg):
+def test_constraint_inverse_dynamics_equals_virtual_work(sixr2t_robot, geometry, sampling, cg):
+    robot = sixr2t_robot
     from dynval.paper.sixr2t import sixr2t_samples
     from dynval.references.constraint import inverse_dynamics
 

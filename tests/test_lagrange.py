@@ -10,7 +10,6 @@ the evidence that both are right; a perturbed inertia given to one side only mus
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import json
 from pathlib import Path
 
@@ -18,6 +17,7 @@ import numpy as np
 import pytest
 
 from closed_form_2r import paper_parameters, tau_closed_form
+from urdf_edits import perturbed
 
 DATA = Path(__file__).resolve().parent / "data"
 SPATIAL = DATA / "spatial_3joint.urdf"
@@ -172,16 +172,6 @@ def test_along_a_trajectory_every_row_passes(trajectory_studies):
     limits = {"tau": TAU_RTOL, "h": TAU_RTOL, "M": M_RTOL, "T": M_RTOL}
     for a in study.meta["agreement"]:
         assert a["max_rel_error"] <= limits[a["quantities"]], a
-
-
-def perturbed(robot, tmp_path: Path, old: str, new: str):
-    """The same robot (Pinocchio's model untouched) whose URDF file, read by the Lagrangian only, differs."""
-    text = Path(robot.path).read_text(encoding="utf-8")
-    assert text.count(old) == 1
-    data = text.replace(old, new).encode("utf-8")
-    path = tmp_path / Path(robot.path).name
-    path.write_bytes(data)
-    return dataclasses.replace(robot, path=path, sha256=hashlib.sha256(data).hexdigest())
 
 
 @pytest.mark.parametrize("case", ["ur5-inertia", "spatial-inertia-rpy"])

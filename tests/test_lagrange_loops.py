@@ -10,7 +10,6 @@ motion). A perturbed inertia given to the Lagrangian alone must fail the compari
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import json
 from pathlib import Path
 
@@ -18,16 +17,14 @@ import numpy as np
 import pytest
 
 from closed_form_6r2t import closed_form, rates, virtual_work_forces
+from urdf_edits import perturbed
 from dynval.paper.case import PAPER
 from dynval.robots import load_robot
 from dynval.trajectories import Samples
 
-MODELS = ("literal", "uniform")
-
-
-@pytest.fixture(scope="module", params=MODELS)
-def robot(request):
-    return load_robot("paper-6r2t", model=request.param)
+@pytest.fixture
+def robot(sixr2t_robot):
+    return sixr2t_robot
 
 
 @pytest.fixture(scope="module")
@@ -177,16 +174,6 @@ def test_dead_point_and_unclosable_loops_are_named_errors(robot):
         _solve(odd, _samples(robot, "exact"), PAPER.settings())
 
 
-def _perturbed(robot, tmp_path: Path, old: str, new: str):
-    """The same robot (Pinocchio's model untouched) whose URDF file, read by the Lagrangian only, differs."""
-    text = Path(robot.path).read_text(encoding="utf-8")
-    assert text.count(old) == 1
-    data = text.replace(old, new).encode("utf-8")
-    path = tmp_path / Path(robot.path).name
-    path.write_bytes(data)
-    return dataclasses.replace(robot, path=path, sha256=hashlib.sha256(data).hexdigest())
-
-
 def test_a_wrong_parameter_on_one_side_fails_loudly(tmp_path):
     """Rod 3's mass 1 % larger in the Lagrangian's URDF only: F3 and T fail. F4 does not: link 2 with
     actuator 4 balances about B without rod 3 (moments about B of link 2's loads and RT only)."""
@@ -197,7 +184,7 @@ def test_a_wrong_parameter_on_one_side_fails_loudly(tmp_path):
     start = text.index('<link name="rod3">')
     old = text[start:text.index("</link>", start)]
     assert old.count('<mass value="2"/>') == 1
-    wrong = _perturbed(robot, tmp_path, old, old.replace('<mass value="2"/>', '<mass value="2.02"/>'))
+    wrong = perturbed(robot, tmp_path, old, old.replace('<mass value="2"/>', '<mass value="2.02"/>'))
     study = crosscheck(wrong, "paper-path")
     failing = {(r.quantity, r.source) for r in study.rows if (r.verdict_where_defined or r.verdict) == "fail"}
     assert {("F3", "constraint"), ("T", "crba")} <= failing and ("F4", "constraint") not in failing
