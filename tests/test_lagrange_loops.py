@@ -146,32 +146,42 @@ def test_newton_closes_a_displaced_pose_by_itself(robot):
     np.testing.assert_allclose(moved["F"][ok], good["F"][ok], atol=1e-7)
 
 
-def test_dead_point_and_unclosable_loops_are_named_errors(robot):
-    from dynval.closures import DeadPointError, parse_closures
-    from dynval.errors import DynvalError
+def test_dead_points_and_unclosable_loops_are_undefined_at_their_samples(robot):
+    """A singular system is undefined at its samples (with the reason and the k), the others unaffected."""
+    from dynval.closures import parse_closures
     from dynval.paper.sixr2t import INDEPENDENT, SixR2T
+    from dynval.references import lagrange_loops
 
     arm = SixR2T.from_robot(robot)
     m = robot.model
-    q = np.array(m.lowerPositionLimit + m.upperPositionLimit) / 2
-    q[m.joints[m.getJointId("joint_A")].idx_q] = 0.5
-    q[m.joints[m.getJointId("joint_B")].idx_q] = 0.0  # elbow straight: actuator 4 lined up with link 2
-    q = arm.loop.solve_positions(q, INDEPENDENT)
-    n = 3
-    s = Samples(name="dead", sampling="test", k=np.arange(4, 4 + n), t=np.zeros(n), q=np.tile(q, (n, 1)),
-                v=np.zeros((n, m.nv)), a=np.zeros((n, m.nv)), a_defined=np.ones(n, bool), coordinates="joint",
-                extra={"independent": INDEPENDENT})
-    with pytest.raises(DeadPointError, match="dead point at k = 4") as info:
-        _solve(robot, s, PAPER.settings())
-    assert info.value.k == 4
-    # a pin between link 1 and link 2 only: no dependent coordinate can close it
+    good = _samples(robot, "exact")
+    q = good.q.copy()
+    dead = np.array(m.lowerPositionLimit + m.upperPositionLimit) / 2
+    dead[m.joints[m.getJointId("joint_A")].idx_q] = 0.5
+    dead[m.joints[m.getJointId("joint_B")].idx_q] = 0.0  # elbow straight: actuator 4 lined up with link 2
+    q[7] = arm.loop.solve_positions(dead, INDEPENDENT)
+    s = dataclasses.replace(good, q=q)
+    sol = _solve(robot, s, PAPER.settings())
+    assert not sol["defined"][7] and "dead point" in sol["why"] and "(k = 7)" in sol["why"]
+    assert sol["defined_T"][7]  # the velocities still exist there
+    ref = _solve(robot, good, PAPER.settings())
+    others = good.a_defined.copy()
+    others[7] = False
+    assert np.array_equal(sol["defined"], others)
+    np.testing.assert_allclose(sol["F"][others], ref["F"][others], rtol=1e-12)
+    series = lagrange_loops.run(robot, s, settings=PAPER.settings())
+    f4 = next(x for x in series if x.quantity == "F4")
+    assert not f4.defined[7] and "dead point" in f4.why_undefined and "impulse" in f4.why_undefined
+    # a pin between link 1 and link 2 only: no dependent coordinate can close it (at no sample)
     doc = {"closures": [{"name": "pin_D", "type": "planar-pin", "frame1": "D", "frame2": "rod3_tip",
                          "actuated": ["joint_L3"]},
                         {"name": "impossible", "type": "planar-pin", "frame1": "D", "frame2": "F",
                          "actuated": ["joint_L4"]}]}
     odd = dataclasses.replace(robot, closures=tuple(parse_closures(doc, m)))
-    with pytest.raises(DynvalError, match="k = 0"):
-        _solve(odd, _samples(robot, "exact"), PAPER.settings())
+    sol = _solve(odd, good, PAPER.settings())
+    assert not sol["defined"].any() and not sol["defined_T"].any()
+    assert "the loop does not close there" in sol["why_T"] and "k = 0, 1, 2" in sol["why_T"]
+    assert np.all(sol["residual"] > 1.0)  # |DF| is metres, not round-off
 
 
 def test_a_wrong_parameter_on_one_side_fails_loudly(tmp_path):

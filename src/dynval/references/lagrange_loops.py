@@ -30,6 +30,10 @@ velocities and accelerations from the two linear systems, and ``[S^T Phi_q^T] [F
 + g - Q_load`` is solved per sample (batched over samples). The samples' dependent rates, which the
 trajectory builder completed with Pinocchio, are not used.
 
+Where a step is impossible at a sample (the loop does not close there, the closures do not determine
+the dependent coordinates, the drives are at a dead point) the quantities are undefined at that sample,
+with the reason and the samples in ``why_undefined``; the other samples are unaffected.
+
 Series (as the ``constraint`` reference names them, so that the rows pair up): the actuator forces
 (``F3``, ``F4`` for the 6R2T arm, ``joint`` coordinates, N; ``tau<i>`` otherwise) and the closed motion's
 kinetic energy ``T = 1/2 qd^T M qd`` (J) with this module's own completed velocities.
@@ -38,10 +42,10 @@ kinetic energy ``T = 1/2 qd^T M qd`` (J) with this module's own completed veloci
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from ..closures import ClosureError, DeadPointError
 from ..errors import ModelError
 from ..metrics import Series
 from ..robots import Robot
@@ -132,12 +136,12 @@ class LoopLagrangian:
         i = tree.coordinates.index(name)
         return tree.kinds[i], self.bound.idx_q[i]
 
-    def close_positions(self, q: np.ndarray, k: np.ndarray) -> np.ndarray:
+    def close_positions(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The samples' pose with the dependent coordinates moved onto the closures (Newton, batched).
 
-        Raises:
-            ClosureError: a sample where Newton does not bring every |Phi| below :data:`POSITION_TOL`.
-            DeadPointError: the dependent coordinates are not determined by the closures there.
+        Returns the pose (Pinocchio's layout) and the max |Phi| (m) left at each sample: below
+        :data:`POSITION_TOL` where the loop closed. Samples whose dependent coordinates the closures
+        do not determine (a singular Jacobian) stop moving where they are.
         """
         q = np.array(np.atleast_2d(q), dtype=float, copy=True)
         names = self.bound.model.tree.coordinates
@@ -146,25 +150,23 @@ class LoopLagrangian:
         for _ in range(MAX_NEWTON):
             phi, jac, _, _ = self.closure(q)
             err = np.max(np.abs(phi), axis=1)
-            if np.all(err < POSITION_TOL):
-                return q
-            jd = jac[:, :, self.iv_dep]
-            self._check_rank(jd, k, "the closures do not determine the dependent coordinates "
-                                    f"({', '.join(by_v[int(i)] for i in self.iv_dep)})")
-            step = -np.einsum("nij,nj->ni", np.linalg.pinv(jd), phi)
+            moving = (err >= POSITION_TOL) & np.isfinite(err)
+            if not moving.any():
+                break
+            jd = jac[moving][:, :, self.iv_dep]
+            moving[moving] = _rcond(jd) >= SINGULAR_RCOND
+            if not moving.any():
+                break
+            step = -np.einsum("nij,nj->ni", np.linalg.pinv(jac[moving][:, :, self.iv_dep]), phi[moving])
             for col, (_, kind, iq) in enumerate(dep):
                 if kind == "continuous":
-                    angle = np.arctan2(q[:, iq + 1], q[:, iq]) + step[:, col]
-                    q[:, iq], q[:, iq + 1] = np.cos(angle), np.sin(angle)
+                    angle = np.arctan2(q[moving, iq + 1], q[moving, iq]) + step[:, col]
+                    q[moving, iq], q[moving, iq + 1] = np.cos(angle), np.sin(angle)
                 else:
-                    q[:, iq] += step[:, col]
+                    q[moving, iq] += step[:, col]
         phi, _, _, _ = self.closure(q)
         err = np.max(np.abs(phi), axis=1)
-        i = int(np.argmax(err))
-        row = int(np.argmax(np.abs(phi[i])))
-        raise ClosureError(f"the loop closure {self._row_closure(row)!r} cannot be met at k = {int(k[i])} "
-                           f"(|residual| {err[i]:.3g} m after {MAX_NEWTON} Newton steps)", k=int(k[i]),
-                           closure=self._row_closure(row), residual=float(err[i]))
+        return q, np.where(np.isfinite(err), err, np.inf)
 
     def _row_closure(self, row: int) -> str:
         for pin in self.pins:
@@ -173,49 +175,40 @@ class LoopLagrangian:
             row -= pin.size
         return self.pins[-1].name
 
-    @staticmethod
-    def _check_rank(a: np.ndarray, k: np.ndarray, what: str, rows: np.ndarray | None = None) -> np.ndarray:
-        """Reciprocal condition numbers (N,); DeadPointError at the first singular sample."""
-        sv = np.linalg.svd(a, compute_uv=False)
-        rcond = np.where(sv[:, 0] > 0, sv[:, -1] / np.where(sv[:, 0] > 0, sv[:, 0], 1.0), 0.0)
-        bad = rcond < SINGULAR_RCOND
-        if rows is not None:
-            bad &= rows
-        if np.any(bad):
-            i = int(np.flatnonzero(bad)[0])
-            raise DeadPointError(f"dead point at k = {int(k[i])}: {what} (reciprocal condition {rcond[i]:.3g})",
-                                 k=int(k[i]), rcond=float(rcond[i]))
-        return rcond
-
     # -- the solve ----------------------------------------------------------------------------------
-    def solve(self, samples: Samples, *, settings: Settings) -> dict[str, np.ndarray]:
+    def solve(self, samples: Samples, *, settings: Settings) -> dict[str, Any]:
         """Actuator forces and closure forces along the samples (module docstring).
 
         Returns ``F`` (N, n_act) in ``actuated`` order (N or N*m), ``lam`` (N, nc) (N),
         ``pin_force`` (N, n_closures, 3): the force each closure applies to frame1's body (N, world),
         ``q``, ``v``, ``a`` the completed closed motion (Pinocchio's layout), ``T`` (N,) J, ``rcond``
-        (N,) of the dynamics system and ``defined`` (N,) (= the samples' ``a_defined``); F, lam, a are
-        zero where undefined.
-
-        Raises:
-            ClosureError, DeadPointError: see :meth:`close_positions`; DeadPointError also where the
-                actuators cannot drive the motion (the system for F, lambda is singular).
+        (N,) of the dynamics system, ``residual`` (N,) the closures' max |Phi| left (m), and the masks
+        ``defined`` (F, lam, a: the samples' ``a_defined`` and every step below possible) and
+        ``defined_T`` (T: the loop closed and its velocities determined), with ``why`` and ``why_T``
+        naming the samples where they are not (one sentence per reason). F, lam, a, T are zero where
+        undefined. Reasons: the loop does not close at the samples' independent coordinates (Newton
+        leaves |Phi| >= :data:`POSITION_TOL`); the closures do not determine the dependent coordinates
+        (a singular Jacobian: the independent coordinates are at a singularity of the loop); the actuators
+        cannot drive the motion (the system for F, lambda is singular: a dead point of the drives).
         """
         k = np.asarray(samples.k)
-        defined = np.asarray(samples.a_defined, dtype=bool).copy()
-        q = self.close_positions(samples.q, k)
+        q, residual = self.close_positions(samples.q)
         n = len(q)
+        closed = residual < POSITION_TOL
         _, jac, _, _ = self.closure(q)
         jd, ji = jac[:, :, self.iv_dep], jac[:, :, self.iv_ind]
-        pinv = np.linalg.pinv(jd)
+        determined = closed & (_rcond(jd) >= SINGULAR_RCOND)
+        pinv = np.linalg.pinv(np.where(determined[:, None, None], jd, 0.0))
         v = np.zeros((n, self.bound.nv))
         v[:, self.iv_ind] = np.asarray(samples.v, dtype=float)[:, self.iv_ind]
         v[:, self.iv_dep] = -np.einsum("nij,nj->ni", pinv, np.einsum("nij,nj->ni", ji, v[:, self.iv_ind]))
+        v[~determined] = 0.0
         _, _, drift, basis = self.closure(q, v)
+        has_a = np.asarray(samples.a_defined, dtype=bool) & determined
         a = np.zeros((n, self.bound.nv))
-        a[:, self.iv_ind] = np.where(defined[:, None], np.asarray(samples.a, dtype=float)[:, self.iv_ind], 0.0)
+        a[:, self.iv_ind] = np.where(has_a[:, None], np.asarray(samples.a, dtype=float)[:, self.iv_ind], 0.0)
         a[:, self.iv_dep] = -np.einsum("nij,nj->ni", pinv, np.einsum("nij,nj->ni", ji, a[:, self.iv_ind]) + drift)
-        a[~defined] = 0.0
+        a[~has_a] = 0.0
         terms = self.bound.terms(q, v, settings.gravity_vector)
         rhs = np.einsum("nij,nj->ni", terms["M"], a) + terms["Cqd"] + terms["g"]
         if settings.load is not None:
@@ -224,16 +217,12 @@ class LoopLagrangian:
         system = np.zeros((n, self.bound.nv, na + self.nc))
         system[:, self.iv_act, np.arange(na)] = 1.0
         system[:, :, na:] = np.transpose(jac, (0, 2, 1))
-        rcond = self._check_rank(system, k, f"the actuators {', '.join(self.actuated)} cannot drive "
-                                            f"{', '.join(self.independent)} there", rows=defined)
-        x = np.einsum("nij,nj->ni", np.linalg.pinv(system), rhs)
+        rcond = _rcond(system)
+        drivable = rcond >= SINGULAR_RCOND
+        x = np.einsum("nij,nj->ni", np.linalg.pinv(np.where(drivable[:, None, None], system, 0.0)), rhs)
         miss = np.abs(np.einsum("nij,nj->ni", system, x) - rhs).max(axis=1)
-        scale = 1.0 + np.abs(rhs).max(axis=1)
-        if np.any((miss > 1e-9 * scale) & defined):
-            i = int(np.flatnonzero((miss > 1e-9 * scale) & defined)[0])
-            raise ModelError(f"{self.robot.name}: the actuators {', '.join(self.actuated)} cannot balance the "
-                             f"motion at k = {int(k[i])} (residual {miss[i]:.3g}): fewer drives than degrees of "
-                             "freedom", robot=self.robot.name, k=int(k[i]))
+        balanced = miss <= 1e-9 * (1.0 + np.abs(rhs).max(axis=1))
+        defined = has_a & drivable & balanced
         x[~defined] = 0.0
         lam = x[:, na:]
         pin_force = np.zeros((n, len(self.pins), 3))
@@ -241,9 +230,42 @@ class LoopLagrangian:
         for i, pin in enumerate(self.pins):
             pin_force[:, i] = np.einsum("nr,nra->na", lam[:, row:row + pin.size], basis[:, row:row + pin.size])
             row += pin.size
-        energy = 0.5 * np.einsum("ni,nij,nj->n", v, terms["M"], v)
+        energy = np.where(determined, 0.5 * np.einsum("ni,nij,nj->n", v, terms["M"], v), 0.0)
+        worst = float(np.max(residual[~closed])) if (~closed).any() else 0.0
+        shape = [(~closed, f"the loop does not close there (|residual| up to {worst:.3g} m after {MAX_NEWTON} Newton "
+                           "steps from the samples' pose)"),
+                 (closed & ~determined, "the closures do not determine the dependent coordinates there (singular "
+                                        "closure Jacobian)")]
+        drive = [(determined & ~drivable, f"dead point: the actuators {', '.join(self.actuated)} cannot drive "
+                                          f"{', '.join(self.independent)} there (singular system for F, lambda)"),
+                 (determined & drivable & ~balanced, f"the actuators {', '.join(self.actuated)} cannot balance "
+                                                     "the motion there (fewer drives than degrees of freedom)")]
         return {"F": x[:, :na], "lam": lam, "pin_force": pin_force, "q": q, "v": v, "a": a, "T": energy,
-                "rcond": rcond, "defined": defined}
+                "rcond": rcond, "residual": residual, "defined": defined, "defined_T": determined,
+                "why": _reasons(k, shape + drive), "why_T": _reasons(k, shape)}
+
+
+def _rcond(a: np.ndarray) -> np.ndarray:
+    """Reciprocal condition numbers (smallest / largest singular value) of a stack (N, r, c); 0 for a zero
+    or non-finite matrix."""
+    out = np.zeros(len(a))
+    finite = np.all(np.isfinite(a), axis=(1, 2))
+    if finite.any():
+        sv = np.linalg.svd(a[finite], compute_uv=False)
+        top = sv[:, 0]
+        out[finite] = np.where(top > 0, sv[:, -1] / np.where(top > 0, top, 1.0), 0.0)
+    return out
+
+
+def _reasons(k: np.ndarray, reasons: list[tuple[np.ndarray, str]]) -> str:
+    """One sentence per reason that applies: ``<reason> (k = 3, 4, 5)``; at most 10 k listed."""
+    out = []
+    for mask, text in reasons:
+        if np.any(mask):
+            ks = [int(x) for x in k[mask]]
+            listed = ", ".join(str(x) for x in ks[:10]) + (f", ... ({len(ks)} samples)" if len(ks) > 10 else "")
+            out.append(f"{text} (k = {listed})")
+    return "; ".join(out)
 
 
 def loop_lagrangian(robot: Robot, samples: Samples | None = None, *, bound: Bound | None = None) -> LoopLagrangian:
@@ -299,9 +321,11 @@ def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
     order = {name: i for i, name in enumerate(loop.actuated)}
     names = actuator_quantities(robot, loop.actuated)
     by_v = {int(iv): name for name, iv in zip(loop.actuated, loop.iv_act)}
-    why = "" if samples.a_defined.all() else "the acceleration is an impulse there (no finite force)"
+    impulse = "" if samples.a_defined.all() else "the acceleration is an impulse there (no finite force)"
+    why = "; ".join(w for w in (impulse, sol["why"]) if w)
     common = dict(source="lagrange", variant="", sampling=samples.sampling, k=samples.k, t=samples.t)
     series = [Series(quantity=q, unit=u, coordinates="joint", values=sol["F"][:, order[by_v[iv]]],
                      defined=sol["defined"], why_undefined=why, **common) for q, u, iv in names]
-    series.append(Series(quantity="T", unit="J", coordinates=energy_coordinates(samples), values=sol["T"], **common))
+    series.append(Series(quantity="T", unit="J", coordinates=energy_coordinates(samples), values=sol["T"],
+                         defined=sol["defined_T"], why_undefined=sol["why_T"], **common))
     return series
