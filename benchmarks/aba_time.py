@@ -8,17 +8,8 @@ process CPU time (CPU time is the fairer number on a loaded machine).
 from __future__ import annotations
 
 import argparse
-import time
 
-
-def _best(fn, repeat: int) -> tuple[float, float]:
-    fn()  # warm
-    wall, cpu = float("inf"), float("inf")
-    for _ in range(repeat):
-        w0, c0 = time.perf_counter(), time.process_time()
-        fn()
-        wall, cpu = min(wall, time.perf_counter() - w0), min(cpu, time.process_time() - c0)
-    return wall, cpu
+from _paper_timing import best_of, paper_2r
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -28,15 +19,9 @@ def main(argv: list[str] | None = None) -> int:
 
     import scipy.integrate
 
-    from dynval.paper.case import PAPER
-    from dynval.paper.path import paper_path, speed_law_samplings
     from dynval.references import aba
-    from dynval.robots import load_robot
 
-    robot = load_robot("paper-2r", model="literal")
-    settings = PAPER.settings()
-    trajectories = {"paper-path": {s: paper_path(sampling=s) for s in ("paper-fd", "exact")},
-                    "paper-speed-law": speed_law_samplings()}
+    robot, settings, trajectories = paper_2r()
     original = scipy.integrate.solve_ivp
     work = {"nfev": 0, "pieces": 0}
 
@@ -51,7 +36,7 @@ def main(argv: list[str] | None = None) -> int:
         for scenario in aba.SCENARIOS:
             for label, smp in sorted(samplings.items()):
                 run = lambda: aba.run(robot, smp, settings=settings, scenario=scenario)  # noqa: E731
-                wall, cpu = _best(run, args.repeat)
+                wall, cpu = best_of(run, args.repeat)
                 work.update(nfev=0, pieces=0)
                 scipy.integrate.solve_ivp = counting
                 try:

@@ -7,17 +7,8 @@ Run: ``python benchmarks/method2_time.py [--repeat 20]``. Prints the best of the
 from __future__ import annotations
 
 import argparse
-import time
 
-
-def _best(fn, repeat: int) -> float:
-    fn()  # warm: imports, caches
-    best = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
+from _paper_timing import best_of, paper_2r
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -26,24 +17,18 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     from dynval.methods import method2
-    from dynval.paper.case import PAPER
-    from dynval.paper.path import paper_path, speed_law_samplings
     from dynval.references import premise_method2
-    from dynval.robots import load_robot
 
-    robot = load_robot("paper-2r", model="literal")
-    settings = PAPER.settings()
-    trajectories = {"paper-path": {s: paper_path(sampling=s) for s in ("paper-fd", "exact")},
-                    "paper-speed-law": speed_law_samplings()}
+    robot, settings, trajectories = paper_2r()
     total = 0.0
     for name, samplings in trajectories.items():
         fd = samplings["paper-fd"]
-        t_method = _best(lambda: [method2.run(robot, fd, variant=v, settings=settings) for v in method2.VARIANTS],
-                         args.repeat)
+        t_method, _ = best_of(lambda: [method2.run(robot, fd, variant=v, settings=settings)
+                                       for v in method2.VARIANTS], args.repeat)
         total += t_method
         print(f"{name}: method2, {len(method2.VARIANTS)} variants on paper-fd: {t_method * 1e3:.2f} ms")
         for label, smp in sorted(samplings.items()):
-            t_premise = _best(lambda: premise_method2.run(robot, smp, settings=settings), args.repeat)
+            t_premise, _ = best_of(lambda: premise_method2.run(robot, smp, settings=settings), args.repeat)
             total += t_premise
             print(f"{name}: method2's premise on {label}: {t_premise * 1e3:.2f} ms")
     print(f"total: {total * 1e3:.2f} ms")
