@@ -100,10 +100,19 @@ def build_trajectory(robot, trajectory: str | os.PathLike[str] | Mapping[str, An
             kept in ``Samples.extra["warnings"]``) instead of an error.
         case: the paper's case (:class:`~dynval.paper.case.PaperCase`) for its trajectories.
 
+    A closed-loop arm (closures) takes a spec of its actuated joints and closes every sampling through
+    the loops (:mod:`dynval.trajectories.closed_loop`).
+
     Raises:
         TrajectoryError: a bad spec, a joint missing or unknown, a limit violation, ...
     """
     spec = resolve_trajectory(trajectory)
     if isinstance(spec, PaperSpec):
         return spec.sample(robot, case=case)
+    if getattr(robot, "closures", ()):  # a closed loop: the spec gives the actuated joints, the loops the rest
+        from .closed_loop import actuated_view, close_samplings
+
+        view, actuated = actuated_view(robot)
+        samplings = spec.sample(view, allow_limits=allow_limits, derivatives=derivatives)
+        return close_samplings(robot, view, actuated, samplings, allow_limits=allow_limits)
     return spec.sample(robot, allow_limits=allow_limits, derivatives=derivatives)

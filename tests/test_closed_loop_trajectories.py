@@ -1,0 +1,122 @@
+"""Trajectories of a closed-loop arm: a spec of the actuated joints, closed through the loops.
+
+Independent values: the 6R2T arm's closed-form geometry (tests/closed_form_6r2t.py: |GD| and |EF| as
+functions of the absolute link angles, and their derivatives), the spec's own quintic written here, and
+the study's constraint-vs-lagrange rows (two derivations of the closed loop's dynamics).
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from closed_form_6r2t import closed_form, rates
+
+SPEC = {"kind": "quintic", "name": "boom-lift", "duration": 2.0, "samples": 41,
+        "start": {"joint_L3": 2.0, "joint_L4": 2.8}, "goal": {"joint_L3": 2.6, "joint_L4": 2.4}}
+
+
+@pytest.fixture(scope="module")
+def robot():
+    from dynval.robots import load_robot
+
+    return load_robot("paper-6r2t")
+
+
+@pytest.fixture(scope="module")
+def samplings(robot):
+    from dynval.trajectories.spec import build_trajectory
+
+    return build_trajectory(robot, SPEC)
+
+
+def _quintic(t, q0, q1, T):
+    s = t / T
+    return (q0 + (q1 - q0) * (10 * s**3 - 15 * s**4 + 6 * s**5), (q1 - q0) * (30 * s**2 - 60 * s**3 + 30 * s**4) / T,
+            (q1 - q0) * (60 * s - 180 * s**2 + 120 * s**3) / T**2)
+
+
+def _column(robot, samples, joint, what="q"):
+    m = robot.model
+    j = m.joints[m.getJointId(joint)]
+    return getattr(samples, what)[:, j.idx_q if what == "q" else j.idx_v]
+
+
+def test_actuated_joints_follow_the_spec_and_the_loops_close(robot, samplings):
+    geometry = closed_form("literal")
+    s = samplings["exact"]
+    assert set(s.extra["independent"]) == {"joint_L3", "joint_L4"}
+    for joint in ("joint_L3", "joint_L4"):
+        want = _quintic(s.t, SPEC["start"][joint], SPEC["goal"][joint], SPEC["duration"])
+        for what, value in zip(("q", "v", "a"), want):
+            np.testing.assert_allclose(_column(robot, s, joint, what), value, atol=1e-12)
+    # the closed form: |GD| and |EF| from the absolute link angles phi1 = A, phi2 = A + B, and their rates
+    phi = np.stack([_column(robot, s, "joint_A"), _column(robot, s, "joint_A") + _column(robot, s, "joint_B")], axis=1)
+    omega = np.stack([_column(robot, s, "joint_A", "v"), _column(robot, s, "joint_A", "v")
+                      + _column(robot, s, "joint_B", "v")], axis=1)
+    eps = np.stack([_column(robot, s, "joint_A", "a"), _column(robot, s, "joint_A", "a")
+                    + _column(robot, s, "joint_B", "a")], axis=1)
+    for joint, expr in (("joint_L3", "L3"), ("joint_L4", "L4")):
+        length, vel, acc, _ = rates(geometry[expr], phi, omega, eps)
+        np.testing.assert_allclose(length[:, 0], _column(robot, s, joint), atol=1e-10)
+        np.testing.assert_allclose(vel[:, 0], _column(robot, s, joint, "v"), atol=1e-10)
+        np.testing.assert_allclose(acc[:, 0], _column(robot, s, joint, "a"), atol=1e-9)
+    # one assembly mode all along: the passive joints move smoothly (no branch jump between samples)
+    assert np.max(np.abs(np.diff(s.q, axis=0))) < 0.1
+    # the paper-fd sampling has the same poses
+    np.testing.assert_allclose(samplings["paper-fd"].q, s.q, atol=1e-12)
+
+
+def test_the_assembly_mode_taken_is_said(samplings):
+    warnings = " ".join(samplings["exact"].extra["warnings"])
+    assert "assembly modes at k = 0" in warnings and "joint_A = " in warnings
+
+
+def test_the_exact_motion_between_samples_is_closed(robot, samplings):
+    from dynval.closures import ClosedLoop
+
+    s = samplings["exact"]
+    motion = s.extra["motion"]
+    q, v, a = motion.state(s.t[[3, 17, 30]])
+    np.testing.assert_allclose(q, s.q[[3, 17, 30]], atol=1e-10)
+    np.testing.assert_allclose(v, s.v[[3, 17, 30]], atol=1e-10)
+    np.testing.assert_allclose(a, s.a[[3, 17, 30]], atol=1e-9)
+    loop = ClosedLoop(robot.model, robot.closures)
+    q_mid, _, _ = motion.state(0.5 * (s.t[3] + s.t[4]))
+    assert np.max(np.abs(loop.residual(q_mid))) < 1e-10
+
+
+def test_validate_on_the_closed_loop_agrees_between_two_derivations(tmp_path):
+    from dynval import cli
+
+    spec = tmp_path / "lift.json"
+    spec.write_text(json.dumps(SPEC))
+    out = tmp_path / "report"
+    assert cli.main(["validate", "paper-6r2t", "--trajectory", str(spec), "--out", str(out), "--no-figures"]) == 0
+    rows = json.loads((out / "metrics.json").read_text())["rows"]
+    second = [r for r in rows if r["source"] == "constraint" and r["reference"] == "lagrange"]
+    assert {(r["quantity"], r["sampling"]) for r in second} == {(q, s) for q in ("F3", "F4") for s in ("exact", "paper-fd")}
+    assert all(r["verdict"] == "pass" for r in second)
+    replay = [r for r in rows if r["source"] == "plan" and r["reference"] == "constraint"]
+    assert {r["quantity"] for r in replay} == {"xC", "yC"} and all(r["verdict"] == "pass" for r in replay)
+
+
+@pytest.mark.parametrize("change, words", [
+    ({"start": {"joint_A": 0.8, "joint_B": -0.9}, "goal": {"joint_A": 1.0, "joint_B": -0.6}},
+     "unknown joint 'joint_A'.*actuated joints"),
+    ({"goal": {"joint_L3": 2.6, "joint_L4": 3.55}}, "cannot be met at k = "),  # |EF| <= |EB| + |BF| = 3.5 m
+])
+def test_bad_closed_loop_trajectories_are_one_line_errors(tmp_path, capsys, change, words):
+    import re
+
+    from dynval import cli
+
+    spec = tmp_path / "bad.json"
+    spec.write_text(json.dumps({**SPEC, **change}))
+    out = tmp_path / "report"
+    assert cli.main(["validate", "paper-6r2t", "--trajectory", str(spec), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err and re.search(words, err), err
+    assert not out.exists()
