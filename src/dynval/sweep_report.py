@@ -28,7 +28,7 @@ import json
 import math
 from collections import defaultdict
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 from .sweep import Case, param_columns
 
@@ -162,9 +162,11 @@ def parquet_bytes(columns: Sequence[str], records: Sequence[Mapping[str, Any]]) 
 
 # --- case errors and worst cases ---------------------------------------------------------------------
 
-def case_errors(cases: Sequence[Case], results: Mapping[str, Mapping[str, Any]]) -> dict[tuple, dict[str, tuple]]:
-    """(source, variant, reference, sampling) -> case id -> (case error, the row that gives it)."""
-    out: dict[tuple, dict[str, tuple]] = defaultdict(dict)
+def _largest_errors(cases: Sequence[Case], results: Mapping[str, Mapping[str, Any]],
+                    key: Callable[[Mapping[str, Any]], Any]) -> dict[Any, dict[str, tuple[float, dict]]]:
+    """key(row) -> case id -> (the largest max_rel_error of that case's rows with that key, the row that
+    gives it; on ties the first such row). Cases not ``ok`` and rows without a max_rel_error are skipped."""
+    out: dict[Any, dict[str, tuple[float, dict]]] = defaultdict(dict)
     for c in cases:
         doc = results.get(c.id)
         if doc is None or doc.get("status") != "ok":
@@ -173,11 +175,16 @@ def case_errors(cases: Sequence[Case], results: Mapping[str, Mapping[str, Any]])
             x = r.get("max_rel_error")
             if x is None:
                 continue
-            key = (r["source"], r["variant"], r["reference"], r["sampling"])
-            best = out[key].get(c.id)
+            k = key(r)
+            best = out[k].get(c.id)
             if best is None or x > best[0]:
-                out[key][c.id] = (float(x), r)
+                out[k][c.id] = (float(x), r)
     return dict(out)
+
+
+def case_errors(cases: Sequence[Case], results: Mapping[str, Mapping[str, Any]]) -> dict[tuple, dict[str, tuple]]:
+    """(source, variant, reference, sampling) -> case id -> (case error, the row that gives it)."""
+    return _largest_errors(cases, results, lambda r: (r["source"], r["variant"], r["reference"], r["sampling"]))
 
 
 def worst_by_source(cases: Sequence[Case], results: Mapping[str, Mapping[str, Any]], n: int
@@ -185,18 +192,7 @@ def worst_by_source(cases: Sequence[Case], results: Mapping[str, Mapping[str, An
     """source -> its ``n`` worst cases: (case id, largest max_rel_error of that source's rows, the row),
     largest first (ties: lower case index first)."""
     index = {c.id: c.index for c in cases}
-    per: dict[str, dict[str, tuple[float, dict]]] = defaultdict(dict)
-    for c in cases:
-        doc = results.get(c.id)
-        if doc is None or doc.get("status") != "ok":
-            continue
-        for r in doc["rows"]:
-            x = r.get("max_rel_error")
-            if x is None:
-                continue
-            best = per[r["source"]].get(c.id)
-            if best is None or x > best[0]:
-                per[r["source"]][c.id] = (float(x), r)
+    per = _largest_errors(cases, results, lambda r: r["source"])
     out = {}
     for source in sorted(per):
         ranked = sorted(per[source].items(), key=lambda kv: (-kv[1][0], index[kv[0]]))
