@@ -18,7 +18,7 @@ import numpy as np
 from ..errors import TrajectoryError
 from . import Samples
 from .derivatives import paper_fd
-from .joints import JointMap
+from .joints import JointMap, finite_number
 
 #: The samplings an analytic trajectory (quintic, Fourier) can give.
 ANALYTIC_SAMPLINGS = ("exact", "paper-fd")
@@ -51,14 +51,7 @@ def name_field(spec: Mapping[str, Any], *, kind: str, default: str) -> str:
 
 
 def positive_number(value: Any, *, what: str) -> float:
-    if isinstance(value, bool):
-        raise TrajectoryError(f"{what} must be a number, got {value!r}", field=what)
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise TrajectoryError(f"{what} must be a number, got {value!r}", field=what) from None
-    if not np.isfinite(x):
-        raise TrajectoryError(f"{what} must be finite, got {value!r}", field=what)
+    x = finite_number(value, what=what, field=what)
     if x <= 0:
         raise TrajectoryError(f"{what} must be positive, got {value!r}", field=what)
     return x

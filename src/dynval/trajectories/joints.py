@@ -19,7 +19,7 @@ joints have no position limit.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Iterable, Mapping
+from typing import Any, Iterable, Mapping
 
 import numpy as np
 
@@ -145,7 +145,7 @@ class JointMap:
         self.check_names(values, what=what)
         out = np.empty(self.nv)
         for j in self.joints:
-            out[j.index] = _finite(values[j.name], what=f"{what}[{j.name!r}]", joint=j.name)
+            out[j.index] = finite_number(values[j.name], what=f"{what}[{j.name!r}]", joint=j.name)
         return out
 
     def configuration(self, theta: np.ndarray) -> np.ndarray:
@@ -175,13 +175,15 @@ class JointMap:
         return theta
 
 
-def _finite(value, *, what: str, joint: str | None = None) -> float:
+def finite_number(value: Any, *, what: str, **data: Any) -> float:
+    """``value`` as a finite float, else a TrajectoryError naming ``what`` (booleans are not numbers);
+    ``data`` (e.g. ``joint=`` or ``field=``) is the error's offending data."""
     if isinstance(value, bool):
-        raise TrajectoryError(f"{what} must be a number, got {value!r}", joint=joint)
+        raise TrajectoryError(f"{what} must be a number, got {value!r}", **data)
     try:
         x = float(value)
     except (TypeError, ValueError):
-        raise TrajectoryError(f"{what} must be a number, got {value!r}", joint=joint) from None
+        raise TrajectoryError(f"{what} must be a number, got {value!r}", **data) from None
     if not np.isfinite(x):
-        raise TrajectoryError(f"{what} must be finite, got {value!r}", joint=joint)
+        raise TrajectoryError(f"{what} must be finite, got {value!r}", **data)
     return x
