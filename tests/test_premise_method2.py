@@ -41,6 +41,19 @@ def mass_moment(phi, mp):
             + b2 * np.stack([np.cos(phi[:, 1]), np.sin(phi[:, 1])], axis=1)), a1, b2
 
 
+def free_fall_start(sol, mp, *, cg):
+    """What the centre of mass starts its free fall with: (P, A1, B2) of :func:`mass_moment` along the
+    solution, the start index i0, the start velocity V0 = d(m*r_com)/dt at i0 (kg*m/s, from the
+    solution's phi and omega) and the constant downward force G = (m1 + m2)*g*cg + RT (N)."""
+    P, a1, b2 = mass_moment(sol.phi, mp)
+    i0 = sol.start_index
+    ph0, w0 = sol.phi[i0], sol.omega[i0]
+    V0 = (a1 * np.array([-np.sin(ph0[0]), np.cos(ph0[0])]) * w0[0]
+          + b2 * np.array([-np.sin(ph0[1]), np.cos(ph0[1])]) * w0[1])
+    G = (mp["m1"] + mp["m2"]) * G0 * cg + RT
+    return P, a1, b2, i0, V0, G
+
+
 @pytest.fixture(scope="module", params=[1, 0], ids=["cg1", "cg0"])
 def premise_case(request):
     from dynval.methods.planar2r import Planar2R
@@ -88,12 +101,7 @@ def test_solution_satisfies_eq3_with_its_own_derivatives(premise_case):
 
 def test_centre_of_mass_falls_freely(premise_case):
     sol, fine, mp, cg = (premise_case[k] for k in ("sol", "fine", "mp", "cg"))
-    P, a1, b2 = mass_moment(sol.phi, mp)
-    i0 = sol.start_index
-    ph0, w0 = sol.phi[i0], sol.omega[i0]
-    V0 = (a1 * np.array([-np.sin(ph0[0]), np.cos(ph0[0])]) * w0[0]
-          + b2 * np.array([-np.sin(ph0[1]), np.cos(ph0[1])]) * w0[1])
-    G = (mp["m1"] + mp["m2"]) * G0 * cg + RT
+    P, a1, b2, i0, V0, G = free_fall_start(sol, mp, cg=cg)
     tau = fine - fine[i0]
     parabola = P[i0] + np.outer(tau, V0) + np.outer(tau**2 / 2, [0.0, -G])
     d = sol.defined
@@ -106,12 +114,7 @@ def test_integration_stops_where_the_arm_would_have_to_stretch(premise_case):
     from dynval.references.premise_method2 import COND_MAX
 
     sol, fine, mp, cg = (premise_case[k] for k in ("sol", "fine", "mp", "cg"))
-    P, a1, b2 = mass_moment(sol.phi, mp)
-    i0 = sol.start_index
-    ph0, w0 = sol.phi[i0], sol.omega[i0]
-    V0 = (a1 * np.array([-np.sin(ph0[0]), np.cos(ph0[0])]) * w0[0]
-          + b2 * np.array([-np.sin(ph0[1]), np.cos(ph0[1])]) * w0[1])
-    G = (mp["m1"] + mp["m2"]) * G0 * cg + RT
+    P, a1, b2, i0, V0, G = free_fall_start(sol, mp, cg=cg)
 
     def radius_gap(tt):
         tau = tt - fine[i0]
