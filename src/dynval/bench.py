@@ -1239,13 +1239,9 @@ def run(args: argparse.Namespace) -> int:
             raise SettingsError(f"--budget must be positive, got {args.budget!r}")
         budget = Budget(run_s=run_s, total_s=2 * run_s, max_repeats=budget.max_repeats, max_bytes=budget.max_bytes)
     if args.threads is not None:
-        try:
-            threads = int(args.threads)
-        except ValueError:
-            raise SettingsError(f"--threads must be a whole number, got {args.threads!r}") from None
-        if threads < 1:
-            raise SettingsError(f"--threads must be at least 1, got {threads}")
-        os.environ["DYNVAL_THREADS"] = str(threads)
+        from .cli import whole_number_option
+
+        os.environ["DYNVAL_THREADS"] = str(whole_number_option(args.threads, "threads"))
     threads = default_threads()
     robots = [r.strip() for r in args.robots.split(",") if r.strip()] if args.robots else list(ROBOTS)
     if args.robots:  # robots asked for by name must exist (the default list reports one that does not load)

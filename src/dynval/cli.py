@@ -89,6 +89,17 @@ def _number(text: str | None, name: str) -> float | None:
     return value
 
 
+def whole_number_option(text: str, name: str) -> int:
+    """The value of ``--name`` as a whole number >= 1, else a SettingsError (e.g. --threads, --workers)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise SettingsError(f"--{name} must be a whole number, got {text!r}") from None
+    if value < 1:
+        raise SettingsError(f"--{name} must be >= 1, got {value}")
+    return value
+
+
 def _servo(args: argparse.Namespace):
     """The aba-servo drives from --servo-* (defaults: :class:`~dynval.settings.Servo`'s)."""
     from .settings import Servo

@@ -28,17 +28,13 @@ def add_subcommand(sub) -> None:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
+    from .cli import whole_number_option
     from .errors import SettingsError
     from .sweep_run import main_summary, run_sweep
 
     workers = None
     if args.workers is not None:
-        try:
-            workers = int(args.workers)
-        except ValueError:
-            raise SettingsError(f"--workers must be a whole number, got {args.workers!r}") from None
-        if workers < 1:
-            raise SettingsError(f"--workers must be >= 1, got {workers}")
+        workers = whole_number_option(args.workers, "workers")
         if args.scheduler is not None:
             raise SettingsError("--workers is for the local cluster; with --scheduler the cluster has its own")
     outcome = run_sweep(args.spec, args.out, scheduler=args.scheduler, workers=workers,
