@@ -99,10 +99,18 @@ def _number(value: Any, *, where: str, positive: bool = False) -> float:
     return x
 
 
-def _count(value: Any, *, where: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise SettingsError(f"{where} must be a whole number >= 1, got {value!r}", field=where)
+def _count(value: Any, *, where: str, least: int = 1, field: str | None = None) -> int:
+    """A whole number >= ``least`` (booleans are not numbers); the error's ``field`` defaults to ``where``."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < least:
+        raise SettingsError(f"{where} must be a whole number >= {least}, got {value!r}",
+                            field=where if field is None else field)
     return int(value)
+
+
+def _flag(value: Any, *, where: str, field: str) -> bool:
+    if not isinstance(value, bool):
+        raise SettingsError(f"{where} must be true or false, got {value!r}", field=field)
+    return value
 
 
 def _mapping(value: Any, *, where: str, allowed: Sequence[str]) -> Mapping[str, Any]:
@@ -281,23 +289,12 @@ def parse_sweep(doc: Any, *, base_dir: str | os.PathLike[str] | None = None, def
     if derivatives is not None and derivatives not in ("central", "spline", "paper-fd"):
         raise SettingsError(f"sweep spec: derivatives must be central, spline or paper-fd, got {derivatives!r}",
                             field="derivatives")
-    allow_limits = doc.get("allow_limits", False)
-    if not isinstance(allow_limits, bool):
-        raise SettingsError(f"sweep spec: allow_limits must be true or false, got {allow_limits!r}",
-                            field="allow_limits")
+    allow_limits = _flag(doc.get("allow_limits", False), where=_where("allow_limits"), field="allow_limits")
     reports = _mapping(doc.get("reports", {}), where=_where("reports"), allowed=("worst", "figures", "max_figures"))
-    worst = reports.get("worst", 3)
-    if isinstance(worst, bool) or not isinstance(worst, int) or worst < 0:
-        raise SettingsError(f"sweep spec: reports.worst must be a whole number >= 0, got {worst!r}",
-                            field="reports.worst")
-    figures = reports.get("figures", False)
-    if not isinstance(figures, bool):
-        raise SettingsError(f"sweep spec: reports.figures must be true or false, got {figures!r}",
-                            field="reports.figures")
-    max_figures = reports.get("max_figures", 16)
-    if isinstance(max_figures, bool) or not isinstance(max_figures, int) or max_figures < 0:
-        raise SettingsError(f"sweep spec: reports.max_figures must be a whole number >= 0, got {max_figures!r}",
-                            field="reports.max_figures")
+    worst = _count(reports.get("worst", 3), where=_where("reports", "worst"), least=0, field="reports.worst")
+    figures = _flag(reports.get("figures", False), where=_where("reports", "figures"), field="reports.figures")
+    max_figures = _count(reports.get("max_figures", 16), where=_where("reports", "max_figures"), least=0,
+                         field="reports.max_figures")
     return SweepSpec(name=name.strip(), robots=robots, trajectories=trajectories, perturbations=perturbations,
                      cg=cg, rt=rt, methods=methods, references=references, derivatives=derivatives,
                      allow_limits=allow_limits, worst=int(worst), figures=figures, max_figures=int(max_figures),
@@ -446,19 +443,13 @@ def _random_fourier_fields(spec: Mapping[str, Any], *, where: str) -> dict[str, 
     for key in ("seed", "count", "harmonics", "amplitude", "base_frequency", "duration", "samples"):
         if key not in spec:
             raise SettingsError(f"{where}: random-fourier needs {key!r}", field="trajectories")
-    seed = spec["seed"]
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise SettingsError(f"{where}.seed must be a whole number >= 0, got {seed!r}", field="trajectories")
-    out["seed"] = int(seed)
+    out["seed"] = _count(spec["seed"], where=f"{where}.seed", least=0, field="trajectories")
     out["count"] = _count(spec["count"], where=f"{where}.count")
     out["harmonics"] = _count(spec["harmonics"], where=f"{where}.harmonics")
     out["amplitude"] = _number(spec["amplitude"], where=f"{where}.amplitude", positive=True)
     for key in ("base_frequency", "duration"):
         out[key] = _number(spec[key], where=f"{where}.{key}", positive=True)
-    samples = spec["samples"]
-    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 3:
-        raise SettingsError(f"{where}.samples must be a whole number >= 3, got {samples!r}", field="trajectories")
-    out["samples"] = int(samples)
+    out["samples"] = _count(spec["samples"], where=f"{where}.samples", least=3, field="trajectories")
     offset = spec.get("offset")
     if offset is not None and not isinstance(offset, Mapping):
         raise SettingsError(f"{where}.offset must map joint names to numbers (rad or m)", field="trajectories")
