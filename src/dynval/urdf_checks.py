@@ -48,7 +48,7 @@ import re
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Container, Iterator
 from urllib.parse import unquote, urlsplit
 
 import numpy as np
@@ -211,14 +211,18 @@ class _Checker:
         if not elements:
             self.fail(MalformedURDFError, "no <link>: not a robot")
         for el in elements:
-            name = el.get("name")
-            if not name:
-                self.fail(MalformedURDFError, "a <link> has no name")
-            if name in links:
-                self.fail(KinematicTreeError, "declared twice (link names must be unique)", tag="link",
-                          element=name)
+            name = self.unique_name(el, "link", links)
             links[name] = self.inertial(el, name)
         return links
+
+    def unique_name(self, el: Any, tag: str, seen: Container[str]) -> str:
+        """The ``name`` of a <link> or <joint> element ``el``; it must be there and not in ``seen``."""
+        name = el.get("name")
+        if not name:
+            self.fail(MalformedURDFError, f"a <{tag}> has no name")
+        if name in seen:
+            self.fail(KinematicTreeError, f"declared twice ({tag} names must be unique)", tag=tag, element=name)
+        return name
 
     def inertial(self, link: Any, name: str) -> LinkInfo:
         el = link.find("inertial")
@@ -263,12 +267,7 @@ class _Checker:
         joints: list[JointInfo] = []
         seen: set[str] = set()
         for el in root.findall("joint"):
-            name = el.get("name")
-            if not name:
-                self.fail(MalformedURDFError, "a <joint> has no name")
-            if name in seen:
-                self.fail(KinematicTreeError, "declared twice (joint names must be unique)", tag="joint",
-                          element=name)
+            name = self.unique_name(el, "joint", seen)
             seen.add(name)
             kind = el.get("type")
             if kind is None:
