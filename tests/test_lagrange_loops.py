@@ -219,3 +219,97 @@ def test_compare_command_on_the_closed_loop(tmp_path, capsys):
     assert all(r["undefined_at"] == [PAPER.k_corner] for r in forces)
     nv = load_robot("paper-6r2t").nv
     assert sum(r["quantity"].startswith("M_") for r in rows) == nv * (nv + 1) // 2
+
+
+# --- any closed loop: a spatial 4-joint chain whose tip is pinned (a ball joint) to the ground ------------
+
+CHAIN = """<?xml version="1.0"?>
+<robot name="pinned-chain">
+  <link name="base"/>
+  <joint name="anchor_joint" type="fixed"><parent link="base"/><child link="anchor"/>
+    <origin xyz="{anchor}" rpy="0 0 0"/></joint>
+  <link name="anchor"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <origin xyz="0 0 0.1" rpy="0.2 0 0"/><axis xyz="0 0.3 1"/>
+    <limit lower="-3" upper="3" effort="100" velocity="10"/></joint>
+  <link name="l1"><inertial><origin xyz="0.2 0.05 0" rpy="0.3 0 0.1"/><mass value="2.0"/>
+    <inertia ixx="0.02" ixy="0.001" ixz="0" iyy="0.03" iyz="0.002" izz="0.025"/></inertial></link>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0.4 0 0" rpy="0 0.4 0"/><axis xyz="0 1 0.2"/>
+    <limit lower="-3" upper="3" effort="100" velocity="10"/></joint>
+  <link name="l2"><inertial><origin xyz="0.15 0 0.02" rpy="0 0 0.5"/><mass value="1.5"/>
+    <inertia ixx="0.01" ixy="0" ixz="0.001" iyy="0.02" iyz="0" izz="0.02"/></inertial></link>
+  <joint name="j3" type="prismatic"><parent link="l2"/><child link="l3"/>
+    <origin xyz="0.3 0 0" rpy="0 0 0"/><axis xyz="1 0 0"/>
+    <limit lower="-0.2" upper="0.4" effort="100" velocity="2"/></joint>
+  <link name="l3"><inertial><origin xyz="0.05 0.01 0" rpy="0 0 0"/><mass value="0.8"/>
+    <inertia ixx="0.004" ixy="0" ixz="0" iyy="0.005" iyz="0" izz="0.005"/></inertial></link>
+  <joint name="j4" type="revolute"><parent link="l3"/><child link="l4"/>
+    <origin xyz="0.1 0 0" rpy="0.5 0 0"/><axis xyz="1 0 0.3"/>
+    <limit lower="-3" upper="3" effort="100" velocity="10"/></joint>
+  <link name="l4"><inertial><origin xyz="0.1 0.02 0.01" rpy="0 0.2 0"/><mass value="0.6"/>
+    <inertia ixx="0.002" ixy="0" ixz="0" iyy="0.003" iyz="0" izz="0.003"/></inertial></link>
+  <joint name="tip_joint" type="fixed"><parent link="l4"/><child link="tip"/>
+    <origin xyz="0.25 0.05 0.1" rpy="0 0 0"/></joint>
+  <link name="tip"/>
+</robot>
+"""
+CLOSURES = """schema: dynval.closures/1
+closures:
+  - name: ball
+    type: point
+    frame1: anchor
+    frame2: tip
+    actuated: [j1]
+"""
+
+
+@pytest.fixture(scope="module")
+def pinned_chain(tmp_path_factory):
+    """The chain written with its anchor where the tip is at q0 (so the loop assembles there)."""
+    import pinocchio as pin
+
+    from dynval.robots import load_robot
+
+    folder = tmp_path_factory.mktemp("pinned")
+    tree = folder / "tree.urdf"
+    tree.write_text(CHAIN.format(anchor="0 0 0"))
+    model = pin.buildModelFromUrdf(str(tree))
+    data = model.createData()
+    q0 = np.array([0.3, 1.5, 0.0, -1.2])  # j1 in 0.3..0.6 stays away from the loop's singular poses
+    pin.framesForwardKinematics(model, data, q0)
+    anchor = data.oMf[model.getFrameId("tip")].translation
+    urdf = folder / "pinned_chain.urdf"
+    urdf.write_text(CHAIN.format(anchor=" ".join(repr(float(x)) for x in anchor)))
+    (folder / "pinned_chain.closures.yaml").write_text(CLOSURES)
+    spec = folder / "swing.json"
+    spec.write_text(json.dumps({"kind": "quintic", "name": "swing", "duration": 1.0, "samples": 21,
+                                "start": {"j1": 0.3}, "goal": {"j1": 0.5}}))
+    return load_robot(urdf), spec
+
+
+def test_any_closed_loop_ball_joint_agrees_with_pinocchio_and_the_power_balance(pinned_chain):
+    """A spatial loop with a point closure and a revolute drive: lagrange = constraint, and F*dq1 = tau_tree.v."""
+    import pinocchio as pin
+
+    from dynval.references import constraint, lagrange_loops
+    from dynval.robots import with_gravity
+    from dynval.settings import Settings
+    from dynval.trajectories.spec import build_trajectory
+
+    robot, spec = pinned_chain
+    assert len(robot.closures) == 1 and robot.closures[0].size == 3
+    settings = Settings(gravity=(0.0, 0.0, -9.81))
+    for label, s in build_trajectory(robot, str(spec)).items():
+        series = lagrange_loops.run(robot, s, settings=settings)
+        assert [x.quantity for x in series] == ["tau1", "T"] and series[0].unit == "N*m"
+        ref = constraint.inverse_dynamics(robot, s, settings=settings)
+        sol = lagrange_loops.loop_lagrangian(robot, s).solve(s, settings=settings)
+        scale = np.max(np.abs(ref["F"]))
+        assert scale > 1.0 and sol["defined"].all()
+        np.testing.assert_allclose(sol["F"], ref["F"], atol=1e-9 * scale)
+        np.testing.assert_allclose(sol["v"], s.v, atol=1e-12)
+        model = with_gravity(robot.model, settings.gravity_vector)
+        data = model.createData()
+        power = np.array([pin.rnea(model, data, q, v, a) @ v for q, v, a in zip(s.q, s.v, sol["a"])])
+        np.testing.assert_allclose(sol["F"][:, 0] * s.v[:, 0], power, atol=1e-9 * scale)
