@@ -63,7 +63,7 @@ SINGULAR_RCOND = 1e-12
 
 
 @dataclass(frozen=True)
-class Pin:
+class LoopPin:
     """One closure as this module uses it: names, type, the two point indices and the pin axis."""
 
     name: str
@@ -95,7 +95,7 @@ class LoopLagrangian:
 
     robot: Robot
     bound: Bound
-    pins: tuple[Pin, ...]
+    pins: tuple[LoopPin, ...]
     independent: tuple[str, ...]
     actuated: tuple[str, ...]
     iv_ind: np.ndarray
@@ -117,14 +117,14 @@ class LoopLagrangian:
         qd = np.zeros((n, bound.model.n)) if v is None else bound.to_urdf_v(v)
         P, R, J, A = bound.model.points(c, s, x, qd)
         rows_phi, rows_jac, rows_acc, rows_b = [], [], [], []
-        for pin in self.pins:
-            if pin.kind == "point":
+        for lp in self.pins:
+            if lp.kind == "point":
                 B = np.broadcast_to(np.eye(3), (n, 3, 3))
             else:
-                B = _basis(np.einsum("nab,b->na", R[:, pin.point1], pin.axis))
-            rows_phi.append(np.einsum("nra,na->nr", B, P[:, pin.point1] - P[:, pin.point2]))
-            rows_jac.append(np.einsum("nra,nak->nrk", B, J[:, pin.point1] - J[:, pin.point2]))
-            rows_acc.append(np.einsum("nra,na->nr", B, A[:, pin.point1] - A[:, pin.point2]))
+                B = _basis(np.einsum("nab,b->na", R[:, lp.point1], lp.axis))
+            rows_phi.append(np.einsum("nra,na->nr", B, P[:, lp.point1] - P[:, lp.point2]))
+            rows_jac.append(np.einsum("nra,nak->nrk", B, J[:, lp.point1] - J[:, lp.point2]))
+            rows_acc.append(np.einsum("nra,na->nr", B, A[:, lp.point1] - A[:, lp.point2]))
             rows_b.append(B)
         jac = np.zeros((n, self.nc, bound.nv))
         jac[:, :, list(bound.idx_v)] = np.concatenate(rows_jac, axis=1)
@@ -167,13 +167,6 @@ class LoopLagrangian:
         phi, _, _, _ = self.closure(q)
         err = np.max(np.abs(phi), axis=1)
         return q, np.where(np.isfinite(err), err, np.inf)
-
-    def _row_closure(self, row: int) -> str:
-        for pin in self.pins:
-            if row < pin.size:
-                return pin.name
-            row -= pin.size
-        return self.pins[-1].name
 
     # -- the solve ----------------------------------------------------------------------------------
     def solve(self, samples: Samples, *, settings: Settings) -> dict[str, Any]:
@@ -227,9 +220,9 @@ class LoopLagrangian:
         lam = x[:, na:]
         pin_force = np.zeros((n, len(self.pins), 3))
         row = 0
-        for i, pin in enumerate(self.pins):
-            pin_force[:, i] = np.einsum("nr,nra->na", lam[:, row:row + pin.size], basis[:, row:row + pin.size])
-            row += pin.size
+        for i, lp in enumerate(self.pins):
+            pin_force[:, i] = np.einsum("nr,nra->na", lam[:, row:row + lp.size], basis[:, row:row + lp.size])
+            row += lp.size
         energy = np.where(determined, 0.5 * np.einsum("ni,nij,nj->n", v, terms["M"], v), 0.0)
         worst = float(np.max(residual[~closed])) if (~closed).any() else 0.0
         shape = [(~closed, f"the loop does not close there (|residual| up to {worst:.3g} m after {MAX_NEWTON} Newton "
@@ -294,7 +287,7 @@ def loop_lagrangian(robot: Robot, samples: Samples | None = None, *, bound: Boun
             raise ModelError(f"{robot.source}: closure {c.name!r} pins frames the lagrange model lacks", path=robot.source,
                              element=c.name)
         axis = np.asarray(c.axis, dtype=float)
-        pins.append(Pin(c.name, c.type, points.index(links[0]), points.index(links[1]), axis / np.linalg.norm(axis)))
+        pins.append(LoopPin(c.name, c.type, points.index(links[0]), points.index(links[1]), axis / np.linalg.norm(axis)))
     actuated = tuple(dict.fromkeys(j for c in robot.closures for j in c.actuated))
     independent = tuple(independent_of(robot, samples)) if samples is not None else actuated
     index = {name: bound.idx_v[i] for i, name in enumerate(tree.coordinates)}
