@@ -262,13 +262,13 @@ def test_headline_states_the_disagreement_with_the_numbers(reports):
     printed = index[("M1", "kinetostatics", "printed", "paper-fd", "absolute")]
     ref = index[("M1", "rnea", "", "paper-fd", "absolute")]
     err = np.abs(printed.values - ref.values)
-    summary = (out / "report.md").read_text().split("## Summary", 1)[1].split("\n\n", 2)[1]
-    assert f"{err.max():.3g}" in summary and f"k = {int(np.argmax(err))}" in summary
+    top = (out / "report.md").read_text().split("## Summary", 1)[1].split("\n## ", 1)[0]
+    (line,) = [ln for ln in top.splitlines() if ln.startswith("- `kinetostatics` `printed`")]
+    assert f"{err.max():.3g} N*m" in line and f"k = {int(np.argmax(err))}" in line
     rel = err.max() / np.abs(ref.values).max()
-    assert f"{100 * rel:.3g} %" in summary
-    agree = summary.split("On the very samples", 1)[1].split(". ", 1)[0]
+    assert f"{100 * rel:.3g} %" in line and "largest relative error" in line
+    (agree,) = [ln for ln in top.splitlines() if ln.startswith("- Exact on the very samples")]
     assert "`kinetostatics` `x-component`" in agree and "`kinetostatics` `printed`" not in agree
-    assert 3 <= summary.count(". ") + 1 <= 5  # three or four sentences
 
 
 def test_terminal_summary_has_one_line_per_source(capsys):

@@ -7,7 +7,8 @@ since the samples' velocities meet the closures), Method 1's premise (constant k
 exactly on the 6R2T arm), the constrained dynamics (``constraint``: actuator forces, forward
 replay) and its second derivation (``lagrange``: the tree's Lagrangian with the closures as
 multipliers, compared with ``constraint`` and ``crba`` row by row). The report's 6R2T-specific sentences are generated here from the numbers (``meta``:
-``conventions`` for the page, ``sixr2t`` for metrics.json).
+``findings``, one short line each, for the summary; ``conventions``, the long explanations, for the page;
+``sixr2t`` for metrics.json).
 """
 
 from __future__ import annotations
@@ -52,6 +53,65 @@ def _newton(x: float) -> str:
     return f"{x:.0f}" if abs(x) >= 100 else f"{x:.4g}"
 
 
+def _geometry(model) -> tuple[np.ndarray, float, float, float]:
+    """The reconstructed geometry read from the model: G (x, y) on the ground, AD, AE, BF (m)."""
+    def point(kind: str, name: str) -> np.ndarray:
+        if kind == "joint":
+            return np.asarray(model.jointPlacements[model.getJointId(name)].translation)[:2]
+        return np.asarray(model.frames[model.getFrameId(name)].placement.translation)[:2]
+
+    g = point("joint", "joint_G")
+    return g, float(point("frame", "D")[0]), float(point("joint", "joint_E")[0]), float(point("frame", "F")[0])
+
+
+def summary_findings(study: Study, numbers: dict[str, Any], case: PaperCase = PAPER) -> list[str]:
+    """The 6R2T report's key findings for its summary (``meta["findings"]``): one short sentence each, with
+    its numbers, from the same numbers as :func:`findings` (whose long sentences stay in the Conventions)."""
+    g, ad, ae, bf = _geometry(study.robot.model)
+    out = [f"Geometry reconstructed, not read from the paper (Figure 15 is not in its text; shared/spec/6R2T.md): "
+           f"G = ({_fmt(g[0])}, {_fmt(g[1])}) m, AD = {_fmt(ad)} m, AE = {_fmt(ae)} m, BF = {_fmt(bf)} m."]
+    ranges = numbers.get("force_range_exact_N")
+    if ranges:
+        out.append(f"Actuator forces (`constraint`, `exact` samples): F3 {_newton(ranges['F3'][0])}.."
+                   f"{_newton(ranges['F3'][1])} N, F4 {_newton(ranges['F4'][0])}..{_newton(ranges['F4'][1])} N; "
+                   f"undefined at the corner k = {case.k_corner} (the acceleration is an impulse).")
+    corner = numbers.get("corner")
+    if corner:
+        spike, at_c = corner["F_paper_fd_at_spike_N"], corner["F_paper_fd_at_k_corner_N"]
+        text = (f"Force spikes of the `paper-fd` input (backward differences, not the solver): at k = "
+                f"{corner['k_spike_paper_fd']} after the corner F3 = {_newton(spike[0])} N, F4 = {_newton(spike[1])} N "
+                f"(against {_newton(at_c[0])} N, {_newton(at_c[1])} N at k = {corner['k']})")
+        start = numbers.get("startup")
+        if start:
+            text += (f"; at the start-up k = {start['k']} F3 = {_newton(start['F_paper_fd_N'][0])} N, "
+                     f"F4 = {_newton(start['F_paper_fd_N'][1])} N")
+        out.append(text + ".")
+    second = numbers.get("lagrange")
+    if second:
+        out.append(f"Second derivation (`lagrange`: the tree's Lagrangian with the closures as multipliers) against "
+                   f"`constraint`: F3, F4 within {_fmt(second['F_max_abs_N'])} N (relative "
+                   f"{_fmt(second['F_max_rel']) if second['F_max_rel'] is not None else '-'}) on "
+                   f"{', '.join(second['samplings'])}"
+                   + (f"; T within {_fmt(second['T_max_abs_J'])} J of `crba`" if second.get("T_max_abs_J") is not None
+                      else "") + ".")
+    replay = numbers.get("replay")
+    if replay:
+        out.append(f"Forward replay of the exact forces (constraint dynamics, Baumgarte Kp = "
+                   f"{_fmt(replay['baumgarte']['kp'])}, Kd = {_fmt(replay['baumgarte']['kd'])}): C within "
+                   f"{_fmt(replay['max_c_drift_m'])} m of the path, loop-closure drift below "
+                   f"{_fmt(replay['max_closure_drift_m'])} m.")
+    four_six = numbers.get("four_vs_six")
+    if four_six:
+        jr = four_six[EXACT_READING]["Jred_max_rel_diff"]
+        t = four_six.get("T_vs_crba_max_abs_J")
+        out.append(f"Four elements vs six bodies: `method1-4` drops the actuators' sliding energy, up to "
+                   f"{_fmt(100 * four_six['two_t_deficit_max_rel'])} % of 2T (k = {four_six['two_t_deficit_k']}); "
+                   f"with `{EXACT_READING}` its Jred1..4 are lower by up to {_fmt(100 * max(jr))} %"
+                   + (f"; T against `crba`: `method1-4` off by {_fmt(t['method1-4'])} J, `method1-6` by "
+                      f"{_fmt(t['method1-6'])} J (round-off)" if t else "") + ".")
+    return out
+
+
 def findings(study: Study, case: PaperCase = PAPER) -> tuple[list[str], dict[str, Any]]:
     """The 6R2T report's sentences and their numbers, generated from the study's samples and series."""
     from ..references.constraint import replay_for
@@ -64,13 +124,7 @@ def findings(study: Study, case: PaperCase = PAPER) -> tuple[list[str], dict[str
     lines: list[str] = []
     numbers: dict[str, Any] = {}
 
-    def point(kind: str, name: str) -> np.ndarray:
-        if kind == "joint":
-            return np.asarray(model.jointPlacements[model.getJointId(name)].translation)[:2]
-        return np.asarray(model.frames[model.getFrameId(name)].placement.translation)[:2]
-
-    g = point("joint", "joint_G")
-    ad, ae, bf = point("frame", "D")[0], point("joint", "joint_E")[0], point("frame", "F")[0]
+    g, ad, ae, bf = _geometry(model)
     lines.append(f"6R2T geometry: Figure 15 is not in the paper's text, so the arm is this project's reconstruction "
                  f"(shared/spec/6R2T.md), not read from the paper: the 2R arm unchanged, actuator 3 from G = "
                  f"({_fmt(g[0])}, {_fmt(g[1])}) m on the ground to D on link 1 (AD = {_fmt(ad)} m), actuator 4 "
@@ -277,5 +331,6 @@ def sixr2t_study(*, model: str = "literal", cg: int = 1, rt: float | None = None
     lines, numbers = findings(study, case)
     meta = dict(study.meta)
     meta["conventions"] = lines + list(meta.get("conventions", ()))
+    meta["findings"] = summary_findings(study, numbers, case) + list(meta.get("findings", ()))
     meta["sixr2t"] = numbers
     return dataclasses.replace(study, meta=meta)

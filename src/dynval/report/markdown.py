@@ -1,4 +1,5 @@
-"""report.md: summary, error budget, metrics table, notes, conventions, settings, versions, command."""
+"""report.md: summary (with a study's own findings), per-pair details, error budget, metrics table, notes,
+conventions, settings, versions, command."""
 
 from __future__ import annotations
 
@@ -25,6 +26,14 @@ def metrics_table_rows(study) -> list[list[str]]:
                     fmt(r.max_rel_error), fmt(r.tolerance), verdict])
     return out
 
+
+#: The summary's list of a study's own findings (``meta["findings"]``: short sentences with their numbers).
+FINDINGS_TITLE = "This study's findings (the longer explanations are under Conventions):"
+#: The section of the per-pair sentences, below the summary.
+DETAILS_TITLE = "Details: every source against every reference"
+DETAILS_INTRO = ("One statement per source, reading and reference. An absolute error is compared only with errors of "
+                 "the same unit (max |error| per unit); where one row is picked among several units, it is the one "
+                 "with the largest relative error (|error| / max |reference|) and the sentence says so.")
 
 #: What the ranking section measures (report.md and report.html say the same).
 RANKING_INTRO = ("For every source with several variants (readings of an ambiguous formula), against each "
@@ -54,17 +63,20 @@ def render_markdown(study, figures=None) -> str:
               f"samplings {', '.join(f'`{s}`' for s in sorted(study.samples))}.", ""]
     lines += ["## Summary", ""]
     own = "paper-fd" if "paper-fd" in study.samples else sorted(study.samples)[0]  # the methods' input
-    lines += [" ".join(headline_sentences(study.rows, own_sampling=own)), ""]
-    sentences = summary_sentences(study.rows, own_sampling=own)
-    if sentences:
-        lines += ["Details, every source against every reference:", ""]
-    lines += [f"- {s}" for s in sentences] or ["- No rows: nothing was compared."]
+    head = headline_sentences(study.rows, own_sampling=own, marks=study.meta.get("marks", ()))
+    lines += [head[0], ""]
+    lines += [f"- {s}" for s in head[1:]]
     lines += [f"- **`{k}` did not run**: {study.notes[k]}." for k in sorted(study.notes)]
     lines += [f"- **Warning**: {w}." for w in study.meta.get("warnings", ())]
-    pass_n = sum(r.verdict == "pass" for r in study.rows)
-    fail_n = sum(r.verdict == "fail" for r in study.rows)
-    und_n = sum(r.verdict == "undefined" for r in study.rows)
-    lines += ["", f"{len(study.rows)} rows: {pass_n} pass, {fail_n} fail, {und_n} undefined.", ""]
+    lines.append("")
+    found = list(study.meta.get("findings", ()))
+    if found:
+        lines += [f"**{FINDINGS_TITLE}**", ""] + [f"- {f}" for f in found] + [""]
+    sentences = summary_sentences(study.rows, own_sampling=own)
+    if sentences:
+        lines += [f"## {DETAILS_TITLE}", "", DETAILS_INTRO, ""]
+        lines += [f"- {s}" for s in sentences]
+        lines.append("")
 
     from .summary import target_sentences
 
@@ -89,7 +101,7 @@ def render_markdown(study, figures=None) -> str:
             lines += _table(header, body)
             lines.append("")
 
-    budget = error_budget(study.rows)
+    budget = error_budget(study.rows, own_sampling=own) if len(study.samples) > 1 else []
     if budget:
         lines += ["## Error budget: formula vs finite differences", "",
                   "Each line is one output of one method. *Same samples*: the reference is fed exactly the "

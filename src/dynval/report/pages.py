@@ -1,6 +1,7 @@
 """The human pages' content, built once from a study and its figures, and ``report.html``.
 
-:func:`page_content` gathers what both pages show (summary, rankings, error budget, the metrics table
+:func:`page_content` gathers what both pages show (summary with the study's own findings
+(``meta["findings"]``), the per-pair details, rankings, error budget, the metrics table
 grouped by source, figures with captions and the figures that were skipped, notes, conventions,
 settings, versions, command); :mod:`dynval.report.markdown` writes it as Markdown and
 :func:`render_html` as ONE self-contained HTML page: the template
@@ -20,6 +21,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from .figures import SECTIONS, FigureFile, SkippedFigure
+from .markdown import DETAILS_INTRO, DETAILS_TITLE, FINDINGS_TITLE
 from .summary import error_budget, rows_by_source, verdict_counts, fmt, headline_sentences, rank_variants, ranking_sentences, ranking_table, \
     summary_sentences, target_sentences
 
@@ -96,7 +98,7 @@ def page_content(study, figures: Sequence[FigureFile | SkippedFigure] | None = N
         rankings.append({"title": f"{source} against {reference}, {' and '.join(samplings)} samples",
                          "header": header, "rows": [[c.strip("`") for c in row] for row in body]})
     budget = []
-    for b in error_budget(rows, own_sampling=own):
+    for b in (error_budget(rows, own_sampling=own) if len(study.samples) > 1 else ()):  # one sampling: no budget
         budget.append([b.source, b.variant or "-", b.reference, f"{b.quantity} ({b.coordinates})", b.unit,
                        fmt(b.same.max_abs_error) if b.same else "-", fmt(b.exact.max_abs_error) if b.exact else "-",
                        str(b.exact.k_at_max) if b.exact and b.exact.k_at_max is not None else "-"])
@@ -113,8 +115,12 @@ def page_content(study, figures: Sequence[FigureFile | SkippedFigure] | None = N
         "intro": (f"Robot `{robot.name}`" + (f" (model `{robot.model_label}`)" if robot.model_label else "")
                   + f" from `{robot.source}`; trajectory `{study.trajectory}`, {samples.n} samples; samplings "
                   + ", ".join(f"`{s}`" for s in sorted(study.samples)) + "."),
-        "headline": headline_sentences(rows, own_sampling=own),
+        "headline": headline_sentences(rows, own_sampling=own, marks=study.meta.get("marks", ())),
+        "findings": [str(f) for f in study.meta.get("findings", ())],
+        "findings_title": FINDINGS_TITLE,
         "details": summary_sentences(rows, own_sampling=own),
+        "details_title": DETAILS_TITLE,
+        "details_intro": DETAILS_INTRO,
         "simulations": target_sentences(rows),
         "not_run": [{"id": k, "why": study.notes[k]} for k in sorted(study.notes)],
         "warnings": list(study.meta.get("warnings", ())),

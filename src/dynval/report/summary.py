@@ -3,13 +3,18 @@
 Nothing here names a method or a reference: it groups the rows it is given by (source, variant,
 reference) and compares each group's rows on the method's own samples with its rows on the exact
 samples, which separates the error of a formula from the error of the finite differences.
+
+Methods are the ids registered in :data:`dynval.methods.METHODS`; any other source (``rnea``, ``crba``,
+``nle``, ``constraint``...) is an engine or reference checked against a reference, and its rows are
+described as reference against reference. Absolute errors are only compared within one unit (``max
+|error| per unit``); a pick across units is by the relative error (|error| / max |reference|) and says so.
 """
 
 from __future__ import annotations
 
 from collections import defaultdict
 from dataclasses import dataclass
-from typing import Iterable, Sequence
+from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -61,8 +66,46 @@ def _where(r: Row) -> str:
     return f"{r.quantity} ({r.coordinates}), k = {r.k_at_max}"
 
 
+def is_method(source: str) -> bool:
+    """Whether ``source`` is a registered method (:data:`dynval.methods.METHODS`); other sources are
+    references or engines checked against a reference (reference-vs-reference rows)."""
+    from ..methods import METHODS
+
+    return source in METHODS
+
+
+def largest_per_unit(rows: Iterable[Row]) -> list[Row]:
+    """The row with the largest max |error| of each unit (units sorted): errors in different units are
+    never ranked against one another."""
+    best: dict[str, Row] = {}
+    for r in rows:
+        if r is None or r.max_abs_error is None:
+            continue
+        b = best.get(r.unit)
+        if b is None or r.max_abs_error > b.max_abs_error:
+            best[r.unit] = r
+    return [best[u] for u in sorted(best)]
+
+
+def per_unit_text(rows: Iterable[Row], *, name_source: bool = False) -> str:
+    """``max |error|`` of the rows, one figure per unit: "1.7e-11 N (F4 (joint), k = 1); 2.2e-15 kg*m (...)"."""
+    items = largest_per_unit(rows)
+    parts = [f"{fmt(r.max_abs_error)} {r.unit} ({_where(r)}" + (f", `{r.source}`" if name_source else "") + ")"
+             for r in items]
+    return ("max |error| per unit: " if len(items) > 1 else "max |error| ") + "; ".join(parts)
+
+
+def _tolerance_text(rows: Sequence[Row]) -> str:
+    tols = sorted({r.tolerance for r in rows})
+    return f"the tolerance {fmt(tols[0])}" if len(tols) == 1 else "each row's tolerance"
+
+
 def summary_sentences(rows: Sequence[Row], *, own_sampling: str = "paper-fd") -> list[str]:
-    """Three or four sentences per (source, reference) group, generated from the numbers."""
+    """Three or four sentences per (source, reference) group, generated from the numbers.
+
+    An absolute error is only ever compared with errors of the same unit (``max |error| per unit``); a
+    choice across units is by the relative error (|error| / max |reference|) and says so.
+    """
     groups: dict[tuple[str, str], dict[str, list[Row]]] = defaultdict(lambda: defaultdict(list))
     for r in rows:
         groups[(r.source, r.reference)][r.variant].append(r)
@@ -76,17 +119,22 @@ def summary_sentences(rows: Sequence[Row], *, own_sampling: str = "paper-fd") ->
             verdicts = {r.verdict_where_defined or r.verdict for r in same}
             (agree if verdicts <= {"pass"} else disagree).append((variant, same, vrows))
         label = lambda v: f"`{source}`" + (f" `{v}`" if v else "")  # noqa: E731
+        method = is_method(source)
         for variant, same, vrows in agree:
             worst = _worst(same)
-            text = (f"{label(variant)} agrees with `{reference}` on the same samples: max |error| "
-                    f"{fmt(worst.max_abs_error)} {worst.unit} ({_where(worst)}), within the tolerance "
-                    f"{fmt(worst.tolerance)}, so its formula is exact.") if worst else ""
+            text = (f"{label(variant)} agrees with `{reference}` on the same samples: {per_unit_text(same)}, "
+                    f"within {_tolerance_text(same)}, "
+                    + ("so its formula is exact." if method else "so the two computations agree.")) if worst else ""
             exact = _worst(r for r in vrows if r.sampling != own_sampling)
-            if worst and exact:
+            if worst and exact and not method:  # two engines fed the same other samples: one more agreement
+                for sampling in sorted({r.sampling for r in vrows} - {own_sampling}):
+                    text += f" On the `{sampling}` samples: " + per_unit_text(
+                        [r for r in vrows if r.sampling == sampling]) + "."
+            elif worst and exact:
                 text += (f" Against `{reference}` on the `{exact.sampling}` samples the same output is off by up "
-                         f"to {fmt(exact.max_abs_error)} {exact.unit} ({fmt(100 * (exact.max_rel_error or 0))} % "
-                         f"of the reference's range, {_where(exact)}): all of that is the error of the "
-                         f"`{own_sampling}` input, not of the formula.")
+                         f"to {fmt(100 * (exact.max_rel_error or 0))} % of the reference's range (its largest "
+                         f"relative error: {fmt(exact.max_abs_error)} {exact.unit} in {_where(exact)}): all of that "
+                         f"is the error of the `{own_sampling}` input, not of the formula.")
             undefined = sorted({k for r in vrows for k in r.undefined_at})
             if undefined:
                 text += f" Undefined at k = {_klist(undefined)} (see the rows' notes)."
@@ -97,12 +145,14 @@ def summary_sentences(rows: Sequence[Row], *, own_sampling: str = "paper-fd") ->
             if worst is None:
                 out.append(f"{label(variant)} cannot be compared with `{reference}`: every sample is undefined.")
                 continue
-            text = (f"{label(variant)} disagrees with `{reference}` on the same samples: max |error| "
-                    f"{fmt(worst.max_abs_error)} {worst.unit}, {fmt(100 * (worst.max_rel_error or 0))} % of the "
-                    f"reference's range, at {_where(worst)}; RMS {fmt(worst.rms_error)} {worst.unit}.")
+            text = (f"{label(variant)} disagrees with `{reference}` on the same samples; its largest relative error "
+                    f"is in {worst.quantity} ({worst.coordinates}): max |error| {fmt(worst.max_abs_error)} "
+                    f"{worst.unit} at k = {worst.k_at_max}, {fmt(100 * (worst.max_rel_error or 0))} % of the "
+                    f"reference's range; RMS {fmt(worst.rms_error)} {worst.unit}.")
             exact = _worst(r for r in vrows if r.sampling != own_sampling)
             if exact:
-                text += (f" Against the `{exact.sampling}` samples: max |error| {fmt(exact.max_abs_error)} "
+                text += (f" Against the `{exact.sampling}` samples, largest relative error "
+                         f"{fmt(100 * (exact.max_rel_error or 0))} %: max |error| {fmt(exact.max_abs_error)} "
                          f"{exact.unit} ({_where(exact)}).")
             out.append(text)
     return out
@@ -299,14 +349,60 @@ def _variant_label(source: str, variant: str) -> str:
     return f"`{source}`" + (f" `{variant}`" if variant else "")
 
 
-def headline_sentences(rows: Sequence[Row], *, own_sampling: str = "paper-fd") -> list[str]:
-    """The report's opening paragraph: three or four sentences generated from the numbers.
+def _near_mark(k: int | None, marks: Sequence[Mapping[str, Any]]) -> str:
+    """Words for where sample ``k`` sits against the study's marked samples (e.g. a corner) or the start."""
+    if k is None:
+        return ""
+    for m in marks:
+        mk = int(m["k"])
+        label = str(m.get("label") or f"k = {mk}")
+        if k == mk:
+            return f"at the {label}"
+        if k == mk + 1:
+            return f"the sample right after the {label}"
+    if k <= 1:
+        return "at the start of the motion"
+    return ""
 
-    1. how many comparisons, and their verdicts; 2. which outputs reproduce their references on the very
-    samples they were given (the formula is exact); 3. which do not, and by how much (per source: its
-    closest and its farthest reading, by the largest relative error of their rows on those samples);
-    4. what the finite differences of the input add (the agreeing outputs against references fed the
-    other samplings). Nothing here names a method: it only reads the rows.
+
+def _why(r: Row, marks: Sequence[Mapping[str, Any]]) -> str:
+    """Why a row's largest error is what it is, from its own numbers: the reference's scale, where the
+    largest error sits (a marked sample, the start) and whether it is one sample's spike or spread out."""
+    parts = []
+    if r.max_rel_error:
+        parts.append(f"the reference's largest |value| is {fmt(r.max_abs_error / r.max_rel_error)} {r.unit}")
+    where = _near_mark(r.k_at_max, marks)
+    if where:
+        parts.append(f"k = {r.k_at_max} is {where}")
+    if r.rms_error is not None and r.max_abs_error:
+        parts.append(("a spike: " if r.rms_error < 0.2 * r.max_abs_error else "spread over the motion: ")
+                     + f"RMS {fmt(r.rms_error)} {r.unit}")
+    return "; ".join(parts)
+
+
+def _names(items: Iterable[str], limit: int = 5, noun: str = "") -> str:
+    items = sorted(set(items))
+    if len(items) > limit:
+        return f"{len(items)} {noun}".strip()
+    return ", ".join(f"`{x}`" for x in items)
+
+
+def headline_sentences(rows: Sequence[Row], *, own_sampling: str = "paper-fd",
+                       marks: Sequence[Mapping[str, Any]] = ()) -> list[str]:
+    """The report's summary, terse: the first line counts the verdicts, each further line is one point.
+
+    1. the rows' verdicts (and, for undefined rows, the verdict where the quantity exists);
+    2. what was compared: methods (ids registered in :data:`dynval.methods.METHODS`) against references,
+       simulated references against their target motion, and engines/references against one another
+       (reference-vs-reference rows: no method in them), with their largest difference per unit;
+    3. which methods reproduce their references on the very samples they were given (the formula is exact);
+    4. one line per method with disagreeing readings: its closest and farthest reading, ranked by the
+       largest relative error (|error| / max |reference|) of their rows on those samples;
+    5. the worst method error overall (by relative error) and why it is that large (the reference's scale,
+       where it sits against ``marks`` and the start, spike or spread);
+    6. where the finite differences of the input dominate: outputs within the tolerance on their own
+       samples that are off against the exact ones.
+    Nothing here names a particular method: it only reads the rows.
     """
     rows = list(rows)
     if not rows:
@@ -316,25 +412,36 @@ def headline_sentences(rows: Sequence[Row], *, own_sampling: str = "paper-fd") -
     except ImportError:  # pragma: no cover - older study module
         target = None
     checks = [r for r in rows if r.source == target]
-    referees = {r.reference for r in rows}
-    cross = [r for r in rows if r.source in referees and r.source != target]  # references checked by references
-    all_rows, rows = rows, [r for r in rows if r.source != target and r.source not in referees]
-    sources = sorted({r.source for r in rows})
-    references = sorted({r.reference for r in rows})
-    counts = {v: sum(r.verdict == v for r in all_rows) for v in ("pass", "fail", "undefined")}
-    undefined_k = sorted({k for r in all_rows for k in r.undefined_at})
-    out = [f"{len(all_rows)} comparisons of {len(sources)} method{'s' * (len(sources) != 1)} ("
-           + ", ".join(f"`{s}`" for s in sources) + f") with {len(references)} reference"
-           + "s" * (len(references) != 1) + f": {counts['pass']} pass, {counts['fail']} fail, "
-           f"{counts['undefined']} undefined" + (f" (a quantity that does not exist at k = {_klist(undefined_k, 6)})"
-                                                 if undefined_k else "")
-           + (f"; {len(checks)} of them check a simulated reference against the motion it was asked to follow "
-              f"(`{target}`, {sum(r.verdict == 'pass' for r in checks)} pass)" if checks else "")
-           + (_cross_text(cross, own_sampling) if cross else "") + "."]
+    methods = [r for r in rows if r.source != target and is_method(r.source)]
+    cross = [r for r in rows if r.source != target and not is_method(r.source)]
+    counts = verdict_counts(rows)
+    undefined = [r for r in rows if r.verdict == "undefined"]
+    undefined_k = sorted({k for r in undefined for k in r.undefined_at})
+    first = f"{len(rows)} rows: {counts['pass']} pass, {counts['fail']} fail, {counts['undefined']} undefined"
+    if undefined:
+        elsewhere = {v: sum((r.verdict_where_defined or "never defined") == v for r in undefined)
+                     for v in ("pass", "fail", "never defined")}
+        first += (f" (a quantity that does not exist at some samples, k = {_klist(undefined_k, 6)}; where it "
+                  "exists, " + ", ".join(f"{n} {v}" for v, n in elsewhere.items() if n) + ")")
+    out = [first + "."]
+    compared = []
+    if methods:
+        refs = {r.reference for r in methods}
+        n_src = len({r.source for r in methods})
+        compared.append(f"{len(methods)} rows compare {n_src} method{'s' * (n_src != 1)} ("
+                        + _names(r.source for r in methods) + f") with {len(refs)} reference" + "s" * (len(refs) != 1)
+                        + (f" ({_names(refs)})" if len(refs) <= 5 else ""))
+    if checks:
+        compared.append(f"{len(checks)} rows check a simulated reference against the motion it was asked to follow "
+                        f"(`{target}`: {sum(r.verdict == 'pass' for r in checks)} pass)")
+    if compared:
+        out.append("; ".join(compared) + ".")
+    if cross:
+        out.append(("" if methods else "No method is compared here: ") + _cross_text(cross, own_sampling))
     by_variant: dict[tuple[str, str], list[Row]] = defaultdict(list)
-    for r in rows:
+    for r in methods:
         by_variant[(r.source, r.variant)].append(r)
-    agree: list[tuple[str, str, Row | None]] = []
+    agree: list[tuple[str, str, list[Row]]] = []
     disagree: dict[str, list[tuple[str, Row]]] = defaultdict(list)
     for (source, variant), vrows in sorted(by_variant.items()):
         same = [r for r in vrows if r.sampling == own_sampling]
@@ -343,14 +450,14 @@ def headline_sentences(rows: Sequence[Row], *, own_sampling: str = "paper-fd") -
         verdicts = {r.verdict_where_defined or r.verdict for r in same}
         worst = _worst(same)
         if verdicts <= {"pass"}:
-            agree.append((source, variant, worst))
+            agree.append((source, variant, same))
         elif worst is not None:
             disagree[source].append((variant, worst))
+    total = {s: len({v for (src, v) in by_variant if src == s}) for s, _ in rows_by_source(methods)}
     if agree:
         groups: dict[str, list[str]] = defaultdict(list)
         for source, variant, _ in agree:
             groups[source].append(variant)
-        total = {s: len({v for (src, v) in by_variant if src == s}) for s in groups}
         named = []
         for source in sorted(groups):
             vs = groups[source]
@@ -360,55 +467,98 @@ def headline_sentences(rows: Sequence[Row], *, own_sampling: str = "paper-fd") -
                 named.append(f"`{source}` ({len(vs)} of {total[source]} readings)")
             else:
                 named.append(", ".join(_variant_label(source, v) for v in vs))
-        worst = max((w for _, _, w in agree if w is not None), key=lambda r: (r.max_rel_error or 0.0), default=None)
+        same_rows = [r for _, _, rs in agree for r in rs]
         one = len(agree) == 1
-        out.append("On the very samples they were given (`" + own_sampling + "`), " + "; ".join(named)
-                   + (" reproduces its references" if one else " reproduce their references") + " within the tolerance"
-                   + (f" (largest error {fmt(worst.max_abs_error)} {worst.unit}, {_where(worst)})" if worst else "")
-                   + (": that formula is exact." if one else ": those formulas are exact."))
-    if disagree:
-        parts = []
-        for source in sorted(disagree):
-            items = sorted(disagree[source], key=lambda vr: (vr[1].max_rel_error or 0.0, vr[1].max_abs_error or 0.0))
-            best_v, best = items[0]
-            if len(items) == 1:
-                parts.append(f"{_variant_label(source, best_v)} is off by {fmt(best.max_abs_error)} {best.unit} "
-                             f"({_pct(best.max_rel_error)} of `{best.reference}`'s range) in {_where(best)}")
-            else:
-                worst_v, worst = items[-1]
-                parts.append(f"the {len(items)} disagreeing readings of `{source}` are off by "
-                             f"{_pct(best.max_rel_error)} (closest, `{best_v}`: {best.quantity} against "
-                             f"`{best.reference}`) to {_pct(worst.max_rel_error)} (farthest, `{worst_v}`: "
-                             f"{fmt(worst.max_abs_error)} {worst.unit} in {_where(worst)} against `{worst.reference}`)")
-        out.append("On the same samples, " + "; ".join(parts) + " (largest error over each reading's rows, relative "
-                   "to the reference's range).")
-    exact_rows = [r for s, v, _ in agree for r in by_variant[(s, v)] if r.sampling != own_sampling]
-    if not exact_rows:
-        exact_rows = [r for r in rows if r.sampling != own_sampling and r.source in disagree]
-    worst_exact = _worst(exact_rows)
-    if worst_exact is not None:
-        out.append(f"Fed the `{worst_exact.sampling}` samples instead, the references differ from "
-                   + (("that exact formula" if len(agree) == 1 else "those exact formulas") if agree else "the methods")
-                   + f" by up to {fmt(worst_exact.max_abs_error)} {worst_exact.unit} "
-                   f"({_pct(worst_exact.max_rel_error)} of the range, {_where(worst_exact)}, "
-                   f"`{worst_exact.source}`" + (f" `{worst_exact.variant}`" if worst_exact.variant else "")
-                   + f" against `{worst_exact.reference}`)"
-                   + (f": that part is the error of the `{own_sampling}` input, not of a formula." if agree else "."))
+        out.append(f"Exact on the very samples they were given (`{own_sampling}`): " + "; ".join(named)
+                   + (" reproduces its references" if one else " reproduce their references")
+                   + f" within {_tolerance_text(same_rows)} ({per_unit_text(same_rows)}).")
+    n_disagree = sum(len(v) for v in disagree.values())
+    for source in sorted(disagree):
+        items = sorted(disagree[source], key=lambda vr: (vr[1].max_rel_error or 0.0, vr[1].max_abs_error or 0.0))
+        best_v, best = items[0]
+        if len(items) == 1:
+            why = _why(best, marks) if n_disagree == 1 else ""
+            out.append(f"{_variant_label(source, best_v)}" + (f" ({len(items)} of {total[source]} readings)"
+                                                             if total[source] > 1 else "")
+                       + f" disagrees on the same samples: {fmt(best.max_abs_error)} {best.unit} in {_where(best)}, "
+                       f"{_pct(best.max_rel_error)} of `{best.reference}`'s range (its largest relative error)"
+                       + (f"; why: {why}" if why else "") + ".")
+        else:
+            worst_v, worst = items[-1]
+            out.append(f"`{source}`: {len(items)} of {total[source]} readings disagree on the same samples, by "
+                       f"{_pct(best.max_rel_error)} (closest, `{best_v}`: {best.quantity} against `{best.reference}`) "
+                       f"to {_pct(worst.max_rel_error)} (farthest, `{worst_v}`: {fmt(worst.max_abs_error)} "
+                       f"{worst.unit} in {_where(worst)} against `{worst.reference}`) of the reference's range "
+                       "(each reading's largest relative error).")
+    if n_disagree > 1:  # the farthest reading of each source (as its line names it), then the farthest of those
+        farthest = [sorted(items, key=lambda vr: (vr[1].max_rel_error or 0.0, vr[1].max_abs_error or 0.0))[-1][1]
+                    for _, items in sorted(disagree.items())]
+        w = max(farthest, key=lambda r: (r.max_rel_error or 0.0, r.max_abs_error or 0.0))
+        why = _why(w, marks)
+        out.append(f"Worst method error, ranked by |error| / max |reference|: {_variant_label(w.source, w.variant)} "
+                   f"against `{w.reference}`, {fmt(w.max_abs_error)} {w.unit} in {_where(w)} "
+                   f"({_pct(w.max_rel_error)})" + (f"; why: {why}" if why else "") + ".")
+    fd = _fd_text(methods, own_sampling, marks)
+    if fd:
+        out.append(fd)
     return out
 
 
+def _fd_text(rows: Sequence[Row], own_sampling: str, marks: Sequence[Mapping[str, Any]]) -> str:
+    """Where the finite differences dominate: outputs (source, variant, reference, quantity) within the
+    tolerance on their own samples that are off against the exact samples. Empty when there are none."""
+    if own_sampling == "exact":
+        return ""
+    dominated = [b for b in error_budget(rows, own_sampling=own_sampling)
+                 if b.same is not None and b.exact is not None and b.exact.max_abs_error is not None
+                 and (b.same.verdict_where_defined or b.same.verdict) == "pass"
+                 and (b.exact.verdict_where_defined or b.exact.verdict) != "pass"]
+    if not dominated:
+        return ""
+    exact = [b.exact for b in dominated]
+    worst = _worst(exact)
+    at: dict[int, int] = defaultdict(int)
+    for r in exact:
+        if r.k_at_max is not None:
+            at[r.k_at_max] += 1
+    ks = sorted(at, key=lambda k: (-at[k], k))
+    spots = []
+    for k in ks[:4]:
+        where = _near_mark(k, marks)
+        spots.append(f"k = {k} ({at[k]}" + (f", {where}" if where else "") + ")")
+    outputs = sorted({f"{b.quantity}" for b in dominated}, key=lambda q: (len(q), q))
+    sources = sorted({_variant_label(b.source, b.variant) if total_variants(rows, b.source) <= 3
+                      else f"`{b.source}`" for b in dominated})
+    return (f"Finite differences dominate {len(dominated)} comparisons ({', '.join(outputs)} of "
+            + ", ".join(sources) + f"): within the tolerance on the `{own_sampling}` samples, off against the "
+            f"`{worst.sampling}` ones by up to {_pct(worst.max_rel_error)} of the range (largest relative error: "
+            f"{fmt(worst.max_abs_error)} {worst.unit} in {_where(worst)}, {_variant_label(worst.source, worst.variant)} "
+            f"against `{worst.reference}`); their largest errors sit at " + ", ".join(spots)
+            + (f" and {len(ks) - 4} more sample{'s' * (len(ks) > 5)}" if len(ks) > 4 else "") + ".")
+
+
+def total_variants(rows: Sequence[Row], source: str) -> int:
+    """How many variants ``source`` has among the rows."""
+    return len({r.variant for r in rows if r.source == source})
+
+
 def _cross_text(cross: Sequence[Row], own_sampling: str) -> str:
-    """A clause on the rows where a reference is checked against another reference."""
-    pairs = sorted({(r.source, r.reference) for r in cross})
+    """A line on the rows where an engine or reference is checked against another reference (no method)."""
+    by_ref: dict[str, set[str]] = defaultdict(set)
+    for r in cross:
+        by_ref[r.reference].add(r.source)
+    pairs = "; ".join(", ".join(f"`{s}`" for s in sorted(srcs)) + f" against `{ref}`"
+                      for ref, srcs in sorted(by_ref.items()))
     same = [r for r in cross if r.sampling == own_sampling] or list(cross)
     ok = all((r.verdict_where_defined or r.verdict) == "pass" for r in same)
-    worst = max((r for r in same if r.max_abs_error is not None), key=lambda r: r.max_rel_error or 0.0, default=None)
-    text = (f"; {len(cross)} rows check the references against one another ("
-            + ", ".join(f"`{a}` against `{b}`" for a, b in pairs) + ")")
-    if worst is not None:
-        text += (", which agree within the tolerance" if ok else ", which DISAGREE") + \
-            f" (largest difference {fmt(worst.max_abs_error)} {worst.unit}, {_where(worst)})"
-    return text
+    bad = sum((r.verdict_where_defined or r.verdict) != "pass" for r in same)
+    text = (f"{len(cross)} rows check engines and references against one another, reference against reference "
+            f"({pairs})")
+    if any(r.max_abs_error is not None for r in same):
+        text += (": they agree within " + _tolerance_text(same) if ok else f": {bad} rows DISAGREE") + \
+            f" ({per_unit_text(same, name_source=True)}" + (f", on the `{own_sampling}` samples" if any(
+                r.sampling != own_sampling for r in cross) else "") + ")"
+    return text + "."
 
 
 def target_sentences(rows: Sequence[Row]) -> list[str]:
