@@ -282,7 +282,8 @@ class Baumgarte:
 
 
 class ClosedLoop:
-    """A Pinocchio model with loop closures: constrained kinematics and dynamics, one sample at a time.
+    """A Pinocchio model with loop closures: constrained kinematics and dynamics, one sample at a time
+    (the inverse dynamics also over a stack of samples: :meth:`inverse_dynamics_batch`).
 
     Args:
         model: the Pinocchio model of the spanning tree, with the gravity of the study (m/s^2).
@@ -313,6 +314,9 @@ class ClosedLoop:
         self._frames = [(model.getFrameId(c.frame1), model.getFrameId(c.frame2)) for c in self.closures]
         self.actuated = actuated_joints(model, self.closures)
         self._splits: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray]] = {}
+        # (independent, actuated) joint names -> (ind, act, the KKT matrix's constant entries): _kkt_layout
+        self._layouts: dict[tuple[tuple[str, ...], tuple[str, ...]], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._pass: tuple | None = None  # what dynamics_terms' per-sample loop needs, bound once
         # revolute one-coordinate joints (a turn is the same pose): v index -> (q index, middle of travel)
         self._joint_of_v: dict[int, tuple[int, float] | None] = {}
         lo, hi = np.asarray(model.lowerPositionLimit, float), np.asarray(model.upperPositionLimit, float)
@@ -482,9 +486,165 @@ class ClosedLoop:
         return dq[act]
 
     # -- dynamics -----------------------------------------------------------------------------------
+    def _bound(self) -> tuple:
+        """The Pinocchio functions and objects of :meth:`dynamics_terms`' per-sample loop, looked up once."""
+        if self._pass is None:
+            import pinocchio as pin
+
+            cms, cds = self.constraint_models, self.constraint_datas
+            self._pass = (pin.crba, pin.nonLinearEffects, pin.computeJointJacobians, pin.updateFramePlacements,
+                          tuple((cm.calc, cd) for cm, cd in zip(cms, cds)), pin.getConstraintsJacobian,
+                          pin.getFrameJacobian, pin.forwardKinematics, pin.getFrameClassicalAcceleration,
+                          tuple(enumerate(self._frames)), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED,
+                          np.zeros(self.model.nv))
+        return self._pass
+
+    def dynamics_terms(self, q: np.ndarray, v: np.ndarray, *, load: tuple[str, np.ndarray] | None = None
+                       ) -> dict[str, np.ndarray]:
+        """The tree's dynamics and the closures' kinematics at N states (one Pinocchio pass per sample).
+
+        Args:
+            q (N, nq), v (N, nv): tree states (rad, m; rad/s, m/s) in Pinocchio's order.
+            load: (frame, force): a force (N, world axes) at the origin of ``frame``, or None.
+
+        Returns:
+            ``mass`` (N, nv, nv) = ``pin.crba``; ``h`` (N, nv) = ``pin.nonLinearEffects`` (Coriolis,
+            centrifugal, gravity); ``jc`` (N, nc, nv) = :meth:`jacobian`; ``gamma`` (N, nc) =
+            :meth:`drift`; with ``load``, ``tau_load`` (N, nv) = the load's ``J^T f``
+            (:meth:`frame_force_torque`). The same Pinocchio calls as those methods make (the same
+            numbers, bit for bit), with one ``computeJointJacobians`` per sample serving both the
+            closure Jacobian and the load's.
+
+        Raises:
+            UnknownFrameError: the load's frame is not in the model.
+        """
+        model, data = self.model, self.data
+        q = np.asarray(q, dtype=float).reshape(-1, model.nq)
+        v = np.asarray(v, dtype=float).reshape(-1, model.nv)
+        n, nv, ncl = len(q), model.nv, len(self._frames)
+        (crba, nle, jacobians, placements, calcs, constraints_jacobian, frame_jacobian, kinematics, classical,
+         frames, world, zero) = self._bound()
+        cms, cds = self.constraint_models, self.constraint_datas
+        mass = np.empty((n, nv, nv))
+        h = np.empty((n, nv))
+        full = np.empty((n, 3 * ncl, nv))
+        rot = np.empty((n, ncl, 3, 3))  # R1^T (world -> frame1 axes)
+        dacc = np.empty((n, ncl, 3))  # a1 - a2 (m/s^2, world axes)
+        fid = None
+        if load is not None:
+            if not model.existFrame(load[0]):
+                raise UnknownFrameError(f"no frame {load[0]!r} for the load", frame=load[0])
+            fid = model.getFrameId(load[0])
+            jl = np.empty((n, 3, nv))
+        oMf = data.oMf  # updated in place by updateFramePlacements
+        for i in range(n):
+            qi, vi = q[i], v[i]
+            mass[i] = crba(model, data, qi)
+            h[i] = nle(model, data, qi, vi)
+            jacobians(model, data, qi)
+            placements(model, data)
+            for calc, cd in calcs:
+                calc(model, data, cd)
+            full[i] = constraints_jacobian(model, data, cms, cds)
+            if fid is not None:
+                jl[i] = frame_jacobian(model, data, fid, world)[:3]
+            kinematics(model, data, qi, vi, zero)
+            placements(model, data)
+            for j, (i1, i2) in frames:
+                dacc[i, j] = classical(model, data, i1, world).linear - classical(model, data, i2, world).linear
+                rot[i, j] = oMf[i1].rotation.T
+        # gamma = R1^T (a1 - a2) per closure, then the kept rows (as :meth:`drift`; R1^T stored C-contiguous,
+        # so that matmul takes the same BLAS path, and gives the same bits, as drift's per-sample product)
+        local = np.matmul(rot, dacc[..., None])[..., 0].reshape(n, 3 * ncl)
+        out = {"mass": mass, "h": h, "jc": np.matmul(self.selection, full),
+               "gamma": np.matmul(self.selection, local[..., None])[..., 0]}
+        if fid is not None:
+            out["tau_load"] = np.matmul(np.swapaxes(jl, 1, 2), np.asarray(load[1], dtype=float))
+        return out
+
+    def _kkt_layout(self, independent: Sequence[str], actuated: Sequence[str]
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(independent v indices, actuated v indices, the KKT matrix with only its constant entries: the
+        -S^T and P blocks of :meth:`inverse_dynamics`), checked to be as many drives as independent coordinates."""
+        key = (tuple(independent), tuple(actuated))
+        hit = self._layouts.get(key)
+        if hit is not None:
+            return hit
+        ind, _ = self._split(independent)
+        act = v_index(self.model, actuated)
+        if len(act) != len(ind):
+            raise ModelError(f"{len(act)} actuated joints for {len(ind)} independent coordinates: the inverse "
+                             "dynamics needs as many drives as degrees of freedom")
+        nv, nc, na = self.model.nv, self.nc, len(act)
+        template = np.zeros((nv + nc + na, nv + nc + na))
+        template[:nv, nv + nc:][act, np.arange(na)] = -1.0
+        template[nv + nc:, :nv][np.arange(na), ind] = 1.0
+        template.flags.writeable = False
+        self._layouts[key] = (ind, act, template)
+        return ind, act, template
+
+    def inverse_dynamics_batch(self, q: np.ndarray, v: np.ndarray, a_independent: np.ndarray,
+                               independent: Sequence[str], actuated: Sequence[str] | None = None, *,
+                               tau_ext: np.ndarray | None = None, load: tuple[str, np.ndarray] | None = None,
+                               k: Sequence[int] | None = None) -> dict[str, np.ndarray]:
+        """:meth:`inverse_dynamics` at N states: the KKT systems as one (N, m, m) stack.
+
+        The Pinocchio terms come sample by sample (:meth:`dynamics_terms`); the KKT matrices, their
+        reciprocal condition numbers (singular values of the stack) and the solves are batched: the same
+        numbers, bit for bit, as one KKT system built and solved per sample (the same Pinocchio calls and
+        products; numpy's stacked SVD and solve make the same LAPACK calls per matrix).
+
+        Args:
+            q (N, nq), v (N, nv), a_independent (N, n_ind): closed states and the independent
+                accelerations to impose (SI, Pinocchio's order). tau_ext (N, nv): generalized
+                external forces, or None. load: (frame, force (3,), N, world axes): a force at a
+                frame's origin whose ``J^T f`` is added to tau_ext, or None. k (N,): sample indices
+                for error messages (None: no index named).
+
+        Returns:
+            ``F`` (N, n_act), ``lam`` (N, nc), ``qdd`` (N, nv), ``rcond`` (N,).
+
+        Raises:
+            DeadPointError: a singular KKT matrix; names the first such sample.
+        """
+        actuated = self.actuated if actuated is None else tuple(actuated)
+        ind, act, template = self._kkt_layout(independent, actuated)
+        nv, nc, na = self.model.nv, self.nc, len(act)
+        q = np.asarray(q, dtype=float).reshape(-1, self.model.nq)
+        n = len(q)
+        if n == 0:
+            return {"F": np.zeros((0, na)), "lam": np.zeros((0, nc)), "qdd": np.zeros((0, nv)), "rcond": np.zeros(0)}
+        a_independent = np.asarray(a_independent, dtype=float).reshape(n, len(ind))
+        terms = self.dynamics_terms(q, v, load=load)
+        jc = terms["jc"]
+        kkt = np.empty((n,) + template.shape)
+        kkt[:] = template
+        kkt[:, :nv, :nv] = terms["mass"]
+        kkt[:, :nv, nv:nv + nc] = -np.swapaxes(jc, 1, 2)
+        kkt[:, nv:nv + nc, :nv] = jc
+        if tau_ext is None:
+            tau = terms["tau_load"] if load is not None else np.zeros((n, nv))
+        else:
+            tau = np.asarray(tau_ext, dtype=float).reshape(n, nv)
+            if load is not None:
+                tau = tau + terms["tau_load"]
+        rhs = np.concatenate([tau - terms["h"], -terms["gamma"], a_independent], axis=1)
+        rcond = _rcond_stack(kkt)
+        singular = np.flatnonzero(rcond < SINGULAR_RCOND)
+        if len(singular):
+            i = int(singular[0])
+            ki = None if k is None else int(np.asarray(k)[i])
+            where = f" at k = {ki}" if ki is not None else ""
+            raise DeadPointError(f"dead point{where}: the constrained inverse dynamics is singular (reciprocal "
+                                 f"condition {rcond[i]:.3g}); the actuators {', '.join(actuated)} cannot drive "
+                                 f"{', '.join(independent)} there", k=ki, rcond=float(rcond[i]))
+        x = np.linalg.solve(kkt, rhs[..., None])[..., 0]
+        return {"F": x[:, nv + nc:], "lam": x[:, nv:nv + nc], "qdd": x[:, :nv], "rcond": rcond}
+
     def inverse_dynamics(self, q: np.ndarray, v: np.ndarray, a_independent: np.ndarray,
                          independent: Sequence[str], actuated: Sequence[str] | None = None, *,
-                         tau_ext: np.ndarray | None = None, k: int | None = None) -> dict[str, np.ndarray]:
+                         tau_ext: np.ndarray | None = None, load: tuple[str, np.ndarray] | None = None,
+                         k: int | None = None) -> dict[str, np.ndarray]:
         """Actuator forces that make the closed loop follow the given independent accelerations.
 
         Solves the KKT system (units: kg, m, s; rows in v's order)::
@@ -497,8 +657,9 @@ class ClosedLoop:
         kept constraint rows, gamma their drift, S the selection of the actuated joints (their
         generalized forces F: N for prismatic, N*m for revolute joints; every other joint is passive),
         P the selection of the independent coordinates and tau_ext the generalized force of external
-        loads (e.g. ``J^T f`` of a force at a frame). lambda (nc,) are the closure forces in Pinocchio's
-        convention (M qdd + h = tau + Jc^T lambda).
+        loads (e.g. ``J^T f`` of a force at a frame; ``load`` = (frame, force) adds that one). lambda
+        (nc,) are the closure forces in Pinocchio's convention (M qdd + h = tau + Jc^T lambda).
+        One sample of :meth:`inverse_dynamics_batch`.
 
         Returns:
             ``F`` (n_act,), ``lam`` (nc,), ``qdd`` (nv,) (all accelerations, dependent ones solved), and
@@ -507,38 +668,11 @@ class ClosedLoop:
         Raises:
             DeadPointError: the KKT matrix is singular (the actuators have lost control of the motion).
         """
-        import pinocchio as pin
-
-        model, data = self.model, self.data
-        actuated = self.actuated if actuated is None else tuple(actuated)
-        ind, _ = self._split(independent)
-        act = v_index(model, actuated)
-        if len(act) != len(ind):
-            raise ModelError(f"{len(act)} actuated joints for {len(ind)} independent coordinates: the inverse "
-                             "dynamics needs as many drives as degrees of freedom")
-        q = np.asarray(q, dtype=float)
-        v = np.asarray(v, dtype=float)
-        nv, nc, na = model.nv, self.nc, len(act)
-        mass = pin.crba(model, data, q)
-        h = pin.nonLinearEffects(model, data, q, v)
-        jc = self.jacobian(q)
-        gamma = self.drift(q, v)
-        kkt = np.zeros((nv + nc + na, nv + nc + na))
-        kkt[:nv, :nv] = mass
-        kkt[:nv, nv:nv + nc] = -jc.T
-        kkt[:nv, nv + nc:][act, np.arange(na)] = -1.0
-        kkt[nv:nv + nc, :nv] = jc
-        kkt[nv + nc:, :nv][np.arange(na), ind] = 1.0
-        rhs = np.concatenate([(np.zeros(nv) if tau_ext is None else np.asarray(tau_ext, float)) - h, -gamma,
-                              np.asarray(a_independent, dtype=float)])
-        rcond = _rcond(kkt)
-        if rcond < SINGULAR_RCOND:
-            where = f" at k = {k}" if k is not None else ""
-            raise DeadPointError(f"dead point{where}: the constrained inverse dynamics is singular (reciprocal "
-                                 f"condition {rcond:.3g}); the actuators {', '.join(actuated)} cannot drive "
-                                 f"{', '.join(independent)} there", k=k, rcond=rcond)
-        x = np.linalg.solve(kkt, rhs)
-        return {"F": x[nv + nc:], "lam": x[nv:nv + nc], "qdd": x[:nv], "rcond": np.asarray(rcond)}
+        sol = self.inverse_dynamics_batch(np.asarray(q, dtype=float)[None], np.asarray(v, dtype=float)[None],
+                                          np.asarray(a_independent, dtype=float)[None], independent, actuated,
+                                          tau_ext=None if tau_ext is None else np.asarray(tau_ext, dtype=float)[None],
+                                          load=load, k=None if k is None else [k])
+        return {"F": sol["F"][0], "lam": sol["lam"][0], "qdd": sol["qdd"][0], "rcond": np.asarray(sol["rcond"][0])}
 
     def forward_dynamics(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, *,
                          baumgarte: Baumgarte | None = None, prox: tuple[float, float, int] = (1e-12, 1e-8, 20)
@@ -572,6 +706,20 @@ class ClosedLoop:
         pin.updateFramePlacements(self.model, self.data)
         jac = pin.getFrameJacobian(self.model, self.data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
         return jac.T @ np.asarray(force, dtype=float)
+
+
+def _rcond_stack(a: np.ndarray) -> np.ndarray:
+    """Reciprocal 2-norm condition numbers (N,) of a stack of square matrices (N, m, m), as :func:`_rcond`
+    of each (0 for a singular or non-finite one)."""
+    finite = np.isfinite(a).all(axis=(1, 2))
+    if not finite.all():
+        out = np.zeros(len(a))
+        if finite.any():
+            out[finite] = _rcond_stack(a[finite])
+        return out
+    s = np.linalg.svd(a, compute_uv=False)
+    top = s[:, 0]
+    return np.divide(s[:, -1], top, out=np.zeros(len(a)), where=top > 0)
 
 
 def _rcond(a: np.ndarray) -> float:

@@ -73,12 +73,21 @@ def _loop(robot: Robot, settings: Settings) -> ClosedLoop:
     return ClosedLoop(with_gravity(robot.model, settings.gravity_vector), robot.closures)
 
 
-def _load(loop: ClosedLoop, q: np.ndarray, settings: Settings) -> np.ndarray:
+def _load_spec(loop: ClosedLoop, settings: Settings) -> tuple[str, np.ndarray] | None:
+    """The settings' load as (frame, force (N, world axes)) for :meth:`ClosedLoop.inverse_dynamics_batch`."""
     if settings.load is None:
-        return np.zeros(loop.model.nv)
+        return None
     if not loop.model.existFrame(settings.load.frame):
         raise SettingsError(f"no frame {settings.load.frame!r} for the load", frame=settings.load.frame)
-    return loop.frame_force_torque(q, settings.load.frame, settings.load_force)
+    return settings.load.frame, settings.load_force
+
+
+def _load(loop: ClosedLoop, q: np.ndarray, settings: Settings) -> np.ndarray:
+    """The load's generalized force J^T f (nv,) at q."""
+    spec = _load_spec(loop, settings)
+    if spec is None:
+        return np.zeros(loop.model.nv)
+    return loop.frame_force_torque(q, *spec)
 
 
 def independent_of(robot: Robot, samples: Samples) -> tuple[str, ...]:
@@ -93,15 +102,16 @@ def independent_of(robot: Robot, samples: Samples) -> tuple[str, ...]:
 
 def inverse_dynamics(robot: Robot, samples: Samples, *, settings: Settings,
                      independent: tuple[str, ...] | None = None) -> dict[str, np.ndarray]:
-    """Actuator forces along the samples (KKT per sample).
+    """Actuator forces along the samples (the KKT systems of the defined samples, batched:
+    :meth:`~dynval.closures.ClosedLoop.inverse_dynamics_batch`).
 
     Returns ``F`` (N, n_act) in the order of :func:`actuator_quantities`, ``lam`` (N, nc) the closure forces
     (Pinocchio's convention), ``qdd`` (N, nv) the accelerations the KKT system solved for (equal to
     the samples' where they meet the closure), ``rcond`` (N,), ``defined`` (N,) = ``a_defined``.
-    Rows where the acceleration is undefined are zero.
+    Rows where the acceleration is undefined are zero (and not solved).
 
     Raises:
-        DeadPointError: the KKT system is singular at some sample.
+        DeadPointError: the KKT system is singular at some sample (the first such k is named).
     """
     loop = _loop(robot, settings)
     actuated = loop.actuated
@@ -113,16 +123,17 @@ def inverse_dynamics(robot: Robot, samples: Samples, *, settings: Settings,
     n = samples.n
     out = {"F": np.zeros((n, len(actuated))), "lam": np.zeros((n, loop.nc)), "qdd": np.zeros((n, robot.nv)),
            "rcond": np.zeros(n), "defined": np.asarray(samples.a_defined, dtype=bool).copy()}
-    for i in range(n):
-        if not out["defined"][i]:
-            continue
-        q, v, a = samples.q[i], samples.v[i], samples.a[i]
-        sol = loop.inverse_dynamics(q, v, a[iv], independent, actuated, tau_ext=_load(loop, q, settings),
-                                    k=int(samples.k[i]))
-        out["F"][i] = sol["F"][order]
-        out["lam"][i] = sol["lam"]
-        out["qdd"][i] = sol["qdd"]
-        out["rcond"][i] = float(sol["rcond"])
+    rows = np.flatnonzero(out["defined"])
+    if not len(rows):
+        return out
+    load = _load_spec(loop, settings)
+    q, v, a = (np.asarray(x, dtype=float)[rows] for x in (samples.q, samples.v, samples.a))
+    sol = loop.inverse_dynamics_batch(q, v, a[:, iv], independent, actuated, load=load,
+                                      k=np.asarray(samples.k)[rows])
+    out["F"][rows] = sol["F"][:, order]
+    out["lam"][rows] = sol["lam"]
+    out["qdd"][rows] = sol["qdd"]
+    out["rcond"][rows] = sol["rcond"]
     return out
 
 
@@ -194,6 +205,7 @@ def forward_replay(robot: Robot, samples: Samples, *, settings: Settings, baumga
     act = v_index(model, loop.actuated)
     independent = independent_of(robot, samples)
     iv = v_index(model, independent)
+    load = _load_spec(loop, settings)  # the planned pose's load in the drive forces (J^T f in the same pass)
     k_all, t_all = np.asarray(samples.k), np.asarray(samples.t)
     q_out = np.array(samples.q, dtype=float, copy=True)
     done = np.zeros(len(k_all), dtype=bool)
@@ -203,7 +215,7 @@ def forward_replay(robot: Robot, samples: Samples, *, settings: Settings, baumga
 
         def force(t: float, seg: int = seg) -> np.ndarray:
             q, v, a = motion.state(t, seg)
-            sol = loop.inverse_dynamics(q, v, a[iv], independent, loop.actuated, tau_ext=_load(loop, q, settings))
+            sol = loop.inverse_dynamics(q, v, a[iv], independent, loop.actuated, load=load)
             tau = np.zeros(nv)
             tau[act] = sol["F"]
             return tau
