@@ -32,6 +32,10 @@ class Series:
         applies_to: for a reference series, the method ids it is a reference for (None: any method
             with the same quantity and coordinates). A method's premise uses this.
         why_undefined: a short reason for the undefined samples, for the report.
+        tolerance: this series' own error bar (in its unit), or None: a row comparing it is judged by the
+            larger of the study's tolerance and this (a forward-dynamics target whose integration error
+            is estimated, see :mod:`dynval.references.aba`); ``row_note`` says where the bar comes from.
+        row_note: a note for every row that compares this series ("" for none).
     """
 
     quantity: str
@@ -46,6 +50,8 @@ class Series:
     defined: np.ndarray | None = None
     applies_to: tuple[str, ...] | None = None
     why_undefined: str = ""
+    tolerance: float | None = None
+    row_note: str = ""
 
     def __post_init__(self) -> None:
         values = np.asarray(self.values, dtype=float)
@@ -166,8 +172,11 @@ def compare(method: Series, reference: Series, tolerance: Tolerance | None = Non
     overflow = both & ~np.isfinite(diff)
     both = both & ~overflow
     tol = tolerance.for_unit(method.unit)
+    own = [float(s.tolerance) for s in (method, reference) if s.tolerance is not None]
+    tol = max([tol, *own])  # a series' own error bar (Series.tolerance) never tightens the study's
     undefined = tuple(int(k) for k in common[~both])
     notes = [note] if note else []
+    notes += [s.row_note for s in (method, reference) if s.row_note]
     why = "; ".join(s for s in (method.why_undefined, reference.why_undefined) if s)
     if undefined and why:
         notes.append(why)

@@ -51,12 +51,23 @@ variant ``coast`` - T held at its value at k = 1 (free-coast). The study compare
 reference's own series: those rows are the drift of C from the path, the servo's speed error, the
 coast's energy drift (``max_rel_error`` is then the relative drift).
 
+The replay's targets carry their own error bar (``Series.tolerance``, with a ``row_note``): the replay
+is open loop, and an arm without its drives may amplify every step's integration error enormously
+(the Panda on a 2 s quintic reach: its linearized motion has eigenvalues up to ~11 1/s, a perturbation
+of the start state grows ~1.5e8 times over the 2 s, and DOP853 at rtol 1e-10 ends ~5e-5 rad/s^2 from
+the plan although each step is within ~0.1 of the requested tolerance; the mass matrix's condition
+number, 400-700, plays no part: ABA(RNEA(a)) = a to 6e-14). The global error is estimated by a second
+run at :data:`REPLAY_CHECK` and the rows are judged by the larger of the study's tolerance and
+:data:`REPLAY_MARGIN` times that estimate (:func:`replay_error_bar`). eps is ABA at the integrated
+state, never a derivative of it, so it carries the state's error times ABA's sensitivity, nothing more.
+
 A failed integration (the solver's own failure, a state that is no longer finite) leaves the samples
 from that piece on undefined, with the time and the solver's message in ``why_undefined``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass
@@ -87,6 +98,16 @@ INTEGRATORS = {
     "servo": {"smooth": ("LSODA", 1e-10, 1e-12), "held": ("DOP853", 1e-8, 1e-10)},
 }
 
+#: The replay's second run, whose difference from the first estimates the first's global integration
+#: error (see :func:`replay_error_bar`): the same method at 100 times tighter tolerances.
+REPLAY_CHECK = {"smooth": ("DOP853", 1e-12, 1e-14)}
+#: A replay row's own tolerance = this times the estimated global error (the margin covers the second
+#: run's own error, ~1 % of the first's where the error scales with the tolerance).
+REPLAY_MARGIN = 2.0
+#: ... given only while it is at most this fraction of the plan's largest |value| (beyond it the
+#: open-loop integration no longer follows the motion closely enough to check the pipeline).
+REPLAY_RESOLUTION = 1e-3
+
 #: The end-effector frame whose x, y are reported (the paper's point C).
 TIP_FRAME = "C"
 
@@ -100,7 +121,10 @@ REPORT_NOTES = (
     "torque jumps. omega, eps are the ABSOLUTE link speeds (as the methods' omega^D); eps at a sample is the "
     "acceleration under the torque acting up to it.",
     "`aba-replay` (on `exact` only): the exact path's RNEA torque evaluated at the integrator's t, open loop, "
-    "each segment from its exact start state (k 0..50, then k 50..100 from the right-hand state at the corner). "
+    "each segment from its exact start state (k 0..50, then k 50..100 from the right-hand state at the corner); "
+    "open loop, its integration errors grow with the arm's own motion, so each of its `plan` rows is judged by "
+    "the larger of the study's tolerance and twice the integrator's global error, estimated by a second run at "
+    "rtol 1e-12, atol 1e-14 (the row's note gives the estimate). "
     "`aba-paper-torques` (on `paper-fd` only): the paper's M1, M2 (kinetostatics `x-component`) as joint "
     "torques (M1 + M2, M2), sample k's torque held over the interval (t_k-1, t_k] that ends at k (eq. 17's "
     "eps_k is the change of speed over that interval), open loop from the state at k = 0. `aba-free-coast`: no "
@@ -477,13 +501,18 @@ def coast_target(robot: Robot, samples: Samples) -> Series:
                   coordinates=coords, k=samples.k, t=samples.t, values=np.full(samples.n, t1))
 
 
-def simulate(robot: Robot, samples: Samples, *, settings: Settings, scenario: str) -> Simulation | None:
-    """The scenario's motion at the samples (relative coordinates), or None where it has none (see module)."""
+def simulate(robot: Robot, samples: Samples, *, settings: Settings, scenario: str,
+             integrators: dict[str, tuple[str, float, float]] | None = None) -> Simulation | None:
+    """The scenario's motion at the samples (relative coordinates), or None where it has none (see module).
+
+    ``integrators``: solve_ivp's (method, rtol, atol) per kind of piece instead of :data:`INTEGRATORS`'
+    (the replay's error estimate runs with :data:`REPLAY_CHECK`).
+    """
     if scenario not in SCENARIOS:
         raise SettingsError(f"unknown ABA scenario {scenario!r}: choose {', '.join(SCENARIOS)}", scenario=scenario)
     _check_robot(robot, scenario)
     nv = robot.model.nv
-    integrators = INTEGRATORS[scenario]
+    integrators = INTEGRATORS[scenario] if integrators is None else integrators
     if scenario == "free-coast":
         arm = Arm(robot, gravity=np.zeros(3), load_frame=None, load_force=np.zeros(3))
         return integrate(arm, coast_pieces(samples), samples.t, nv, integrators)
@@ -520,9 +549,63 @@ def run(robot: Robot, samples: Samples, *, settings: Settings, scenario: str) ->
                               a_defined=a_ok, why=sim.why_undefined, why_a=why_a)
     if scenario == "free-coast":
         series.append(coast_target(robot, samples))
+    elif scenario == "replay":
+        check = simulate(robot, samples, settings=settings, scenario=scenario, integrators=REPLAY_CHECK)
+        again = kinematic_series(robot, samples, check.q, check.v, check.a, source=source, variant="",
+                                 defined=check.defined, a_defined=a_ok, why=check.why_undefined)
+        series += replay_targets(plan_series(robot, samples), series, again)
     else:
         series += plan_series(robot, samples)
     return series
+
+
+def replay_error_bar(own: Series, again: Series, plan: Series) -> tuple[float | None, str]:
+    """The replay row's own tolerance (in the quantity's unit, or None: the study's applies) and its note.
+
+    The replay is open loop, so its integration error is not the solver's rtol but the errors of every
+    step carried along by the arm's own dynamics, which may amplify them (a 7-axis arm in gravity is
+    unstable without its drives: the Panda's linearized motion has eigenvalues up to ~11 1/s, an error
+    made at t = 0 is ~1e8 times larger 2 s later). The global error of ``own`` (run at
+    :data:`INTEGRATORS` ``replay``) is estimated as est = max |own - again| over the samples both define,
+    ``again`` being the same integration at :data:`REPLAY_CHECK` (100 times tighter: for a solver whose
+    global error scales with its tolerance, again's error is ~1 % of own's, so |own - exact| <= est +
+    |again - exact| ~ 1.01 est). The bar is :data:`REPLAY_MARGIN` * est, the margin covering the second
+    run's own error; it is given only while it resolves the plan, i.e. is at most
+    :data:`REPLAY_RESOLUTION` times the plan's largest |value|: beyond that the integration cannot follow
+    the open-loop motion closely enough to check anything, the study's tolerance stays and the note says
+    why.
+    """
+    both = own.defined & again.defined & plan.defined
+    method, rtol, atol = REPLAY_CHECK["smooth"]
+    how = (f"the replay is open loop, so integration errors grow with the arm's own motion; the integrator's "
+           f"global error, estimated as the largest difference from a second run ({method} at rtol {rtol:g}, "
+           f"atol {atol:g})")
+    if not np.any(both):
+        return None, f"{how}, is unknown here (the second run gave no sample): the study's tolerance applies"
+    est = float(np.max(np.abs(own.values[both] - again.values[both])))
+    scale = float(np.max(np.abs(plan.values[both])))
+    bar = REPLAY_MARGIN * est
+    if bar > REPLAY_RESOLUTION * scale:
+        return None, (f"{how}, is {est:.3g} {own.unit}, more than {REPLAY_RESOLUTION / REPLAY_MARGIN:g} of the "
+                      f"plan's largest |{own.quantity}| ({scale:.3g} {own.unit}): this open-loop replay cannot be "
+                      "integrated closely enough to check the pipeline (a shorter or slower motion can); the "
+                      "study's tolerance applies")
+    return bar, (f"{how}, is {est:.3g} {own.unit}; the row's tolerance is the larger of the study's and "
+                 f"{REPLAY_MARGIN:g} x that estimate ({bar:.3g} {own.unit})")
+
+
+def replay_targets(plan: list[Series], own: list[Series], again: list[Series]) -> list[Series]:
+    """The replay's plan targets, each with its error bar and note (:func:`replay_error_bar`)."""
+    mine = {s.quantity: s for s in own}
+    check = {s.quantity: s for s in again}
+    out = []
+    for target in plan:
+        if target.quantity not in mine or target.quantity not in check:
+            out.append(target)
+            continue
+        bar, note = replay_error_bar(mine[target.quantity], check[target.quantity], target)
+        out.append(dataclasses.replace(target, tolerance=bar, row_note=note))
+    return out
 
 
 def reference(scenario: str) -> Callable[..., list[Series]]:
