@@ -3,6 +3,7 @@ folders and files are never overwritten; signals cannot split the final renames.
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import signal
@@ -174,3 +175,116 @@ def test_a_parent_that_is_a_file_is_refused(tmp_path):
     (tmp_path / "file").write_text("x")
     with pytest.raises(OutputError, match="is not a folder"):
         check_target(tmp_path / "file" / "report", force=False)
+
+
+def dead_pids(count: int) -> list[int]:
+    """PIDs of processes that have exited and been reaped (so no process has them, barring reuse)."""
+    procs = [subprocess.Popen([sys.executable, "-c", "pass"]) for _ in range(count)]
+    for proc in procs:
+        proc.wait()
+    return [proc.pid for proc in procs]
+
+
+def test_a_killed_writer_leaves_a_folder_that_the_next_write_removes(tmp_path, previous_report):
+    """kill -9 mid-write: nothing can clean up then, so the previous report stays (byte for byte) next to
+    the killed writer's .report.tmp-PID; the next write removes that folder and writes the same bytes a
+    clean run writes."""
+    from dynval.cli import main
+
+    shutil.copytree(previous_report, tmp_path / "report")
+    before = snapshot(tmp_path / "report")
+    proc = start_slow_run(tmp_path, "--force")
+    wait_for_half_written(tmp_path, proc)
+    proc.kill()  # SIGKILL: no handler runs
+    proc.communicate(timeout=60)
+    stale = tmp_path / f".report.tmp-{proc.pid}"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [stale.name, "report"]
+    assert snapshot(tmp_path / "report") == before
+
+    args = ["paper", "--cg", "0", *QUICK, "--no-figures", "--force"]
+    assert main([*args, "--out", str(tmp_path / "report")]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
+    clean = tmp_path.parent / f"{tmp_path.name}-clean"
+    assert main([*args, "--out", str(clean / "report")]) == 0
+    assert snapshot(tmp_path / "report") == snapshot(clean / "report")
+
+
+def test_only_stale_folders_of_this_target_are_removed(tmp_path):
+    """Removed: our pattern, this target, a PID no process has, a real folder holding only report entries.
+    Kept: a live process's folder, foreign content, a link (and what it points to), a file, another
+    target's folder, names that only look alike."""
+    dead = dead_pids(6)
+    live = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        def folder(name: str, *files: str) -> Path:
+            path = tmp_path / name
+            path.mkdir()
+            for f in files:
+                (path / f).write_text("x")
+            return path
+
+        removed = [folder(f".report.tmp-{dead[0]}", "metrics.json", "series.csv"),
+                   folder(f".report.tmp-{dead[1]}")]
+        (removed[0] / "figures").mkdir()
+        elsewhere = folder("elsewhere", "metrics.json")
+        kept = [folder(f".report.tmp-{live.pid}", "metrics.json"),
+                folder(f".report.tmp-{dead[2]}", "metrics.json", "notes.txt"),
+                folder(f".other.tmp-{dead[3]}", "metrics.json"),
+                folder(f"report.tmp-{dead[3]}", "metrics.json"),
+                folder(f".report.tmp-{dead[3]}x", "metrics.json"),
+                folder(".report.tmp-0", "metrics.json"),
+                folder(".report.tmp-00123", "metrics.json"),
+                folder(f".report.bak-{dead[3]}", "metrics.json")]
+        link = tmp_path / f".report.tmp-{dead[4]}"
+        link.symlink_to(elsewhere, target_is_directory=True)
+        file = tmp_path / f".report.old-{dead[5]}"
+        file.write_text("not a folder")
+        kept += [link, file]
+        before = {p: snapshot(p) if p.is_dir() and not p.is_symlink() else p.read_text()
+                  for p in kept if not p.is_symlink()}
+
+        def fill(tmp: Path) -> None:
+            (tmp / "metrics.json").write_text('{"schema": "dynval.metrics/1"}')
+
+        write_folder_atomically(tmp_path / "report", fill)
+        assert not any(p.exists() for p in removed)
+        assert all(p.exists() or p.is_symlink() for p in kept)
+        assert {p: snapshot(p) if p.is_dir() else p.read_text() for p in before} == before
+        assert link.is_symlink() and snapshot(elsewhere) == {"metrics.json": b"x"}
+        assert (tmp_path / "report" / "metrics.json").is_file()
+    finally:
+        live.kill()
+        live.wait()
+
+
+def test_a_writer_killed_between_its_renames_gets_the_previous_report_back(tmp_path, previous_report):
+    """Killed after setting the previous report aside as .report.old-PID and before renaming the new one
+    in: the next write puts the previous report back first, so without --force it is refused as usual
+    and nothing is lost; with --force it is replaced and the stale folders go."""
+    from dynval.cli import main
+
+    pid_old, pid_tmp = dead_pids(2)
+    shutil.copytree(previous_report, tmp_path / f".report.old-{pid_old}")
+    shutil.copytree(previous_report, tmp_path / f".report.tmp-{pid_tmp}")  # its finished new report
+    before = snapshot(previous_report)
+    args = ["paper", "--cg", "0", *QUICK, "--no-figures", "--out", str(tmp_path / "report")]
+    assert main(args) == 2  # "holds a report already: use --force"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
+    assert snapshot(tmp_path / "report") == before
+    assert main([*args, "--force"]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
+    assert json.loads((tmp_path / "report" / "metrics.json").read_text())["settings"]["cg"] == 0
+
+
+def test_a_stale_old_folder_is_removed_once_the_target_exists(tmp_path, previous_report):
+    """Killed while removing the replaced report (after both renames): the target is the new report; the
+    leftover .report.old-PID is removed by the next write and the target replaced only as asked."""
+    (pid,) = dead_pids(1)
+    shutil.copytree(previous_report, tmp_path / "report")
+    shutil.copytree(previous_report, tmp_path / f".report.old-{pid}")
+    (tmp_path / f".report.old-{pid}" / "series.csv").unlink()  # half removed
+    before = snapshot(tmp_path / "report")
+    with pytest.raises(OutputError, match="use --force"):
+        write_folder_atomically(tmp_path / "report", lambda tmp: None)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
+    assert snapshot(tmp_path / "report") == before

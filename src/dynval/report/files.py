@@ -11,6 +11,14 @@ is filled as a hidden temporary sibling and renamed into place; SIGINT (Keyboard
 while filling leaves the previous folder as it was and removes the temporary one, and those signals
 are held back during the two renames and the clean-up so that they cannot split them.
 
+A writer killed outright (SIGKILL, a power cut) cannot clean up: it leaves its ``.NAME.tmp-PID`` (and,
+killed between the two renames, ``.NAME.old-PID`` holding the previous report). The next write of the
+same target first tidies these up (:func:`clean_stale_siblings`): only folders named exactly by that
+pattern for this target, whose PID is no process alive on this machine, that are real folders (not
+links) holding nothing but entries dynval writes. A stale ``tmp`` is removed; a stale ``old`` is put
+back in place when the target is missing (the previous report is not lost) and removed otherwise.
+Folders of live processes, other targets, other names and anything holding foreign files are left alone.
+
 Test hook (harmless, for the interrupt test only): when the environment variable
 ``DYNVAL_TEST_WRITE_PAUSE`` holds a number of seconds in (0, 10], :func:`write_text` sleeps that long
 after each file it writes, so that a test can send a signal while a report is half-written. Any other
@@ -231,14 +239,78 @@ def _sigterm_interrupts() -> Iterator[None]:
         signal.signal(signal.SIGTERM, previous)
 
 
+def _pid_alive(pid: int) -> bool:
+    """True unless no process with this PID exists on this machine (another user's counts as alive)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def stale_siblings(out: Path) -> list[tuple[Path, str]]:
+    """The temporary folders (``.NAME.tmp-PID``, ``.NAME.old-PID``) of target ``out`` that a writer no
+    longer alive left behind: (path, ``tmp`` or ``old``), sorted by name. See the module docstring for
+    what qualifies; PID 0, our own PID and PIDs beyond the system's range never do.
+    """
+    import re
+
+    out = Path(out)
+    name = Path(os.path.abspath(out)).name
+    pattern = re.compile(rf"\.{re.escape(name)}\.(tmp|old)-([1-9][0-9]{{0,9}})")
+    found = []
+    try:
+        siblings = sorted(out.parent.iterdir(), key=lambda p: p.name)
+    except OSError:
+        return []
+    for path in siblings:
+        match = pattern.fullmatch(path.name)
+        if match is None:
+            continue
+        pid = int(match.group(2))
+        if pid == os.getpid() or pid > 2**31 - 1 or _pid_alive(pid):
+            continue
+        try:
+            if path.is_symlink() or not path.is_dir():
+                continue
+            if any(e.name not in REPORT_ENTRIES for e in path.iterdir()):
+                continue
+        except OSError:
+            continue
+        found.append((path, match.group(1)))
+    return found
+
+
+def clean_stale_siblings(out: Path) -> None:
+    """Tidy up after killed writers of ``out`` (:func:`stale_siblings`): remove a stale ``tmp``; put a
+    stale ``old`` (the previous report, set aside by a writer killed between its two renames) back in
+    place when ``out`` is missing, remove it otherwise. Races with another writer doing the same are
+    harmless (a rename that fails or a folder already gone is skipped).
+    """
+    out = Path(out)
+    for path, kind in stale_siblings(out):
+        if kind == "old" and not out.exists() and not out.is_symlink():
+            try:
+                path.rename(out)
+                continue
+            except OSError:
+                pass
+        shutil.rmtree(path, ignore_errors=True)
+
+
 def write_folder_atomically(out: Path, fill: Callable[[Path], None], *, force: bool = False) -> Path:
     """Create ``out`` by filling a temporary sibling folder and renaming it into place.
 
     An exception, KeyboardInterrupt or SIGTERM while filling leaves the previous folder (if any)
     untouched and no temporary folder behind; the renames and the clean-up run with those signals
-    held back, so they complete once started.
+    held back, so they complete once started. Before anything else, what killed writers of the same
+    target left behind is tidied up (:func:`clean_stale_siblings`).
     """
     out = Path(out)
+    if out.parent.is_dir():
+        clean_stale_siblings(out)
     check_target(out, force=force)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
