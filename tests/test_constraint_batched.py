@@ -174,18 +174,25 @@ def test_a_dead_point_names_the_first_singular_sample(case):
                                              r"cannot drive joint_A, joint_B there$") as info:
         loop.inverse_dynamics_batch(q, v, a[:, iv], independent, load=(settings.load.frame, settings.load_force), k=k)
     assert info.value.k == 108 and 0 <= info.value.rcond < 1e-12
-    # the reference: the same first k; a dead row that is undefined is skipped, so the next one is named
+    # the reference: the dead rows are undefined, with their k named; the other rows are the regular solve's
+    from dynval.references import constraint
     from dynval.references.constraint import inverse_dynamics
 
     samples = dataclasses.replace(s, k=k, q=q, v=v, a=a)
-    with pytest.raises(DeadPointError, match="dead point at k = 108:") as info:
-        inverse_dynamics(robot, samples, settings=settings)
-    assert info.value.k == 108
+    out = inverse_dynamics(robot, samples, settings=settings)
+    regular = inverse_dynamics(robot, dataclasses.replace(s, k=k), settings=settings)
+    dead_rows = np.zeros(s.n, bool)
+    dead_rows[rows] = True
+    assert np.array_equal(out["defined"], ~dead_rows & s.a_defined)
+    assert "dead point" in out["why"] and "(k = 108, 118, 130)" in out["why"]
+    np.testing.assert_array_equal(out["F"][~dead_rows], regular["F"][~dead_rows])
+    assert np.all(out["F"][dead_rows] == 0.0)
     defined = np.ones(s.n, bool)
     defined[4] = False
-    with pytest.raises(DeadPointError, match="dead point at k = 118:") as info:
-        inverse_dynamics(robot, dataclasses.replace(samples, a_defined=defined), settings=settings)
-    assert info.value.k == 118
+    out = inverse_dynamics(robot, dataclasses.replace(samples, a_defined=defined), settings=settings)
+    assert "(k = 118, 130)" in out["why"]  # an undefined row is not solved, so not named
+    series = constraint.run(robot, samples, settings=settings, replay=False)
+    assert all(not x.defined[4] and "k = 108, 118, 130" in x.why_undefined for x in series)
     # one sample without k: the message names none
     with pytest.raises(DeadPointError, match=r"^dead point: the constrained"):
         loop.inverse_dynamics(dead, zero, np.zeros(2), independent)

@@ -586,7 +586,7 @@ class ClosedLoop:
     def inverse_dynamics_batch(self, q: np.ndarray, v: np.ndarray, a_independent: np.ndarray,
                                independent: Sequence[str], actuated: Sequence[str] | None = None, *,
                                tau_ext: np.ndarray | None = None, load: tuple[str, np.ndarray] | None = None,
-                               k: Sequence[int] | None = None) -> dict[str, np.ndarray]:
+                               k: Sequence[int] | None = None, singular: str = "raise") -> dict[str, np.ndarray]:
         """:meth:`inverse_dynamics` at N states: the KKT systems as one (N, m, m) stack.
 
         The Pinocchio terms come sample by sample (:meth:`dynamics_terms`); the KKT matrices, their
@@ -600,12 +600,14 @@ class ClosedLoop:
                 external forces, or None. load: (frame, force (3,), N, world axes): a force at a
                 frame's origin whose ``J^T f`` is added to tau_ext, or None. k (N,): sample indices
                 for error messages (None: no index named).
+            singular: ``raise`` (a singular KKT matrix is an error) or ``mask`` (its rows are zero and
+                ``solved`` is False there: the caller reports them as undefined).
 
         Returns:
-            ``F`` (N, n_act), ``lam`` (N, nc), ``qdd`` (N, nv), ``rcond`` (N,).
+            ``F`` (N, n_act), ``lam`` (N, nc), ``qdd`` (N, nv), ``rcond`` (N,), ``solved`` (N,).
 
         Raises:
-            DeadPointError: a singular KKT matrix; names the first such sample.
+            DeadPointError: a singular KKT matrix (``singular="raise"``); names the first such sample.
         """
         actuated = self.actuated if actuated is None else tuple(actuated)
         ind, act, template = self._kkt_layout(independent, actuated)
@@ -613,7 +615,8 @@ class ClosedLoop:
         q = np.asarray(q, dtype=float).reshape(-1, self.model.nq)
         n = len(q)
         if n == 0:
-            return {"F": np.zeros((0, na)), "lam": np.zeros((0, nc)), "qdd": np.zeros((0, nv)), "rcond": np.zeros(0)}
+            return {"F": np.zeros((0, na)), "lam": np.zeros((0, nc)), "qdd": np.zeros((0, nv)), "rcond": np.zeros(0),
+                    "solved": np.zeros(0, dtype=bool)}
         a_independent = np.asarray(a_independent, dtype=float).reshape(n, len(ind))
         terms = self.dynamics_terms(q, v, load=load)
         jc = terms["jc"]
@@ -630,16 +633,22 @@ class ClosedLoop:
                 tau = tau + terms["tau_load"]
         rhs = np.concatenate([tau - terms["h"], -terms["gamma"], a_independent], axis=1)
         rcond = _rcond_stack(kkt)
-        singular = np.flatnonzero(rcond < SINGULAR_RCOND)
-        if len(singular):
-            i = int(singular[0])
+        solved = rcond >= SINGULAR_RCOND
+        singular_rows = np.flatnonzero(~solved)
+        if len(singular_rows) and singular == "mask":
+            x = np.zeros((n, kkt.shape[1]))
+            if solved.any():
+                x[solved] = np.linalg.solve(kkt[solved], rhs[solved][..., None])[..., 0]
+            return {"F": x[:, nv + nc:], "lam": x[:, nv:nv + nc], "qdd": x[:, :nv], "rcond": rcond, "solved": solved}
+        if len(singular_rows):
+            i = int(singular_rows[0])
             ki = None if k is None else int(np.asarray(k)[i])
             where = f" at k = {ki}" if ki is not None else ""
             raise DeadPointError(f"dead point{where}: the constrained inverse dynamics is singular (reciprocal "
                                  f"condition {rcond[i]:.3g}); the actuators {', '.join(actuated)} cannot drive "
                                  f"{', '.join(independent)} there", k=ki, rcond=float(rcond[i]))
         x = np.linalg.solve(kkt, rhs[..., None])[..., 0]
-        return {"F": x[:, nv + nc:], "lam": x[:, nv:nv + nc], "qdd": x[:, :nv], "rcond": rcond}
+        return {"F": x[:, nv + nc:], "lam": x[:, nv:nv + nc], "qdd": x[:, :nv], "rcond": rcond, "solved": solved}
 
     def inverse_dynamics(self, q: np.ndarray, v: np.ndarray, a_independent: np.ndarray,
                          independent: Sequence[str], actuated: Sequence[str] | None = None, *,

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..closures import Baumgarte, ClosedLoop, v_index
+from ..closures import SINGULAR_RCOND, Baumgarte, ClosedLoop, v_index
 from ..errors import NotApplicableError, SettingsError
 from ..metrics import Series
 from ..robots import Robot, with_gravity
@@ -107,11 +107,9 @@ def inverse_dynamics(robot: Robot, samples: Samples, *, settings: Settings,
 
     Returns ``F`` (N, n_act) in the order of :func:`actuator_quantities`, ``lam`` (N, nc) the closure forces
     (Pinocchio's convention), ``qdd`` (N, nv) the accelerations the KKT system solved for (equal to
-    the samples' where they meet the closure), ``rcond`` (N,), ``defined`` (N,) = ``a_defined``.
-    Rows where the acceleration is undefined are zero (and not solved).
-
-    Raises:
-        DeadPointError: the KKT system is singular at some sample (the first such k is named).
+    the samples' where they meet the closure), ``rcond`` (N,), ``defined`` (N,): ``a_defined`` and a
+    regular KKT system, ``why`` (str): the samples where the KKT system is singular (a dead point: the
+    actuators cannot drive the motion there), empty when none. Undefined rows are zero.
     """
     loop = _loop(robot, settings)
     actuated = loop.actuated
@@ -122,18 +120,25 @@ def inverse_dynamics(robot: Robot, samples: Samples, *, settings: Settings,
     iv = v_index(robot.model, independent)
     n = samples.n
     out = {"F": np.zeros((n, len(actuated))), "lam": np.zeros((n, loop.nc)), "qdd": np.zeros((n, robot.nv)),
-           "rcond": np.zeros(n), "defined": np.asarray(samples.a_defined, dtype=bool).copy()}
+           "rcond": np.zeros(n), "defined": np.asarray(samples.a_defined, dtype=bool).copy(), "why": ""}
     rows = np.flatnonzero(out["defined"])
     if not len(rows):
         return out
     load = _load_spec(loop, settings)
     q, v, a = (np.asarray(x, dtype=float)[rows] for x in (samples.q, samples.v, samples.a))
     sol = loop.inverse_dynamics_batch(q, v, a[:, iv], independent, actuated, load=load,
-                                      k=np.asarray(samples.k)[rows])
+                                      k=np.asarray(samples.k)[rows], singular="mask")
     out["F"][rows] = sol["F"][:, order]
     out["lam"][rows] = sol["lam"]
     out["qdd"][rows] = sol["qdd"]
     out["rcond"][rows] = sol["rcond"]
+    out["defined"][rows] = sol["solved"]
+    dead = rows[~sol["solved"]]
+    if len(dead):
+        ks = [int(x) for x in np.asarray(samples.k)[dead]]
+        listed = ", ".join(str(x) for x in ks[:10]) + (f", ... ({len(ks)} samples)" if len(ks) > 10 else "")
+        out["why"] = (f"dead point: the KKT system is singular (reciprocal condition below {SINGULAR_RCOND:g}); the "
+                      f"actuators {', '.join(actuated)} cannot drive {', '.join(independent)} there (k = {listed})")
     return out
 
 
@@ -282,7 +287,8 @@ def run(robot: Robot, samples: Samples, *, settings: Settings, replay: bool = Tr
     loop = _loop(robot, settings)
     names = actuator_quantities(robot, loop.actuated)
     sol = inverse_dynamics(robot, samples, settings=settings)
-    why = "" if samples.a_defined.all() else "the acceleration is an impulse there (no finite force)"
+    impulse = "" if samples.a_defined.all() else "the acceleration is an impulse there (no finite force)"
+    why = "; ".join(w for w in (impulse, sol["why"]) if w)
     common = dict(source="constraint", variant="", sampling=samples.sampling, k=samples.k, t=samples.t)
     series = [Series(quantity=q, unit=u, coordinates="joint", values=sol["F"][:, i], defined=sol["defined"],
                      why_undefined=why, **common) for i, (q, u, _) in enumerate(names)]
