@@ -14,24 +14,11 @@ import dataclasses
 
 import numpy as np
 import pytest
+from random_states import random_2r_base
 
 from dynval.closures import ClosedLoop, DeadPointError
-from dynval.coordinates import absolute_to_relative
 from dynval.paper.case import PAPER
 from dynval.robots import with_gravity
-from dynval.trajectories import Samples
-
-
-def _random_base(n: int, seed: int) -> Samples:
-    """Random 2R states (the paper's absolute angles, rad; rad/s; rad/s^2) around the paper's path, away
-    from the dead points."""
-    rng = np.random.default_rng(seed)
-    phi = np.stack([rng.uniform(0.55, 1.25, n), rng.uniform(-0.5, 0.4, n)], axis=1)
-    omega = rng.uniform(-1.5, 1.5, (n, 2))
-    eps = rng.uniform(-4.0, 4.0, (n, 2))
-    return Samples(name="random", sampling="random", k=np.arange(n), t=np.arange(n) * 0.01,
-                   q=absolute_to_relative(phi), v=absolute_to_relative(omega), a=absolute_to_relative(eps),
-                   a_defined=np.ones(n, bool), coordinates="relative", phi=phi, omega=omega, eps=eps, extra={})
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +27,7 @@ def case(sixr2t_robot):
     from dynval.paper.sixr2t import sixr2t_samples
 
     robot = sixr2t_robot
-    samples = sixr2t_samples(robot, base=_random_base(30, seed=11))
+    samples = sixr2t_samples(robot, base=random_2r_base(30, seed=11))
     settings = PAPER.settings(cg=1)
     loop = ClosedLoop(with_gravity(robot.model, settings.gravity_vector), robot.closures)
     return robot, samples, settings, loop

@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 
 from closed_form_6r2t import closed_form, rates, virtual_work_forces
+from random_states import random_2r_base
 from urdf_edits import perturbed
 from dynval.paper.case import PAPER
 from dynval.robots import load_robot
-from dynval.trajectories import Samples
 
 @pytest.fixture
 def robot(sixr2t_robot):
@@ -42,19 +42,6 @@ def _solve(robot, samples, settings):
     from dynval.references.lagrange_loops import loop_lagrangian
 
     return loop_lagrangian(robot, samples).solve(samples, settings=settings)
-
-
-def _random_base(n: int, seed: int) -> Samples:
-    """Random 2R states (absolute angles) around the paper's path, away from the dead points."""
-    from dynval.coordinates import absolute_to_relative
-
-    rng = np.random.default_rng(seed)
-    phi = np.stack([rng.uniform(0.55, 1.25, n), rng.uniform(-0.5, 0.4, n)], axis=1)
-    omega = rng.uniform(-1.5, 1.5, (n, 2))
-    eps = rng.uniform(-4.0, 4.0, (n, 2))
-    return Samples(name="random", sampling="random", k=np.arange(n), t=np.arange(n) * 0.01,
-                   q=absolute_to_relative(phi), v=absolute_to_relative(omega), a=absolute_to_relative(eps),
-                   a_defined=np.ones(n, bool), coordinates="relative", phi=phi, omega=omega, eps=eps, extra={})
 
 
 @pytest.mark.parametrize("sampling", ["paper-fd", "exact"])
@@ -84,7 +71,7 @@ def test_agrees_with_pinocchio_constraint_dynamics_on_random_states(robot):
     from dynval.paper.sixr2t import sixr2t_samples
     from dynval.references.constraint import inverse_dynamics
 
-    s = sixr2t_samples(robot, base=_random_base(40, seed=3))
+    s = sixr2t_samples(robot, base=random_2r_base(40, seed=3))
     settings = PAPER.settings(cg=1)
     sol = _solve(robot, s, settings)
     ref = inverse_dynamics(robot, s, settings=settings)
