@@ -16,18 +16,15 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from inputs import PANDA_GOAL, PANDA_START
+
 from dynval.metrics import Tolerance, compare_all
 from dynval.references import aba
 from dynval.robots import load_robot
 from dynval.settings import Settings
 from dynval.trajectories.spec import build_trajectory
 
-START = {"panda_joint1": 0.0, "panda_joint2": -0.5, "panda_joint3": 0.0, "panda_joint4": -2.0,
-         "panda_joint5": 0.0, "panda_joint6": 1.5, "panda_joint7": 0.7, "panda_finger_joint1": 0.02,
-         "panda_finger_joint2": 0.02}
-GOAL = {"panda_joint1": 1.0, "panda_joint2": 0.3, "panda_joint3": 0.5, "panda_joint4": -1.2,
-        "panda_joint5": 0.6, "panda_joint6": 2.2, "panda_joint7": -0.3, "panda_finger_joint1": 0.035,
-        "panda_finger_joint2": 0.035}
+START, GOAL = PANDA_START, PANDA_GOAL
 DURATION = 2.0
 N = 41
 SETTINGS = Settings()  # gravity (0, 0, -9.81), no load: what `dynval validate panda` uses

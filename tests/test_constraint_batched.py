@@ -14,7 +14,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from random_states import random_2r_base
+from inputs import random_2r_base
 
 from dynval.closures import ClosedLoop, DeadPointError
 from dynval.paper.case import PAPER

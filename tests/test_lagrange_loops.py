@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from closed_form_6r2t import closed_form, rates, virtual_work_forces
-from random_states import random_2r_base
+from inputs import random_2r_base
 from urdf_edits import perturbed
 from dynval.paper.case import PAPER
 from dynval.robots import load_robot
@@ -210,37 +210,7 @@ def test_compare_command_on_the_closed_loop(tmp_path, capsys):
 
 # --- any closed loop: a spatial 4-joint chain whose tip is pinned (a ball joint) to the ground ------------
 
-CHAIN = """<?xml version="1.0"?>
-<robot name="pinned-chain">
-  <link name="base"/>
-  <joint name="anchor_joint" type="fixed"><parent link="base"/><child link="anchor"/>
-    <origin xyz="{anchor}" rpy="0 0 0"/></joint>
-  <link name="anchor"/>
-  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
-    <origin xyz="0 0 0.1" rpy="0.2 0 0"/><axis xyz="0 0.3 1"/>
-    <limit lower="-3" upper="3" effort="100" velocity="10"/></joint>
-  <link name="l1"><inertial><origin xyz="0.2 0.05 0" rpy="0.3 0 0.1"/><mass value="2.0"/>
-    <inertia ixx="0.02" ixy="0.001" ixz="0" iyy="0.03" iyz="0.002" izz="0.025"/></inertial></link>
-  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
-    <origin xyz="0.4 0 0" rpy="0 0.4 0"/><axis xyz="0 1 0.2"/>
-    <limit lower="-3" upper="3" effort="100" velocity="10"/></joint>
-  <link name="l2"><inertial><origin xyz="0.15 0 0.02" rpy="0 0 0.5"/><mass value="1.5"/>
-    <inertia ixx="0.01" ixy="0" ixz="0.001" iyy="0.02" iyz="0" izz="0.02"/></inertial></link>
-  <joint name="j3" type="prismatic"><parent link="l2"/><child link="l3"/>
-    <origin xyz="0.3 0 0" rpy="0 0 0"/><axis xyz="1 0 0"/>
-    <limit lower="-0.2" upper="0.4" effort="100" velocity="2"/></joint>
-  <link name="l3"><inertial><origin xyz="0.05 0.01 0" rpy="0 0 0"/><mass value="0.8"/>
-    <inertia ixx="0.004" ixy="0" ixz="0" iyy="0.005" iyz="0" izz="0.005"/></inertial></link>
-  <joint name="j4" type="revolute"><parent link="l3"/><child link="l4"/>
-    <origin xyz="0.1 0 0" rpy="0.5 0 0"/><axis xyz="1 0 0.3"/>
-    <limit lower="-3" upper="3" effort="100" velocity="10"/></joint>
-  <link name="l4"><inertial><origin xyz="0.1 0.02 0.01" rpy="0 0.2 0"/><mass value="0.6"/>
-    <inertia ixx="0.002" ixy="0" ixz="0" iyy="0.003" iyz="0" izz="0.003"/></inertial></link>
-  <joint name="tip_joint" type="fixed"><parent link="l4"/><child link="tip"/>
-    <origin xyz="0.25 0.05 0.1" rpy="0 0 0"/></joint>
-  <link name="tip"/>
-</robot>
-"""
+CHAIN = (Path(__file__).parent / "data" / "pinned_chain.urdf.in").read_text(encoding="utf-8")
 CLOSURES = """schema: dynval.closures/1
 closures:
   - name: ball

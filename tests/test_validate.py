@@ -18,17 +18,12 @@ import numpy as np
 import pytest
 
 from dynval.cli import main
+from inputs import PANDA_GOAL, PANDA_START
 from dynval.robots import EXAMPLE_ROBOTS, example_robot_data_dir, load_robot
 
 DATA = Path(__file__).parent / "data"
 README = Path(__file__).resolve().parents[1] / "README.md"
 
-PANDA_START = {"panda_joint1": 0.0, "panda_joint2": -0.5, "panda_joint3": 0.0, "panda_joint4": -2.0,
-               "panda_joint5": 0.0, "panda_joint6": 1.5, "panda_joint7": 0.7, "panda_finger_joint1": 0.02,
-               "panda_finger_joint2": 0.02}
-PANDA_GOAL = {"panda_joint1": 1.0, "panda_joint2": 0.3, "panda_joint3": 0.5, "panda_joint4": -1.2,
-              "panda_joint5": 0.6, "panda_joint6": 2.2, "panda_joint7": -0.3, "panda_finger_joint1": 0.035,
-              "panda_finger_joint2": 0.035}
 UR5_START = {"shoulder_pan_joint": 0.0, "shoulder_lift_joint": -1.2, "elbow_joint": 1.0, "wrist_1_joint": -0.5,
              "wrist_2_joint": 0.3, "wrist_3_joint": 0.0}
 UR5_GOAL = {"shoulder_pan_joint": 1.4, "shoulder_lift_joint": -0.4, "elbow_joint": 2.0, "wrist_1_joint": -1.5,

@@ -1,4 +1,4 @@
-"""Random states for the tests (seeded): inputs to feed the code under test, not expected values."""
+"""Inputs the tests feed the code under test (poses, seeded random states): never expected values."""
 
 from __future__ import annotations
 
@@ -18,3 +18,12 @@ def random_2r_base(n: int, seed: int) -> Samples:
     return Samples(name="random", sampling="random", k=np.arange(n), t=np.arange(n) * 0.01,
                    q=absolute_to_relative(phi), v=absolute_to_relative(omega), a=absolute_to_relative(eps),
                    a_defined=np.ones(n, bool), coordinates="relative", phi=phi, omega=omega, eps=eps, extra={})
+
+
+#: A reach of the Panda (example-robot-data) from a bent pose, rad and m (fingers), for quintic specs.
+PANDA_START = {"panda_joint1": 0.0, "panda_joint2": -0.5, "panda_joint3": 0.0, "panda_joint4": -2.0,
+               "panda_joint5": 0.0, "panda_joint6": 1.5, "panda_joint7": 0.7, "panda_finger_joint1": 0.02,
+               "panda_finger_joint2": 0.02}
+PANDA_GOAL = {"panda_joint1": 1.0, "panda_joint2": 0.3, "panda_joint3": 0.5, "panda_joint4": -1.2,
+              "panda_joint5": 0.6, "panda_joint6": 2.2, "panda_joint7": -0.3, "panda_finger_joint1": 0.035,
+              "panda_finger_joint2": 0.035}
