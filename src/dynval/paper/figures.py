@@ -33,8 +33,8 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from ..report.figures import (Curve, FigureJob, SkipFigure, clamp_to, draw_marks, log_helps, mark_undefined,
-                              new_figure, plot_curves, set_log_y)
+from ..report.figures import (Curve, FigureJob, SkipFigure, clamp_to, draw_marks, layout_figure, log_helps,
+                              mark_undefined, new_figure, plot_curves, set_log_y)
 
 #: The reading of each method that the paper itself computes (its figures show these).
 PAPER_READING = {"kinetostatics": "printed", "method1": "med-midrange-inst", "method2": "omega-mean",
@@ -179,6 +179,13 @@ def blocks(fig, nblocks: int, ncols: int, *, left: float = 0.08, right: float = 
     return out
 
 
+def block_figure(width: float, height: float, nblocks: int, ncols: int, **layout: float):
+    """A ``width`` x ``height`` figure and its :func:`blocks`; while figures are reused (see
+    :func:`dynval.report.figures.layout_figure`) one Figure per layout serves every figure of it."""
+    return layout_figure(("paper-blocks", nblocks, ncols, tuple(sorted(layout.items()))), width, height,
+                         lambda fig: blocks(fig, nblocks, ncols, **layout))
+
+
 def finish(ax, axd, *, title: str, ylabel: str, dlabel: str, marks, undefined: Sequence[int] = (),
            legend: str | None = "best", xlabel: str = "sample k (t = k/FV)") -> None:
     ax.set_title(title, loc="left")
@@ -287,8 +294,8 @@ def _a1(d: PaperData):
 def _a2(d: PaperData):
     s = d.samples(OWN)
     ik = d.paper_ik()
-    fig = new_figure(7.2, 5.0)
-    (ax, axd), = blocks(fig, 1, 1, left=0.11, top=0.88, bottom=0.1)[0]
+    fig, grid = block_figure(7.2, 5.0, 1, 1, left=0.11, top=0.88, bottom=0.1)
+    (ax, axd), = grid[0]
     pairs = [(Curve("XB paper (scipy solve from (1, 1))", s.k, ik["xb"], style=paper_style(0)),
               Curve("XB exact (closed form)", s.k, s.extra["xb"], style=exact_style(0))),
              (Curve("YB paper (scipy solve from (1, 1))", s.k, ik["yb"], style=paper_style(1)),
@@ -309,8 +316,8 @@ def _a3(d: PaperData):
     xb, yb, xc, yc = s.extra["xb"], s.extra["yb"], s.extra["xc"], s.extra["yc"]
     exact = np.degrees(np.stack([np.arctan2(yb, xb), np.arctan2(yc - yb, xc - xb)], 1))
     paper = np.degrees(ik["phi"])
-    fig = new_figure(7.2, 5.0)
-    (ax, axd), = blocks(fig, 1, 1, left=0.11, top=0.88, bottom=0.1)[0]
+    fig, grid = block_figure(7.2, 5.0, 1, 1, left=0.11, top=0.88, bottom=0.1)
+    (ax, axd), = grid[0]
     pairs = [(Curve(f"{sub('φ' + str(i + 1))} paper (sign(s)·acos(c))", s.k, paper[:, i], style=paper_style(i)),
               Curve(f"{sub('φ' + str(i + 1))} exact (atan2, closed-form IK)", s.k, exact[:, i], style=exact_style(i)))
              for i in range(2)]
@@ -328,8 +335,8 @@ def _a3(d: PaperData):
 def _speed_figure(d: PaperData, which: str, name: str):
     fd, ex = d.samples(OWN), d.samples(EXACT)
     attr, sym, unit = {"omega": ("omega", "ω", "rad/s"), "eps": ("eps", "ε", "rad/s²")}[which]
-    fig = new_figure(7.2, 5.0)
-    (ax, axd), = blocks(fig, 1, 1, left=0.11, top=0.88, bottom=0.1)[0]
+    fig, grid = block_figure(7.2, 5.0, 1, 1, left=0.11, top=0.88, bottom=0.1)
+    (ax, axd), = grid[0]
     ex_def = None if which == "omega" else d.a_defined(EXACT)
     pairs = [(Curve(f"{sub(sym + str(i + 1))} paper (eq. 17, backward differences)", fd.k, getattr(fd, attr)[:, i],
                     style=paper_style(i)),
@@ -352,8 +359,8 @@ def _speed_figure(d: PaperData, which: str, name: str):
 
 
 def _point_figure(d: PaperData, point: str, name: str):
-    fig = new_figure(11.0, 5.4)
-    row = blocks(fig, 1, 2, left=0.07, top=0.88, bottom=0.1)[0]
+    fig, grid = block_figure(11.0, 5.4, 1, 2, left=0.07, top=0.88, bottom=0.1)
+    row = grid[0]
     fd, ex = d.samples(OWN), d.samples(EXACT)
     ex_def = d.a_defined(EXACT)
     kf, ke = d.kin[OWN], d.kin[EXACT]
@@ -381,8 +388,8 @@ def _point_figure(d: PaperData, point: str, name: str):
 
 
 def _a8(d: PaperData):
-    fig = new_figure(11.0, 5.4)
-    row = blocks(fig, 1, 2, left=0.07, top=0.88, bottom=0.1)[0]
+    fig, grid = block_figure(11.0, 5.4, 1, 2, left=0.07, top=0.88, bottom=0.1)
+    row = grid[0]
     fd, ex = d.samples(OWN), d.samples(EXACT)
     ex_def = d.a_defined(EXACT)
     for c, (prefix, unit, what) in enumerate((("v", "m/s", "speed"), ("a", "m/s²", "acceleration"))):
@@ -418,8 +425,7 @@ def _a9(d: PaperData):
     others = sorted(v for v in d.variants[source] if v != variant)
     fd = d.samples(OWN)
     ex_def = d.a_defined(EXACT)
-    fig = new_figure(12.0, 9.6)
-    grid = blocks(fig, 2, 2, left=0.07, top=0.92, bottom=0.06)
+    fig, grid = block_figure(12.0, 9.6, 2, 2, left=0.07, top=0.92, bottom=0.06)
     # joint forces |RA|, |RB|
     ax, axd = grid[0][0]
     pairs, extra = [], []
@@ -588,8 +594,8 @@ def _single_method(d: PaperData, name: str, source: str, quantity: str, *, kin_d
                    others: Sequence[str] = (), title: str, caption: str):
     base = quantity.rstrip("0123456789")
     sym, unit, kinematic = QUANTITY_TEXT[base]
-    fig = new_figure(7.6, 5.2)
-    (ax, axd), = blocks(fig, 1, 1, left=0.11, top=0.88, bottom=0.1)[0]
+    fig, grid = block_figure(7.6, 5.2, 1, 1, left=0.11, top=0.88, bottom=0.1)
+    (ax, axd), = grid[0]
     refs, undefined = _method_block(d, ax, axd, quantity, source, sym=sym, unit=unit, kinematic=kinematic,
                                     title=title, kin_diff=kin_diff, others=others)
     fig.suptitle(f"Figure {name[3:].lstrip('0') if name.startswith('fig') else name}", fontsize=10, x=0.11, ha="left")
@@ -603,8 +609,7 @@ def _single_method(d: PaperData, name: str, source: str, quantity: str, *, kin_d
 
 def _a10(d: PaperData):
     source = "method1"
-    fig = new_figure(12.0, 12.0)
-    grid = blocks(fig, 3, 2, left=0.07, top=0.94, bottom=0.05)
+    fig, grid = block_figure(12.0, 12.0, 3, 2, left=0.07, top=0.94, bottom=0.05)
     refs: set[str] = set()
     for i in range(2):
         for b, (q, title) in enumerate((("Jred", "reduced moment of inertia J*"), ("omega", "dynamic speed ωᴰ"),
@@ -643,8 +648,7 @@ def _point_dynamic(d: PaperData, point: str, name: str):
     kin_f, kin_e = d.kin[OWN], d.kin[EXACT]
     ex_def = d.a_defined(EXACT)
     points = ("S1", "S2") if point == "S" else (point,)
-    fig = new_figure(11.0, 8.8)
-    grid = blocks(fig, 2, 2, left=0.07, top=0.92, bottom=0.06)
+    fig, grid = block_figure(11.0, 8.8, 2, 2, left=0.07, top=0.92, bottom=0.06)
     undefined: set[int] = set()
     for b, (prefix, unit, what, mdef, edef) in enumerate((("v", "m/s", "velocity", defined_w, None),
                                                           ("a", "m/s²", "acceleration", defined_e, ex_def))):
@@ -679,8 +683,7 @@ def _point_dynamic(d: PaperData, point: str, name: str):
 
 
 def _a14(d: PaperData):
-    fig = new_figure(12.0, 8.8)
-    grid = blocks(fig, 2, 2, left=0.07, top=0.92, bottom=0.06)
+    fig, grid = block_figure(12.0, 8.8, 2, 2, left=0.07, top=0.92, bottom=0.06)
     refs: set[str] = set()
     for i in range(2):
         q = f"omega{i + 1}"

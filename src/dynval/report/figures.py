@@ -154,6 +154,91 @@ def new_figure(width: float, height: float):
     return Figure(figsize=(width, height), dpi=DPI)
 
 
+# --- reusing a layout's figure ---------------------------------------------------------------------
+#
+# Making a Figure's Axes and, at its first draw, their ticks is about a third of a figure's cost. Inside
+# :func:`reusing_figures` (as :func:`render` draws), :func:`layout_figure` makes each layout (size and
+# axes grid) once per process and, when the layout is asked for again, gives the same Figure back with
+# every artist of the last figure removed and each Axes returned to the state its layout left it in
+# (scales, limits, titles, labels, colour cycle). The next figure is then drawn on Axes whose ticks
+# already exist. A figure drawn this way has the same bytes as one drawn on a new Figure (tested in
+# tests/test_figures_speed.py), so the bytes do not depend on the order or the worker a figure is
+# drawn in. Outside the context every call makes a new Figure.
+
+_REUSE: dict[Any, tuple[Any, Any, list[tuple[Any, dict[str, Any]]]]] | None = None
+
+
+@contextmanager
+def reusing_figures() -> Iterator[None]:
+    """Let :func:`layout_figure` hand back the figure of a layout already made (within this context)."""
+    global _REUSE
+    previous, _REUSE = _REUSE, {}
+    try:
+        yield
+    finally:
+        _REUSE = previous
+
+
+def _axes_state(ax) -> dict[str, Any]:
+    """What a layout sets on an Axes and a figure may change: restored before the Axes is reused."""
+    return {"labelsize": (ax.xaxis.label.get_fontsize(), ax.yaxis.label.get_fontsize()),
+            "axison": ax.axison, "aspect": (ax.get_aspect(), ax.get_adjustable())}
+
+
+def _reset_axes(ax, state: Mapping[str, Any]) -> None:
+    for artist in list(ax._children):
+        artist.remove()
+    if ax.legend_ is not None:
+        ax.legend_.remove()
+    for title in (ax.title, ax._left_title, ax._right_title):
+        title.set_text("")
+    for axis, size in zip((ax.xaxis, ax.yaxis), state["labelsize"]):
+        axis.label.set_text("")
+        axis.label.set_fontsize(size)
+    ax.set_xscale("linear")  # also the default locators and formatters again
+    ax.set_yscale("linear")
+    ax.set_prop_cycle(None)
+    ax.relim()
+    ax.set_autoscale_on(True)
+    ax.xaxis._set_lim(0, 1, auto=True)
+    ax.yaxis._set_lim(0, 1, auto=True)
+    ax.set_aspect(*state["aspect"])
+    ax.axison = state["axison"]
+    ax.stale = True
+
+
+def _reset_figure(fig, axes_states: Sequence[tuple[Any, Mapping[str, Any]]]) -> None:
+    for ax, state in axes_states:
+        _reset_axes(ax, state)
+    if fig._suptitle is not None:
+        fig._suptitle.remove()
+    for legend in list(fig.legends):
+        legend.remove()
+    for text in list(fig.texts):
+        text.remove()
+    fig.stale = True
+
+
+def layout_figure(key: Any, width: float, height: float, build: Callable[[Any], Any]) -> tuple[Any, Any]:
+    """A Figure of width x height inches and the Axes ``build(fig)`` makes on it (returned as ``build``
+    returns them); ``key`` names the layout (everything ``build`` depends on). Inside
+    :func:`reusing_figures` a layout's Figure is made once and cleared for the next figure, which
+    therefore must be saved before the same layout is asked for again."""
+    if _REUSE is None:
+        fig = new_figure(width, height)
+        return fig, build(fig)
+    full = (key, float(width), float(height))
+    hit = _REUSE.get(full)
+    if hit is not None:
+        fig, made, states = hit
+        _reset_figure(fig, states)
+        return fig, made
+    fig = new_figure(width, height)
+    made = build(fig)
+    _REUSE[full] = (fig, made, [(ax, _axes_state(ax)) for ax in fig.axes])
+    return fig, made
+
+
 def thin_ticks(fig, nbins: int = 5) -> None:
     """At most ``nbins`` intervals on every linear axis still on matplotlib's automatic locator (ticks,
     their labels and grid lines are most of a figure's drawing time; five per axis read well)."""
@@ -165,10 +250,144 @@ def thin_ticks(fig, nbins: int = 5) -> None:
                 axis.set_major_locator(MaxNLocator(nbins=nbins, steps=[1, 2, 2.5, 5, 10]))
 
 
+# --- drawing with Agg: one renderer per pixel size, cached glyphs ----------------------------------
+#
+# Text is most of a figure's drawing time. matplotlib's Agg renderer (3.11) lays out every string with
+# FreeType/libraqm and renders each glyph anew, at every draw, and its text-size cache belongs to one
+# renderer, which ``savefig`` makes new for every file. Here one renderer per pixel size serves every
+# figure of that size (its size cache stays warm), and a string's layout and a glyph's bitmap are kept:
+# FreeType places a glyph at a position in 1/64 pixel, and a glyph moved by whole pixels has the same
+# bitmap, moved; so the bitmap is keyed by the glyph, font, size, rotation and the position's fraction
+# of a pixel, and drawn where matplotlib would draw it. The pixels are those of matplotlib's own
+# renderer (tested); where matplotlib lacks the private calls this uses, its own drawing is used.
+
+_CANVAS_CLASS: Any = None
+_RENDERERS: dict[tuple[float, float, float], Any] = {}
+_LAYOUTS: dict[Any, list[tuple[Any, int, float, float]]] = {}
+_GLYPHS: dict[Any, tuple[np.ndarray, int, int]] = {}
+_HEIGHTS: dict[Any, tuple[float | None, float | None, float | None]] = {}
+_GLYPH_LIMIT = 200_000  # entries; the caches are emptied when they grow past it (never in a report)
+
+
+def _canvas_class():
+    """FigureCanvasAgg whose renderer is shared by size and caches glyphs (made on first use)."""
+    global _CANVAS_CLASS
+    if _CANVAS_CLASS is not None:
+        return _CANVAS_CLASS
+    import math
+
+    from matplotlib.backends import backend_agg
+    from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
+    from matplotlib.font_manager import fontManager as _fontManager
+    from matplotlib.font_manager import get_font
+
+    render_mode = getattr(backend_agg, "RenderMode", None)
+    fast_text = (render_mode is not None and hasattr(RendererAgg, "_draw_text_glyphs_and_boxes")
+                 and hasattr(backend_agg, "get_hinting_flag"))
+
+    class Renderer(RendererAgg):
+        def draw_text(self, gc, x, y, s, prop, angle, ismath=False, mtext=None):
+            if ismath or not fast_text:
+                return super().draw_text(gc, x, y, s, prop, angle, ismath, mtext)
+            font = self._prepare_font(prop)
+            flags = backend_agg.get_hinting_flag()
+            features = mtext.get_fontfeatures() if mtext is not None else None
+            language = mtext.get_language() if mtext is not None else None
+            size = prop.get_size_in_points()
+            try:
+                key = (font.fname, size, self.dpi, s, flags, features, language)
+                items = _LAYOUTS.get(key)
+            except TypeError:  # features or language not hashable: matplotlib's own drawing
+                return super().draw_text(gc, x, y, s, prop, angle, ismath, mtext)
+            if items is None:
+                if len(_LAYOUTS) > _GLYPH_LIMIT:
+                    _LAYOUTS.clear()
+                items = [(it.ft_object, it.glyph_index, it.x, it.y)
+                         for it in font._layout(s, flags=flags, features=features, language=language)]
+                _LAYOUTS[key] = items
+            cos = math.cos(math.radians(angle))
+            sin = math.sin(math.radians(angle))
+            matrix = (0x10000 * np.array([[cos, -sin], [sin, cos]]) @ [[1, 0], [0, 1]]).round().astype(int)
+            mkey = tuple(matrix.ravel().tolist())
+            antialiased = bool(gc.get_antialiased())
+            height = self.height
+            draw = self._renderer.draw_text_image
+            for ft, glyph, dx, dy in items:  # as RendererAgg._draw_text_glyphs_and_boxes, glyphs cached
+                px = round(0x40 * (x + dx * cos - dy * sin))
+                py = round(0x40 * (height - y + dx * sin + dy * cos))
+                gkey = (ft, size, self.dpi, glyph, mkey, flags, antialiased, px & 63, py & 63)
+                hit = _GLYPHS.get(gkey)
+                if hit is None:
+                    if len(_GLYPHS) > _GLYPH_LIMIT:
+                        _GLYPHS.clear()
+                    ft.set_size(size, self.dpi)
+                    ft._set_transform(matrix, [px, py])
+                    bitmap = ft._render_glyph(glyph, flags, render_mode.NORMAL if antialiased else render_mode.MONO)
+                    buffer = bitmap.buffer
+                    if not antialiased:
+                        buffer *= 0xff
+                    hit = (buffer, bitmap.left - (px >> 6), bitmap.top - (py >> 6))
+                    _GLYPHS[gkey] = hit
+                buffer, left, top = hit
+                draw(buffer, left + (px >> 6), int(height) - (top + (py >> 6)) + buffer.shape[0], 0, gc)
+
+        def _get_font_height_metrics(self, prop):
+            # Text._get_layout asks the renderer first, then reads the font's OS/2 or hhea table for
+            # every string; the same numbers, computed as Text does, once per font and size
+            paths = _fontManager._find_fonts_by_props(prop)
+            key = (tuple(paths), prop.get_size_in_points(), self.dpi)
+            hit = _HEIGHTS.get(key)
+            if hit is None:
+                font = get_font(paths)
+                hit = (None, None, None)
+                for table_name, gap_key, ascent_key, descent_key in (
+                        ("OS/2", "sTypoLineGap", "sTypoAscender", "sTypoDescender"),
+                        ("hhea", "lineGap", "ascent", "descent")):
+                    table = font.get_sfnt_table(table_name)
+                    if table is None:
+                        continue
+                    scale = 1 / font.get_sfnt_table("head")["unitsPerEm"] * key[1] * self.dpi / 72
+                    hit = (table[ascent_key] * scale, -table[descent_key] * scale, table[gap_key] * scale)
+                    break
+                _HEIGHTS[key] = hit
+            return hit
+
+    class Canvas(FigureCanvasAgg):
+        def get_renderer(self):
+            w, h = self.get_width_height(physical=True)
+            key = (w, h, self.figure.dpi)
+            renderer = _RENDERERS.get(key)
+            if renderer is None:
+                renderer = _RENDERERS[key] = Renderer(w, h, self.figure.dpi)
+            self._lastKey = key
+            self.renderer = renderer
+            return renderer
+
+    _CANVAS_CLASS = Canvas
+    return Canvas
+
+
+#: zlib level of the PNGs: 1 writes them twice as fast as PIL's default 6, and (anti-aliased plots have
+#: thousands of colours) the files are no bigger.
+PNG_COMPRESS_LEVEL = 1
+
+
 def save_png(fig, path: Path) -> tuple[int, int]:
-    """Write ``fig`` as a PNG without metadata; returns its size in pixels (width, height)."""
+    """Write ``fig`` as a PNG without metadata; returns its size in pixels (width, height).
+
+    Drawn by Agg at :data:`DPI` as ``savefig`` would, written by PIL as 8-bit RGB (the figures are opaque:
+    the alpha channel would be 255 everywhere; kept where it is not) with the resolution in the pHYs chunk
+    and no text chunks.
+    """
+    from PIL import Image
+
     thin_ticks(fig)
-    fig.savefig(path, format="png", dpi=DPI, metadata={"Software": None})
+    canvas_class = _canvas_class()
+    canvas = fig.canvas if isinstance(fig.canvas, canvas_class) else canvas_class(fig)
+    canvas.draw()
+    rgba = np.asarray(canvas.buffer_rgba())
+    image = Image.fromarray(rgba[..., :3] if rgba[..., 3].min() == 255 else rgba)
+    image.save(path, format="png", dpi=(DPI, DPI), compress_level=PNG_COMPRESS_LEVEL)
     w, h = fig.get_size_inches() * DPI
     return int(round(w)), int(round(h))
 
@@ -354,11 +573,15 @@ def draw_error_figure(quantity: str, source: str, curves: Sequence[ErrorCurve],
     many = len(line_keys) * (len(samplings) if merged else 1) > 6
     width = 5.2 * ncols + (2.6 if many else 0.0)
     height = 0.9 + 2.45 * nrows
-    fig = new_figure(width, height)
     right = 1.0 - (2.7 / width if many else 0.02)
-    fig.subplots_adjust(left=0.75 / width, right=right, bottom=0.5 / height, top=1.0 - 0.85 / height,
-                        hspace=0.5, wspace=0.25)
-    axes = np.asarray(fig.subplots(nrows, ncols, squeeze=False)).ravel()  # one k range, set below (no sharex)
+    adjust = {"left": 0.75 / width, "right": right, "bottom": 0.5 / height, "top": 1.0 - 0.85 / height,
+              "hspace": 0.5, "wspace": 0.25}
+
+    def build(fig):
+        fig.subplots_adjust(**adjust)
+        return np.asarray(fig.subplots(nrows, ncols, squeeze=False)).ravel()  # one k range, set below (no sharex)
+
+    fig, axes = layout_figure(("error-grid", nrows, ncols, tuple(sorted(adjust.items()))), width, height, build)
     k_all = np.concatenate([c.k for c in curves])
     k_lo, k_hi = float(k_all.min()), float(k_all.max())
     k_pad = 0.03 * max(k_hi - k_lo, 1.0)
@@ -480,6 +703,90 @@ def _run_one(index: int, folder: str) -> FigureFile | SkippedFigure:
     return FigureFile(job.name, job.section, job.title, caption, f"figures/{file}", width, height)
 
 
+def _prepare_fork() -> None:
+    """Import the drawing code before the workers are forked: once here, not once in each of them."""
+    import matplotlib.figure  # noqa: F401
+    import PIL.PngImagePlugin  # noqa: F401
+
+    with figure_style():
+        _canvas_class()
+
+
+def _lane(lane: int, folder: str, bounds, lock, conn) -> None:
+    """A drawing process: the jobs of its own lane in order, then one at a time from the far end of the
+    lane with the most jobs left; sends ``(index, result)`` per figure, then ``(None, None)``."""
+    global _REUSE
+    _REUSE = {}  # each layout's figure is reused for the life of the process
+    lanes = len(bounds) // 2
+    try:
+        while True:
+            with lock:
+                if bounds[2 * lane] < bounds[2 * lane + 1]:
+                    i = bounds[2 * lane]
+                    bounds[2 * lane] += 1
+                else:
+                    left, other = max((bounds[2 * v + 1] - bounds[2 * v], v) for v in range(lanes))
+                    if left <= 0:
+                        break
+                    bounds[2 * other + 1] -= 1
+                    i = bounds[2 * other + 1]
+            conn.send((i, _run_one(i, folder)))
+        conn.send((None, None))
+    except BaseException as exc:  # say it to the parent, which raises it
+        try:
+            conn.send((None, exc))
+        except Exception:
+            conn.send((None, RuntimeError(f"{type(exc).__name__}: {exc}")))
+    finally:
+        conn.close()
+
+
+def _draw_in_lanes(folder: str, workers: int) -> Iterator[tuple[int, FigureFile | SkippedFigure]]:
+    """Draw ``_JOBS`` in ``workers`` forked processes, yielding ``(index, result)`` as figures finish.
+
+    The jobs are cut into one contiguous lane per process (neighbouring jobs mostly share a layout, so
+    a process reuses its figures and glyphs instead of every process making every layout); a process
+    whose lane is done takes jobs from the end of the longest lane left.
+    """
+    import multiprocessing
+    from multiprocessing.connection import wait
+
+    ctx = multiprocessing.get_context("fork")
+    _prepare_fork()
+    total = len(_JOBS)
+    cuts = [round(total * w / workers) for w in range(workers + 1)]
+    bounds = ctx.RawArray("l", [x for w in range(workers) for x in (cuts[w], cuts[w + 1])])
+    lock = ctx.Lock()
+    procs, readers = [], {}
+    try:
+        for w in range(workers):
+            reader, writer = ctx.Pipe(duplex=False)
+            proc = ctx.Process(target=_lane, args=(w, folder, bounds, lock, writer), daemon=True)
+            proc.start()
+            writer.close()
+            procs.append(proc)
+            readers[reader] = proc
+        while readers:
+            for reader in wait(list(readers)):
+                try:
+                    i, result = reader.recv()
+                except EOFError:  # the process ended without saying it was done
+                    proc = readers.pop(reader)
+                    proc.join()
+                    raise RuntimeError(f"a figure-drawing process died (exit code {proc.exitcode})") from None
+                if i is not None:
+                    yield i, result
+                    continue
+                readers.pop(reader).join()
+                if result is not None:
+                    raise result
+    finally:
+        for proc in procs:
+            if proc.is_alive():
+                proc.terminate()
+            proc.join()
+
+
 def default_workers() -> int:
     """Worker processes for drawing: the CPUs this process may use (at most 4), 1 without ``fork``."""
     import multiprocessing
@@ -508,24 +815,18 @@ def render(jobs: Sequence[FigureJob], folder: Path, *, workers: int | None = Non
     results: list[FigureFile | SkippedFigure | None] = [None] * total
     try:
         if workers == 1 or total < 4:
-            for i in range(total):
-                results[i] = _run_one(i, str(folder))
-                if progress:
-                    progress(_JOBS[i].name, i + 1, total)
-        else:
-            import multiprocessing
-            from concurrent.futures import ProcessPoolExecutor, as_completed
-
-            ctx = multiprocessing.get_context("fork")
-            with ProcessPoolExecutor(max_workers=min(workers, total), mp_context=ctx) as pool:
-                futures = {pool.submit(_run_one, i, str(folder)): i for i in range(total)}
-                done = 0
-                for fut in as_completed(futures):
-                    i = futures[fut]
-                    results[i] = fut.result()
-                    done += 1
+            with reusing_figures():
+                for i in range(total):
+                    results[i] = _run_one(i, str(folder))
                     if progress:
-                        progress(_JOBS[i].name, done, total)
+                        progress(_JOBS[i].name, i + 1, total)
+        else:
+            done = 0
+            for i, result in _draw_in_lanes(str(folder), min(workers, total)):
+                results[i] = result
+                done += 1
+                if progress:
+                    progress(_JOBS[i].name, done, total)
     finally:
         _JOBS = []
     return [r for r in results if r is not None]

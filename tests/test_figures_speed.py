@@ -1,0 +1,145 @@
+"""The fast figure path draws exactly what matplotlib draws.
+
+Three shortcuts make the report's figures fast (dynval.report.figures): one Figure per layout reused
+for the next figure of that layout, a renderer that keeps glyph bitmaps and string layouts, and
+figures drawn in lanes of forked processes. Each test compares with the plain way, done independently
+here: a new Figure per figure, matplotlib's own ``savefig``, one process.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dynval.paper.study import paper_study
+from dynval.report import figures as F
+
+#: Figures whose layouts repeat, chosen so that a reused Figure changes state in between: fig04 (log y
+#: axis) and fig05 (linear) share a layout; error-T-plan uses all four panels of the layout where
+#: error-M1-kinetostatics turns the fourth off; error-RAx-method2 (log) and error-RAy-method2 (linear)
+#: share a one-panel layout; A1 has a layout of its own (equal aspect), A4 and A9 others.
+NAMES = ("A1", "A4", "fig04", "fig05", "A9", "error-T-plan", "error-M1-kinetostatics", "error-RAx-method2",
+         "error-RAy-method2", "error-yC-plan")
+
+
+@pytest.fixture(scope="module")
+def jobs():
+    study = paper_study()
+    by_name = {j.name: j for j in F.figure_jobs(study)}
+    missing = [n for n in NAMES if n not in by_name]
+    assert not missing, missing
+    return [by_name[n] for n in NAMES]
+
+
+def _pixels(png: bytes) -> np.ndarray:
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
+
+
+def _fresh_bytes(job, tmp: Path) -> bytes:
+    """A new Figure (no reuse: outside reusing_figures), saved by save_png."""
+    with F.figure_style():
+        fig, _ = job.make()
+        F.save_png(fig, tmp / "fresh.png")
+    return (tmp / "fresh.png").read_bytes()
+
+
+def test_reused_layouts_give_the_same_bytes_as_new_figures(jobs, tmp_path):
+    fresh = {j.name: _fresh_bytes(j, tmp_path) for j in jobs}
+    # twice through, in an order where each layout comes back after others were drawn on it
+    order = list(jobs) + list(reversed(jobs))
+    with F.figure_style(), F.reusing_figures():
+        reused_figs = set()
+        for job in order:
+            fig, _ = job.make()
+            reused_figs.add(id(fig))
+            F.save_png(fig, tmp_path / "reused.png")
+            assert (tmp_path / "reused.png").read_bytes() == fresh[job.name], job.name
+    assert len(reused_figs) < len(jobs)  # layouts were in fact reused
+
+
+def test_cached_glyphs_give_matplotlibs_own_pixels(jobs, tmp_path):
+    # matplotlib's savefig (its FigureCanvasAgg and RendererAgg, no dynval cache) against save_png,
+    # drawing text over several figures so that the glyph cache is hit
+    with F.figure_style():
+        for job in jobs[:6]:
+            fig, _ = job.make()
+            F.thin_ticks(fig)
+            buf = io.BytesIO()
+            fig.savefig(buf, format="png", dpi=F.DPI)
+            own = _pixels(buf.getvalue())
+            F.save_png(fig, tmp_path / "fast.png")
+            fast = _pixels((tmp_path / "fast.png").read_bytes())
+            assert fast.shape == own.shape, job.name
+            assert np.array_equal(fast, own), f"{job.name}: {(fast != own).any(-1).sum()} pixels differ"
+
+
+def test_png_is_opaque_rgb_with_resolution_and_no_text_chunks(jobs, tmp_path):
+    from PIL import Image
+
+    with F.figure_style():
+        fig, _ = jobs[1].make()
+        w, h = F.save_png(fig, tmp_path / "a.png")
+    data = (tmp_path / "a.png").read_bytes()
+    image = Image.open(io.BytesIO(data))
+    assert image.mode == "RGB" and image.size == (w, h)
+    assert (w, h) == (round(fig.get_figwidth() * F.DPI), round(fig.get_figheight() * F.DPI))
+    chunks, pos = [], 8
+    while pos < len(data):
+        length = int.from_bytes(data[pos:pos + 4], "big")
+        chunks.append(data[pos + 4:pos + 8])
+        pos += 12 + length
+    assert b"pHYs" in chunks
+    assert not {b"tEXt", b"iTXt", b"zTXt", b"tIME"} & set(chunks)
+
+
+def _render(jobs, folder: Path, workers: int):
+    results = F.render(jobs, folder, workers=workers)
+    return results, {p.name: p.read_bytes() for p in sorted(folder.glob("*.png"))}
+
+
+def test_lanes_of_processes_give_the_serial_results(jobs, tmp_path):
+    def skip():
+        raise F.SkipFigure("not in this study")
+
+    def broken():
+        raise ValueError("a bug")
+
+    extra = [F.FigureJob("skipped", "paper", "skipped", skip), F.FigureJob("broken", "paper", "broken", broken)]
+    mixed = list(jobs[:5]) + extra + list(jobs[5:])
+    serial, files_serial = _render(mixed, tmp_path / "one", 1)
+    seen = []
+    parallel = F.render(mixed, tmp_path / "two", workers=3, progress=lambda name, done, total: seen.append(
+        (name, done, total)))
+    files_parallel = {p.name: p.read_bytes() for p in sorted((tmp_path / "two").glob("*.png"))}
+    assert parallel == serial  # same results, in job order
+    assert files_parallel == files_serial and len(files_serial) == len(jobs)
+    assert sorted(n for n, _, _ in seen) == sorted(j.name for j in mixed)
+    assert [d for _, d, _ in seen] == list(range(1, len(mixed) + 1))
+    kinds = {r.name: type(r).__name__ for r in serial}
+    assert kinds["skipped"] == kinds["broken"] == "SkippedFigure"
+    assert next(r for r in serial if r.name == "broken").reason.startswith(F.FAILED)
+
+
+def test_an_error_outside_a_figure_reaches_the_caller(jobs, tmp_path):
+    def not_a_figure():
+        return object(), "caption"  # save_png fails on it: an error of dynval's, not of one figure
+
+    bad = list(jobs[:3]) + [F.FigureJob("bad", "paper", "bad", not_a_figure)] + list(jobs[3:5])
+    for workers in (1, 2):
+        with pytest.raises(AttributeError):
+            F.render(bad, tmp_path / f"w{workers}", workers=workers)
+
+
+def test_a_drawing_process_that_dies_is_an_error_not_a_hang(jobs, tmp_path):
+    def die():
+        os._exit(3)
+
+    bad = list(jobs[:2]) + [F.FigureJob("dies", "paper", "dies", die)] + list(jobs[2:4])
+    with pytest.raises(RuntimeError, match="exit code 3"):
+        F.render(bad, tmp_path / "dead", workers=2)
