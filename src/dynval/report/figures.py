@@ -715,7 +715,13 @@ def _prepare_fork() -> None:
 def _lane(lane: int, folder: str, bounds, lock, conn) -> None:
     """A drawing process: the jobs of its own lane in order, then one at a time from the far end of the
     lane with the most jobs left; sends ``(index, result)`` per figure, then ``(None, None)``."""
+    import signal
+
     global _REUSE
+    # Ctrl-C reaches the whole process group: the parent stops the drawing (and ends this process),
+    # so this process ignores it (started with SIGINT blocked, see _draw_in_lanes: none is lost)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
     _REUSE = {}  # each layout's figure is reused for the life of the process
     lanes = len(bounds) // 2
     try:
@@ -749,6 +755,7 @@ def _draw_in_lanes(folder: str, workers: int) -> Iterator[tuple[int, FigureFile 
     whose lane is done takes jobs from the end of the longest lane left.
     """
     import multiprocessing
+    import signal
     from multiprocessing.connection import wait
 
     ctx = multiprocessing.get_context("fork")
@@ -762,7 +769,13 @@ def _draw_in_lanes(folder: str, workers: int) -> Iterator[tuple[int, FigureFile 
         for w in range(workers):
             reader, writer = ctx.Pipe(duplex=False)
             proc = ctx.Process(target=_lane, args=(w, folder, bounds, lock, writer), daemon=True)
-            proc.start()
+            # forked with SIGINT blocked, so that a Ctrl-C before the child ignores it cannot end the
+            # child with a traceback; here it is delivered (as KeyboardInterrupt) once unblocked
+            blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+            try:
+                proc.start()
+            finally:
+                signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
             writer.close()
             procs.append(proc)
             readers[reader] = proc
