@@ -1,7 +1,7 @@
 """The fast figure path draws exactly what matplotlib draws.
 
 Three shortcuts make the report's figures fast (dynval.report.figures): one Figure per layout reused
-for the next figure of that layout, a renderer that keeps glyph bitmaps and string layouts, and
+for the next figure of that layout, one Agg renderer per pixel size (font metrics kept), and
 figures drawn in lanes of forked processes. Each test compares with the plain way, done independently
 here: a new Figure per figure, matplotlib's own ``savefig``, one process.
 """
@@ -63,9 +63,9 @@ def test_reused_layouts_give_the_same_bytes_as_new_figures(jobs, tmp_path):
     assert len(reused_figs) < len(jobs)  # layouts were in fact reused
 
 
-def test_cached_glyphs_give_matplotlibs_own_pixels(jobs, tmp_path):
+def test_shared_renderers_give_matplotlibs_own_pixels(jobs, tmp_path):
     # matplotlib's savefig (its FigureCanvasAgg and RendererAgg, no dynval cache) against save_png,
-    # drawing text over several figures so that the glyph cache is hit
+    # drawing text over several figures so that the shared renderer and its caches are reused
     with F.figure_style():
         for job in jobs[:6]:
             fig, _ = job.make()

@@ -250,87 +250,30 @@ def thin_ticks(fig, nbins: int = 5) -> None:
                 axis.set_major_locator(MaxNLocator(nbins=nbins, steps=[1, 2, 2.5, 5, 10]))
 
 
-# --- drawing with Agg: one renderer per pixel size, cached glyphs ----------------------------------
+# --- drawing with Agg: one renderer per pixel size -----------------------------------------------
 #
-# Text is most of a figure's drawing time. matplotlib's Agg renderer (3.11) lays out every string with
-# FreeType/libraqm and renders each glyph anew, at every draw, and its text-size cache belongs to one
-# renderer, which ``savefig`` makes new for every file. Here one renderer per pixel size serves every
-# figure of that size (its size cache stays warm), and a string's layout and a glyph's bitmap are kept:
-# FreeType places a glyph at a position in 1/64 pixel, and a glyph moved by whole pixels has the same
-# bitmap, moved; so the bitmap is keyed by the glyph, font, size, rotation and the position's fraction
-# of a pixel, and drawn where matplotlib would draw it. The pixels are those of matplotlib's own
-# renderer (tested); where matplotlib lacks the private calls this uses, its own drawing is used.
+# matplotlib's ``savefig`` makes a new Agg renderer for every file, so its text-size cache starts cold
+# each time. Here one renderer per pixel size serves every figure of that size (its cache stays warm),
+# and the font height metrics that Text asks the renderer for every string are computed once per font
+# and size, as Text computes them. The pixels are those of matplotlib's own ``savefig`` (tested). (A
+# glyph-bitmap cache reimplementing Agg's private text drawing gave another ~15 % and was left out:
+# private calls of one matplotlib version are not worth that.)
 
 _CANVAS_CLASS: Any = None
 _RENDERERS: dict[tuple[float, float, float], Any] = {}
-_LAYOUTS: dict[Any, list[tuple[Any, int, float, float]]] = {}
-_GLYPHS: dict[Any, tuple[np.ndarray, int, int]] = {}
 _HEIGHTS: dict[Any, tuple[float | None, float | None, float | None]] = {}
-_GLYPH_LIMIT = 200_000  # entries; the caches are emptied when they grow past it (never in a report)
 
 
 def _canvas_class():
-    """FigureCanvasAgg whose renderer is shared by size and caches glyphs (made on first use)."""
+    """FigureCanvasAgg whose renderer is shared by size and caches font height metrics (made on first use)."""
     global _CANVAS_CLASS
     if _CANVAS_CLASS is not None:
         return _CANVAS_CLASS
-    import math
-
-    from matplotlib.backends import backend_agg
     from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
     from matplotlib.font_manager import fontManager as _fontManager
     from matplotlib.font_manager import get_font
 
-    render_mode = getattr(backend_agg, "RenderMode", None)
-    fast_text = (render_mode is not None and hasattr(RendererAgg, "_draw_text_glyphs_and_boxes")
-                 and hasattr(backend_agg, "get_hinting_flag"))
-
     class Renderer(RendererAgg):
-        def draw_text(self, gc, x, y, s, prop, angle, ismath=False, mtext=None):
-            if ismath or not fast_text:
-                return super().draw_text(gc, x, y, s, prop, angle, ismath, mtext)
-            font = self._prepare_font(prop)
-            flags = backend_agg.get_hinting_flag()
-            features = mtext.get_fontfeatures() if mtext is not None else None
-            language = mtext.get_language() if mtext is not None else None
-            size = prop.get_size_in_points()
-            try:
-                key = (font.fname, size, self.dpi, s, flags, features, language)
-                items = _LAYOUTS.get(key)
-            except TypeError:  # features or language not hashable: matplotlib's own drawing
-                return super().draw_text(gc, x, y, s, prop, angle, ismath, mtext)
-            if items is None:
-                if len(_LAYOUTS) > _GLYPH_LIMIT:
-                    _LAYOUTS.clear()
-                items = [(it.ft_object, it.glyph_index, it.x, it.y)
-                         for it in font._layout(s, flags=flags, features=features, language=language)]
-                _LAYOUTS[key] = items
-            cos = math.cos(math.radians(angle))
-            sin = math.sin(math.radians(angle))
-            matrix = (0x10000 * np.array([[cos, -sin], [sin, cos]]) @ [[1, 0], [0, 1]]).round().astype(int)
-            mkey = tuple(matrix.ravel().tolist())
-            antialiased = bool(gc.get_antialiased())
-            height = self.height
-            draw = self._renderer.draw_text_image
-            for ft, glyph, dx, dy in items:  # as RendererAgg._draw_text_glyphs_and_boxes, glyphs cached
-                px = round(0x40 * (x + dx * cos - dy * sin))
-                py = round(0x40 * (height - y + dx * sin + dy * cos))
-                gkey = (ft, size, self.dpi, glyph, mkey, flags, antialiased, px & 63, py & 63)
-                hit = _GLYPHS.get(gkey)
-                if hit is None:
-                    if len(_GLYPHS) > _GLYPH_LIMIT:
-                        _GLYPHS.clear()
-                    ft.set_size(size, self.dpi)
-                    ft._set_transform(matrix, [px, py])
-                    bitmap = ft._render_glyph(glyph, flags, render_mode.NORMAL if antialiased else render_mode.MONO)
-                    buffer = bitmap.buffer
-                    if not antialiased:
-                        buffer *= 0xff
-                    hit = (buffer, bitmap.left - (px >> 6), bitmap.top - (py >> 6))
-                    _GLYPHS[gkey] = hit
-                buffer, left, top = hit
-                draw(buffer, left + (px >> 6), int(height) - (top + (py >> 6)) + buffer.shape[0], 0, gc)
-
         def _get_font_height_metrics(self, prop):
             # Text._get_layout asks the renderer first, then reads the font's OS/2 or hhea table for
             # every string; the same numbers, computed as Text does, once per font and size
@@ -751,7 +694,7 @@ def _draw_in_lanes(folder: str, workers: int) -> Iterator[tuple[int, FigureFile 
     """Draw ``_JOBS`` in ``workers`` forked processes, yielding ``(index, result)`` as figures finish.
 
     The jobs are cut into one contiguous lane per process (neighbouring jobs mostly share a layout, so
-    a process reuses its figures and glyphs instead of every process making every layout); a process
+    a process reuses its figures and renderers instead of every process making every layout); a process
     whose lane is done takes jobs from the end of the longest lane left.
     """
     import multiprocessing
