@@ -326,6 +326,33 @@ def test_random_fourier_draws_and_quintic_durations():
     assert sorted(c.params["duration"] for c in cases if c.params["trajectory"] == "reach") == [1.0, 1.5, 2.0]
 
 
+def test_random_fourier_on_a_closed_loop_drives_its_actuated_joints():
+    """The 6R2T arm: the draws go to the actuators (offset = the middle of their URDF travel, read here with
+    yourdfpy), and a case runs with the constrained dynamics and its Lagrangian agreeing."""
+    import yourdfpy
+
+    from dynval.robots import URDF_DIR
+    from dynval.sweep_case import run_case
+
+    doc = {"robots": ["paper-6r2t"], "methods": ["method1"], "references": ["constraint", "lagrange"],
+           "trajectories": [{"kind": "random-fourier", "name": "excite", "seed": 7, "count": 1, "harmonics": 2,
+                             "amplitude": 0.2, "base_frequency": 0.5, "duration": 2.0, "samples": 21}]}
+    (case,) = expand(parse_sweep(doc))
+    spec = case.payload["trajectory"]["spec"]
+    urdf = yourdfpy.URDF.load(str(URDF_DIR / "paper_6r2t_literal.urdf"), build_scene_graph=False, load_meshes=False)
+    travel = {j.name: (j.limit.lower, j.limit.upper) for j in urdf.robot.joints if j.name in ("joint_L3", "joint_L4")}
+    assert set(spec["offset"]) == set(spec["a"]) == set(travel)
+    for name, (lo, hi) in travel.items():
+        assert spec["offset"][name] == pytest.approx(0.5 * (lo + hi))
+    rng = np.random.default_rng([7, 0])
+    for name in spec["a"]:  # Pinocchio's order of the actuated joints, as documented
+        draws = rng.uniform(-0.2, 0.2, size=(2, 2))
+        assert spec["a"][name] == list(draws[:, 0]) and spec["b"][name] == list(draws[:, 1])
+    result = run_case(case.payload)
+    rows = [r for r in result["rows"] if r["source"] == "constraint" and r["reference"] == "lagrange"]
+    assert {r["quantity"] for r in rows} == {"F3", "F4"} and all(r["verdict"] == "pass" for r in rows)
+
+
 @pytest.mark.parametrize("change, words", [
     ({"colour": 1}, "unknown field 'colour'"),
     ({"methods": ["method9"]}, "unknown id 'method9'"),

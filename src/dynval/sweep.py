@@ -34,8 +34,8 @@ Trajectory entries. ``vary`` maps fields of the entry to a list of values or ``{
 grid of its ``vary`` fields. The paper's trajectories (``paper-path``, ``paper-speed-law``) take
 ``fv`` (the paper's velocity factor FV, samples 1/FV s apart; default the paper's 50) as a field or in
 ``vary``. ``random-fourier`` draws ``count`` finite Fourier series (TRAJECTORY-SPEC.md): for draw d,
-``numpy.random.default_rng([seed, d])`` gives, joint by joint in Pinocchio's order and harmonic by
-harmonic, ``a_jl`` then ``b_jl`` uniform in [-amplitude, amplitude] (rad/s); ``offset`` (rad) defaults
+``numpy.random.default_rng([seed, d])`` gives, joint by joint in Pinocchio's order (a closed loop: its
+actuated joints, the ones its trajectories give) and harmonic by harmonic, ``a_jl`` then ``b_jl`` uniform in [-amplitude, amplitude] (rad/s); ``offset`` (rad) defaults
 to the middle of each joint's URDF limits (0 without limits). An entry may name the robots it applies
 to with ``robots: [label, ...]`` (labels as written under ``robots``).
 
@@ -593,9 +593,15 @@ def _load(entry: RobotEntry) -> _LoadedRobot:
 
         found = _default_closures(Path(robot.path))
         closures_path = None if found is None else str(found)
-    jmap = JointMap.from_model(robot.model, robot_name=robot.name) if not robot.closures else None
-    names = jmap.names if jmap is not None else robot.joint_names
-    limits = tuple((j.lower, j.upper) for j in jmap.joints) if jmap is not None else tuple((None, None) for _ in names)
+    if robot.closures:  # a closed loop's trajectories give its actuated joints (trajectories.closed_loop)
+        from .trajectories.closed_loop import actuated_view
+
+        view, _ = actuated_view(robot)
+        jmap = JointMap.from_model(view.model, robot_name=robot.name)
+    else:
+        jmap = JointMap.from_model(robot.model, robot_name=robot.name)
+    names = jmap.names
+    limits = tuple((j.lower, j.upper) for j in jmap.joints)
     return _LoadedRobot(entry=entry, sha256=robot.sha256,
                         closures_sha256=None if closures_path is None else _file_sha(closures_path),
                         is_paper=robot.name in PAPER_ROBOTS, joint_names=tuple(names), joint_limits=limits,
