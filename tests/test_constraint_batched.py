@@ -154,7 +154,7 @@ def test_a_dead_point_names_the_first_singular_sample(case):
     for i in range(s.n):  # every other row is regular by the same measure
         if i not in rows:
             kkt_i, _, _ = _kkt_by_hand(loop, q[i], v[i], a[i, iv], independent, loop.actuated)
-            assert 1.0 / np.linalg.cond(kkt_i, 2) > 1e-9  # (a poorly scaled KKT: masses ~1e3 kg beside ones)
+            assert np.linalg.cond(kkt_i, 2) < 1e9  # regular (a poorly scaled KKT: masses ~1e3 kg beside ones)
     k = 100 + 2 * np.arange(s.n)  # sample indices that are not the row numbers
     with pytest.raises(DeadPointError, match=r"^dead point at k = 108: the constrained inverse dynamics is singular "
                                              r"\(reciprocal condition [0-9.e+-]+\); the actuators joint_L4, joint_L3 "
