@@ -147,6 +147,13 @@ class Row:
         return (self.quantity, self.source, self.variant, self.reference, self.sampling, self.coordinates)
 
 
+def sample_list(ks: Iterable[int], limit: int = 10) -> str:
+    """Sample indices for a sentence: ``3, 4, 5`` or ``0, 1, ..., ... (61 samples)`` beyond ``limit``."""
+    ks = [int(k) for k in ks]
+    text = ", ".join(str(k) for k in ks[:limit])
+    return text + (f", ... ({len(ks)} samples)" if len(ks) > limit else "")
+
+
 def compare(method: Series, reference: Series, tolerance: Tolerance | None = None, *, note: str = "") -> Row:
     """Compare two series of the same quantity on the samples k they share.
 

@@ -38,7 +38,7 @@ import numpy as np
 
 from ..closures import SINGULAR_RCOND, Baumgarte, ClosedLoop, v_index
 from ..errors import NotApplicableError, SettingsError
-from ..metrics import Series
+from ..metrics import Series, sample_list
 from ..robots import Robot, with_gravity
 from ..settings import Settings
 from ..trajectories import Samples
@@ -135,10 +135,9 @@ def inverse_dynamics(robot: Robot, samples: Samples, *, settings: Settings,
     out["defined"][rows] = sol["solved"]
     dead = rows[~sol["solved"]]
     if len(dead):
-        ks = [int(x) for x in np.asarray(samples.k)[dead]]
-        listed = ", ".join(str(x) for x in ks[:10]) + (f", ... ({len(ks)} samples)" if len(ks) > 10 else "")
         out["why"] = (f"dead point: the KKT system is singular (reciprocal condition below {SINGULAR_RCOND:g}); the "
-                      f"actuators {', '.join(actuated)} cannot drive {', '.join(independent)} there (k = {listed})")
+                      f"actuators {', '.join(actuated)} cannot drive {', '.join(independent)} there "
+                      f"(k = {sample_list(np.asarray(samples.k)[dead])})")
     return out
 
 

@@ -47,7 +47,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ModelError
-from ..metrics import Series
+from ..metrics import Series, sample_list
 from ..robots import Robot
 from ..settings import Settings
 from ..trajectories import Samples
@@ -255,9 +255,7 @@ def _reasons(k: np.ndarray, reasons: list[tuple[np.ndarray, str]]) -> str:
     out = []
     for mask, text in reasons:
         if np.any(mask):
-            ks = [int(x) for x in k[mask]]
-            listed = ", ".join(str(x) for x in ks[:10]) + (f", ... ({len(ks)} samples)" if len(ks) > 10 else "")
-            out.append(f"{text} (k = {listed})")
+            out.append(f"{text} (k = {sample_list(k[mask])})")
     return "; ".join(out)
 
 

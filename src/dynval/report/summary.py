@@ -18,7 +18,7 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from ..metrics import Row
+from ..metrics import Row, sample_list
 
 
 def fmt(x: float | None, digits: int = 3) -> str:
@@ -159,9 +159,7 @@ def summary_sentences(rows: Sequence[Row], *, own_sampling: str = "paper-fd") ->
 
 
 def _klist(ks: Sequence[int], limit: int = 12) -> str:
-    ks = list(ks)
-    text = ", ".join(str(k) for k in ks[:limit])
-    return text + (f", ... ({len(ks)} samples)" if len(ks) > limit else "")
+    return sample_list(ks, limit)
 
 
 @dataclass(frozen=True)
