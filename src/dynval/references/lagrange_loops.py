@@ -51,7 +51,8 @@ from ..metrics import Series, sample_list
 from ..robots import Robot
 from ..settings import Settings
 from ..trajectories import Samples
-from .lagrange import Bound, bind, energy_coordinates
+from .constraint import actuator_quantities, independent_of
+from .lagrange import Bound, bind, energy_coordinates, link_of
 
 #: Newton on the closure positions stops when every |Phi| is below this (m).
 POSITION_TOL = 1e-12
@@ -266,17 +267,13 @@ def loop_lagrangian(robot: Robot, samples: Samples | None = None, *, bound: Boun
     that entry, the actuated joints are independent.
 
     Raises:
-        ModelError: no closures, a closure frame the URDF does not have, or as many independent
-            coordinates as needed but not as many actuators.
+        ModelError: no closures, a closure frame the URDF does not have, a joint that is not a moving
+            joint of the URDF, or not as many actuated joints as independent coordinates.
     """
-    from .constraint import independent_of
-
     if not robot.closures:
         raise ModelError(f"{robot.name}: no loop closures", robot=robot.name)
     bound = bind(robot) if bound is None else bound
     points = list(bound.model.namespace.get("POINTS") or [])
-    from .lagrange import link_of
-
     tree = bound.model.tree
     pins = []
     for c in robot.closures:
@@ -305,8 +302,6 @@ def loop_lagrangian(robot: Robot, samples: Samples | None = None, *, bound: Boun
 
 def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
     """The ``lagrange`` reference on a closed-loop arm: actuator forces and T (module docstring)."""
-    from .constraint import actuator_quantities
-
     loop = loop_lagrangian(robot, samples)
     sol = loop.solve(samples, settings=settings)
     order = {name: i for i, name in enumerate(loop.actuated)}
