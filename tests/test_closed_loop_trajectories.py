@@ -63,6 +63,14 @@ def test_actuated_joints_follow_the_spec_and_the_loops_close(robot, samplings):
         np.testing.assert_allclose(length[:, 0], _column(robot, s, joint), atol=1e-10)
         np.testing.assert_allclose(vel[:, 0], _column(robot, s, joint, "v"), atol=1e-10)
         np.testing.assert_allclose(acc[:, 0], _column(robot, s, joint, "a"), atol=1e-9)
+    # the paper's four elements (what its Method 1 on the 6R2T arm reads): absolute angles and rates
+    np.testing.assert_allclose(s.phi[:, :2], phi, atol=1e-12)
+    np.testing.assert_allclose(s.omega[:, :2], omega, atol=1e-12)
+    for col, expr in ((2, "theta3"), (3, "theta4")):
+        angle, vel, acc, _ = rates(geometry[expr], phi, omega, eps)
+        np.testing.assert_allclose(np.cos(s.phi[:, col]), np.cos(angle[:, 0]), atol=1e-10)
+        np.testing.assert_allclose(s.omega[:, col], vel[:, 0], atol=1e-10)
+        np.testing.assert_allclose(s.eps[:, col], acc[:, 0], atol=1e-9)
     # one assembly mode all along: the passive joints move smoothly (no branch jump between samples)
     assert np.max(np.abs(np.diff(s.q, axis=0))) < 0.1
     # the paper-fd sampling has the same poses
@@ -101,6 +109,13 @@ def test_validate_on_the_closed_loop_agrees_between_two_derivations(tmp_path):
     assert all(r["verdict"] == "pass" for r in second)
     replay = [r for r in rows if r["source"] == "plan" and r["reference"] == "constraint"]
     assert {r["quantity"] for r in replay} == {"xC", "yC"} and all(r["verdict"] == "pass" for r in replay)
+    # the paper's Method 1 on the 6R2T arm runs on this motion: six bodies carry the exact 2T (on its own samples)
+    six = [r for r in rows if r["source"] == "method1-6" and r["reference"] in ("crba", "lagrange")
+           and r["quantity"] == "T" and r["sampling"] == "paper-fd"]
+    assert six and all(r["verdict"] == "pass" for r in six)
+    four = [r for r in rows if r["source"] == "method1-4" and r["reference"] == "crba" and r["quantity"] == "T"
+            and r["sampling"] == "paper-fd"]
+    assert four and all(r["verdict"] == "fail" for r in four)  # it drops the actuators' sliding energy
 
 
 @pytest.mark.parametrize("change, words", [

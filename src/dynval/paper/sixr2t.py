@@ -204,23 +204,43 @@ def sixr2t_samples(robot: Robot, case: PaperCase = PAPER, *, sampling: str = "pa
 
     arm = SixR2T.from_robot(robot)
     base = paper_path(case, sampling=sampling, ik=ik) if base is None else base
-    model = robot.model
     q, v, a = close_trajectory(arm.loop, INDEPENDENT, base.q, base.v, base.a, k=base.k)
-    check_limits(model, q, base.k)
-    phi, omega, eps = element_angles(arm, q, v, a)
-    # the 2R samples' own angles for links 1 and 2 (the same numbers; avoids a 2*pi ambiguity)
-    phi[:, :2] = base.phi
-    mu = transmission_angles(phi)
-    check_dead_points(mu, base.k)
-    act = arm.actuator_v_index()
+    check_limits(robot.model, q, base.k)
     extra = dict(base.extra)
     extra.pop("motion", None)  # a 2R motion (if the 2R samples carry one) is not this arm's
     if base.sampling == "exact" and base.name == "paper-path":
         extra["motion"] = SixR2TMotion(arm, case)
-    extra.update(independent=INDEPENDENT, L=q[:, act], Ldot=v[:, act], Lddot=a[:, act], mu=mu,
-                 joint_names=robot.joint_names, elements=("link 1", "link 2", "actuator 3", "actuator 4"))
-    return Samples(name=base.name, sampling=base.sampling, k=base.k, t=base.t, q=q, v=v, a=a,
-                   a_defined=base.a_defined, coordinates="joint", phi=phi, omega=omega, eps=eps, extra=extra)
+    extra.update(independent=INDEPENDENT, joint_names=robot.joint_names)
+    closed = Samples(name=base.name, sampling=base.sampling, k=base.k, t=base.t, q=q, v=v, a=a,
+                     a_defined=base.a_defined, coordinates="joint", extra=extra)
+    # the 2R samples' own angles for links 1 and 2 (the same numbers; avoids a 2*pi ambiguity)
+    return element_samples(robot, closed, links=base.phi)
+
+
+def element_samples(robot: Robot, samples: Samples, *, links: np.ndarray | None = None) -> Samples:
+    """Closed 6R2T samples (every tree joint) with the paper's four elements added: ``phi``, ``omega``,
+    ``eps`` (N, 4; absolute, rad, rad/s, rad/s^2) and in ``extra`` ``L``, ``Ldot``, ``Lddot`` (N, 2: the
+    actuator lengths, m, m/s, m/s^2), ``mu`` (N, 2: transmission angles, rad) and ``elements``.
+
+    ``links``: the absolute angles of links 1 and 2 (N, 2) where the caller has them (the 2R path's own
+    numbers, instead of the same angles read back from the pose, which may differ by 2*pi).
+
+    Raises:
+        NotApplicableError: not the 6R2T arm. DeadPointError: an actuator at or through a dead point.
+    """
+    import dataclasses
+
+    arm = SixR2T.from_robot(robot)
+    phi, omega, eps = element_angles(arm, samples.q, samples.v, samples.a)
+    if links is not None:
+        phi[:, :2] = links
+    mu = transmission_angles(phi)
+    check_dead_points(mu, samples.k)
+    act = arm.actuator_v_index()
+    extra = dict(samples.extra)
+    extra.update(L=samples.q[:, act], Ldot=samples.v[:, act], Lddot=samples.a[:, act], mu=mu,
+                 elements=("link 1", "link 2", "actuator 3", "actuator 4"))
+    return dataclasses.replace(samples, phi=phi, omega=omega, eps=eps, extra=extra)
 
 
 def joint_positions(robot: Robot, samples: Samples, k: Sequence[int] | int) -> dict[str, np.ndarray]:

@@ -17,7 +17,9 @@ checked as usual), then each sampling is closed through the loops:
 The samples then hold every tree joint in Pinocchio's layout (``coordinates = joint``), with
 ``extra["independent"]`` the actuated joints (the coordinates whose motion was imposed) and, on ``exact``,
 ``extra["motion"]`` the closed motion at any time (what the forward replay of the ``constraint``
-reference integrates against).
+reference integrates against). On the paper's 6R2T arm they also carry its four elements (absolute
+angles and rates, :func:`dynval.paper.sixr2t.element_samples`: the paper's Method 1 on four elements
+and on six bodies then runs on the user's motion too), and an actuator through a dead point is an error.
 
 Errors: a joint other than the actuated ones in the spec (:class:`~dynval.errors.TrajectoryError` naming
 the joints the trajectory must give); a sample where the loops cannot be closed
@@ -196,5 +198,17 @@ def close_samplings(robot, view, actuated: tuple[str, ...], samplings: dict[str,
         inner = extra.pop("motion", None)
         if inner is not None:
             extra["motion"] = ClosedMotion(loop, tuple(actuated), inner, s.t, q, reduce)
-        out[label] = dataclasses.replace(s, q=q, v=v, a=a, coordinates="joint", extra=extra)
+        out[label] = _with_elements(robot, dataclasses.replace(s, q=q, v=v, a=a, coordinates="joint", extra=extra))
     return out
+
+
+def _with_elements(robot, samples: Samples) -> Samples:
+    """The paper's 6R2T arm: its four elements' absolute angles and rates added (what its Method 1 variants and
+    the ``crba`` reduced inertias read; :func:`dynval.paper.sixr2t.element_samples`); any other loop as it is."""
+    from ..errors import NotApplicableError
+    from ..paper.sixr2t import element_samples
+
+    try:
+        return element_samples(robot, samples)
+    except NotApplicableError:
+        return samples
