@@ -135,3 +135,19 @@ def test_bad_closed_loop_trajectories_are_one_line_errors(tmp_path, capsys, chan
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "Traceback" not in err and re.search(words, err), err
     assert not out.exists()
+
+
+def test_check_urdf_says_what_a_closed_loop_trajectory_gives(capsys):
+    """The closure file's own actuated joints (read here with yaml) and the mobility 6 joints - 4 rows."""
+    import yaml
+
+    from dynval import cli
+    from dynval.robots import URDF_DIR
+
+    doc = yaml.safe_load((URDF_DIR / "paper_6r2t_literal.closures.yaml").read_text())
+    actuated = {j for c in doc["closures"] for j in c["actuated"]}
+    assert cli.main(["check-urdf", str(URDF_DIR / "paper_6r2t_literal.urdf")]) == 0
+    out = capsys.readouterr().out
+    assert "4 constraint rows: 2 degrees of freedom" in out
+    line = next(x for x in out.splitlines() if x.startswith("a trajectory gives the actuated joints: "))
+    assert set(line.split(": ", 1)[1].split(", ")) == actuated

@@ -529,5 +529,15 @@ def summary_lines(robot: Any) -> list[str]:
     frames = sorted(f.name for f in model.frames if f.type == pin.FrameType.BODY)
     lines.append(f"bodies and frames: {', '.join(frames)}")
     if robot.closures:
-        lines.append(f"loop closures: {len(robot.closures)}")
+        from .closures import actuated_joints
+
+        rows = sum(c.size for c in robot.closures)
+        lines.append(f"loop closures: {len(robot.closures)} ({rows} constraint rows: {model.nv - rows} degrees of "
+                     "freedom if they are independent)")
+        for c in robot.closures:
+            drive = f", actuated {', '.join(c.actuated)}" if c.actuated else ""
+            lines.append(f"  {c.name}: {c.type} pins {c.frame2} to {c.frame1}{drive}")
+        actuated = actuated_joints(model, robot.closures)
+        lines.append("a trajectory gives the actuated joints: " + (", ".join(actuated) if actuated else
+                                                                   "none declared (add `actuated: [...]`)"))
     return lines
