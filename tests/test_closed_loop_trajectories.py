@@ -151,3 +151,25 @@ def test_check_urdf_says_what_a_closed_loop_trajectory_gives(capsys):
     assert "4 constraint rows: 2 degrees of freedom" in out
     line = next(x for x in out.splitlines() if x.startswith("a trajectory gives the actuated joints: "))
     assert set(line.split(": ", 1)[1].split(", ")) == actuated
+
+
+def test_an_open_loop_replay_near_the_reach_limit_says_it_cannot_be_checked(tmp_path):
+    """Actuator 4 near its longest reach (|EF| -> |EB| + |BF| = 3.5 m, link 2 in line with link 1): the
+    replay leaves the path, and a second, tighter run shows that the integration itself is what cannot
+    follow (the rows fail with that note, not as a verdict on the pipeline)."""
+    from dynval import cli
+
+    near = {**SPEC, "duration": 1.5, "samples": 21, "start": {"joint_L3": 2.2236, "joint_L4": 3.4811},
+            "goal": {"joint_L3": 1.4883, "joint_L4": 3.4768}}
+    spec = tmp_path / "near.json"
+    spec.write_text(json.dumps(near))
+    out = tmp_path / "report"
+    assert cli.main(["validate", "paper-6r2t", "--trajectory", str(spec), "--out", str(out), "--no-figures",
+                     "--references", "constraint,lagrange", "--methods", "method1-6"]) == 0
+    rows = json.loads((out / "metrics.json").read_text())["rows"]
+    replay = [r for r in rows if r["source"] == "plan" and r["reference"] == "constraint"]
+    assert len(replay) == 2 and all(r["verdict"] == "fail" and r["max_abs_error"] > 0.01 for r in replay)
+    assert all("cannot be integrated closely enough" in r["note"] for r in replay)
+    # the inverse dynamics stays exact there: the two derivations agree
+    second = [r for r in rows if r["source"] == "constraint" and r["reference"] == "lagrange"]
+    assert second and all(r["verdict"] == "pass" for r in second)

@@ -38,7 +38,7 @@ import numpy as np
 
 from ..closures import SINGULAR_RCOND, Baumgarte, ClosedLoop, v_index
 from ..errors import NotApplicableError, SettingsError
-from ..metrics import Series, sample_list
+from ..metrics import Series, Tolerance, sample_list
 from ..robots import Robot, with_gravity
 from ..settings import Settings
 from ..trajectories import Samples
@@ -281,7 +281,11 @@ def run(robot: Robot, samples: Samples, *, settings: Settings, replay: bool = Tr
 
     Replay series: ``xC``, ``yC`` (m, ``absolute``) of the simulated motion (this reference's own series)
     and their targets (source ``plan``, variant ``path``: the planned C), so that the study's rows say
-    how far the replay drifts from the path.
+    how far the replay drifts from the path. The replay is open loop in the arm's degrees of freedom, so
+    its integration errors grow with the motion (near a singular pose, enormously): where C ends off the
+    path by more than the default length tolerance, a second run 100 times tighter estimates the
+    integrator's global error and the targets carry it as their error bar and note
+    (:func:`dynval.references.aba.replay_error_bar`; a bar too large to check anything is said so).
     """
     loop = _loop(robot, settings)
     names = actuator_quantities(robot, loop.actuated)
@@ -294,11 +298,23 @@ def run(robot: Robot, samples: Samples, *, settings: Settings, replay: bool = Tr
     if not replay or samples.extra.get("motion") is None or not robot.model.existFrame("C"):
         return series
     rep = replay_for(robot, samples, settings=settings)
-    ok = np.full(samples.n, rep.success)
-    why_rep = "" if rep.success else f"the integration failed: {rep.message}"
-    for axis, name in enumerate(("xC", "yC")):
-        series.append(Series(quantity=name, unit="m", coordinates="absolute", values=rep.c[:, axis], defined=ok,
-                             why_undefined=why_rep, **common))
-        series.append(Series(quantity=name, unit="m", source=TARGET, variant="path", sampling=samples.sampling,
-                             coordinates="absolute", k=samples.k, t=samples.t, values=rep.c_plan[:, axis]))
-    return series
+
+    def tip_series(result: ReplayResult) -> list[Series]:
+        ok = np.full(samples.n, result.success)
+        why_rep = "" if result.success else f"the integration failed: {result.message}"
+        return [Series(quantity=name, unit="m", coordinates="absolute", values=result.c[:, axis], defined=ok,
+                       why_undefined=why_rep, **common) for axis, name in enumerate(("xC", "yC"))]
+
+    own = tip_series(rep)
+    targets = [Series(quantity=name, unit="m", source=TARGET, variant="path", sampling=samples.sampling,
+                      coordinates="absolute", k=samples.k, t=samples.t, values=rep.c_plan[:, axis])
+               for axis, name in enumerate(("xC", "yC"))]
+    if rep.success and not rep.max_c_drift <= Tolerance().for_unit("m"):
+        # off the path: the integrator's or the pipeline's doing? A second, tighter run estimates the
+        # integration error and gives the rows their error bar (as aba-replay's, see aba.replay_error_bar)
+        from .aba import REPLAY_CHECK, replay_targets
+
+        _, rtol, atol = REPLAY_CHECK["smooth"]
+        check = forward_replay(robot, samples, settings=settings, baumgarte=rep.baumgarte, rtol=rtol, atol=atol)
+        targets = replay_targets(targets, own, tip_series(check))
+    return series + own + targets
