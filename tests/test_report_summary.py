@@ -245,3 +245,27 @@ def test_6r2t_second_derivation_and_four_vs_six_from_the_rows(sixr2t):
     conventions = sixr2t["text"].split("## Conventions\n", 1)[1]
     assert "Koenig" in conventions and "6R2T corner k = 50" in conventions
     assert len(bullets(sixr2t["top"])) <= 14
+
+
+def test_two_engines_that_differ_on_another_sampling_are_said_to_disagree():
+    """Reference against reference: fed the same samples they must agree on every sampling, so a 5 N
+    difference on `exact` is a disagreement even when `paper-fd` agrees to 1e-11 N."""
+    import numpy as np
+
+    from dynval.metrics import Series, compare
+    from dynval.report.summary import _cross_text, summary_sentences
+
+    k = np.arange(5)
+    base = np.linspace(1000.0, 2000.0, 5)
+
+    def series(source, sampling, values):
+        return Series(quantity="F3", unit="N", source=source, variant="", sampling=sampling, coordinates="joint",
+                      k=k, t=0.1 * k, values=values)
+
+    rows = [compare(series("constraint", "paper-fd", base + 1e-11), series("lagrange", "paper-fd", base)),
+            compare(series("constraint", "exact", base + 5.0), series("lagrange", "exact", base))]
+    text = " ".join(summary_sentences(rows))
+    assert "DISAGREE" in text and "`exact` samples max |error| 5 N" in text and "agrees" not in text
+    assert "1 row DISAGREES" in _cross_text(rows, "paper-fd")
+    fine = [rows[0], compare(series("constraint", "exact", base + 2e-11), series("lagrange", "exact", base))]
+    assert "agrees" in " ".join(summary_sentences(fine)) and "they agree" in _cross_text(fine, "paper-fd")

@@ -112,14 +112,16 @@ def summary_sentences(rows: Sequence[Row], *, own_sampling: str = "paper-fd") ->
     out = []
     for (source, reference), variants in sorted(groups.items()):
         agree, disagree = [], []
+        method = is_method(source)
         for variant, vrows in sorted(variants.items()):
             same = [r for r in vrows if r.sampling == own_sampling]
             if not same:
                 continue
-            verdicts = {r.verdict_where_defined or r.verdict for r in same}
+            # a method is judged on its own samples (elsewhere the input's error adds); two engines or
+            # references fed the same samples must agree on every sampling
+            verdicts = {r.verdict_where_defined or r.verdict for r in (same if method else vrows)}
             (agree if verdicts <= {"pass"} else disagree).append((variant, same, vrows))
         label = lambda v: f"`{source}`" + (f" `{v}`" if v else "")  # noqa: E731
-        method = is_method(source)
         for variant, same, vrows in agree:
             worst = _worst(same)
             text = (f"{label(variant)} agrees with `{reference}` on the same samples: {per_unit_text(same)}, "
@@ -142,6 +144,16 @@ def summary_sentences(rows: Sequence[Row], *, own_sampling: str = "paper-fd") ->
                 out.append(text)
         for variant, same, vrows in disagree:
             worst = _worst(same)
+            if not method:  # two computations fed the same samples: where they differ, sampling by sampling
+                parts = []
+                for sampling in sorted({r.sampling for r in vrows}):
+                    failing = [r for r in vrows if r.sampling == sampling
+                               and (r.verdict_where_defined or r.verdict) not in ("pass", "undefined")]
+                    if failing:
+                        parts.append(f"on the `{sampling}` samples {per_unit_text(failing)}")
+                out.append(f"{label(variant)} and `{reference}` DISAGREE although fed the same samples: "
+                           + "; ".join(parts) + f" (beyond {_tolerance_text(vrows)}).")
+                continue
             if worst is None:
                 out.append(f"{label(variant)} cannot be compared with `{reference}`: every sample is undefined.")
                 continue
@@ -548,11 +560,14 @@ def _cross_text(cross: Sequence[Row], own_sampling: str) -> str:
     pairs = "; ".join(", ".join(f"`{s}`" for s in sorted(srcs)) + f" against `{ref}`"
                       for ref, srcs in sorted(by_ref.items()))
     same = [r for r in cross if r.sampling == own_sampling] or list(cross)
-    ok = all((r.verdict_where_defined or r.verdict) == "pass" for r in same)
-    bad = sum((r.verdict_where_defined or r.verdict) != "pass" for r in same)
+    ok = all((r.verdict_where_defined or r.verdict) == "pass" for r in cross)  # on every sampling
+    bad = sum((r.verdict_where_defined or r.verdict) != "pass" for r in cross)
     text = (f"{len(cross)} rows check engines and references against one another, reference against reference "
             f"({pairs})")
-    if any(r.max_abs_error is not None for r in same):
+    failing = [r for r in cross if (r.verdict_where_defined or r.verdict) not in ("pass", "undefined")]
+    if not ok and failing:
+        text += f": {bad} {'row DISAGREES' if bad == 1 else 'rows DISAGREE'} ({per_unit_text(failing, name_source=True)})"
+    elif any(r.max_abs_error is not None for r in same):
         text += (": they agree within " + _tolerance_text(same) if ok else f": {bad} rows DISAGREE") + \
             f" ({per_unit_text(same, name_source=True)}" + (f", on the `{own_sampling}` samples" if any(
                 r.sampling != own_sampling for r in cross) else "") + ")"
