@@ -215,30 +215,40 @@ CLOSURES = """schema: dynval.closures/1
 closures:
   - name: ball
     type: point
-    frame1: anchor
+    frame1: {frame1}
     frame2: tip
     actuated: [j1]
 """
 
 
-@pytest.fixture(scope="module")
-def pinned_chain(tmp_path_factory):
-    """The chain written with its anchor where the tip is at q0 (so the loop assembles there)."""
+@pytest.fixture(scope="module", params=["anchor-revolute", "universe-continuous"])
+def pinned_chain(request, tmp_path_factory):
+    """The chain written so that the loop assembles at q0: its tip pinned to an anchor link placed where the
+    tip is at q0, or (second case, j4 continuous) the whole chain shifted so that the tip is at q0 at the
+    world origin, pinned to Pinocchio's ``universe`` frame."""
     import pinocchio as pin
 
     from dynval.robots import load_robot
 
     folder = tmp_path_factory.mktemp("pinned")
     tree = folder / "tree.urdf"
-    tree.write_text(CHAIN.format(anchor="0 0 0"))
+    tree.write_text(CHAIN.format(anchor="0 0 0", base="0 0 0.1", j4="revolute"))
     model = pin.buildModelFromUrdf(str(tree))
     data = model.createData()
     q0 = np.array([0.3, 1.5, 0.0, -1.2])  # j1 in 0.3..0.6 stays away from the loop's singular poses
     pin.framesForwardKinematics(model, data, q0)
-    anchor = data.oMf[model.getFrameId("tip")].translation
+    tip = np.array(data.oMf[model.getFrameId("tip")].translation)
+
+    def xyz(v):
+        return " ".join(repr(float(x)) for x in v)
+
     urdf = folder / "pinned_chain.urdf"
-    urdf.write_text(CHAIN.format(anchor=" ".join(repr(float(x)) for x in anchor)))
-    (folder / "pinned_chain.closures.yaml").write_text(CLOSURES)
+    if request.param == "anchor-revolute":
+        urdf.write_text(CHAIN.format(anchor=xyz(tip), base="0 0 0.1", j4="revolute"))
+        (folder / "pinned_chain.closures.yaml").write_text(CLOSURES.format(frame1="anchor"))
+    else:
+        urdf.write_text(CHAIN.format(anchor="0 0 0", base=xyz(np.array([0.0, 0.0, 0.1]) - tip), j4="continuous"))
+        (folder / "pinned_chain.closures.yaml").write_text(CLOSURES.format(frame1="universe"))
     spec = folder / "swing.json"
     spec.write_text(json.dumps({"kind": "quintic", "name": "swing", "duration": 1.0, "samples": 21,
                                 "start": {"j1": 0.3}, "goal": {"j1": 0.5}}))

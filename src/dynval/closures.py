@@ -755,13 +755,19 @@ def q_index(model: Any, joint_names: Sequence[str]) -> np.ndarray:
 
 
 def initial_guess(model: Any) -> np.ndarray:
-    """A start for Newton: the middle of each joint's travel where it is finite, else the neutral value."""
+    """A start for Newton: the middle of each one-coordinate joint's travel where it is finite, else the
+    neutral value (a continuous joint's (cos, sin) stays at the neutral (1, 0): Pinocchio gives those two
+    entries limits of +-1.01, whose middle (0, 0) is no angle at all)."""
     import pinocchio as pin
 
     q = np.array(pin.neutral(model), dtype=float)
     lo, hi = np.asarray(model.lowerPositionLimit, float), np.asarray(model.upperPositionLimit, float)
     finite = np.isfinite(lo) & np.isfinite(hi) & (hi - lo < 1e10)
-    q[finite] = 0.5 * (lo[finite] + hi[finite])
+    for j in range(1, model.njoints):
+        jm = model.joints[j]
+        i = int(jm.idx_q)
+        if jm.nq == 1 and finite[i]:
+            q[i] = 0.5 * (lo[i] + hi[i])
     return q
 
 

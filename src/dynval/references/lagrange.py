@@ -189,10 +189,13 @@ def parse_urdf(data: bytes, *, label: str = "URDF") -> Tree:
 
 
 def link_of(tree: Tree, frame: str) -> str | None:
-    """The link whose origin is Pinocchio's frame ``frame``: a link of that name, or the child link of a
-    joint of that name (None: neither)."""
+    """The link whose origin is Pinocchio's frame ``frame``: a link of that name, the child link of a
+    joint of that name, or the root link for Pinocchio's ``universe`` (the fixed base is at the world's
+    origin in both models); None: neither."""
     if frame in tree.links:
         return frame
+    if frame == "universe":
+        return tree.root
     return next((j.child for j in tree.joints if j.name == frame), None)
 
 

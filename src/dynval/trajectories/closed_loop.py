@@ -98,9 +98,10 @@ STARTS = 3
 
 
 def first_pose(loop, actuated: tuple[str, ...], q_first: np.ndarray, *, k: int = 0) -> tuple[np.ndarray, int]:
-    """A closed pose at the first sample: Newton from the middle of every joint's travel, else from a grid of
-    starts over the passive revolute joints (their travel, or the full turn); among the distinct closed poses
-    within the URDF limits, the one nearest the middle of the travel (in the passive joints' coordinates).
+    """A closed pose at the first sample: Newton from the middle of every joint's travel
+    (:func:`dynval.closures.initial_guess`), else from a grid of starts over the passive revolute joints (their
+    travel; continuous ones a full turn); among the distinct closed poses within the URDF limits, the one
+    nearest the middle of the travel (in the passive joints' q entries).
 
     Returns the pose and how many distinct assembly modes were found (1 when the first start closed).
 
@@ -120,19 +121,23 @@ def first_pose(loop, actuated: tuple[str, ...], q_first: np.ndarray, *, k: int =
     except ClosureError as exc:
         first_error = exc
     lo, hi = np.asarray(model.lowerPositionLimit, float), np.asarray(model.upperPositionLimit, float)
-    axes = []
+    axes = []  # (first q index, nq, start angles): revolute joints over their travel, continuous ones a full turn
     for j in range(1, model.njoints):
         jm = model.joints[j]
-        if model.names[j] in actuated or jm.nq != 1 or not jm.shortname().startswith("JointModelR"):
+        if model.names[j] in actuated or not jm.shortname().startswith("JointModelR") or jm.nv != 1:
             continue
-        i = int(jm.idx_q)
-        a, b = (lo[i], hi[i]) if np.isfinite(lo[i]) and np.isfinite(hi[i]) and hi[i] - lo[i] < 1e10 else (-np.pi, np.pi)
-        axes.append((i, a + (np.arange(STARTS) + 0.5) * (b - a) / STARTS))
+        i, nq = int(jm.idx_q), int(jm.nq)
+        bounded = nq == 1 and np.isfinite(lo[i]) and np.isfinite(hi[i]) and hi[i] - lo[i] < 1e10
+        a, b = (lo[i], hi[i]) if bounded else (-np.pi, np.pi)
+        axes.append((i, nq, a + (np.arange(STARTS) + 0.5) * (b - a) / STARTS))
     found: list[np.ndarray] = []
-    for values in itertools.product(*(vals for _, vals in axes)):
+    for values in itertools.product(*(vals for _, _, vals in axes)):
         start = middle.copy()
-        for (i, _), x in zip(axes, values):
-            start[i] = x
+        for (i, nq, _), x in zip(axes, values):
+            if nq == 2:  # continuous: (cos, sin)
+                start[i], start[i + 1] = np.cos(x), np.sin(x)
+            else:
+                start[i] = x
         try:
             q = loop.solve_positions(start, actuated, k=k)
         except ClosureError:
@@ -143,7 +148,7 @@ def first_pose(loop, actuated: tuple[str, ...], q_first: np.ndarray, *, k: int =
             found.append(q)
     if not found:
         raise first_error
-    passive = [i for i, _ in axes]
+    passive = [i + d for i, nq, _ in axes for d in range(nq)]
     best = min(found, key=lambda q: (float(np.sum((q[passive] - middle[passive]) ** 2)), tuple(q)))
     return best, len(found)
 
