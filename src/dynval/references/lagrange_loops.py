@@ -268,7 +268,8 @@ def loop_lagrangian(robot: Robot, samples: Samples | None = None, *, bound: Boun
 
     Raises:
         ModelError: no closures, a closure frame the URDF does not have, a joint that is not a moving
-            joint of the URDF, or not as many actuated joints as independent coordinates.
+            joint of the URDF, not as many actuated joints as independent coordinates, or fewer closure
+            rows than dependent coordinates.
     """
     if not robot.closures:
         raise ModelError(f"{robot.name}: no loop closures", robot=robot.name)
@@ -296,6 +297,11 @@ def loop_lagrangian(robot: Robot, samples: Samples | None = None, *, bound: Boun
                          robot=robot.name)
     iv_ind = np.array([index[n] for n in independent], dtype=int)
     iv_dep = np.array(sorted(set(range(bound.nv)) - set(iv_ind.tolist())), dtype=int)
+    rows = sum(lp.size for lp in pins)
+    if rows < len(iv_dep):  # then no sample could determine them: a free branch, or too few independent joints
+        raise ModelError(f"{robot.name}: {rows} closure rows cannot determine {len(iv_dep)} dependent coordinates "
+                         f"(independent: {', '.join(independent)}); give as many independent coordinates as the "
+                         "loop has degrees of freedom", robot=robot.name)
     return LoopLagrangian(robot=robot, bound=bound, pins=tuple(pins), independent=independent, actuated=actuated,
                           iv_ind=iv_ind, iv_dep=iv_dep, iv_act=np.array([index[n] for n in actuated], dtype=int))
 
