@@ -184,7 +184,7 @@ def compare(method: Series, reference: Series, tolerance: Tolerance | None = Non
     undefined = tuple(int(k) for k in common[~both])
     notes = [note] if note else []
     notes += [s.row_note for s in (method, reference) if s.row_note]
-    why = "; ".join(s for s in (method.why_undefined, reference.why_undefined) if s)
+    why = "; ".join(dict.fromkeys(s for s in (method.why_undefined, reference.why_undefined) if s))
     if undefined and why:
         notes.append(why)
     if np.any(overflow):
