@@ -462,3 +462,22 @@ def test_6r2t_study_rows_and_report_sentences(study):
     f = {q: [x for x in study.series if x.quantity == q and x.source == "constraint" and x.sampling == "paper-fd"][0]
          for q in ("F3", "F4")}
     assert f["F3"].defined.all() and f["F4"].defined.all()  # the spikes are shown, not hidden
+
+
+def test_the_second_derivation_finding_says_when_its_rows_fail(study):
+    """The summary line follows the rows' verdicts: a constraint-vs-lagrange row made to fail turns it into
+    a disagreement with that row's error."""
+    import dataclasses
+
+    from dynval.paper.study_6r2t import findings, summary_findings
+
+    rows = list(study.rows)
+    i = next(i for i, r in enumerate(rows) if r.source == "constraint" and r.reference == "lagrange")
+    rows[i] = dataclasses.replace(rows[i], max_abs_error=5.0, verdict="fail", verdict_where_defined="fail")
+    broken = dataclasses.replace(study, rows=tuple(rows))
+    lines, numbers = findings(broken)
+    assert numbers["lagrange"]["agree"] is False and numbers["lagrange"]["F_max_abs_N"] == 5.0
+    line = next(x for x in summary_findings(broken, numbers) if x.startswith("Second derivation"))
+    assert "DIFFER" in line and "5 N" in line
+    good = next(x for x in summary_findings(study, study.meta["sixr2t"]) if x.startswith("Second derivation"))
+    assert "within" in good and "DIFFER" not in good

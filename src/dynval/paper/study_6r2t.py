@@ -88,12 +88,13 @@ def summary_findings(study: Study, numbers: dict[str, Any], case: PaperCase = PA
         out.append(text + ".")
     second = numbers.get("lagrange")
     if second:
+        within = "within" if second["agree"] else "DIFFER (rows fail): up to"
         out.append(f"Second derivation (`lagrange`: the tree's Lagrangian with the closures as multipliers) against "
-                   f"`constraint`: F3, F4 within {_fmt(second['F_max_abs_N'])} N (relative "
+                   f"`constraint`: F3, F4 {within} {_fmt(second['F_max_abs_N'])} N (relative "
                    f"{_fmt(second['F_max_rel']) if second['F_max_rel'] is not None else '-'}) on "
                    f"{', '.join(second['samplings'])}"
-                   + (f"; T within {_fmt(second['T_max_abs_J'])} J of `crba`" if second.get("T_max_abs_J") is not None
-                      else "") + ".")
+                   + (f"; T {within} {_fmt(second['T_max_abs_J'])} J of `crba`"
+                      if second.get("T_max_abs_J") is not None else "") + ".")
     replay = numbers.get("replay")
     if replay:
         out.append(f"Forward replay of the exact forces (constraint dynamics, Baumgarte Kp = "
@@ -203,9 +204,12 @@ def findings(study: Study, case: PaperCase = PAPER) -> tuple[list[str], dict[str
         lines.append(f"6R2T second derivation (`constraint` vs `lagrange` rows): the spanning tree's Lagrangian, derived "
                      "from the URDF read by yourdfpy (not Pinocchio), with the two pins as Lagrange multipliers and the "
                      "dependent coordinates' positions, velocities and accelerations completed from its own closure "
-                     f"kinematics, gives F3, F4 within {_fmt(second['F_max_abs_N'])} N of Pinocchio's KKT solution "
-                     f"(relative {_fmt(second['F_max_rel'])}) on {', '.join(second['samplings'])}, and the closed "
-                     f"loop's T within {_fmt(second['T_max_abs_J'])} J of `crba`.")
+                     f"kinematics, gives F3, F4 {'within' if second['agree'] else 'DIFFERING (rows fail) by up to'} "
+                     f"{_fmt(second['F_max_abs_N'])} N of Pinocchio's KKT solution (relative "
+                     f"{_fmt(second['F_max_rel']) if second['F_max_rel'] is not None else '-'}) on "
+                     f"{', '.join(second['samplings'])}"
+                     + (f", and the closed loop's T within {_fmt(second['T_max_abs_J'])} J of `crba`"
+                        if second.get("T_max_abs_J") is not None else "") + ".")
     # forward replay
     if ex is not None and ex.extra.get("motion") is not None and "constraint" in _ran(study):
         rep = replay_for(robot, ex, settings=study.settings)
@@ -247,18 +251,23 @@ def findings(study: Study, case: PaperCase = PAPER) -> tuple[list[str], dict[str
 
 
 def _lagrange_agreement(study: Study) -> dict[str, Any]:
-    """Largest |constraint - lagrange| on F3, F4 (N, and relative to the largest force) and |crba - lagrange| on T."""
+    """Largest |constraint - lagrange| on F3, F4 (N, and relative to the largest force), |crba - lagrange| on T,
+    and whether every one of those rows passes (``agree``); {} when no such row compared a sample."""
+    def passes(r) -> bool:
+        return (r.verdict_where_defined or r.verdict) == "pass"
+
     forces = [r for r in study.rows if r.reference == "lagrange" and r.source == "constraint"
-              and r.quantity in ("F3", "F4")]
-    energy = [r for r in study.rows if r.reference == "lagrange" and r.source == "crba" and r.quantity == "T"]
+              and r.quantity in ("F3", "F4") and r.max_abs_error is not None]
+    energy = [r for r in study.rows if r.reference == "lagrange" and r.source == "crba" and r.quantity == "T"
+              and r.max_abs_error is not None]
     if not forces:
         return {}
-    scale = max(float(np.max(np.abs(s.values[s.defined]))) for s in study.series
-                if s.source == "lagrange" and s.quantity in ("F3", "F4") and s.defined.any())
+    scale = max((float(np.max(np.abs(s.values[s.defined]))) for s in study.series
+                 if s.source == "lagrange" and s.quantity in ("F3", "F4") and s.defined.any()), default=0.0)
     worst = max(r.max_abs_error for r in forces)
     return {"F_max_abs_N": worst, "F_max_rel": worst / scale if scale > 0 else None,
             "T_max_abs_J": max((r.max_abs_error for r in energy), default=None),
-            "samplings": sorted({r.sampling for r in forces})}
+            "samplings": sorted({r.sampling for r in forces}), "agree": all(passes(r) for r in forces + energy)}
 
 
 def _ran(study: Study) -> set[str]:
