@@ -186,12 +186,13 @@ def _axes_state(ax) -> dict[str, Any]:
 
 
 def _reset_axes(ax, state: Mapping[str, Any]) -> None:
-    for artist in list(ax._children):
-        artist.remove()
+    for artists in (ax.lines, ax.collections, ax.patches, ax.texts, ax.images, ax.artists, ax.tables):
+        for artist in list(artists):
+            artist.remove()
     if ax.legend_ is not None:
         ax.legend_.remove()
-    for title in (ax.title, ax._left_title, ax._right_title):
-        title.set_text("")
+    for loc in ("center", "left", "right"):
+        ax.set_title("", loc=loc)
     for axis, size in zip((ax.xaxis, ax.yaxis), state["labelsize"]):
         axis.label.set_text("")
         axis.label.set_fontsize(size)
@@ -200,8 +201,8 @@ def _reset_axes(ax, state: Mapping[str, Any]) -> None:
     ax.set_prop_cycle(None)
     ax.relim()
     ax.set_autoscale_on(True)
-    ax.xaxis._set_lim(0, 1, auto=True)
-    ax.yaxis._set_lim(0, 1, auto=True)
+    ax.set_xlim(0, 1, auto=True)
+    ax.set_ylim(0, 1, auto=True)
     ax.set_aspect(*state["aspect"])
     ax.axison = state["axison"]
     ax.stale = True
@@ -210,8 +211,8 @@ def _reset_axes(ax, state: Mapping[str, Any]) -> None:
 def _reset_figure(fig, axes_states: Sequence[tuple[Any, Mapping[str, Any]]]) -> None:
     for ax, state in axes_states:
         _reset_axes(ax, state)
-    if fig._suptitle is not None:
-        fig._suptitle.remove()
+    if fig.get_suptitle():
+        fig.suptitle("")
     for legend in list(fig.legends):
         legend.remove()
     for text in list(fig.texts):
@@ -253,47 +254,21 @@ def thin_ticks(fig, nbins: int = 5) -> None:
 # --- drawing with Agg: one renderer per pixel size -----------------------------------------------
 #
 # matplotlib's ``savefig`` makes a new Agg renderer for every file, so its text-size cache starts cold
-# each time. Here one renderer per pixel size serves every figure of that size (its cache stays warm),
-# and the font height metrics that Text asks the renderer for every string are computed once per font
-# and size, as Text computes them. The pixels are those of matplotlib's own ``savefig`` (tested). (A
-# glyph-bitmap cache reimplementing Agg's private text drawing gave another ~15 % and was left out:
-# private calls of one matplotlib version are not worth that.)
+# each time. Here one renderer per pixel size serves every figure of that size (its cache stays warm).
+# The pixels are those of matplotlib's own ``savefig`` (tested). Only public matplotlib API is used:
+# a glyph-bitmap cache reimplementing Agg's private text drawing (~10 % faster, measured alternately)
+# and a font-metrics cache on a private renderer hook (no measurable gain) were left out.
 
 _CANVAS_CLASS: Any = None
 _RENDERERS: dict[tuple[float, float, float], Any] = {}
-_HEIGHTS: dict[Any, tuple[float | None, float | None, float | None]] = {}
 
 
 def _canvas_class():
-    """FigureCanvasAgg whose renderer is shared by size and caches font height metrics (made on first use)."""
+    """FigureCanvasAgg whose renderer is shared by size (made on first use)."""
     global _CANVAS_CLASS
     if _CANVAS_CLASS is not None:
         return _CANVAS_CLASS
     from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
-    from matplotlib.font_manager import fontManager as _fontManager
-    from matplotlib.font_manager import get_font
-
-    class Renderer(RendererAgg):
-        def _get_font_height_metrics(self, prop):
-            # Text._get_layout asks the renderer first, then reads the font's OS/2 or hhea table for
-            # every string; the same numbers, computed as Text does, once per font and size
-            paths = _fontManager._find_fonts_by_props(prop)
-            key = (tuple(paths), prop.get_size_in_points(), self.dpi)
-            hit = _HEIGHTS.get(key)
-            if hit is None:
-                font = get_font(paths)
-                hit = (None, None, None)
-                for table_name, gap_key, ascent_key, descent_key in (
-                        ("OS/2", "sTypoLineGap", "sTypoAscender", "sTypoDescender"),
-                        ("hhea", "lineGap", "ascent", "descent")):
-                    table = font.get_sfnt_table(table_name)
-                    if table is None:
-                        continue
-                    scale = 1 / font.get_sfnt_table("head")["unitsPerEm"] * key[1] * self.dpi / 72
-                    hit = (table[ascent_key] * scale, -table[descent_key] * scale, table[gap_key] * scale)
-                    break
-                _HEIGHTS[key] = hit
-            return hit
 
     class Canvas(FigureCanvasAgg):
         def get_renderer(self):
@@ -301,7 +276,7 @@ def _canvas_class():
             key = (w, h, self.figure.dpi)
             renderer = _RENDERERS.get(key)
             if renderer is None:
-                renderer = _RENDERERS[key] = Renderer(w, h, self.figure.dpi)
+                renderer = _RENDERERS[key] = RendererAgg(w, h, self.figure.dpi)
             self._lastKey = key
             self.renderer = renderer
             return renderer
