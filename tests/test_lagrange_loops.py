@@ -204,6 +204,7 @@ def test_compare_command_on_the_closed_loop(tmp_path, capsys):
     # the corner of the exact sampling: an impulse, reported as undefined with the sample
     assert all(r["verdict"] == "undefined" and r["verdict_where_defined"] == "pass" for r in forces)
     assert all(r["undefined_at"] == [PAPER.k_corner] for r in forces)
+    assert all(r["note"].count("impulse") == 1 for r in forces)  # both sides' same reason, said once
     nv = load_robot("paper-6r2t").nv
     assert sum(r["quantity"].startswith("M_") for r in rows) == nv * (nv + 1) // 2
 
