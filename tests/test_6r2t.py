@@ -139,7 +139,13 @@ def test_closure_file_errors(literal):
                       ({"closures": [{"type": "point", "frame1": "D", "frame2": "E", "extra": 1}]}, "unknown keys"),
                       ({"closures": [{"type": "point", "frame1": "D", "frame2": "link1"}]}, "same body"),
                       ({"closures": [{"type": "point", "frame1": "D", "frame2": "rod3_tip",
-                                      "actuated": ["joint_Z"]}]}, "joint_Z")):
+                                      "actuated": ["joint_Z"]}]}, "joint_Z"),
+                      ({"closures": [{"type": "point", "frame1": "D", "frame2": "rod3_tip",
+                                      "near": {"joint_Z": 1.0}}]}, "near: 'joint_Z' is not a one-coordinate"),
+                      ({"closures": [{"type": "point", "frame1": "D", "frame2": "rod3_tip",
+                                      "near": {"joint_A": "up"}}]}, "near: joint_A must be a finite number"),
+                      ({"closures": [{"type": "point", "frame1": "D", "frame2": "rod3_tip",
+                                      "near": [0.9]}]}, "near must map joint names")):
         with pytest.raises(ModelError, match=text):
             parse_closures(doc, literal.model)
 

@@ -77,9 +77,30 @@ def test_actuated_joints_follow_the_spec_and_the_loops_close(robot, samplings):
     np.testing.assert_allclose(samplings["paper-fd"].q, s.q, atol=1e-12)
 
 
-def test_the_assembly_mode_taken_is_said(samplings):
-    warnings = " ".join(samplings["exact"].extra["warnings"])
-    assert "assembly modes at k = 0" in warnings and "joint_A = " in warnings
+def test_the_shipped_hints_keep_the_paper_branch_and_without_them_the_mode_taken_is_said(robot, samplings):
+    """The closure file's `near` poses put a motion of the actuators on the paper path's branch (the
+    elbow-up arm of shared/spec/6R2T.md: the signs of joint_B and joint_E along the paper's own path, read
+    here from its samples); without the hints the loops close in two modes at k = 0 and the warning says
+    which one was followed."""
+    import dataclasses
+
+    from dynval.closures import parse_closures
+    from dynval.paper.sixr2t import sixr2t_samples
+    from dynval.robots import URDF_DIR
+    from dynval.trajectories.spec import build_trajectory
+    import yaml
+
+    paper = sixr2t_samples(robot, sampling="exact")
+    s = samplings["exact"]
+    for joint in ("joint_B", "joint_E"):
+        assert np.all(np.sign(_column(robot, s, joint)) == np.sign(np.median(_column(robot, paper, joint)))), joint
+    assert not any("assembly modes" in w for w in s.extra["warnings"])
+    doc = yaml.safe_load((URDF_DIR / "paper_6r2t_literal.closures.yaml").read_text())
+    for c in doc["closures"]:
+        c.pop("near")
+    bare = dataclasses.replace(robot, closures=tuple(parse_closures(doc, robot.model)))
+    warnings = " ".join(build_trajectory(bare, SPEC)["exact"].extra["warnings"])
+    assert "close in 2 assembly modes at k = 0" in warnings and "joint_B = " in warnings
 
 
 def test_the_exact_motion_between_samples_is_closed(robot, samplings):
@@ -154,18 +175,28 @@ def test_check_urdf_says_what_a_closed_loop_trajectory_gives(capsys):
 
 
 def test_an_open_loop_replay_near_the_reach_limit_says_it_cannot_be_checked(tmp_path):
-    """Actuator 4 near its longest reach (|EF| -> |EB| + |BF| = 3.5 m, link 2 in line with link 1): the
-    replay leaves the path, and a second, tighter run shows that the integration itself is what cannot
-    follow (the rows fail with that note, not as a verdict on the pipeline)."""
-    from dynval import cli
+    """Actuator 4 near its longest reach (|EF| -> |EB| + |BF| = 3.5 m, link 2 in line with link 1), in the
+    elbow-down assembly mode (a closure file without the shipped `near` hints): the replay leaves the path,
+    and a second, tighter run shows that the integration itself is what cannot follow (the rows fail with
+    that note, not as a verdict on the pipeline). (On the shipped elbow-up branch the same motion replays
+    within 3e-10 m.)"""
+    import yaml
 
+    from dynval import cli
+    from dynval.robots import URDF_DIR
+
+    doc = yaml.safe_load((URDF_DIR / "paper_6r2t_literal.closures.yaml").read_text())
+    for c in doc["closures"]:
+        c.pop("near")
+    closures = tmp_path / "elbow-down.closures.yaml"
+    closures.write_text(yaml.safe_dump(doc))
     near = {**SPEC, "duration": 1.5, "samples": 21, "start": {"joint_L3": 2.2236, "joint_L4": 3.4811},
             "goal": {"joint_L3": 1.4883, "joint_L4": 3.4768}}
     spec = tmp_path / "near.json"
     spec.write_text(json.dumps(near))
     out = tmp_path / "report"
-    assert cli.main(["validate", "paper-6r2t", "--trajectory", str(spec), "--out", str(out), "--no-figures",
-                     "--references", "constraint,lagrange", "--methods", "method1-6"]) == 0
+    assert cli.main(["validate", "paper-6r2t", "--closures", str(closures), "--trajectory", str(spec), "--out",
+                     str(out), "--no-figures", "--references", "constraint,lagrange", "--methods", "method1-6"]) == 0
     rows = json.loads((out / "metrics.json").read_text())["rows"]
     replay = [r for r in rows if r["source"] == "plan" and r["reference"] == "constraint"]
     assert len(replay) == 2 and all(r["verdict"] == "fail" and r["max_abs_error"] > 0.01 for r in replay)

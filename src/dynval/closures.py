@@ -12,6 +12,7 @@ picks it up)::
         frame2: rod3_tip
         axis: [0, 0, 1]        # planar-pin only: the pin axis in frame1's coordinates (default z)
         actuated: [joint_L3]   # the joints of this loop that carry a drive (optional)
+        near: {joint_A: 0.9}   # optional: a pose near the intended assembly mode (rad or m; see below)
 
 A closure pins the origin of ``frame2`` to the origin of ``frame1``. Its residual (m) is
 ``R1^T (p1 - p2)``: the position of frame1's origin relative to frame2's, in frame1's axes, as
@@ -20,6 +21,10 @@ are Pinocchio's ``getConstraintsJacobian`` rows, with its sign). ``point`` keeps
 spherical joint); ``planar-pin`` keeps the two rows orthogonal to ``axis`` (a revolute pin in a
 plane: the row along the axis is identically zero for planar motion and would make the KKT system
 singular, so it is dropped).
+
+``near`` matters where the loops close in more than one way (assembly modes: an elbow up or down):
+a trajectory given on the actuated joints is closed by Newton from the middle of the joints' travel
+with these joints set to these values, and the closed pose nearest that start is taken.
 
 :class:`ClosedLoop` gives, for a model and its closures: the residual, the constraint Jacobian
 ``Jc`` (rows selected as above), the acceleration drift ``gamma`` (``Jc*qdd + gamma = 0``), the
@@ -59,7 +64,7 @@ class DeadPointError(TrajectoryError):
 
 SCHEMA = "dynval.closures/1"
 TYPES = ("planar-pin", "point")
-_KEYS = {"name", "type", "frame1", "frame2", "axis", "actuated"}
+_KEYS = {"name", "type", "frame1", "frame2", "axis", "actuated", "near"}
 
 #: Newton on the closure positions stops when the residual's max norm is below this (m).
 POSITION_TOL = 1e-13
@@ -78,6 +83,9 @@ class Closure:
         axis: the pin axis in frame1's coordinates (unit 3-vector; ``point``: unused).
         rows: (r, 3) the kept constraint directions in frame1's coordinates (orthonormal rows).
         actuated: names of the joints of this loop that carry a drive.
+        near: (joint name, value) pairs: a pose near the assembly mode the loop is built in (rad or m,
+            one-coordinate joints), where Newton starts when a trajectory is given on the actuated joints
+            (:func:`dynval.trajectories.closed_loop.first_pose`); empty: the middle of the joints' travel.
     """
 
     name: str
@@ -91,6 +99,7 @@ class Closure:
     axis: tuple[float, float, float]
     rows: np.ndarray = field(repr=False)
     actuated: tuple[str, ...] = ()
+    near: tuple[tuple[str, float], ...] = ()
 
     @property
     def size(self) -> int:
@@ -113,6 +122,8 @@ class Closure:
             out["axis"] = list(self.axis)
         if self.actuated:
             out["actuated"] = list(self.actuated)
+        if self.near:
+            out["near"] = dict(self.near)
         return out
 
 
@@ -215,12 +226,29 @@ def parse_closures(doc: Any, model: Any, *, source: str = "closure file") -> lis
             if model.joints[model.getJointId(jname)].nv != 1:
                 raise ModelError(f"{where} ({name}): actuated joint {jname!r} is not a one-degree-of-freedom joint",
                                  path=source, element=name)
+        near_in = entry.get("near", {})
+        if not isinstance(near_in, dict):
+            raise ModelError(f"{where} ({name}): near must map joint names to numbers", path=source, element=name)
+        near = []
+        for jname, value in near_in.items():
+            if not isinstance(jname, str) or not model.existJointName(jname) or \
+                    model.joints[model.getJointId(jname)].nq != 1:
+                raise ModelError(f"{where} ({name}): near: {jname!r} is not a one-coordinate joint of the URDF",
+                                 path=source, element=name)
+            try:
+                x = float(value)
+            except (TypeError, ValueError):
+                x = float("nan")
+            if isinstance(value, bool) or not np.isfinite(x):
+                raise ModelError(f"{where} ({name}): near: {jname} must be a finite number, got {value!r}",
+                                 path=source, element=name)
+            near.append((jname, x))
         out.append(Closure(name=name, type=kind, frame1=entry["frame1"], frame2=entry["frame2"],
                            joint1=int(frames[0].parentJoint), joint2=int(frames[1].parentJoint),
                            placement1=np.array(frames[0].placement.homogeneous),
                            placement2=np.array(frames[1].placement.homogeneous),
                            axis=tuple(float(a) for a in axis), rows=_rows_for(kind, axis),
-                           actuated=tuple(actuated)))
+                           actuated=tuple(actuated), near=tuple(near)))
     return out
 
 

@@ -99,9 +99,10 @@ STARTS = 3
 
 def first_pose(loop, actuated: tuple[str, ...], q_first: np.ndarray, *, k: int = 0) -> tuple[np.ndarray, int]:
     """A closed pose at the first sample: Newton from the middle of every joint's travel
-    (:func:`dynval.closures.initial_guess`), else from a grid of starts over the passive revolute joints (their
-    travel; continuous ones a full turn); among the distinct closed poses within the URDF limits, the one
-    nearest the middle of the travel (in the passive joints' q entries).
+    (:func:`dynval.closures.initial_guess`) with the closure file's ``near`` joints set to their values, else
+    from a grid of starts over the passive revolute joints (their travel; continuous ones a full turn); among
+    the distinct closed poses within the URDF limits, the one nearest that start (in the passive joints' q
+    entries).
 
     Returns the pose and how many distinct assembly modes were found (1 when the first start closed).
 
@@ -115,6 +116,9 @@ def first_pose(loop, actuated: tuple[str, ...], q_first: np.ndarray, *, k: int =
     model = loop.model
     iq = q_index(model, actuated)
     middle = initial_guess(model)
+    for closure in loop.closures:  # the closure file's hints of its assembly mode
+        for name, value in closure.near:
+            middle[int(model.joints[model.getJointId(name)].idx_q)] = value
     middle[iq] = q_first
     try:
         return loop.solve_positions(middle, actuated, k=k), 1
@@ -186,8 +190,8 @@ def close_samplings(robot, view, actuated: tuple[str, ...], samplings: dict[str,
             theta0 = full.coordinates(q[:1])[0]
             pose = ", ".join(f"{n} = {theta0[full[n].index]:.4g}" for n in full.names if n not in actuated)
             messages.append(f"trajectory {s.name!r}: the loops close in {modes} assembly modes at k = {int(s.k[0])} "
-                            f"within the URDF limits; the one nearest the middle of the joints' travel was taken "
-                            f"({pose}) and followed")
+                            "within the URDF limits; the one nearest the start (the middle of the joints' travel, "
+                            f"and the closure file's `near` joints) was taken ({pose}) and followed")
         try:
             check_limits(robot.model, q, s.k)
         except TrajectoryError as exc:
