@@ -137,37 +137,39 @@ class LoopLagrangian:
         i = tree.coordinates.index(name)
         return tree.kinds[i], self.bound.idx_q[i]
 
-    def close_positions(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def close_positions(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The samples' pose with the dependent coordinates moved onto the closures (Newton, batched).
 
-        Returns the pose (Pinocchio's layout) and the max |Phi| (m) left at each sample: below
-        :data:`POSITION_TOL` where the loop closed. Samples whose dependent coordinates the closures
-        do not determine (a singular Jacobian) stop moving where they are.
+        Returns the pose (Pinocchio's layout), the max |Phi| (m) left at each sample (below
+        :data:`POSITION_TOL` where the loop closed) and Phi_q at the returned pose (N, nc, nv). Samples
+        whose dependent coordinates the closures do not determine (a singular Jacobian) stop moving
+        where they are.
         """
         q = np.array(np.atleast_2d(q), dtype=float, copy=True)
         names = self.bound.model.tree.coordinates
         by_v = {self.bound.idx_v[i]: names[i] for i in range(len(names))}
         dep = [(int(iv), *self._coordinate(by_v[int(iv)])) for iv in self.iv_dep]
+        phi, jac, _, _ = self.closure(q)
         for _ in range(MAX_NEWTON):
-            phi, jac, _, _ = self.closure(q)
             err = np.max(np.abs(phi), axis=1)
             moving = (err >= POSITION_TOL) & np.isfinite(err)
             if not moving.any():
                 break
             jd = jac[moving][:, :, self.iv_dep]
-            moving[moving] = _rcond(jd) >= SINGULAR_RCOND
+            regular = _rcond(jd) >= SINGULAR_RCOND
+            moving[moving] = regular
             if not moving.any():
                 break
-            step = -np.einsum("nij,nj->ni", np.linalg.pinv(jac[moving][:, :, self.iv_dep]), phi[moving])
+            step = -np.einsum("nij,nj->ni", np.linalg.pinv(jd[regular]), phi[moving])
             for col, (_, kind, iq) in enumerate(dep):
                 if kind == "continuous":
                     angle = np.arctan2(q[moving, iq + 1], q[moving, iq]) + step[:, col]
                     q[moving, iq], q[moving, iq + 1] = np.cos(angle), np.sin(angle)
                 else:
                     q[moving, iq] += step[:, col]
-        phi, _, _, _ = self.closure(q)
+            phi, jac, _, _ = self.closure(q)
         err = np.max(np.abs(phi), axis=1)
-        return q, np.where(np.isfinite(err), err, np.inf)
+        return q, np.where(np.isfinite(err), err, np.inf), jac
 
     # -- the solve ----------------------------------------------------------------------------------
     def solve(self, samples: Samples, *, settings: Settings) -> dict[str, Any]:
@@ -186,10 +188,9 @@ class LoopLagrangian:
         cannot drive the motion (the system for F, lambda is singular: a dead point of the drives).
         """
         k = np.asarray(samples.k)
-        q, residual = self.close_positions(samples.q)
+        q, residual, jac = self.close_positions(samples.q)
         n = len(q)
         closed = residual < POSITION_TOL
-        _, jac, _, _ = self.closure(q)
         jd, ji = jac[:, :, self.iv_dep], jac[:, :, self.iv_ind]
         determined = closed & (_rcond(jd) >= SINGULAR_RCOND)
         pinv = np.linalg.pinv(np.where(determined[:, None, None], jd, 0.0))
