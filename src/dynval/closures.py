@@ -660,7 +660,7 @@ class ClosedLoop:
             if load is not None:
                 tau = tau + terms["tau_load"]
         rhs = np.concatenate([tau - terms["h"], -terms["gamma"], a_independent], axis=1)
-        rcond = _rcond_stack(kkt)
+        rcond = rcond_stack(kkt)
         solved = rcond >= SINGULAR_RCOND
         singular_rows = np.flatnonzero(~solved)
         if len(singular_rows) and singular == "mask":
@@ -745,14 +745,15 @@ class ClosedLoop:
         return jac.T @ np.asarray(force, dtype=float)
 
 
-def _rcond_stack(a: np.ndarray) -> np.ndarray:
-    """Reciprocal 2-norm condition numbers (N,) of a stack of square matrices (N, m, m), as :func:`_rcond`
-    of each (0 for a singular or non-finite one)."""
+def rcond_stack(a: np.ndarray) -> np.ndarray:
+    """Reciprocal 2-norm condition numbers (N,) of a stack of matrices (N, r, c): smallest / largest
+    singular value of each, as :func:`_rcond` (0 for a zero or non-finite one). Compared with
+    :data:`SINGULAR_RCOND` by the constrained dynamics here and by the ``lagrange`` closed loops."""
     finite = np.isfinite(a).all(axis=(1, 2))
     if not finite.all():
         out = np.zeros(len(a))
         if finite.any():
-            out[finite] = _rcond_stack(a[finite])
+            out[finite] = rcond_stack(a[finite])
         return out
     s = np.linalg.svd(a, compute_uv=False)
     top = s[:, 0]

@@ -46,6 +46,7 @@ from typing import Any
 
 import numpy as np
 
+from ..closures import SINGULAR_RCOND, rcond_stack  # singularity: one threshold, one measure
 from ..errors import ModelError
 from ..metrics import Series, sample_list
 from ..robots import Robot
@@ -58,9 +59,6 @@ from .lagrange import Bound, bind, energy_coordinates, link_of
 POSITION_TOL = 1e-12
 #: Newton iterations before a closure counts as not met.
 MAX_NEWTON = 30
-#: A linear system whose reciprocal condition number (smallest / largest singular value) is below
-#: this is singular (a dead point of the mechanism).
-SINGULAR_RCOND = 1e-12
 
 
 @dataclass(frozen=True)
@@ -156,7 +154,7 @@ class LoopLagrangian:
             if not moving.any():
                 break
             jd = jac[moving][:, :, self.iv_dep]
-            regular = _rcond(jd) >= SINGULAR_RCOND
+            regular = rcond_stack(jd) >= SINGULAR_RCOND
             moving[moving] = regular
             if not moving.any():
                 break
@@ -192,7 +190,7 @@ class LoopLagrangian:
         n = len(q)
         closed = residual < POSITION_TOL
         jd, ji = jac[:, :, self.iv_dep], jac[:, :, self.iv_ind]
-        determined = closed & (_rcond(jd) >= SINGULAR_RCOND)
+        determined = closed & (rcond_stack(jd) >= SINGULAR_RCOND)
         pinv = np.linalg.pinv(np.where(determined[:, None, None], jd, 0.0))
         v = np.zeros((n, self.bound.nv))
         v[:, self.iv_ind] = np.asarray(samples.v, dtype=float)[:, self.iv_ind]
@@ -212,7 +210,7 @@ class LoopLagrangian:
         system = np.zeros((n, self.bound.nv, na + self.nc))
         system[:, self.iv_act, np.arange(na)] = 1.0
         system[:, :, na:] = np.transpose(jac, (0, 2, 1))
-        rcond = _rcond(system)
+        rcond = rcond_stack(system)
         drivable = rcond >= SINGULAR_RCOND
         x = np.einsum("nij,nj->ni", np.linalg.pinv(np.where(drivable[:, None, None], system, 0.0)), rhs)
         miss = np.abs(np.einsum("nij,nj->ni", system, x) - rhs).max(axis=1)
@@ -238,18 +236,6 @@ class LoopLagrangian:
         return {"F": x[:, :na], "lam": lam, "pin_force": pin_force, "q": q, "v": v, "a": a, "T": energy,
                 "rcond": rcond, "residual": residual, "defined": defined, "defined_T": determined,
                 "why": _reasons(k, shape + drive), "why_T": _reasons(k, shape)}
-
-
-def _rcond(a: np.ndarray) -> np.ndarray:
-    """Reciprocal condition numbers (smallest / largest singular value) of a stack (N, r, c); 0 for a zero
-    or non-finite matrix."""
-    out = np.zeros(len(a))
-    finite = np.all(np.isfinite(a), axis=(1, 2))
-    if finite.any():
-        sv = np.linalg.svd(a[finite], compute_uv=False)
-        top = sv[:, 0]
-        out[finite] = np.where(top > 0, sv[:, -1] / np.where(top > 0, top, 1.0), 0.0)
-    return out
 
 
 def _reasons(k: np.ndarray, reasons: list[tuple[np.ndarray, str]]) -> str:
