@@ -5,16 +5,18 @@ Nothing here comes from Pinocchio's model or from :mod:`dynval.closures`' kinema
 M(q), C(q, qd) qd, g(q), the load's generalized force and the pinned frames' positions, rotations,
 Jacobians and convective accelerations are all :mod:`dynval.references.lagrange`'s (the URDF read
 again with yourdfpy, exact symbolic derivatives). From the closure file only its data are used: which
-frames each closure pins together, its type and pin axis, and which joints are actuated.
+frames each closure pins together, its kept directions (from its type and pin axis), and which joints
+are actuated.
 
 Equations (tree coordinates q, n of them, in Pinocchio's v order by joint name; SI units: m, rad, s,
 kg, N, N*m):
 
 * closure i pins the origin p2 of ``frame2`` to the origin p1 of ``frame1``:
-  ``Phi_i(q) = B_i (p1(q) - p2(q)) = 0`` (m, world axes), with ``B_i = I`` for a ``point`` closure
-  and, for a ``planar-pin``, the two world directions orthogonal to the pin axis ``a = R1 axis``
-  (the component along the axis is identically zero in a planar loop and is dropped). ``B_i`` is taken
-  at the sample and the vector equations below are projected on it, so no derivative of ``B`` enters;
+  ``Phi_i(q) = B_i (p1(q) - p2(q)) = 0`` (m), with ``B_i`` the closure's kept directions (frame1's three
+  axes for a ``point`` closure; for a ``planar-pin`` the two orthogonal to the pin axis: the component
+  along it is identically zero in a planar loop and is dropped) turned into world axes by frame1's
+  rotation R1 at the sample. The vector equations below are projected on ``B_i`` taken at the sample,
+  so no derivative of ``B`` enters;
 * velocities: ``Phi_q qd = 0`` with ``Phi_q = B (J1 - J2)``; accelerations:
   ``Phi_q qdd + B (A1 - A2) = 0`` with ``A = d^2 p/dt^2`` at ``qdd = 0`` (the convective
   acceleration, ``qd^T (dJ/dq) qd``);
@@ -63,26 +65,18 @@ MAX_NEWTON = 30
 
 @dataclass(frozen=True)
 class LoopPin:
-    """One closure as this module uses it: names, type, the two point indices and the pin axis."""
+    """One closure as this module uses it: its name, the two point indices and its kept constraint
+    directions ``rows`` (r, 3) in frame1's axes (the closure file's data: all three for ``point``, the two
+    orthogonal to the pin axis for ``planar-pin``; :attr:`dynval.closures.Closure.rows`)."""
 
     name: str
-    kind: str
     point1: int
     point2: int
-    axis: np.ndarray
+    rows: np.ndarray
 
     @property
     def size(self) -> int:
-        return 3 if self.kind == "point" else 2
-
-
-def _basis(axis_world: np.ndarray) -> np.ndarray:
-    """(N, 2, 3): two orthonormal world directions orthogonal to each (N, 3) unit axis."""
-    helper = np.eye(3)[np.argmin(np.abs(axis_world), axis=1)]
-    e1 = np.cross(axis_world, helper)
-    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
-    e2 = np.cross(axis_world, e1)
-    return np.stack([e1, e2], axis=1)
+        return int(self.rows.shape[0])
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,10 +111,7 @@ class LoopLagrangian:
         P, R, J, A = bound.model.points(c, s, x, qd)
         rows_phi, rows_jac, rows_acc, rows_b = [], [], [], []
         for lp in self.pins:
-            if lp.kind == "point":
-                B = np.broadcast_to(np.eye(3), (n, 3, 3))
-            else:
-                B = _basis(np.einsum("nab,b->na", R[:, lp.point1], lp.axis))
+            B = np.einsum("ra,nba->nrb", lp.rows, R[:, lp.point1])  # frame1's kept directions, in world axes
             rows_phi.append(np.einsum("nra,na->nr", B, P[:, lp.point1] - P[:, lp.point2]))
             rows_jac.append(np.einsum("nra,nak->nrk", B, J[:, lp.point1] - J[:, lp.point2]))
             rows_acc.append(np.einsum("nra,na->nr", B, A[:, lp.point1] - A[:, lp.point2]))
@@ -269,8 +260,7 @@ def loop_lagrangian(robot: Robot, samples: Samples | None = None, *, bound: Boun
         if any(link not in points for link in links):
             raise ModelError(f"{robot.source}: closure {c.name!r} pins frames the lagrange model lacks", path=robot.source,
                              element=c.name)
-        axis = np.asarray(c.axis, dtype=float)
-        pins.append(LoopPin(c.name, c.type, points.index(links[0]), points.index(links[1]), axis / np.linalg.norm(axis)))
+        pins.append(LoopPin(c.name, points.index(links[0]), points.index(links[1]), np.asarray(c.rows, dtype=float)))
     actuated = tuple(dict.fromkeys(j for c in robot.closures for j in c.actuated))
     independent = tuple(independent_of(robot, samples)) if samples is not None else actuated
     index = {name: bound.idx_v[i] for i, name in enumerate(tree.coordinates)}
