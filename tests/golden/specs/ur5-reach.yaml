@@ -1,0 +1,6 @@
+kind: quintic
+name: ur5-reach
+duration: 2.0
+samples: 101
+start: {shoulder_pan_joint: 0.0, shoulder_lift_joint: -1.2, elbow_joint: 1.0, wrist_1_joint: -0.5, wrist_2_joint: 0.3, wrist_3_joint: 0.0}
+goal: {shoulder_pan_joint: 1.1, shoulder_lift_joint: -0.6, elbow_joint: 1.6, wrist_1_joint: 0.2, wrist_2_joint: -0.4, wrist_3_joint: 0.8}
