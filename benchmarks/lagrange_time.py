@@ -3,7 +3,7 @@ and evaluating it per sample, against Pinocchio's RNEA on the same states.
 
 Run: ``python benchmarks/lagrange_time.py [--robots ur5,panda,paper-2r,paper-6r2t] [--repeat 5]``.
 A closed-loop arm (``paper-6r2t``) is derived with its closures' pinned frames as points and evaluated
-with the closure multipliers (:mod:`dynval.references.lagrange_loops`) against the ``constraint``
+with the closure multipliers (:mod:`dynval.references.lagrange.loops`) against the ``constraint``
 reference (Pinocchio's KKT inverse dynamics) on the paper's path, tiled to N samples.
 Wall times depend on what else the machine runs; the CPU times (this process) less so.
 Cold runs use a fresh temporary cache folder (``DYNVAL_CACHE``) in a fresh process each (so the sympy
@@ -98,7 +98,8 @@ def closed_loop_evaluation(robot, sizes: list[int], repeat: int) -> None:
 
     from dynval.paper.case import PAPER
     from dynval.paper.sixr2t import sixr2t_samples
-    from dynval.references import constraint, lagrange_loops
+    from dynval.references import constraint
+    from dynval.references.lagrange import loops as lagrange_loops
 
     path = sixr2t_samples(robot, sampling="paper-fd")
     settings = PAPER.settings(cg=1)

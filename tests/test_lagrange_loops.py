@@ -39,7 +39,7 @@ def _samples(robot, sampling):
 
 
 def _solve(robot, samples, settings):
-    from dynval.references.lagrange_loops import loop_lagrangian
+    from dynval.references.lagrange.loops import loop_lagrangian
 
     return loop_lagrangian(robot, samples).solve(samples, settings=settings)
 
@@ -137,7 +137,7 @@ def test_dead_points_and_unclosable_loops_are_undefined_at_their_samples(robot):
     """A singular system is undefined at its samples (with the reason and the k), the others unaffected."""
     from dynval.closures import parse_closures
     from dynval.paper.sixr2t import INDEPENDENT, SixR2T
-    from dynval.references import lagrange_loops
+    from dynval.references.lagrange import loops as lagrange_loops
 
     arm = SixR2T.from_robot(robot)
     m = robot.model
@@ -260,7 +260,8 @@ def test_any_closed_loop_ball_joint_agrees_with_pinocchio_and_the_power_balance(
     """A spatial loop with a point closure and a revolute drive: lagrange = constraint, and F*dq1 = tau_tree.v."""
     import pinocchio as pin
 
-    from dynval.references import constraint, lagrange_loops
+    from dynval.references import constraint
+    from dynval.references.lagrange import loops as lagrange_loops
     from dynval.robots import with_gravity
     from dynval.settings import Settings
     from dynval.trajectories.spec import build_trajectory

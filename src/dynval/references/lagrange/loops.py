@@ -48,14 +48,15 @@ from typing import Any
 
 import numpy as np
 
-from ..closures import SINGULAR_RCOND, rcond_stack  # singularity: one threshold, one measure
-from ..errors import ModelError
-from ..metrics import Series, sample_list
-from ..robots import Robot
-from ..settings import Settings
-from ..trajectories import Samples
-from .constraint import actuator_quantities, independent_of
-from .lagrange import Bound, bind, energy_coordinates, link_of
+from ...closures import SINGULAR_RCOND, rcond_stack  # singularity: one threshold, one measure
+from ...errors import ModelError
+from ...metrics import Series, sample_list
+from ...robots import Robot
+from ...settings import Settings
+from ...trajectories import Samples
+from ..constraint import actuator_quantities, independent_of
+from .model import Bound, bind, energy_coordinates
+from .tree import link_of
 
 #: Newton on the closure positions stops when every |Phi| is below this (m).
 POSITION_TOL = 1e-12

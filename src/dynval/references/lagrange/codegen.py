@@ -1,0 +1,242 @@
+"""The derivation: the links' energies -> Euler-Lagrange equations -> numpy source, vectorized over samples
+(M (kg*m^2 / kg*m / kg), C(q, qd) qd and g(q) in N*m or N; the pinned frames' kinematics in m, m/s^2)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .symbolic import TIME, _code, _Graph, _number, _skew
+from .tree import SNAP, Tree
+
+# --------------------------------------------------------------------------------------------------
+# The derivation: energies -> Euler-Lagrange -> numpy source
+# --------------------------------------------------------------------------------------------------
+
+def generate_source(tree: Tree, *, key: str = "", points: tuple[str, ...] = ()) -> str:
+    """Derive M(q), C(q, qd) qd, g(q) and the links' kinematics; return them as Python source.
+
+    The source defines ``dynamics(c, s, x, qd, g) -> (M, Cqd, G)`` and ``kinematics(c, s, x) -> (P, Z, O)``
+    (world link origins, coordinate axes and joint origins; ``LINKS``, and ``CHAINS``: link -> its
+    moving ancestor coordinates), with inputs
+    (N, n) arrays in ``tree.coordinates`` order: ``c``, ``s`` the cosine and sine of revolute and
+    continuous coordinates, ``x`` the prismatic displacements (m), ``qd`` the speeds; ``g`` the
+    gravity vector (m/s^2, world). Unused columns of c, s, x are ignored.
+
+    ``points`` (link names; a closed loop's pinned frames): also ``points(c, s, x, qd) -> (P, R, J, A)``
+    for those links' origins, in ``POINTS`` order: position P (N, np, 3, m), rotation R (N, np, 3, 3,
+    link axes -> world), Jacobian J = dP/dq (N, np, 3, n; m/rad or m/m) and the convective acceleration
+    A = d^2 P/dt^2 at qdd = 0 (N, np, 3, m/s^2; the point's acceleration is ``J qdd + A``), all exact
+    derivatives of the graph (d/dq_k node by node, d/dt twice along the motion), no cross products.
+    """
+    G = _Graph()
+    sp = G.sp
+    n = len(tree.coordinates)
+    index = {name: i for i, name in enumerate(tree.coordinates)}
+    gvec = [G.input(name) for name in ("gx", "gy", "gz")]
+    qd = [G.input(f"qd{i}") for i in range(n)]
+    one, zero = sp.Integer(1), sp.Integer(0)
+    eye = [[one if a == b else zero for b in range(3)] for a in range(3)]
+
+    def rot_num(m: np.ndarray) -> list[list[Any]]:
+        return [[_number(m[a, b], SNAP) for b in range(3)] for a in range(3)]
+
+    def matmul(A: list[list[Any]], B: list[list[Any]]) -> list[list[Any]]:
+        return [[G.let(sum((A[a][m] * B[m][b] for m in range(3)), zero)) for b in range(3)] for a in range(3)]
+
+    def matvec(A: list[list[Any]], v: list[Any]) -> list[Any]:
+        return [G.let(sum((A[a][m] * v[m] for m in range(3)), zero)) for a in range(3)]
+
+    # kinematics: link -> (R, p, chain of moving ancestor joints (k, kind, world axis, world origin))
+    frames: dict[str, tuple[list[list[Any]], list[Any], list[tuple[int, str, list[Any], list[Any]]]]] = {
+        tree.root: (eye, [zero, zero, zero], [])}
+    inputs: dict[str, tuple[Any, Any, Any]] = {}
+    for j in tree.joints:
+        R, p, chain = frames[j.parent]
+        t_o = [_number(v) for v in j.origin[:3, 3]]
+        r_o = j.origin[:3, :3]
+        pj = [G.let(p[a] + sum((R[a][m] * t_o[m] for m in range(3)), zero)) for a in range(3)]
+        if j.kind == "fixed":
+            frames[j.child] = (matmul(R, rot_num(r_o)), pj, chain)
+            continue
+        k = index[j.name]
+        a_vec = j.axis
+        z = matvec(R, [_number(v, SNAP) for v in r_o @ a_vec])  # world axis (turning about it keeps it)
+        if j.kind == "prismatic":
+            x = G.input(f"x{k}", (k, TIME))
+            G.base[x] = {k: one, TIME: qd[k]}
+            inputs[j.name] = (None, None, x)
+            Rc = matmul(R, rot_num(r_o))
+            pc = [G.let(pj[a] + z[a] * x) for a in range(3)]
+        else:
+            c = G.input(f"c{k}", (k, TIME))
+            s = G.input(f"s{k}", (k, TIME))
+            G.base[c] = {k: -s, TIME: -s * qd[k]}
+            G.base[s] = {k: c, TIME: c * qd[k]}
+            inputs[j.name] = (c, s, None)
+            K = _skew(a_vec)
+            A, B, C = r_o @ (np.eye(3) + K @ K), -r_o @ (K @ K), r_o @ K  # R_o Rot(a) = A + c B + s C
+            local = [[_number(A[m, b], SNAP) + c * _number(B[m, b], SNAP) + s * _number(C[m, b], SNAP)
+                      for b in range(3)] for m in range(3)]
+            Rc = matmul(R, local)
+            pc = pj
+        frames[j.child] = (Rc, pc, chain + [(k, j.kind, z, pj)])
+
+    # energies: M from the Jacobians' bilinear form, V from the centres of mass
+    m_terms: dict[tuple[int, int], list[Any]] = {}
+    V = zero
+    for link in tree.links:
+        ine = tree.inertials.get(link)
+        R, p, chain = frames[link]
+        if ine is None or ine.mass == 0.0 or not chain:
+            continue  # massless, or fixed to the ground (constant energy)
+        mass = _number(ine.mass)
+        com = [G.let(p[a] + sum((R[a][m] * _number(ine.com[m]) for m in range(3)), zero)) for a in range(3)]
+        scale = float(np.max(np.abs(ine.inertia))) if ine.inertia.size else 0.0
+        inertia = [[_number(ine.inertia[a, b], SNAP * scale) for b in range(3)] for a in range(3)]
+        U = [[G.let(sum((inertia[a][m] * R[b][m] for m in range(3)), zero)) for b in range(3)] for a in range(3)]
+        Iw = [[zero] * 3 for _ in range(3)]
+        for a in range(3):
+            for b in range(a, 3):
+                Iw[a][b] = Iw[b][a] = G.let(sum((R[a][m] * U[m][b] for m in range(3)), zero))
+        cols: list[tuple[int, list[Any], list[Any] | None, list[Any] | None]] = []
+        for k, kind, z, o in chain:
+            if kind == "prismatic":
+                cols.append((k, z, None, None))
+                continue
+            dd = [G.let(com[a] - o[a]) for a in range(3)]
+            jv = [G.let(z[1] * dd[2] - z[2] * dd[1]), G.let(z[2] * dd[0] - z[0] * dd[2]),
+                  G.let(z[0] * dd[1] - z[1] * dd[0])]
+            w = [G.let(sum((Iw[a][b] * z[b] for b in range(3)), zero)) for a in range(3)]
+            cols.append((k, jv, z, w))
+        for i1, (ka, jva, za, wa) in enumerate(cols):
+            for kb, jvb, zb, wb in cols[i1:]:
+                term = mass * sum((jva[a] * jvb[a] for a in range(3)), zero)
+                if za is not None and wb is not None:
+                    term = term + sum((za[a] * wb[a] for a in range(3)), zero)
+                m_terms.setdefault((min(ka, kb), max(ka, kb)), []).append(G.let(term))
+        V = V - mass * sum((gvec[a] * com[a] for a in range(3)), zero)
+    Mnode = {key_: G.let(sp.Add(*terms)) for key_, terms in m_terms.items()}
+
+    def M(a: int, b: int) -> Any:
+        return Mnode.get((min(a, b), max(a, b)), zero)
+
+    # Euler-Lagrange: p = dT/dqd = M qd; d/dt p - dT/dq + dV/dq = tau  (at qdd = 0: Mdot qd - dT/dq + g)
+    # Mdot qd = d/dt (M qd) at fixed qd: one forward sweep along the motion (the pseudo-coordinate TIME,
+    # with d c_k/dt = -s_k qd_k, d s_k/dt = c_k qd_k, d x_k/dt = qd_k); dT/dq and dV/dq: one reverse sweep each.
+    momentum = [G.let(sum((M(a, b) * qd[b] for b in range(n)), zero)) for a in range(n)]
+    T = G.let(sum((momentum[a] * qd[a] for a in range(n)), zero) / 2)
+    Vn = G.let(V)
+    mdot_qd = [G.dsym(momentum[a], TIME) if not momentum[a].is_Number else zero for a in range(n)]
+
+    def by_coordinate(grad: dict[Any, Any]) -> list[Any]:
+        out = []
+        for i, name in enumerate(tree.coordinates):
+            c, s, x = inputs[name]
+            if x is not None:
+                out.append(grad.get(x, zero))
+            else:  # theta enters through (cos, sin): d/dtheta = -sin d/dcos + cos d/dsin
+                out.append(G.let(-s * grad.get(c, zero) + c * grad.get(s, zero)))
+        return out
+
+    dT_dq = by_coordinate(G.gradient(T))
+    grav = by_coordinate(G.gradient(Vn))
+    cqd = [G.let(mdot_qd[a] - dT_dq[a]) for a in range(n)]
+
+    # the frames: every link origin, every moving joint's world axis and origin (for point Jacobians)
+    axes = {k: (z, o) for link in tree.links for k, _, z, o in frames[link][2]}
+    chains = {link: [k for k, _, _, _ in frames[link][2]] for link in tree.links}
+
+    lines = ["# generated by dynval.references.lagrange: do not edit", "import numpy as np", "",
+             f"KEY = {key!r}", f"COORDINATES = {list(tree.coordinates)!r}", f"KINDS = {list(tree.kinds)!r}", ""]
+
+    def unpack(used: set[Any], with_qd: bool) -> list[str]:
+        out = ["    N = len(c)"]
+        for i in range(n):
+            for name, arr in ((f"c{i}", "c"), (f"s{i}", "s"), (f"x{i}", "x")):
+                if sp.Symbol(name) in used:
+                    out.append(f"    {name} = {arr}[:, {i}]")
+            if with_qd and sp.Symbol(f"qd{i}") in used:
+                out.append(f"    qd{i} = qd[:, {i}]")
+        for a, name in enumerate(("gx", "gy", "gz")):
+            if sp.Symbol(name) in used:
+                out.append(f"    {name} = float(g[{a}])")
+        return out
+
+    def body(outputs: list[Any]) -> tuple[list[str], set[Any]]:
+        need = G.needed(outputs)
+        used: set[Any] = set()
+        for y in need:
+            used |= G.defs[y].free_symbols
+        for e in outputs:
+            used |= e.free_symbols
+        return [f"    {y.name} = {_code(G.defs[y])}" for y in G.order if y in need], used
+
+    outs = [M(a, b) for a in range(n) for b in range(a, n)] + cqd + grav
+    code, used = body(outs)
+    lines += ["def dynamics(c, s, x, qd, g):",
+              '    """(M (N, n, n), C qd (N, n), g(q) (N, n)) at the samples (see generate_source)."""']
+    lines += unpack(used, True) + code
+    lines += [f"    M = np.zeros((N, {n}, {n}))", f"    Cqd = np.zeros((N, {n}))", f"    G = np.zeros((N, {n}))"]
+    for a in range(n):
+        for b in range(a, n):
+            if M(a, b) != 0:
+                lhs = f"M[:, {a}, {b}]" if a == b else f"M[:, {a}, {b}] = M[:, {b}, {a}]"
+                lines.append(f"    {lhs} = {_code(M(a, b))}")
+        if cqd[a] != 0:
+            lines.append(f"    Cqd[:, {a}] = {_code(cqd[a])}")
+        if grav[a] != 0:
+            lines.append(f"    G[:, {a}] = {_code(grav[a])}")
+    lines += ["    return M, Cqd, G", ""]
+    kin = [e for link in tree.links for e in frames[link][1]]
+    kin += [e for k in range(n) for e in axes[k][0]] + [e for k in range(n) for e in axes[k][1]]
+    code, used = body(kin)
+    lines += ["def kinematics(c, s, x):",
+              '    """Link origins P (N, links, 3), coordinate axes Z and joint origins O (N, n, 3), world, m."""']
+    lines += unpack(used, False) + code
+    lines += [f"    P = np.zeros((N, {len(tree.links)}, 3))", f"    Z = np.zeros((N, {n}, 3))",
+              f"    O = np.zeros((N, {n}, 3))"]
+    for i, link in enumerate(tree.links):
+        for a in range(3):
+            if frames[link][1][a] != 0:
+                lines.append(f"    P[:, {i}, {a}] = {_code(frames[link][1][a])}")
+    for k in range(n):
+        for a in range(3):
+            for arr, vec in (("Z", axes[k][0]), ("O", axes[k][1])):
+                if vec[a] != 0:
+                    lines.append(f"    {arr}[:, {k}, {a}] = {_code(vec[a])}")
+    lines += ["    return P, Z, O", "", f"LINKS = {list(tree.links)!r}", f"CHAINS = {chains!r}",
+              f"POINTS = {list(points)!r}"]
+    if points:
+        lines += [""] + _points_source(G, frames, points, n, body, unpack)
+    return "\n".join(lines) + "\n"
+
+
+def _points_source(G: _Graph, frames: dict, points: tuple[str, ...], n: int, body, unpack) -> list[str]:
+    """The ``points`` function of :func:`generate_source` (position, rotation, Jacobian, convective
+    acceleration of each point link's origin)."""
+    outputs: list[tuple[str, Any]] = []
+    for i, link in enumerate(points):
+        R, p, _ = frames[link]
+        for a in range(3):
+            pa = p[a]
+            outputs.append((f"P[:, {i}, {a}]", pa))
+            for b in range(3):
+                outputs.append((f"R[:, {i}, {a}, {b}]", R[a][b]))
+            for k in range(n):
+                outputs.append((f"J[:, {i}, {a}, {k}]", G.let(G.d(pa, k))))
+            velocity = G.let(G.d(pa, TIME))  # J qd: d/dt along the motion at fixed qd
+            outputs.append((f"A[:, {i}, {a}]", G.let(G.d(velocity, TIME))))  # qd^T (d J/dq) qd
+    code, used = body([e for _, e in outputs])
+    m = len(points)
+    lines = ["def points(c, s, x, qd):",
+             '    """Point links\' origins: P (N, np, 3), R (N, np, 3, 3), J (N, np, 3, n), A (N, np, 3); world, SI."""']
+    lines += unpack(used, True) + code
+    lines += [f"    P = np.zeros((N, {m}, 3))", f"    R = np.zeros((N, {m}, 3, 3))", f"    J = np.zeros((N, {m}, 3, {n}))",
+              f"    A = np.zeros((N, {m}, 3))"]
+    for target, e in outputs:
+        if e != 0:
+            lines.append(f"    {target} = {_code(e)}")
+    lines.append("    return P, R, J, A")
+    return lines

@@ -1,0 +1,299 @@
+"""The generated dynamics of one URDF (:class:`LagrangeModel`), and its binding to a robot's q/v layout
+(:class:`Bound`): SI units, Pinocchio's joint order on the outside, the URDF's coordinate order inside."""
+
+from __future__ import annotations
+
+import hashlib
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ...errors import ModelError, NotApplicableError, SettingsError
+from ...robots import Robot
+from ...settings import Settings
+from ...trajectories import Samples
+from .cache import _compile, _read_cache, _write_cache, cache_dir, cache_key
+from .codegen import generate_source
+from .tree import Tree, link_of, parse_urdf
+
+# --------------------------------------------------------------------------------------------------
+# The model: generated functions for one URDF
+# --------------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class LagrangeModel:
+    """The generated dynamics of one URDF, in the URDF's own coordinate order (``tree.coordinates``).
+
+    Attributes:
+        tree: the parsed URDF. key: cache key. sha256: of the URDF bytes.
+        cache: how the code was obtained: ``memory``, ``disk``, ``generated (written)``,
+            ``regenerated (corrupt entry; written)``, ``generated (not written: ...)``.
+        generation_s: seconds spent deriving (0.0 when loaded from a cache); not written to reports.
+    """
+
+    tree: Tree
+    key: str
+    sha256: str
+    namespace: dict[str, Any] = field(repr=False)
+    cache: str = ""
+    generation_s: float = 0.0
+
+    @property
+    def n(self) -> int:
+        return len(self.tree.coordinates)
+
+    def dynamics(self, c: np.ndarray, s: np.ndarray, x: np.ndarray, qd: np.ndarray,
+                 gravity: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """M (N, n, n), C(q, qd) qd (N, n) and g(q) (N, n) (SI; the URDF's coordinate order).
+
+        The generated code is per sample; long trajectories are evaluated on cache-sized blocks
+        (:mod:`dynval.blocks`: its many temporaries then stay in the CPU cache).
+        """
+        from ...blocks import BLOCK, blocks
+
+        fn, gravity = self.namespace["dynamics"], np.asarray(gravity, dtype=float)
+        if len(c) <= BLOCK:
+            return fn(c, s, x, qd, gravity)
+        out = None
+        for sl in blocks(len(c)):
+            part = fn(c[sl], s[sl], x[sl], qd[sl], gravity)
+            if out is None:
+                out = tuple(np.empty((len(c),) + p.shape[1:]) for p in part)
+            for whole, p in zip(out, part):
+                whole[sl] = p
+        return out
+
+    def frame(self, link: str, c: np.ndarray, s: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World origin (N, 3) of ``link`` (m) and its Jacobian d p / d q (N, 3, n).
+
+        Column k: ``z_k x (p - o_k)`` for a rotational ancestor coordinate k (world axis z_k through
+        the joint origin o_k), ``z_k`` for a prismatic one, zero for the others.
+        """
+        P, Z, O = self.namespace["kinematics"](c, s, x)
+        p = P[:, self.namespace["LINKS"].index(link)]
+        J = np.zeros((len(p), 3, self.n))
+        for k in self.namespace["CHAINS"][link]:
+            if self.tree.kinds[k] == "prismatic":
+                J[:, :, k] = Z[:, k]
+            else:
+                J[:, :, k] = np.cross(Z[:, k], p - O[:, k])
+        return p, J
+
+    def points(self, c: np.ndarray, s: np.ndarray, x: np.ndarray, qd: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The point links' origins (``namespace["POINTS"]`` order; see :func:`generate_source`):
+        P (N, np, 3) m, R (N, np, 3, 3), J (N, np, 3, n) and convective acceleration A (N, np, 3) m/s^2.
+
+        Raises:
+            NotApplicableError: the model was generated without points.
+        """
+        if not self.namespace.get("POINTS"):
+            raise NotApplicableError("this lagrange model was generated without point links")
+        return self.namespace["points"](c, s, x, qd)
+
+
+_MEMORY: dict[str, LagrangeModel] = {}
+
+
+def load_model(data: bytes, *, label: str = "URDF", use_disk: bool = True,
+               points: tuple[str, ...] = ()) -> LagrangeModel:
+    """The :class:`LagrangeModel` of a URDF (bytes): from memory, the disk cache, or derived now.
+
+    ``points``: frames (link names, or joint names for their child links, as Pinocchio names frames)
+    whose origins' position, rotation, Jacobian and convective acceleration are generated too
+    (:meth:`LagrangeModel.points`, in this order; a closed loop's pinned frames).
+
+    A cache entry that is incomplete, altered or does not compile is derived again and replaced.
+    The cache holds Python source that is executed when loaded: it is as trusted as the venv.
+    """
+    sha = hashlib.sha256(data).hexdigest()
+    points = tuple(points)
+    key = cache_key(sha, points)
+    if key in _MEMORY:
+        hit = _MEMORY[key]
+        return LagrangeModel(hit.tree, hit.key, hit.sha256, hit.namespace, cache="memory")
+    tree = parse_urdf(data, label=label)
+    links = tuple(link_of(tree, p) for p in points)
+    for name, link in zip(points, links):
+        if link is None:
+            raise ModelError(f"{label}: no link or joint {name!r} (asked for as a point)", path=label, element=name)
+    path = cache_dir() / f"lagrange-{key[:32]}.py"
+    status = ""
+    if use_disk:
+        body = _read_cache(path, key)
+        namespace = _compile(body, key, links) if body is not None else None
+        if namespace is not None and namespace.get("COORDINATES") == list(tree.coordinates):
+            model = LagrangeModel(tree, key, sha, namespace, cache="disk")
+            _MEMORY[key] = model
+            return model
+        status = "regenerated (corrupt entry; {})" if path.exists() else "generated ({})"
+    start = time.perf_counter()
+    body = generate_source(tree, key=key, points=links)
+    namespace = _compile(body, key, links)
+    elapsed = time.perf_counter() - start
+    if namespace is None:  # pragma: no cover - a generator bug, not a user error
+        raise RuntimeError("lagrange: the generated code does not compile")
+    written = _write_cache(path, key, body) if use_disk else "not written (disk cache off)"
+    model = LagrangeModel(tree, key, sha, namespace, cache=(status or "generated ({})").format(written),
+                          generation_s=elapsed)
+    _MEMORY[key] = model
+    return model
+
+
+def clear_memory_cache() -> None:
+    """Forget the models derived in this process (the disk cache stays)."""
+    _MEMORY.clear()
+
+
+# --------------------------------------------------------------------------------------------------
+# Binding to a Robot: Pinocchio's q/v layout (by joint name) <-> the URDF's coordinates
+# --------------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class Bound:
+    """A :class:`LagrangeModel` bound to a robot's sample layout (Pinocchio's q, v order).
+
+    ``idx_q[i]``, ``idx_v[i]``: where URDF coordinate i sits in q and v; a continuous joint's q holds
+    ``(cos, sin)`` at ``idx_q, idx_q + 1``.
+    """
+
+    model: LagrangeModel
+    idx_q: tuple[int, ...]
+    idx_v: tuple[int, ...]
+    nv: int
+
+    def split(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Pinocchio's q (N, nq) -> (c, s, x) (N, n) in the URDF's order."""
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        n = self.model.n
+        c = np.zeros((len(q), n))
+        s = np.zeros((len(q), n))
+        x = np.zeros((len(q), n))
+        for i, (kind, iq) in enumerate(zip(self.model.tree.kinds, self.idx_q)):
+            if kind == "continuous":
+                c[:, i], s[:, i] = q[:, iq], q[:, iq + 1]
+            elif kind == "revolute":
+                c[:, i], s[:, i] = np.cos(q[:, iq]), np.sin(q[:, iq])
+            else:
+                x[:, i] = q[:, iq]
+        return c, s, x
+
+    def to_urdf_v(self, v: np.ndarray) -> np.ndarray:
+        return np.atleast_2d(np.asarray(v, dtype=float))[:, list(self.idx_v)]
+
+    def to_pin_v(self, w: np.ndarray) -> np.ndarray:
+        """A vector (N, n) in the URDF's order -> Pinocchio's v order (N, nv)."""
+        out = np.zeros((len(w), self.nv))
+        out[:, list(self.idx_v)] = w
+        return out
+
+    def to_pin_matrix(self, m: np.ndarray) -> np.ndarray:
+        out = np.zeros((len(m), self.nv, self.nv))
+        idx = np.asarray(self.idx_v)
+        out[:, idx[:, None], idx[None, :]] = m
+        return out
+
+    def terms(self, q: np.ndarray, v: np.ndarray, gravity: np.ndarray) -> dict[str, np.ndarray]:
+        """M (N, nv, nv), C qd, g (N, nv), T (N,), in Pinocchio's order (SI)."""
+        c, s, x = self.split(q)
+        qd = self.to_urdf_v(v)
+        M, cqd, g = self.model.dynamics(c, s, x, qd, gravity)
+        energy = 0.5 * np.einsum("ni,nij,nj->n", qd, M, qd)
+        return {"M": self.to_pin_matrix(M), "Cqd": self.to_pin_v(cqd), "g": self.to_pin_v(g), "T": energy}
+
+    def load_torque(self, q: np.ndarray, frame: str, force: np.ndarray) -> np.ndarray:
+        """J_p(q)^T F (N, nv): the generalized force of a world force F (N) at a frame's origin.
+
+        ``frame`` is a link name, or a joint name (its child link's origin, as Pinocchio's joint frames).
+
+        Raises:
+            SettingsError: no such link or joint.
+        """
+        tree = self.model.tree
+        link = link_of(tree, frame)
+        if link is None:
+            raise SettingsError(f"{tree.name}: no frame {frame!r} for the load", frame=frame)
+        c, s, x = self.split(q)
+        _, J = self.model.frame(link, c, s, x)
+        return self.to_pin_v(np.einsum("nak,a->nk", J, np.asarray(force, dtype=float)))
+
+
+_BOUND: dict[tuple[str, str, tuple[str, ...]], Bound] = {}
+
+
+def closure_frames(robot: Robot) -> tuple[str, ...]:
+    """The frames a robot's loop closures pin together (frame1, frame2 of each, in closure order)."""
+    return tuple(dict.fromkeys(name for c in robot.closures for name in (c.frame1, c.frame2)))
+
+
+def bind(robot: Robot, model: LagrangeModel | None = None) -> Bound:
+    """The lagrange model of ``robot``'s URDF (read again from ``robot.path``), bound to its q layout.
+
+    For a closed-loop arm this is its spanning tree (the URDF), with the closures' pinned frames
+    generated as points (:func:`closure_frames`); :mod:`dynval.references.lagrange.loops` adds the
+    closures.
+
+    Raises:
+        NotApplicableError: no URDF file behind the robot.
+        ModelError: the URDF changed since the robot was loaded, or its joints differ from the
+            model's (then they do not describe the same machine).
+    """
+    if model is None:
+        if robot.path is None:
+            raise NotApplicableError(f"{robot.name}: no URDF file to derive the Lagrangian from", robot=robot.name)
+        try:
+            data = Path(robot.path).read_bytes()
+        except OSError as exc:
+            raise ModelError(f"{robot.source}: cannot read: {exc.strerror}", path=robot.source) from None
+        if hashlib.sha256(data).hexdigest() != robot.sha256:
+            raise ModelError(f"{robot.source}: the file changed since the robot was loaded", path=robot.source)
+        model = load_model(data, label=Path(robot.path).name, points=closure_frames(robot))
+    key = (model.key, robot.sha256, robot.joint_names)
+    hit = _BOUND.get(key)
+    if hit is not None and hit.model is model:
+        return hit
+    pmodel = robot.model
+    names = set(robot.joint_names)
+    if set(model.tree.coordinates) != names:
+        missing = sorted(names ^ set(model.tree.coordinates))
+        raise ModelError(f"{robot.source}: the URDF's moving joints and the robot's differ ({', '.join(missing)})",
+                         path=robot.source)
+    idx_q, idx_v = [], []
+    for name, kind in zip(model.tree.coordinates, model.tree.kinds):
+        joint = pmodel.joints[pmodel.getJointId(name)]
+        want = 2 if kind == "continuous" else 1
+        if joint.nq != want or joint.nv != 1:
+            raise ModelError(f"{robot.source}: joint {name!r} ({kind}) has nq = {joint.nq}, nv = {joint.nv} "
+                             "in the robot's model", path=robot.source, element=name)
+        idx_q.append(int(joint.idx_q))
+        idx_v.append(int(joint.idx_v))
+    out = Bound(model, tuple(idx_q), tuple(idx_v), int(pmodel.nv))
+    _BOUND[key] = out
+    return out
+
+
+def inverse_dynamics(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, settings: Settings,
+                     defined: np.ndarray | None = None, bound: Bound | None = None) -> tuple[np.ndarray, dict]:
+    """tau = M qdd + C qd + g - J_p^T F (N, nv) in Pinocchio's order, and the terms (see :meth:`Bound.terms`).
+
+    Rows where ``defined`` is False get tau = 0 (the caller marks them undefined).
+    """
+    bound = bind(robot) if bound is None else bound
+    terms = bound.terms(q, v, settings.gravity_vector)
+    a = np.asarray(a, dtype=float)
+    if defined is not None:
+        a = np.where(np.asarray(defined, bool)[:, None], a, 0.0)
+    tau = np.einsum("nij,nj->ni", terms["M"], a) + terms["Cqd"] + terms["g"]
+    if settings.load is not None:
+        tau = tau - bound.load_torque(q, settings.load.frame, settings.load_force)
+    if defined is not None:
+        tau = np.where(np.asarray(defined, bool)[:, None], tau, 0.0)
+    return tau, terms
+
+
+def energy_coordinates(samples: Samples) -> str:
+    """The coordinates label of T (as the ``crba`` reference writes it): ``absolute`` for the paper's arms."""
+    return "absolute" if samples.phi is not None else "joint"

@@ -1,0 +1,153 @@
+"""The URDF read again with yourdfpy (never Pinocchio's model): the kinematic tree the Lagrangian is derived from.
+
+Angles rad, lengths m, masses kg, inertias kg*m^2 about the centre of mass in the link's axes."""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ...errors import ModelError
+
+#: Rotation-matrix and axis entries below this are exact zeros (round-off of rpy = +-pi/2).
+SNAP = 1e-14
+MOVING = ("revolute", "continuous", "prismatic")
+SUPPORTED = (*MOVING, "fixed")
+
+# --------------------------------------------------------------------------------------------------
+# The URDF, parsed with yourdfpy
+# --------------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class Joint:
+    """A URDF joint: ``origin`` (4x4, parent link frame -> joint frame), unit ``axis`` (joint frame)."""
+
+    name: str
+    kind: str
+    parent: str
+    child: str
+    origin: np.ndarray
+    axis: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Inertial:
+    """A link's mass (kg), centre of mass ``com`` (m, link frame) and inertia about it (kg*m^2, link axes)."""
+
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Tree:
+    """A fixed-base kinematic tree as the URDF gives it.
+
+    Attributes:
+        name: the URDF's robot name. root: the root link (fixed to the world at the identity).
+        joints: every joint, parents before children (depth-first, children in file order).
+        inertials: link name -> :class:`Inertial` (links without ``<inertial>`` are absent).
+        coordinates: the moving joints' names, in ``joints`` order (the generated code's order).
+    """
+
+    name: str
+    root: str
+    joints: tuple[Joint, ...]
+    inertials: dict[str, Inertial]
+    coordinates: tuple[str, ...]
+
+    @property
+    def kinds(self) -> tuple[str, ...]:
+        by = {j.name: j.kind for j in self.joints}
+        return tuple(by[n] for n in self.coordinates)
+
+    @property
+    def links(self) -> tuple[str, ...]:
+        return (self.root, *(j.child for j in self.joints))
+
+
+def parse_urdf(data: bytes, *, label: str = "URDF") -> Tree:
+    """The URDF bytes -> :class:`Tree`, read by yourdfpy (meshes never loaded).
+
+    Raises:
+        ModelError: unreadable XML, a joint type other than revolute/continuous/prismatic/fixed,
+            a zero joint axis, or not a single tree.
+    """
+    import logging
+
+    import yourdfpy
+
+    from ...robots import check_xml_safe
+
+    check_xml_safe(data, label)
+    logging.getLogger("yourdfpy").setLevel(logging.ERROR)
+    try:
+        urdf = yourdfpy.URDF.load(io.BytesIO(data), build_scene_graph=False, load_meshes=False,
+                                  load_collision_meshes=False)
+    except Exception as exc:
+        raise ModelError(f"{label}: yourdfpy cannot read it: {' '.join(str(exc).split())}", path=label) from None
+    robot = urdf.robot
+    by_child: dict[str, Any] = {}
+    for j in robot.joints:
+        if j.type not in SUPPORTED:
+            raise ModelError(f"{label}: joint {j.name!r} is {j.type!r}; the lagrange reference supports "
+                             f"{', '.join(SUPPORTED)} joints on a fixed base", path=label, element=j.name)
+        if j.child in by_child:
+            raise ModelError(f"{label}: link {j.child!r} has two parent joints (not a tree)", path=label,
+                             element=j.child)
+        by_child[j.child] = j
+    link_names = [link.name for link in robot.links]
+    roots = [n for n in link_names if n not in by_child]
+    if len(roots) != 1:
+        raise ModelError(f"{label}: expected one root link, found {len(roots)} ({', '.join(roots[:5])})",
+                         path=label)
+    joints: list[Joint] = []
+    for j in robot.joints:
+        origin = np.eye(4) if j.origin is None else np.asarray(j.origin, dtype=float)
+        axis = np.array([1.0, 0.0, 0.0]) if j.axis is None else np.asarray(j.axis, dtype=float)
+        norm = float(np.linalg.norm(axis))
+        if j.type in MOVING and not norm > 0:
+            raise ModelError(f"{label}: joint {j.name!r} has a zero axis", path=label, element=j.name)
+        joints.append(Joint(j.name, j.type, j.parent, j.child, origin, axis / norm if norm > 0 else axis))
+    order = _depth_first(roots[0], joints)
+    if len(order) != len(joints):
+        raise ModelError(f"{label}: some joints are not connected to the root link {roots[0]!r}", path=label)
+    inertials: dict[str, Inertial] = {}
+    for link in robot.links:
+        ine = link.inertial
+        if ine is None or ine.mass is None:
+            continue
+        o = np.eye(4) if ine.origin is None else np.asarray(ine.origin, dtype=float)
+        inertia = np.eye(3) if ine.inertia is None else np.asarray(ine.inertia, dtype=float)
+        rot = o[:3, :3]
+        inertials[link.name] = Inertial(float(ine.mass), o[:3, 3].copy(), rot @ inertia @ rot.T)
+    return Tree(name=str(robot.name), root=roots[0], joints=tuple(order), inertials=inertials,
+                coordinates=tuple(j.name for j in order if j.kind in MOVING))
+
+
+def link_of(tree: Tree, frame: str) -> str | None:
+    """The link whose origin is Pinocchio's frame ``frame``: a link of that name, the child link of a
+    joint of that name, or the root link for Pinocchio's ``universe`` (the fixed base is at the world's
+    origin in both models); None: neither."""
+    if frame in tree.links:
+        return frame
+    if frame == "universe":
+        return tree.root
+    return next((j.child for j in tree.joints if j.name == frame), None)
+
+
+def _depth_first(root: str, joints: list[Joint]) -> list[Joint]:
+    """Pre-order over the tree (a joint, then its child's subtree), children in file order."""
+    children: dict[str, list[Joint]] = {}
+    for j in joints:
+        children.setdefault(j.parent, []).append(j)
+    out: list[Joint] = []
+    stack = list(reversed(children.get(root, [])))
+    while stack:
+        j = stack.pop()
+        out.append(j)
+        stack.extend(reversed(children.get(j.child, [])))
+    return out
