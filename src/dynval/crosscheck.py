@@ -17,7 +17,7 @@ Four comparisons, each a row per quantity, coordinates and sampling (``reference
 
 A closed-loop arm (a URDF spanning tree and its closure file: the 6R2T arm) has no joint torques to
 compare with RNEA: instead ``constraint`` (Pinocchio's constrained inverse dynamics) vs ``lagrange``
-(the tree's Lagrangian with the closures as multipliers, :mod:`dynval.references.lagrange_loops`) on
+(the tree's Lagrangian with the closures as multipliers, :mod:`dynval.references.lagrange.loops`) on
 the actuator forces (``F3``, ``F4``), and ``crba``/``nle`` vs ``lagrange`` on the spanning tree's M and
 h at the samples' closed states; T is the closed motion's (each side completing the dependent
 velocities its own way).
