@@ -13,7 +13,7 @@ Public API:
 * :func:`to_dataframe` - a study's rows or series as a pandas DataFrame (pandas optional).
 """
 
-__version__ = "0.1.0"
+from ._version import __version__  # noqa: E402
 
 from .errors import DynvalError, NotApplicableError, TrajectoryError  # noqa: E402
 from .frames import to_dataframe  # noqa: E402

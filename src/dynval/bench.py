@@ -38,7 +38,6 @@ from __future__ import annotations
 
 import argparse
 import gc
-import json
 import os
 import platform
 import statistics
@@ -50,6 +49,8 @@ from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import numpy as np
+
+from .io import dumps_json, versions as io_versions, write_atomically
 
 SCHEMA = "dynval.bench/1"
 #: Sample counts of a full run and of ``--quick``.
@@ -723,11 +724,9 @@ def machine_info(threads: int) -> dict[str, Any]:
 
 
 def versions() -> dict[str, str]:
-    import matplotlib
+    import matplotlib  # the figures' renderer; only the benchmark of figures needs it
 
-    from .report.files import versions as report_versions
-
-    return {**report_versions(), "matplotlib": matplotlib.__version__}
+    return {**io_versions(), "matplotlib": matplotlib.__version__}
 
 
 def _git() -> dict[str, Any] | None:
@@ -1156,26 +1155,9 @@ def plot(doc: dict[str, Any], path: Path) -> Path:
     return path
 
 
-def _plain(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {str(k): _plain(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_plain(v) for v in obj]
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        x = float(obj)
-        return x if np.isfinite(x) else None
-    return obj
-
-
 def write_json(doc: dict[str, Any], path: Path) -> Path:
     """``doc`` as indented JSON (no NaN: a non-finite number is null), written atomically."""
-    text = json.dumps(_plain(doc), indent=2, allow_nan=False) + "\n"
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
-    return path
+    return write_atomically(path, dumps_json(doc, nonfinite_as_null=True))
 
 
 # --- entry points ----------------------------------------------------------------------------------

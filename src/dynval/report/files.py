@@ -34,6 +34,7 @@ import shutil
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
+from ..io import dumps_json, versions  # noqa: F401  (re-exported: report.files.dumps_json)
 from ..errors import OutputError
 
 SCHEMA = "dynval.metrics/1"
@@ -43,20 +44,6 @@ REPORT_ENTRIES = frozenset({"metrics.json", "series.csv", "report.md", "report.h
 #: Environment variable of the test hook (see the module docstring).
 PAUSE_ENV = "DYNVAL_TEST_WRITE_PAUSE"
 CSV_COLUMNS = ("k", "t", "quantity", "unit", "source", "variant", "sampling", "coordinates", "value")
-
-
-def versions() -> dict[str, str]:
-    """Versions of the packages that decide the numbers."""
-    import platform
-
-    import numpy
-    import pinocchio
-    import scipy
-
-    from .. import __version__
-
-    return {"dynval": __version__, "pinocchio": str(pinocchio.__version__), "numpy": numpy.__version__,
-            "scipy": scipy.__version__, "python": platform.python_version()}
 
 
 def metrics_document(study) -> dict[str, Any]:
@@ -77,23 +64,6 @@ def metrics_document(study) -> dict[str, Any]:
     if study.meta:
         doc["meta"] = dict(study.meta)
     return doc
-
-
-def dumps_json(doc: Any) -> str:
-    """JSON text: indented, insertion-ordered keys, no NaN/inf (raises ValueError on one)."""
-    return json.dumps(_plain(doc), indent=2, allow_nan=False) + "\n"
-
-
-def _plain(obj: Any) -> Any:
-    import numpy as np
-
-    if isinstance(obj, dict):
-        return {str(k): _plain(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_plain(v) for v in obj]
-    if isinstance(obj, np.generic):
-        return obj.item()
-    return obj
 
 
 def series_csv(series) -> str:
