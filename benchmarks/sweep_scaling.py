@@ -59,7 +59,7 @@ def spec_doc(n_fv: int, heavy: bool) -> dict:
 
 def _timed_import() -> float:
     t0 = time.perf_counter()
-    import dynval.sweep_case  # noqa: F401
+    import dynval.sweep.task  # noqa: F401
     from dynval import methods, references  # noqa: F401
     from dynval.paper import study  # noqa: F401
 
@@ -75,8 +75,7 @@ def measure_cluster(n: int, doc: dict, tmp: Path, saturation: float = float("inf
 
     from distributed import Client, LocalCluster, as_completed
 
-    from dynval.sweep import parse_sweep
-    from dynval.sweep_run import run_sweep
+    from dynval.sweep import parse_sweep, run_sweep
 
     import dask
 
@@ -97,7 +96,7 @@ def measure_cluster(n: int, doc: dict, tmp: Path, saturation: float = float("inf
         t0 = time.perf_counter()
         outcome = run_sweep(spec, tmp / f"sweep-{n}", scheduler=client, progress=False, summary=False)
         t_sweep = time.perf_counter() - t0
-        from dynval.sweep_report import write_outputs
+        from dynval.sweep.report import write_outputs
 
         t0 = time.perf_counter()
         write_outputs(outcome, figures=True, client=client)  # the box plots drawn on the workers
@@ -120,26 +119,26 @@ def measure_cluster(n: int, doc: dict, tmp: Path, saturation: float = float("inf
 def measure_in_process(doc: dict, tmp: Path) -> dict:
     """Every case of the sweep once, one after the other in this process (no Dask), after one warm-up case."""
     from dynval.sweep import expand, parse_sweep
-    from dynval.sweep_case import build_study, case_robot, run_case
-    from dynval.sweep_run import store_result
+    from dynval.sweep.folder import store_result
+    from dynval.sweep.task import build_study, case_robot, run_case
 
     cases = expand(parse_sweep(doc))
-    run_case(cases[0].payload)  # warm: imports, lazy caches
+    run_case(cases[0])  # warm: imports, lazy caches
     total = []
     for c in cases:
         t0 = time.perf_counter()
-        doc_ = run_case(c.payload)
+        doc_ = run_case(c)
         total.append(time.perf_counter() - t0)
     robot_t, study_t = [], []
     for c in cases[: min(len(cases), 12)]:
         t0 = time.perf_counter()
-        with case_robot(c.payload) as (robot, _):
+        with case_robot(c) as (robot, _):
             t1 = time.perf_counter()
-            build_study(c.payload, robot)
+            build_study(c, robot)
             t2 = time.perf_counter()
         robot_t.append(t1 - t0)
         study_t.append(t2 - t1)
-    payload_bytes = pickle.dumps(dict(cases[0].payload), protocol=5)
+    payload_bytes = pickle.dumps(cases[0], protocol=5)
     t0 = time.perf_counter()
     for _ in range(200):
         pickle.loads(pickle.dumps(doc_, protocol=5))
@@ -192,9 +191,9 @@ def main(argv: list[str] | None = None) -> int:
         trials = [measure_cluster(n, doc, tmp / f"r{rep}-s{sat}", sat) for rep in range(args.repeat)
                   for sat in saturations for n in counts]
         runs = _medians(trials, saturations, counts)
-        from dynval.sweep import expand, parse_sweep
-        from dynval.sweep_report import write_outputs
-        from dynval.sweep_run import SweepOutcome, read_result
+        from dynval.sweep import SweepOutcome, expand, parse_sweep
+        from dynval.sweep.folder import read_result
+        from dynval.sweep.report import write_outputs
 
         spec = parse_sweep(doc)
         cases = expand(spec)

@@ -1,4 +1,4 @@
-"""Sweeps on Dask (dynval.sweep, sweep_case, sweep_run, sweep_report).
+"""Sweeps on Dask (the dynval.sweep package).
 
 One LocalCluster (2 worker processes) serves the whole module. The sweeps are tiny (the paper's 2R
 arm, cheap methods and references). What is checked, and against what:
@@ -33,8 +33,7 @@ pytest.importorskip("pyarrow")
 distributed = pytest.importorskip("distributed")
 
 from dynval.errors import SettingsError  # noqa: E402
-from dynval.sweep import expand, parse_sweep  # noqa: E402
-from dynval.sweep_run import run_sweep  # noqa: E402
+from dynval.sweep import expand, parse_sweep, run_sweep  # noqa: E402
 
 FVS = [25.0, 40.0, 50.0, 80.0, 100.0]
 MASS = [0.9, 1.0, 1.1]
@@ -260,19 +259,19 @@ def test_lagrange_reads_the_same_perturbed_arm_as_pinocchio():
     import pinocchio as pin
 
     from dynval.robots import load_robot
-    from dynval.sweep_case import case_robot, run_case
+    from dynval.sweep.task import case_robot, run_case
 
     doc = small_spec(trajectories=[{"kind": "paper-path", "fv": 50}], methods=["kinetostatics"],
                      references=["rnea", "crba", "lagrange"],
                      perturbations=[{"kind": "scale", "name": "heavy", "mass": 1.2, "inertia": 0.7}])
     (case,) = expand(parse_sweep(doc))
-    result = run_case(case.payload)
+    result = run_case(case)
     assert result["status"] == "ok", result["error"]
     cross = [r for r in result["rows"] if r["source"] in ("rnea", "crba") and r["reference"] == "lagrange"]
     assert {r["source"] for r in cross} == {"rnea", "crba"}
     assert max(r["max_rel_error"] for r in cross) < 1e-12
     nominal = load_robot("paper-2r").model
-    with case_robot(case.payload) as (robot, text):
+    with case_robot(case) as (robot, text):
         assert text is not None and "<visual" not in text
         for j in (1, 2):
             a, b = nominal.inertias[j], robot.model.inertias[j]
@@ -319,7 +318,7 @@ def test_random_fourier_draws_and_quintic_durations():
     names = ("joint1", "joint2")
     for c in fourier:
         rng = np.random.default_rng([5, c.params["trajectory_draw"]])
-        spec = c.payload["trajectory"]["spec"]
+        spec = c.trajectory.spec
         for name in names:
             draws = rng.uniform(-0.4, 0.4, size=(3, 2))
             assert spec["a"][name] == list(draws[:, 0]) and spec["b"][name] == list(draws[:, 1])
@@ -332,13 +331,13 @@ def test_random_fourier_on_a_closed_loop_drives_its_actuated_joints():
     import yourdfpy
 
     from dynval.robots import URDF_DIR
-    from dynval.sweep_case import run_case
+    from dynval.sweep.task import run_case
 
     doc = {"robots": ["paper-6r2t"], "methods": ["method1"], "references": ["constraint", "lagrange"],
            "trajectories": [{"kind": "random-fourier", "name": "excite", "seed": 7, "count": 1, "harmonics": 2,
                              "amplitude": 0.2, "base_frequency": 0.5, "duration": 2.0, "samples": 21}]}
     (case,) = expand(parse_sweep(doc))
-    spec = case.payload["trajectory"]["spec"]
+    spec = case.trajectory.spec
     urdf = yourdfpy.URDF.load(str(URDF_DIR / "paper_6r2t_literal.urdf"), build_scene_graph=False, load_meshes=False)
     travel = {j.name: (j.limit.lower, j.limit.upper) for j in urdf.robot.joints if j.name in ("joint_L3", "joint_L4")}
     assert set(spec["offset"]) == set(spec["a"]) == set(travel)
@@ -348,7 +347,7 @@ def test_random_fourier_on_a_closed_loop_drives_its_actuated_joints():
     for name in spec["a"]:  # Pinocchio's order of the actuated joints, as documented
         draws = rng.uniform(-0.2, 0.2, size=(2, 2))
         assert spec["a"][name] == list(draws[:, 0]) and spec["b"][name] == list(draws[:, 1])
-    result = run_case(case.payload)
+    result = run_case(case)
     rows = [r for r in result["rows"] if r["source"] == "constraint" and r["reference"] == "lagrange"]
     assert {r["quantity"] for r in rows} == {"F3", "F4"} and all(r["verdict"] == "pass" for r in rows)
 

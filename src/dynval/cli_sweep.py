@@ -1,6 +1,6 @@
 """``dynval sweep SPEC --out DIR [--scheduler URL] [--workers N] [--retry-errors] [--no-figures]`` (thin).
 
-Runs every case of a sweep spec (:mod:`dynval.sweep`) as one Dask task (:mod:`dynval.sweep_run`) and
+Runs every case of a sweep spec (:mod:`dynval.sweep.spec`) as one Dask task (:mod:`dynval.sweep.run`) and
 writes the sweep folder. Exit codes: 0 every case ran; 4 the tables and summary are written but some
 cases failed (their named errors are in ``cases.csv`` and the summary) or were lost; the common
 codes of :mod:`dynval.cli` otherwise (2 a bad spec or option, 130 interrupted: the cases finished so
@@ -30,7 +30,7 @@ def add_subcommand(sub) -> None:
 def cmd_sweep(args: argparse.Namespace) -> int:
     from .cli import whole_number_option
     from .errors import SettingsError
-    from .sweep_run import main_summary, run_sweep
+    from .sweep import main_summary, run_sweep
 
     workers = None
     if args.workers is not None:

@@ -47,20 +47,15 @@ value; two lists give their grid). ``random``: ``count`` draws; for robot R and 
 come from ``numpy.random.default_rng(seed)`` fresh for every robot, drawn draw by draw, masses of the
 links in URDF order, then inertias. Distributions: ``uniform`` (``low``, ``high``), ``normal``
 (``mean`` = 1, ``std``), ``lognormal`` (``median`` = 1, ``sigma``); a factor <= 0 is refused. The
-perturbed robot is a rewritten URDF (see :mod:`dynval.sweep_case`), so the Pinocchio model and the
+perturbed robot is a rewritten URDF (see :mod:`dynval.sweep.perturb`), so the Pinocchio model and the
 ``lagrange`` reference (which reads the URDF again) see the same machine.
 
-Cases. :func:`expand` gives the cases in a fixed order (robots, then trajectories, perturbations,
-settings, as written); each case has a stable id: the first 16 hex digits of the sha256 of its
-canonical JSON (the robot's file hash, the trajectory spec after generation, the perturbation's
-factors, cg, rt, methods, references, and the versions of dynval, Pinocchio, NumPy and SciPy). The
-same case in another spec (a sweep extended) has the same id, so a rerun reuses it. Every bad field
-is a :class:`~dynval.errors.SettingsError` naming it.
+Cases: :mod:`dynval.sweep.case` expands a spec into its cases. Every bad field is a
+:class:`~dynval.errors.SettingsError` naming it.
 """
 
 from __future__ import annotations
 
-import hashlib
 import itertools
 import json
 import math
@@ -69,8 +64,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from .documents import read_document
-from .errors import DynvalError, SettingsError
+import numpy as np
+
+from ..documents import read_document
+from ..errors import DynvalError, SettingsError
+from ..methods import METHODS
+from ..references import REFERENCES
+from ..robots import EXAMPLE_ROBOTS, PAPER_ROBOTS
+from ..trajectories.spec import PAPER_TRAJECTORIES, SPEC_SUFFIXES, parse_spec
 
 SCHEMA = "dynval.sweep/1"
 TOP_FIELDS = ("name", "robots", "trajectories", "perturbations", "settings", "methods", "references",
@@ -172,9 +173,7 @@ class Distribution:
     a: float
     b: float
 
-    def draw(self, rng, n: int):
-        import numpy as np
-
+    def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
         if self.kind == "uniform":
             return rng.uniform(self.a, self.b, size=n)
         if self.kind == "normal":
@@ -312,10 +311,7 @@ def _ids(value: Any, what: str) -> tuple[str, ...] | None:
     if value is None:
         return None
     ids = _list(value, where=_where(what), allow_scalar=True)
-    if what == "methods":
-        from .methods import METHODS as registry
-    else:
-        from .references import REFERENCES as registry
+    registry = METHODS if what == "methods" else REFERENCES
     for i, x in enumerate(ids):
         if x not in registry:
             raise SettingsError(f"{_where(what, i)}: unknown id {x!r} (choose from {', '.join(registry)})",
@@ -336,8 +332,6 @@ def _robot_entry(value: Any, i: int, base: Path) -> RobotEntry:
     model = value.get("model", "literal")
     if model not in ("literal", "uniform"):
         raise SettingsError(f"{where}: model must be literal or uniform, got {model!r}", field="robots")
-    from .robots import EXAMPLE_ROBOTS, PAPER_ROBOTS
-
     known = set(PAPER_ROBOTS) | set(EXAMPLE_ROBOTS) | {"2r", "6r2t"}
     arg = label
     if label not in known:
@@ -362,8 +356,6 @@ def _trajectory_entry(value: Any, i: int, base: Path, robot_labels: Sequence[str
     entry_base = base
     label = ""
     if isinstance(value, str):
-        from .trajectories.spec import PAPER_TRAJECTORIES
-
         label = value
         if value in PAPER_TRAJECTORIES:
             value = {"kind": value}
@@ -401,8 +393,6 @@ def _trajectory_entry(value: Any, i: int, base: Path, robot_labels: Sequence[str
 def _read_trajectory_file(path: Path, where: str) -> tuple[dict[str, Any], Path]:
     if path.suffix.lower() == ".csv":
         return {"kind": "csv", "name": path.stem, "path": path.name}, path.resolve().parent
-    from .trajectories.spec import SPEC_SUFFIXES
-
     if path.suffix.lower() not in SPEC_SUFFIXES:
         raise SettingsError(f"{where}: a trajectory file is .csv, .json, .yaml or .yml", field="trajectories")
     doc = read_document(path, error=SettingsError, what="a trajectory spec")
@@ -422,8 +412,6 @@ def grid_points(entry: TrajectoryEntry) -> list[dict[str, Any]]:
 
 def check_template(point: Mapping[str, Any], *, kind: Any, where: str, base_dir: Path) -> None:
     """Check one trajectory spec (before any robot is known) -> SettingsError naming the entry."""
-    from .trajectories.spec import parse_spec
-
     spec = dict(point)
     if kind in PAPER_KINDS:
         if "fv" in spec:
@@ -520,294 +508,3 @@ def _distribution(value: Any, *, where: str) -> Distribution | None:
     if kind == "lognormal" and not (b > 0 and a > 0):
         raise SettingsError(f"{where}: lognormal needs median > 0 and sigma > 0", field="perturbations")
     return Distribution(kind, a, b)
-
-
-# --- cases -------------------------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class Case:
-    """One task of a sweep.
-
-    Attributes:
-        index: its place in :func:`expand`'s order (0-based).
-        id: the stable id (module docstring).
-        params: the flat parameters the tables carry (column ``case_<key>``).
-        payload: what :func:`dynval.sweep_case.run_case` needs (JSON-able; absolute file paths of
-            this machine, not part of the id).
-    """
-
-    index: int
-    id: str
-    params: Mapping[str, Any]
-    payload: Mapping[str, Any]
-
-
-def code_versions() -> dict[str, str]:
-    """The versions that decide a case's numbers (part of every case id)."""
-    import numpy
-    import pinocchio
-    import scipy
-
-    from . import __version__
-
-    return {"dynval": __version__, "pinocchio": str(pinocchio.__version__), "numpy": numpy.__version__,
-            "scipy": scipy.__version__}
-
-
-def canonical_json(doc: Any) -> str:
-    """Sorted keys, no spaces, floats by repr: the text a case id hashes."""
-    return json.dumps(doc, sort_keys=True, separators=(",", ":"), allow_nan=False)
-
-
-def case_id(identity: Mapping[str, Any]) -> str:
-    return hashlib.sha256(canonical_json(identity).encode("utf-8")).hexdigest()[:16]
-
-
-def _file_sha(path: str | os.PathLike[str]) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-
-
-@dataclass(frozen=True)
-class _LoadedRobot:
-    entry: RobotEntry
-    sha256: str
-    closures_sha256: str | None
-    is_paper: bool
-    joint_names: tuple[str, ...]
-    joint_limits: tuple[tuple[float | None, float | None], ...]
-    links: tuple[str, ...]  # URDF links that carry mass, in document order
-
-
-def _load(entry: RobotEntry) -> _LoadedRobot:
-    from .robots import PAPER_ROBOTS, load_robot
-    from .sweep_case import massive_links
-    from .trajectories.joints import JointMap
-
-    try:
-        robot = load_robot(entry.arg, model=entry.model, closures=entry.closures)
-    except DynvalError as exc:
-        raise SettingsError(f"sweep spec: robot {entry.label!r}: {exc}", field="robots") from None
-    closures_path = entry.closures
-    if closures_path is None and robot.closures and robot.path is not None:
-        from .robots import _default_closures
-
-        found = _default_closures(Path(robot.path))
-        closures_path = None if found is None else str(found)
-    if robot.closures:  # a closed loop's trajectories give its actuated joints (trajectories.closed_loop)
-        from .trajectories.closed_loop import actuated_view
-
-        view, _ = actuated_view(robot)
-        jmap = JointMap.from_model(view.model, robot_name=robot.name)
-    else:
-        jmap = JointMap.from_model(robot.model, robot_name=robot.name)
-    names = jmap.names
-    limits = tuple((j.lower, j.upper) for j in jmap.joints)
-    return _LoadedRobot(entry=entry, sha256=robot.sha256,
-                        closures_sha256=None if closures_path is None else _file_sha(closures_path),
-                        is_paper=robot.name in PAPER_ROBOTS, joint_names=tuple(names), joint_limits=limits,
-                        links=massive_links(Path(robot.path).read_bytes()))
-
-
-def _trajectories_for(entry: TrajectoryEntry, robot: _LoadedRobot) -> list[tuple[dict[str, Any], dict[str, Any]]]:
-    """(spec to build, table parameters) for every trajectory of the entry on this robot."""
-    out = []
-    for point in grid_points(entry):
-        kind = point.get("kind")
-        if kind == "random-fourier":
-            out += _random_fourier(point, robot, where=_where("trajectories", entry.index))
-            continue
-        spec = dict(point)
-        fv = None
-        if kind in PAPER_KINDS:  # the paper's FV unless the entry gives one (recorded either way)
-            from .paper.case import PAPER
-
-            fv = float(spec.pop("fv")) if "fv" in spec else float(PAPER.fv)
-        params = {"trajectory": str(spec.get("name", kind)), "trajectory_kind": str(kind),
-                  "fv": fv, "duration": _maybe_float(spec.get("duration")),
-                  "samples": spec.get("samples") if isinstance(spec.get("samples"), int) else None,
-                  "base_frequency": _maybe_float(spec.get("base_frequency")),
-                  "trajectory_seed": None, "trajectory_draw": None}
-        out.append(({"spec": spec, "fv": fv}, params))
-    return out
-
-
-def _maybe_float(x: Any) -> float | None:
-    return float(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else None
-
-
-def _random_fourier(point: Mapping[str, Any], robot: _LoadedRobot, *, where: str) -> list[tuple[dict, dict]]:
-    import numpy as np
-
-    f = _random_fourier_fields(point, where=where)
-    names = robot.joint_names
-    offset_doc = point.get("offset") or {}
-    offset = {}
-    for name, (lo, hi) in zip(names, robot.joint_limits):
-        if name in offset_doc:
-            offset[name] = _number(offset_doc[name], where=f"{where}.offset.{name}")
-        else:
-            offset[name] = 0.5 * (lo + hi) if lo is not None and hi is not None else 0.0
-    unknown = sorted(set(offset_doc) - set(names))
-    if unknown:
-        raise SettingsError(f"{where}.offset: {robot.entry.label} has no joint {unknown[0]!r}", field="trajectories")
-    out = []
-    for d in range(f["count"]):
-        rng = np.random.default_rng([f["seed"], d])
-        a: dict[str, list[float]] = {}
-        b: dict[str, list[float]] = {}
-        for name in names:
-            draws = rng.uniform(-f["amplitude"], f["amplitude"], size=(f["harmonics"], 2))
-            a[name] = [float(x) for x in draws[:, 0]]
-            b[name] = [float(x) for x in draws[:, 1]]
-        spec = {"kind": "fourier", "name": str(point.get("name", "random-fourier")), "duration": f["duration"],
-                "samples": f["samples"], "base_frequency": f["base_frequency"], "offset": offset, "a": a, "b": b}
-        for key in ("samplings", "load"):
-            if key in point:
-                spec[key] = point[key]
-        params = {"trajectory": spec["name"], "trajectory_kind": "random-fourier", "fv": None,
-                  "duration": f["duration"], "samples": f["samples"], "base_frequency": f["base_frequency"],
-                  "trajectory_seed": f["seed"], "trajectory_draw": d}
-        out.append(({"spec": spec, "fv": None}, params))
-    return out
-
-
-def _perturbations_for(p: PerturbationEntry, robot: _LoadedRobot, *, index: int) -> list[tuple[dict | None, dict]]:
-    """(factors {"mass": {link: f}, "inertia": {link: g}} or None, table parameters) per case."""
-    import numpy as np
-
-    where = _where("perturbations", index)
-    base = {"perturbation": p.name, "perturbation_kind": p.kind, "perturbation_seed": p.seed,
-            "perturbation_draw": None, "mass_scale": None, "inertia_scale": None}
-    if p.kind == "none":
-        return [(None, {**base, "mass_scale": 1.0, "inertia_scale": 1.0})]
-    links = robot.links if p.links is None else p.links
-    missing = [x for x in links if x not in robot.links]
-    if missing:
-        raise SettingsError(f"{where}.links: {robot.entry.label} has no link {missing[0]!r} with mass "
-                            f"(links with mass: {', '.join(robot.links)})", field="perturbations")
-    if not links:
-        raise SettingsError(f"{where}: {robot.entry.label} has no link with mass to perturb", field="perturbations")
-    out = []
-    if p.kind == "scale":
-        inertias = [None] if p.inertia == "mass" else list(p.inertia)
-        for fm, fi in itertools.product(p.mass, inertias):
-            gi = fm if fi is None else fi
-            factors = {"mass": {x: fm for x in links}, "inertia": {x: gi for x in links}}
-            out.append((factors, {**base, "mass_scale": fm, "inertia_scale": gi, **_link_columns(factors)}))
-        return out
-    rng = np.random.default_rng(p.seed)
-    for d in range(p.count):
-        fm = p.mass.draw(rng, len(links)) if p.mass is not None else np.ones(len(links))
-        if p.inertia == "mass":
-            fi = fm
-        elif p.inertia is None:
-            fi = np.ones(len(links))
-        else:
-            fi = p.inertia.draw(rng, len(links))
-        for what, arr in (("mass", fm), ("inertia", fi)):
-            bad = np.flatnonzero(~(np.asarray(arr) > 0))
-            if bad.size:
-                raise SettingsError(f"{where}: draw {d} gives the {what} factor {float(arr[bad[0]])!r} for link "
-                                    f"{links[bad[0]]!r}: factors must be > 0 (choose a narrower distribution)",
-                                    field="perturbations")
-        factors = {"mass": {x: float(v) for x, v in zip(links, fm)},
-                   "inertia": {x: float(v) for x, v in zip(links, fi)}}
-        common_m = float(fm[0]) if np.all(fm == fm[0]) else None
-        common_i = float(fi[0]) if np.all(fi == fi[0]) else None
-        out.append((factors, {**base, "perturbation_draw": d, "mass_scale": common_m, "inertia_scale": common_i,
-                              **_link_columns(factors)}))
-    return out
-
-
-def _link_columns(factors: Mapping[str, Mapping[str, float]]) -> dict[str, float]:
-    out = {}
-    for what in ("mass", "inertia"):
-        for link, f in factors[what].items():
-            out[f"{what}_scale.{link}"] = f
-    return out
-
-
-def expand(spec: SweepSpec) -> list[Case]:
-    """Every case of the sweep, in a fixed order (module docstring).
-
-    Loads each robot once (to know its joints and links; a bad robot is a SettingsError).
-
-    Raises:
-        SettingsError: a robot that does not load, a perturbation that names no link of a robot, a
-            random factor <= 0, two cases that are the same.
-    """
-    versions = code_versions()
-    robots = [_load(r) for r in spec.robots]
-    cases: list[Case] = []
-    seen: dict[str, int] = {}
-    for robot in robots:
-        for entry in spec.trajectories:
-            if entry.robots is not None and robot.entry.label not in entry.robots:
-                continue
-            trajs = _trajectories_for(entry, robot)
-            for pi, p in enumerate(spec.perturbations):
-                perts = _perturbations_for(p, robot, index=pi)
-                rts = _paper_rt(spec.rt) if robot.is_paper else (None,)
-                for (traj, tparams), (factors, pparams), cg, rt in itertools.product(trajs, perts, spec.cg, rts):
-                    identity = {
-                        "schema": "dynval.sweep-case/1",
-                        "robot": {"label": robot.entry.label, "model": robot.entry.model, "sha256": robot.sha256,
-                                  "closures_sha256": robot.closures_sha256},
-                        "trajectory": _trajectory_identity(traj, entry),
-                        "perturbation": factors,
-                        "settings": {"cg": cg, "rt": rt},
-                        "methods": None if spec.methods is None else list(spec.methods),
-                        "references": None if spec.references is None else list(spec.references),
-                        "derivatives": spec.derivatives, "allow_limits": spec.allow_limits,
-                        "versions": versions,
-                    }
-                    cid = case_id(identity)
-                    if cid in seen:
-                        raise SettingsError(f"sweep spec: cases {seen[cid]} and {len(cases)} are the same case "
-                                            "(a value listed twice?)", field="trajectories")
-                    seen[cid] = len(cases)
-                    params = {"robot": robot.entry.label, "model": robot.entry.model if robot.is_paper else "",
-                              **tparams, **pparams,
-                              "cg": cg, "rt": rt}
-                    payload = {"id": cid, "index": len(cases),
-                               "robot": {"arg": robot.entry.arg, "model": robot.entry.model,
-                                         "closures": robot.entry.closures, "sha256": robot.sha256,
-                                         "label": robot.entry.label},
-                               "trajectory": {**traj, "base_dir": entry.base_dir},
-                               "perturbation": factors, "settings": {"cg": cg, "rt": rt},
-                               "methods": identity["methods"], "references": identity["references"],
-                               "derivatives": spec.derivatives, "allow_limits": spec.allow_limits,
-                               "versions": versions, "params": params}
-                    cases.append(Case(index=len(cases), id=cid, params=params, payload=payload))
-    if not cases:
-        raise SettingsError("sweep spec: no case (every trajectory is restricted to other robots)", field="robots")
-    return cases
-
-
-def _paper_rt(values: Sequence[float | None]) -> tuple[float, ...]:
-    """RT values of a paper arm's cases (N): the paper's 500 where the spec gives none."""
-    from .paper.case import PAPER
-
-    return tuple(float(PAPER.rt) if v is None else float(v) for v in values)
-
-
-def _trajectory_identity(traj: Mapping[str, Any], entry: TrajectoryEntry) -> dict[str, Any]:
-    """The trajectory part of a case id: the spec and, for a CSV, the data file's sha256 (not its path)."""
-    spec = dict(traj["spec"])
-    out: dict[str, Any] = {"spec": spec, "fv": traj.get("fv")}
-    if spec.get("kind") == "csv" and isinstance(spec.get("path"), str) and entry.base_dir is not None:
-        path = Path(entry.base_dir) / spec["path"]
-        out["csv_sha256"] = _file_sha(path) if path.is_file() else None
-    return out
-
-
-#: The parameter columns every table has, in this order (then ``mass_scale.<link>``/``inertia_scale.<link>``).
-PARAM_ORDER = ("robot", "model", "trajectory", "trajectory_kind", "fv", "duration", "samples", "base_frequency",
-               "trajectory_seed", "trajectory_draw", "perturbation", "perturbation_kind", "perturbation_seed",
-               "perturbation_draw", "mass_scale", "inertia_scale", "cg", "rt")
-
-
-def param_columns(cases: Sequence[Case]) -> list[str]:
-    """The parameter keys of the cases: :data:`PARAM_ORDER`, then the per-link factors (sorted)."""
-    extra = sorted({k for c in cases for k in c.params if k not in PARAM_ORDER})
-    return list(PARAM_ORDER) + extra

@@ -1,7 +1,7 @@
 """Running a sweep on Dask: one task per case, results written as they arrive, resumable.
 
-``run_sweep(spec, out)`` expands the spec (:mod:`dynval.sweep`), skips the cases whose result is
-already in ``out`` and submits every other case as one task (:func:`dynval.sweep_case.run_case`) to
+``run_sweep(spec, out)`` expands the spec (:mod:`dynval.sweep.case`), skips the cases whose result is
+already in ``out`` and submits every other case as one task (:func:`dynval.sweep.task.run_case`) to
 a ``dask.distributed`` cluster: a :class:`~distributed.LocalCluster` by default (worker processes,
 one thread each, no dashboard, its logs silenced), or an existing scheduler (``scheduler =
 "tcp://host:8786"``, or a :class:`~distributed.Client`). There is no process pool or queue of our own:
@@ -10,22 +10,13 @@ cluster's scheduler sends every task to a worker at once (``worker-saturation: i
 independent, so there is nothing to gain from holding them back, and a worker never waits for the
 scheduler between two cases (``benchmarks/sweep_scaling.py`` measures the difference).
 
-The output folder (a *sweep folder*, marked by ``sweep.json``)::
-
-    DIR/sweep.json              the spec as given, the cases (index, id, parameters), the versions
-    DIR/cases/<id>/result.json  one case's result (rows, or its named error), written atomically
-    DIR/cases/<id>/robot.urdf   the perturbed URDF the case ran on (perturbed cases only)
-    DIR/cases/<id>/report/      the full report folder (write_report) of a worst case
-    DIR/metrics.parquet, .csv   every case's metrics rows with its parameters (case_* columns)
-    DIR/cases.parquet, .csv     one row per case: parameters, status, error
-    DIR/summary.md, .html       error distributions per method and variant, worst and failed cases
-    DIR/figures/*.png
+The output folder: :mod:`dynval.sweep.folder`.
 
 Safety. ``result.json`` is written to a temporary file and renamed when its case finishes (by the
 client, as each task completes), so an interrupted sweep (Ctrl-C, SIGTERM, a killed worker or
 client) leaves only whole results (a result that does not read back whole, e.g. after a power cut,
 counts as not done); a rerun skips every case with a result (same id: same spec part,
-code versions; see :func:`dynval.sweep.case_id`) and runs the rest. A case that fails records its
+code versions; see :func:`dynval.sweep.case.case_id`) and runs the rest. A case that fails records its
 error in its result and the others go on; ``retry_errors`` runs those again. A task lost with its
 worker after Dask's retries (``KilledWorker``) has no result: the tables list it as ``missing``
 and a rerun runs it. The folder refuses to be a file, a symbolic link or a non-empty folder that is
@@ -39,162 +30,20 @@ workers.
 from __future__ import annotations
 
 import contextlib
-import json
 import logging
 import os
 import sys
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping, Sequence
 
-from .errors import OutputError
-from .sweep import SCHEMA, Case, SweepSpec, code_versions, expand, load_sweep
-from .sweep_case import CASE_SCHEMA, run_case
-
-RESULT = "result.json"
-URDF = "robot.urdf"
-REPORT = "report"
-MARKER = "sweep.json"
-
-
-@dataclass
-class SweepOutcome:
-    """What :func:`run_sweep` did.
-
-    Attributes:
-        out: the sweep folder. cases: every case of the spec.
-        results: case id -> result document (every case with a result).
-        computed: ids computed by this run. skipped: ids whose result was already there.
-        missing: ids without a result (their task was lost). reports: ids with a report folder.
-    """
-
-    out: Path
-    spec: SweepSpec
-    cases: list[Case]
-    results: dict[str, dict[str, Any]]
-    computed: list[str] = field(default_factory=list)
-    skipped: list[str] = field(default_factory=list)
-    missing: list[str] = field(default_factory=list)
-    reports: list[str] = field(default_factory=list)
-
-    @property
-    def errors(self) -> list[str]:
-        return [c.id for c in self.cases if self.results.get(c.id, {}).get("status") == "error"]
-
-
-# --- the folder --------------------------------------------------------------------------------------
-
-def check_sweep_folder(out: Path) -> None:
-    """Refuse a path that is a file, a symlink, or a non-empty folder without a sweep marker."""
-    out = Path(out)
-    if out.is_symlink():
-        raise OutputError(f"sweep folder {out} is a symbolic link: give the folder itself", path=str(out))
-    if not out.exists():
-        return
-    if not out.is_dir():
-        raise OutputError(f"sweep folder {out} exists and is not a folder", path=str(out))
-    try:
-        entries = list(out.iterdir())
-    except OSError as exc:
-        raise OutputError(f"sweep folder {out} cannot be read: {exc.strerror}", path=str(out)) from None
-    if not entries:
-        return
-    marker = out / MARKER
-    try:
-        doc = json.loads(marker.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        doc = None
-    if not isinstance(doc, dict) or doc.get("schema") != SCHEMA:
-        raise OutputError(f"folder {out} is not a dynval sweep folder (no {MARKER}): refusing to write into it",
-                          path=str(out))
-
-
-def write_atomically(path: Path, data: bytes | str) -> None:
-    """Write ``path`` through a temporary sibling and a rename (never half a file)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    payload = data.encode("utf-8") if isinstance(data, str) else data
-    try:
-        with open(tmp, "wb") as fh:  # no fsync: after a power cut a result may read back empty or cut,
-            fh.write(payload)       # and read_result() then takes the case as not done (it runs again)
-        os.replace(tmp, path)
-    except OSError as exc:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise OutputError(f"cannot write {path}: {exc.strerror or exc}", path=str(path)) from None
-    except BaseException:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise
-
-
-def _plain(obj: Any) -> Any:
-    import numpy as np
-
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    raise TypeError(f"{type(obj).__name__} is not JSON")
-
-
-def dumps(doc: Any) -> str:
-    """JSON text of a result (floats by repr, so they read back exactly; no NaN/inf)."""
-    return json.dumps(doc, indent=1, sort_keys=False, allow_nan=False, default=_plain) + "\n"
-
-
-def read_result(out: Path, case: Case) -> dict[str, Any] | None:
-    """The case's stored result, or None if there is none or it is not a whole result of this case."""
-    path = Path(out) / "cases" / case.id / RESULT
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    if not isinstance(doc, dict) or doc.get("schema") != CASE_SCHEMA or doc.get("id") != case.id:
-        return None
-    if doc.get("status") not in ("ok", "error") or not isinstance(doc.get("rows"), list):
-        return None
-    return doc
-
-
-def store_result(out: Path, case: Case, doc: Mapping[str, Any]) -> dict[str, Any]:
-    """Write a finished case: ``robot.urdf`` (perturbed cases) first, then ``result.json``."""
-    folder = Path(out) / "cases" / case.id
-    folder.mkdir(parents=True, exist_ok=True)
-    doc = dict(doc)
-    text = doc.pop("urdf", None)
-    doc.pop("report", None)
-    if text:
-        write_atomically(folder / URDF, text)
-    doc["urdf_file"] = URDF if text else None
-    write_atomically(folder / RESULT, dumps(doc))
-    from .report.files import _test_pause
-
-    _test_pause()  # the interrupt test's hook ($DYNVAL_TEST_WRITE_PAUSE, see report/files.py); no-op otherwise
-    return doc
-
-
-def store_report(out: Path, case: Case, files: Mapping[str, bytes]) -> Path:
-    """Write a case's report folder ``cases/<id>/report`` atomically from its files' bytes."""
-    from .report.files import write_folder_atomically
-
-    def fill(tmp: Path) -> None:
-        for rel, data in sorted(files.items()):
-            target = tmp / rel
-            target.parent.mkdir(parents=True, exist_ok=True)
-            target.write_bytes(data)
-
-    return write_folder_atomically(Path(out) / "cases" / case.id / REPORT, fill, force=True)
-
-
-def has_report(out: Path, case: Case) -> bool:
-    return (Path(out) / "cases" / case.id / REPORT / "metrics.json").is_file()
-
-
-def write_marker(out: Path, spec: SweepSpec, cases: Sequence[Case]) -> None:
-    doc = {"schema": SCHEMA, "name": spec.name, "spec": spec.document, "versions": code_versions(),
-           "cases": [{"index": c.index, "id": c.id, "params": dict(c.params)} for c in cases]}
-    write_atomically(Path(out) / MARKER, dumps(doc))
+from ..errors import OutputError, SettingsError
+from ..report.terminal import stderr_is_terminal
+from .case import Case, expand
+from .folder import (SweepOutcome, check_sweep_folder, has_report, read_result, store_report, store_result,
+                     write_marker)
+from .report import worst_case_ids, write_outputs
+from .spec import SweepSpec, load_sweep
+from .task import run_case
 
 
 # --- Dask ----------------------------------------------------------------------------------------------
@@ -211,9 +60,7 @@ def default_workers() -> int:
 def dask_client(scheduler: Any = None, workers: int | None = None) -> Iterator[Any]:
     """A ``distributed.Client``: to ``scheduler`` (an address or a Client, used as it is), else to a new
     LocalCluster of ``workers`` processes (one thread each, no dashboard, logs silenced), closed after."""
-    from .errors import SettingsError
-
-    try:
+    try:  # the optional sweep extra
         from distributed import Client, LocalCluster
     except ImportError:  # pragma: no cover - the sweep extra is not installed
         raise SettingsError("dynval sweep needs dask.distributed: pip install 'dynval[sweep]'") from None
@@ -239,7 +86,7 @@ def dask_client(scheduler: Any = None, workers: int | None = None) -> Iterator[A
         n = default_workers() if workers is None else int(workers)
         if n < 1:
             raise SettingsError(f"--workers must be >= 1, got {n}", workers=n)
-        import dask
+        import dask  # the optional sweep extra (with distributed above)
 
         # every task is sent to a worker at once (no scheduler-side queue): no idle gap between two cases
         with dask.config.set({"distributed.scheduler.worker-saturation": float("inf")}):
@@ -263,12 +110,12 @@ def _task_key(prefix: str, case: Case) -> str:
 def _gather(client, cases: Sequence[Case], *, report: bool, figures: bool,
             on_done: Callable[[Case, Any, BaseException | None], None]) -> None:
     """Submit one task per case and call ``on_done(case, result, error)`` as each one completes."""
-    from distributed import as_completed
+    from distributed import as_completed  # the optional sweep extra
 
     futures = {}
     for c in cases:
         kwargs = {"report": True, "figures": figures} if report else {}
-        fut = client.submit(run_case, dict(c.payload), key=_task_key("report" if report else "case", c),
+        fut = client.submit(run_case, c, key=_task_key("report" if report else "case", c),
                             pure=False, **kwargs)
         futures[fut] = c
     try:
@@ -291,14 +138,12 @@ def _gather(client, cases: Sequence[Case], *, report: bool, figures: bool,
 @contextlib.contextmanager
 def _progress(enabled: bool | None, total: int, label: str) -> Iterator[Callable[[str], None]]:
     """``advance(text)`` for a rich progress bar on stderr (only when stderr is a terminal)."""
-    from .report.terminal import stderr_is_terminal
-
     if enabled is None:
         enabled = stderr_is_terminal()
     if not enabled or total == 0:
         yield lambda text: None
         return
-    from rich.console import Console
+    from rich.console import Console  # start-up time: only a sweep on a terminal draws a bar
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
@@ -385,16 +230,12 @@ def run_sweep(spec: SweepSpec | str | os.PathLike[str], out: str | os.PathLike[s
         outcome.missing = [c.id for c in cases if c.id not in results]
         outcome.reports = [c.id for c in cases if has_report(out, c)]
         if summary:
-            from .sweep_report import write_outputs
-
             # the box plots are drawn on the workers when the cluster is up anyway (else here)
             write_outputs(outcome, lost=lost, figures=figures, client=clients[0] if clients else None)
     return outcome
 
 
 def _write_worst_reports(client: Callable[[], Any], outcome: SweepOutcome, progress: bool | None) -> None:
-    from .sweep_report import worst_case_ids
-
     by_id = {c.id: c for c in outcome.cases}
     wanted = [by_id[i] for i in worst_case_ids(outcome.cases, outcome.results, outcome.spec.worst)]
     todo = [c for c in wanted if not has_report(outcome.out, c)]

@@ -3,7 +3,7 @@
 Tables (written with pyarrow; CSV by this module, floats by ``repr`` so they read back exactly):
 
 * ``metrics``: one row per metrics row of every case that ran, columns ``case_index``, ``case_id``,
-  ``case_<parameter>`` (:func:`dynval.sweep.param_columns`), then the metrics.json row fields
+  ``case_<parameter>`` (:func:`dynval.sweep.case.param_columns`), then the metrics.json row fields
   (REPORT-SCHEMA.md; ``undefined_at`` as space-separated sample indices), then any extra row field.
   Sorted by case index, then the row key (quantity, source, variant, reference, sampling, coordinates).
 * ``cases``: one row per case of the spec: index, id, parameters, ``status`` (``ok``, ``error``,
@@ -26,11 +26,22 @@ import html
 import io
 import json
 import math
+import os
+import re
+import shutil
 from collections import defaultdict
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
-from .sweep import Case, param_columns
+import jinja2
+import numpy as np
+from markupsafe import Markup
+
+from ..methods import METHODS
+from ..references import REFERENCES
+from ..report.figures import PALETTE, figure_style, log_helps, new_figure, save_png, set_log_y
+from .case import Case, param_columns
+from .folder import SweepOutcome, write_atomically
 
 ROW_FIELDS = ("quantity", "unit", "source", "variant", "reference", "sampling", "coordinates", "max_abs_error",
               "k_at_max", "rms_error", "max_rel_error", "tolerance", "verdict", "samples_compared", "undefined_at",
@@ -101,7 +112,7 @@ def cases_records(cases: Sequence[Case], results: Mapping[str, Mapping[str, Any]
 
 
 def _arrow_type(values: Sequence[Any]):
-    import pyarrow as pa
+    import pyarrow as pa  # the optional sweep extra
 
     present = [v for v in values if v is not None]
     if not present:
@@ -117,7 +128,7 @@ def _arrow_type(values: Sequence[Any]):
 
 def arrow_table(columns: Sequence[str], records: Sequence[Mapping[str, Any]]):
     """A pyarrow Table with one explicitly typed column per name (ints, floats, bools, strings)."""
-    import pyarrow as pa
+    import pyarrow as pa  # the optional sweep extra
 
     arrays, fields = [], []
     for name in columns:
@@ -152,7 +163,7 @@ def csv_text(columns: Sequence[str], records: Sequence[Mapping[str, Any]]) -> st
 
 
 def parquet_bytes(columns: Sequence[str], records: Sequence[Mapping[str, Any]]) -> bytes:
-    import pyarrow as pa
+    import pyarrow as pa  # the optional sweep extra
     import pyarrow.parquet as pq
 
     sink = pa.BufferOutputStream()
@@ -244,8 +255,6 @@ def _fmt(x: Any) -> str:
 def box_stats(values) -> dict[str, Any]:
     """Tukey's box of a sample: quartiles (linear interpolation), whiskers at the furthest values
     within 1.5 IQR of the box, the values beyond them."""
-    import numpy as np
-
     v = np.sort(np.asarray(values, dtype=float))
     q1, med, q3 = (float(x) for x in np.percentile(v, [25, 50, 75]))
     iqr = q3 - q1
@@ -256,8 +265,6 @@ def box_stats(values) -> dict[str, Any]:
 
 def _draw_boxes(ax, stats: Sequence[Mapping[str, Any]], positions: Sequence[float], width: float, color: str) -> None:
     """Boxes drawn with a few collections (much faster than ``Axes.boxplot`` for many small panels)."""
-    import numpy as np
-
     pos = np.asarray(positions, dtype=float)
     q1 = np.array([s["q1"] for s in stats])
     q3 = np.array([s["q3"] for s in stats])
@@ -283,10 +290,6 @@ def draw_box_figure(source: str, reference: str, parameter: str, levels: Sequenc
     Returns:
         (width, height in pixels, whether the y axis is logarithmic).
     """
-    import numpy as np
-
-    from .report.figures import PALETTE, figure_style, log_helps, new_figure, save_png, set_log_y
-
     variants = sorted({v for v, _ in groups})
     samplings = sorted({s for _, s in groups})
     ncol = min(4, len(variants))
@@ -347,8 +350,6 @@ def draw_box_figure(source: str, reference: str, parameter: str, levels: Sequenc
 def figure_jobs(cases: Sequence[Case], errors: Mapping[tuple, Mapping[str, tuple]], *,
                 max_figures: int = MAX_FIGURES) -> tuple[list[dict[str, Any]], list[str]]:
     """The box plots to draw, as plain data (so that a Dask worker can draw them), and the notes."""
-    from .methods import METHODS
-
     notes = []
     params = []
     for p, values in swept_parameters(cases):
@@ -370,8 +371,6 @@ def figure_jobs(cases: Sequence[Case], errors: Mapping[tuple, Mapping[str, tuple
     if not params:
         notes.append("No parameter takes two or more values: no box plots.")
         return [], notes
-    from .references import REFERENCES
-
     # the core references first (registry order: rnea, crba, premise, ...), every method at each
     ref_rank = {r: i for i, r in enumerate(REFERENCES)}
     src_rank = {m: i for i, m in enumerate(METHODS)}
@@ -426,8 +425,6 @@ def summary_figures(cases: Sequence[Case], errors: Mapping[tuple, Mapping[str, t
 
 
 def _slug(text: str) -> str:
-    import re
-
     return re.sub(r"[^A-Za-z0-9_.-]+", "-", text).strip("-")
 
 
@@ -442,11 +439,9 @@ def _params_text(case: Case, swept: Sequence[str]) -> str:
     return ", ".join(f"{k} = {_fmt(case.params.get(k))}" for k in keys)
 
 
-def page_data(outcome, *, lost: Mapping[str, str], figures: Sequence[Mapping[str, Any]], notes: Sequence[str]
+def page_data(outcome: SweepOutcome, *, lost: Mapping[str, str], figures: Sequence[Mapping[str, Any]], notes: Sequence[str]
               ) -> dict[str, Any]:
     """Everything the Markdown and HTML pages show (the same content in both)."""
-    import numpy as np
-
     cases = outcome.cases
     results = outcome.results
     by_id = {c.id: c for c in cases}
@@ -486,7 +481,7 @@ def page_data(outcome, *, lost: Mapping[str, str], figures: Sequence[Mapping[str
         "references": list(outcome.spec.references) if outcome.spec.references else ["(all registered)"],
         "swept": [(p, [_fmt(v) for v in values]) for p, values in swept],
         "distribution": dist_rows, "worst": worst, "figures": list(figures), "notes": list(notes),
-        "versions": dict(cases[0].payload["versions"]) if cases else {},
+        "versions": dict(cases[0].versions) if cases else {},
     }
 
 
@@ -622,11 +617,6 @@ width="{{ f.width }}" height="{{ f.height }}"><figcaption><b>{{ f.title }}.</b> 
 
 def render_html(d: Mapping[str, Any], folder: Path) -> str:
     """One self-contained page (figures inlined) with the content of :func:`render_markdown`."""
-    import re
-
-    import jinja2
-    from markupsafe import Markup
-
     def link(cid: str, has_report: bool) -> Markup:
         code = f"<code>{html.escape(cid)}</code>"
         return Markup(f'<a href="cases/{html.escape(cid)}/report/report.html">{code}</a>' if has_report else code)
@@ -639,13 +629,9 @@ def render_html(d: Mapping[str, Any], folder: Path) -> str:
     return env.from_string(HTML_TEMPLATE).render(d=d, images=images, g=_g, link=link, md=md)
 
 
-def write_outputs(outcome, *, lost: Mapping[str, str] | None = None, figures: bool = True, client=None) -> None:
+def write_outputs(outcome: SweepOutcome, *, lost: Mapping[str, str] | None = None, figures: bool = True, client=None) -> None:
     """Write the tables, the figures and the summary pages into the sweep folder (each file atomically);
     the figures are drawn on ``client``'s workers when a Dask client is given."""
-    import shutil
-
-    from .sweep_run import write_atomically
-
     out = outcome.out
     lost = lost or {}
     columns, records = metrics_records(outcome.cases, outcome.results)
@@ -654,7 +640,7 @@ def write_outputs(outcome, *, lost: Mapping[str, str] | None = None, figures: bo
     ccols, crecs = cases_records(outcome.cases, outcome.results, outcome.reports)
     write_atomically(out / "cases.parquet", parquet_bytes(ccols, crecs))
     write_atomically(out / "cases.csv", csv_text(ccols, crecs))
-    tmp = out / f".figures.tmp-{__import__('os').getpid()}"
+    tmp = out / f".figures.tmp-{os.getpid()}"
     shutil.rmtree(tmp, ignore_errors=True)
     try:
         if figures:
