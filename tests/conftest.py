@@ -12,9 +12,11 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 @pytest.fixture(scope="session", autouse=True)
 def _lagrange_cache_folder(tmp_path_factory):
     """The lagrange reference's generated code goes to a folder of this test session (hermetic, cold),
-    not to the user's ~/.cache/dynval; set DYNVAL_CACHE yourself to reuse a warm one."""
+    not to the user's ~/.cache/dynval, signed with a key of this session (XDG_CONFIG_HOME), not the
+    user's; set DYNVAL_CACHE yourself to reuse a warm one (then with your own key)."""
     if "DYNVAL_CACHE" not in os.environ:
         os.environ["DYNVAL_CACHE"] = str(tmp_path_factory.mktemp("dynval-cache"))
+        os.environ["XDG_CONFIG_HOME"] = str(tmp_path_factory.mktemp("config"))
 
 
 @pytest.fixture(scope="session", params=["literal", "uniform"])

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from closed_form_2r import paper_parameters, tau_closed_form
+from dynval.errors import CacheWarning
 from urdf_edits import perturbed
 
 DATA = Path(__file__).resolve().parent / "data"
@@ -312,8 +313,10 @@ def test_disk_cache_cold_warm_corrupt(tmp_path, monkeypatch):
             else:
                 files[0].write_bytes(b"\x00\xff not python")
             lagrange.clear_memory_cache()
-            again = lagrange.load_model(data)
-            assert again.cache == "regenerated (corrupt entry; written)"
+            with pytest.warns(CacheWarning, match="not executed, derived again"):
+                again = lagrange.load_model(data)
+            assert again.cache.startswith("regenerated (entry refused: ") and again.cache.endswith("; written)")
+            assert "not signed with this user's key" in again.cache
             for got, want in zip(again.dynamics(c, s, x, qd, [0, 0, -9.81]), ref):
                 np.testing.assert_array_equal(got, want)
         lagrange.clear_memory_cache()
@@ -337,7 +340,8 @@ def test_unwritable_cache_still_works(tmp_path, monkeypatch):
     try:
         from dynval.robots import resolve_robot
 
-        model = lagrange.load_model(resolve_robot("paper-2r")[0].read_bytes())
+        with pytest.warns(CacheWarning, match="lagrange cache: not used: cannot open"):
+            model = lagrange.load_model(resolve_robot("paper-2r")[0].read_bytes())
         assert model.cache.startswith("generated (not written")
         M, _, _ = model.dynamics(np.ones((1, 2)), np.zeros((1, 2)), np.zeros((1, 2)), np.zeros((1, 2)), [0, 0, 0])
         assert np.all(np.linalg.eigvalsh(M[0]) > 0)

@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from typing import Sequence
 
-from .errors import DynvalError, SettingsError
+from .errors import DynvalError, DynvalWarning, SettingsError
 
 
 class _Parser(argparse.ArgumentParser):
@@ -150,6 +151,22 @@ def _validate_commands() -> dict:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    previous = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None) -> None:
+        """A :class:`DynvalWarning` as one ``dynval: warning:`` line; any other warning as Python shows it."""
+        if issubclass(category, DynvalWarning):
+            print(f"dynval: warning: {' '.join(str(message).split())}", file=sys.stderr)
+        else:
+            previous(message, category, filename, lineno, file, line)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", DynvalWarning)  # said, never raised (also under -W error)
+        warnings.showwarning = show
+        return _main(argv)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
     try:

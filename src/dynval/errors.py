@@ -89,3 +89,13 @@ class FloatingBaseError(JointError):
 class InertialError(URDFError):
     """Mass or inertia that no rigid body has (mass <= 0, inertia not positive definite or violating the
     triangle inequality) or a moving body without any mass."""
+
+
+class DynvalWarning(UserWarning):
+    """Something a user should know that does not stop the run; the CLI prints it as one
+    ``dynval: warning:`` line on stderr (also under ``python -W error``)."""
+
+
+class CacheWarning(DynvalWarning):
+    """The lagrange reference's disk cache was not used as it could have been (an entry refused, the cache
+    off): the code was derived again. The message says why."""

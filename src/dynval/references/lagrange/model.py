@@ -15,7 +15,7 @@ from ...errors import ModelError, NotApplicableError, SettingsError
 from ...robots import Robot
 from ...settings import Settings
 from ...trajectories import Samples
-from .cache import _compile, _read_cache, _write_cache, cache_dir, cache_key
+from .cache import CacheUnavailable, _compile, cache_dir, cache_key, read_entry, signing_key, warn, write_entry
 from .codegen import generate_source
 from .tree import Tree, link_of, parse_urdf
 
@@ -30,7 +30,7 @@ class LagrangeModel:
     Attributes:
         tree: the parsed URDF. key: cache key. sha256: of the URDF bytes.
         cache: how the code was obtained: ``memory``, ``disk``, ``generated (written)``,
-            ``regenerated (corrupt entry; written)``, ``generated (not written: ...)``.
+            ``regenerated (entry refused: WHY; written)``, ``generated (not written: WHY)``.
         generation_s: seconds spent deriving (0.0 when loaded from a cache); not written to reports.
     """
 
@@ -106,8 +106,10 @@ def load_model(data: bytes, *, label: str = "URDF", use_disk: bool = True,
     whose origins' position, rotation, Jacobian and convective acceleration are generated too
     (:meth:`LagrangeModel.points`, in this order; a closed loop's pinned frames).
 
-    A cache entry that is incomplete, altered or does not compile is derived again and replaced.
-    The cache holds Python source that is executed when loaded: it is as trusted as the venv.
+    The disk cache holds generated Python source; an entry is executed only when it is this user's own,
+    signed with this user's key (:mod:`~dynval.references.lagrange.cache`); an entry that is not (altered,
+    planted, not a regular file) is derived again and replaced, with a :class:`CacheWarning` saying why,
+    as is a cache that cannot be used at all (then nothing is written).
     """
     sha = hashlib.sha256(data).hexdigest()
     points = tuple(points)
@@ -120,25 +122,38 @@ def load_model(data: bytes, *, label: str = "URDF", use_disk: bool = True,
     for name, link in zip(points, links):
         if link is None:
             raise ModelError(f"{label}: no link or joint {name!r} (asked for as a point)", path=label, element=name)
-    path = cache_dir() / f"lagrange-{key[:32]}.py"
-    status = ""
+    refused, folder, secret, written = "", None, b"", "not written (disk cache off)"
     if use_disk:
-        body = _read_cache(path, key)
-        namespace = _compile(body, key, links) if body is not None else None
-        if namespace is not None and namespace.get("COORDINATES") == list(tree.coordinates):
-            model = LagrangeModel(tree, key, sha, namespace, cache="disk")
-            _MEMORY[key] = model
-            return model
-        status = "regenerated (corrupt entry; {})" if path.exists() else "generated ({})"
+        try:
+            folder, secret = cache_dir(), signing_key()
+            found = read_entry(folder, key, secret=secret)
+        except CacheUnavailable as exc:
+            warn(f"not used: {exc.reason}")
+            folder, written = None, f"not written: {exc.reason}"
+        else:
+            namespace = _compile(found.body, key, links) if found.body is not None else None
+            if namespace is not None and namespace.get("COORDINATES") == list(tree.coordinates):
+                model = LagrangeModel(tree, key, sha, namespace, cache="disk")
+                _MEMORY[key] = model
+                return model
+            if found.refused:
+                refused = found.refused
+                warn(f"{refused}: not executed, derived again")
+            elif found.body is not None:
+                refused = "a signed entry that does not define this model"
+                warn(f"{refused}: derived again")
     start = time.perf_counter()
     body = generate_source(tree, key=key, points=links)
     namespace = _compile(body, key, links)
     elapsed = time.perf_counter() - start
     if namespace is None:  # pragma: no cover - a generator bug, not a user error
         raise RuntimeError("lagrange: the generated code does not compile")
-    written = _write_cache(path, key, body) if use_disk else "not written (disk cache off)"
-    model = LagrangeModel(tree, key, sha, namespace, cache=(status or "generated ({})").format(written),
-                          generation_s=elapsed)
+    if folder is not None:
+        written = write_entry(folder, key, body, secret=secret)
+        if written != "written":
+            warn(written)
+    status = f"regenerated (entry refused: {refused}; {written})" if refused else f"generated ({written})"
+    model = LagrangeModel(tree, key, sha, namespace, cache=status, generation_s=elapsed)
     _MEMORY[key] = model
     return model
 
