@@ -256,6 +256,47 @@ def _why(out: dict[str, np.ndarray], i: int, v: Method1Variant, key: str, number
     return text
 
 
+#: The last (robot, samples) Method 1 ran on and its energy terms: the 12 readings of one study are 12 calls
+#: on the same samples, and their 2T, element speeds and own inertias do not depend on the reading.
+_LAST: tuple = (None, None, None)
+
+
+def _energy(robot, samples) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int], str]:
+    """(omega (N, n_el), 2T (N,), j_own (n_el,), element numbers, coordinates) of :func:`run` (its doc).
+
+    Computed once per (robot, samples) pair (the same objects: a one-entry memo, :data:`_LAST`).
+
+    Raises:
+        NotApplicableError: an arm without a rotating joint (joint coordinates).
+    """
+    from ..errors import NotApplicableError
+
+    global _LAST
+    last = _LAST  # read once: another thread may replace it
+    if last[0] is robot and last[1] is samples:
+        return last[2]
+    if samples.phi is not None:
+        from .planar2r import Planar2R
+
+        p = Planar2R.from_robot(robot)
+        omega = samples.omega
+        two_t = planar2r_two_t(p, samples.phi, omega)
+        out = (omega, two_t, np.array([p.js1, p.js2]), [1, 2], "absolute")
+    else:
+        from .bodies import own_inertias, rotating_joints, twice_kinetic_energy
+
+        joints = rotating_joints(robot.model)
+        if not joints:
+            raise NotApplicableError(f"{robot.name}: no revolute joint; Method 1 reduces the machine to a "
+                                     "rotating element")
+        columns = [iv for _, iv in joints]
+        omega = np.asarray(samples.v, dtype=float)[:, columns]
+        two_t = twice_kinetic_energy(robot.model, samples.q, samples.v)
+        out = (omega, two_t, own_inertias(robot.model, joints), [iv + 1 for iv in columns], "joint")
+    _LAST = (robot, samples, out)
+    return out
+
+
 def run(robot, samples, *, variant: str, settings) -> list:
     """Method 1 on any fixed-base arm: Jred_i (kg*m^2), omega_i (rad/s), eps_i (rad/s^2) per element, and T (J).
 
@@ -287,28 +328,7 @@ def run(robot, samples, *, variant: str, settings) -> list:
     except TrajectoryError:
         raise NotApplicableError(f"{robot.name}: Method 1's eps^D is a backward difference over a constant step "
                                  f"1/FV, and the samples of {samples.name!r} are not uniformly spaced in time") from None
-    if samples.phi is not None:
-        from .planar2r import Planar2R
-
-        p = Planar2R.from_robot(robot)
-        omega = samples.omega
-        two_t = planar2r_two_t(p, samples.phi, omega)
-        j_own = np.array([p.js1, p.js2])
-        numbers = [1, 2]
-        coordinates = "absolute"
-    else:
-        from .bodies import own_inertias, rotating_joints, twice_kinetic_energy
-
-        joints = rotating_joints(robot.model)
-        if not joints:
-            raise NotApplicableError(f"{robot.name}: no revolute joint; Method 1 reduces the machine to a "
-                                     "rotating element")
-        columns = [iv for _, iv in joints]
-        omega = np.asarray(samples.v, dtype=float)[:, columns]
-        two_t = twice_kinetic_energy(robot.model, samples.q, samples.v)
-        j_own = own_inertias(robot.model, joints)
-        numbers = [iv + 1 for iv in columns]
-        coordinates = "joint"
+    omega, two_t, j_own, numbers, coordinates = _energy(robot, samples)
     out = method1_core(two_t, j_own, omega, variant=v, dt=dt)
     common = dict(source="method1", variant=str(v), sampling=samples.sampling, coordinates=coordinates,
                   k=samples.k, t=samples.t)

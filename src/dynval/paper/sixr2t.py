@@ -113,31 +113,15 @@ def body_states(model: Any, q: np.ndarray, v: np.ndarray, a: np.ndarray | None =
     per-body constants ``mass`` (nb,) kg, ``izz`` (nb,) kg*m^2 about the centre of mass, ``lever``
     (nb, 3) the centre of mass in the body frame (m). All revolute axes are along z (planar arm).
     """
-    import pinocchio as pin
+    from ..methods.bodies import forward
 
-    data = model.createData()
     q, v = np.atleast_2d(q), np.atleast_2d(v)
-    n, nb = len(q), model.njoints - 1
     mass = np.array([float(model.inertias[j].mass) for j in range(1, model.njoints)])
     izz = np.array([float(model.inertias[j].inertia[2, 2]) for j in range(1, model.njoints)])
     lever = np.array([np.asarray(model.inertias[j].lever, float) for j in range(1, model.njoints)])
-    rot = np.zeros((n, nb, 3, 3))
-    pos = np.zeros((n, nb, 3))
-    lin = np.zeros((n, nb, 3))
-    ang = np.zeros((n, nb, 3))
-    acc = np.zeros((n, nb))
-    for i in range(n):
-        if a is None:
-            pin.forwardKinematics(model, data, q[i], v[i])
-        else:
-            pin.forwardKinematics(model, data, q[i], v[i], np.asarray(a)[i])
-        for j in range(1, model.njoints):
-            rot[i, j - 1] = data.oMi[j].rotation
-            pos[i, j - 1] = data.oMi[j].translation
-            lin[i, j - 1] = data.v[j].linear
-            ang[i, j - 1] = data.v[j].angular
-            if a is not None:
-                acc[i, j - 1] = data.a[j].angular[2]
+    kin = forward(model, q, v, a)  # Pinocchio's forward kinematics on arrays (data.oMi, data.v, data.a)
+    rot, pos, lin, ang = kin.rotation, kin.position, kin.linear, kin.angular
+    acc = kin.acc_angular[..., 2] if a is not None else np.zeros(ang.shape[:2])
     out = {"angle": np.arctan2(rot[..., 1, 0], rot[..., 0, 0]), "omega": ang[..., 2], "eps": acc,
            "origin": pos[..., :2],
            "com": (pos + np.einsum("nbij,bj->nbi", rot, lever))[..., :2],
