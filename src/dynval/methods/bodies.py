@@ -150,34 +150,31 @@ class _Joint:
                 out[:, a, b] = self.entries[a][b]
         return out
 
+    def _column_dot(self, k: int, columns) -> np.ndarray | float:
+        """sum_j columns(j) * R_jk in j order, the exact zeros of R skipped."""
+        acc = None
+        for j in range(3):
+            r = self.entries[j][k]
+            if isinstance(r, float) and r == 0.0:
+                continue
+            term = columns(j) * r
+            acc = term if acc is None else acc + term
+        return 0.0 if acc is None else acc
+
     def rotate_t(self, x: np.ndarray) -> np.ndarray:
-        """R^T x for x (N, 3): (R^T x)_b = sum_a R_ab x_a."""
+        """R^T x for x (N, 3): (R^T x)_k = sum_j R_jk x_j."""
         out = np.empty_like(x)
-        for b in range(3):
-            acc = None
-            for a in range(3):
-                r = self.entries[a][b]
-                if isinstance(r, float) and r == 0.0:
-                    continue
-                term = x[:, a] * r
-                acc = term if acc is None else acc + term
-            out[:, b] = 0.0 if acc is None else acc
+        for k in range(3):
+            out[:, k] = self._column_dot(k, lambda j: x[:, j])
         return out
 
     def compose(self, rot: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """oMi = oMparent * liMi from the parent's world rotation (N, 3, 3) and origin (N, 3):
         ``R_ik = sum_j Rp_ij R_jk``, ``p = pp + sum_j Rp_:j p_j`` (the sums in j order)."""
         out = np.empty_like(rot)
-        for k in range(3):
-            for i in range(3):
-                acc = None
-                for j in range(3):
-                    r = self.entries[j][k]
-                    if isinstance(r, float) and r == 0.0:
-                        continue
-                    term = rot[:, i, j] * r
-                    acc = term if acc is None else acc + term
-                out[:, i, k] = 0.0 if acc is None else acc
+        for i in range(3):
+            for k in range(3):
+                out[:, i, k] = self._column_dot(k, lambda j: rot[:, i, j])
         moved = rot[:, :, 0] * self.p[:, 0, None] + rot[:, :, 1] * self.p[:, 1, None]
         return out, pos + (moved + rot[:, :, 2] * self.p[:, 2, None])
 
