@@ -5,8 +5,12 @@ Determinism: no clocks, no absolute paths, rows and series in a fixed sort order
 ``undefined_at`` list, or the word ``undefined`` in series.csv).
 
 Safety of the report folder (:func:`check_target`, :func:`write_folder_atomically`): an output path
-that is a file, a folder dynval did not write, or a report holding entries dynval does not write
-(:data:`REPORT_ENTRIES`) is refused; an existing report is replaced only with ``force``. The folder
+that is a file, a folder dynval did not write, the current folder (or one holding it), or a report
+holding anything dynval does not write, anywhere in its tree (:func:`foreign_entries`: the regular files
+of :data:`REPORT_ENTRIES`, and in ``figures/`` only the PNGs its report.md shows) is refused, with the
+first such name, before any work and again before the swap; an existing report is replaced only with
+``force``. A report is recognised by a bounded look (:func:`is_report_folder`: the first bytes of a
+regular metrics.json of bounded size carry ``"schema": "dynval.``), never by parsing what is there. The folder
 is filled as a hidden temporary sibling and renamed into place; SIGINT (KeyboardInterrupt) or SIGTERM
 while filling leaves the previous folder as it was and removes the temporary one, and those signals
 are held back during the two renames and the clean-up so that they cannot split them.
@@ -28,9 +32,10 @@ value is ignored; it never changes what is written.
 from __future__ import annotations
 
 import contextlib
-import json
 import os
+import re
 import shutil
+import stat
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
@@ -78,46 +83,148 @@ def series_csv(series) -> str:
     return "\n".join(lines) + "\n"
 
 
-def is_report_folder(path: Path) -> bool:
-    """True for a folder dynval wrote (its metrics.json carries a ``dynval.metrics/`` schema)."""
-    metrics = path / "metrics.json"
-    if not metrics.is_file():
-        return False
+#: The first bytes of every metrics.json dynval writes (its first key, whitespace aside): the marker of a report.
+_MARKER = re.compile(rb'\A\s*\{\s*"schema"\s*:\s*"dynval\.')
+#: How much of a metrics.json is read to recognise a report (its marker is in the first bytes).
+_MARKER_BYTES = 256
+#: Largest metrics.json / report.md taken as dynval's (bytes): anything larger is not looked into.
+MAX_REPORT_FILE_BYTES = 256 * 1024 * 1024
+#: How report.md links a figure (markdown.figure_sections): ``](figures/NAME.png)``.
+_FIGURE_LINK = re.compile(r"\]\(figures/([^/()\s]+\.png)\)")
+
+
+def _regular(path: Path) -> os.stat_result | None:
+    """``lstat`` of ``path`` if it is a regular file (not a link, FIFO, device or folder), else None."""
     try:
-        doc = json.loads(metrics.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return False
-    return isinstance(doc, dict) and str(doc.get("schema", "")).startswith("dynval.")
+        st = os.lstat(path)
+    except OSError:
+        return None
+    return st if stat.S_ISREG(st.st_mode) else None
+
+
+def _head(path: Path, size: int) -> bytes | None:
+    """The first ``size`` bytes of the regular file ``path`` (opened without following a link or blocking on a
+    FIFO, checked by ``fstat``) if it is at most :data:`MAX_REPORT_FILE_BYTES` long; else None."""
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0))
+    except OSError:
+        return None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode) or st.st_size > MAX_REPORT_FILE_BYTES:
+            return None
+        chunks, total = [], 0
+        while total < size:
+            chunk = os.read(fd, min(1 << 20, size - total))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            total += len(chunk)
+        return b"".join(chunks)
+    except OSError:
+        return None
+    finally:
+        os.close(fd)
+
+
+def is_report_folder(path: Path) -> bool:
+    """True for a folder dynval wrote: its metrics.json is a regular file of at most
+    :data:`MAX_REPORT_FILE_BYTES` that begins with dynval's ``"schema": "dynval.`` key.
+
+    A bounded look (its first 256 bytes), never a parse: a huge, sparse, endless (FIFO) or deeply nested
+    file is simply not a report.
+    """
+    head = _head(Path(path) / "metrics.json", _MARKER_BYTES)
+    return head is not None and _MARKER.match(head) is not None
+
+
+def foreign_entries(path: Path, *, complete: bool = True) -> list[str]:
+    """What in the report folder ``path`` dynval did not write (paths relative to it, sorted; at most a few).
+
+    dynval writes the regular files of :data:`REPORT_ENTRIES` and a real folder ``figures/`` of regular
+    ``*.png`` files that its report.md links (``](figures/NAME.png)``). Anything else anywhere in the tree
+    (another name, a link, a subfolder, a file the pages do not show) is foreign. ``complete=False`` (a
+    half-written temporary folder, whose report.md may not exist yet): any ``*.png`` file in ``figures/``.
+    """
+    path = Path(path)
+    foreign: list[str] = []
+    try:
+        top = sorted(os.scandir(path), key=lambda e: e.name)
+    except OSError:
+        return ["."]
+    figures = None
+    for entry in top:
+        if entry.name == "figures" and entry.is_dir(follow_symlinks=False):
+            figures = Path(entry.path)
+        elif entry.name not in REPORT_ENTRIES or entry.name == "figures" or _regular(Path(entry.path)) is None:
+            foreign.append(entry.name)
+    if figures is not None:
+        shown: set[str] | None = None
+        if complete:
+            text = _head(path / "report.md", MAX_REPORT_FILE_BYTES)
+            shown = set(_FIGURE_LINK.findall(text.decode("utf-8", "replace"))) if text is not None else set()
+        try:
+            with os.scandir(figures) as it:
+                for entry in it:
+                    ours = entry.name.endswith(".png") and (shown is None or entry.name in shown)
+                    if not ours or _regular(Path(entry.path)) is None:
+                        foreign.append(f"figures/{entry.name}")
+                        if len(foreign) >= 10:
+                            break
+        except OSError:
+            foreign.append("figures")
+    return sorted(foreign)
+
+
+def _absolute(out: Path) -> Path:
+    """``out`` made absolute by name (``.`` and ``..`` folded as a shell's ``cd`` does; links not followed)."""
+    return Path(os.path.abspath(out))
 
 
 def check_target(out: Path, *, force: bool) -> None:
-    """Refuse an output path that is a file, a folder dynval did not write, or a report without ``force``."""
+    """Refuse an output path that is a file, a folder dynval did not write, a report holding anything dynval
+    did not write (:func:`foreign_entries`, the whole tree), a report without ``force``, or the current
+    folder or one that holds it (the whole folder is replaced)."""
     out = Path(out)
-    if not Path(os.path.abspath(out)).name:
+    target = _absolute(out)
+    if not target.name:
         raise OutputError(f"output {out} names no folder (a root or a drive)", path=str(out))
-    if out.is_symlink():
+    try:
+        here: Path | None = _absolute(Path.cwd())
+    except OSError:  # the current folder was removed
+        here = None
+    if here is not None and (here == target or target in here.parents):
+        raise OutputError(f"output {out} is the current folder or holds it: a report folder is replaced whole; "
+                          "give a path to a folder outside the current one", path=str(out))
+    if target.is_symlink():
         raise OutputError(f"output {out} is a symbolic link: give the folder itself", path=str(out))
-    if out.exists():
-        if not out.is_dir():
+    if target.exists():
+        if not target.is_dir():
             raise OutputError(f"output {out} exists and is not a folder", path=str(out))
         try:
-            entries = sorted(p.name for p in out.iterdir())
+            entries = sorted(p.name for p in target.iterdir())
         except OSError as exc:
             raise OutputError(f"output folder {out} cannot be read: {exc.strerror}", path=str(out)) from None
         if entries:
-            if not is_report_folder(out):
+            if not is_report_folder(target):
                 raise OutputError(f"output folder {out} is not a dynval report: refusing to overwrite it",
                                   path=str(out))
-            foreign = [e for e in entries if e not in REPORT_ENTRIES]
+            foreign = foreign_entries(target)
             if foreign:
                 raise OutputError(f"output folder {out} holds a report and {foreign[0]!r}, which dynval did not "
-                                  "write: refusing to replace it", path=str(out), entry=foreign[0])
+                                  "write: refusing to replace it (nothing was deleted)", path=str(out),
+                                  entry=foreign[0])
             if not force:
                 raise OutputError(f"output folder {out} holds a report already: use --force to replace it",
                                   path=str(out))
-    parent = out.parent
+    parent = target.parent
     if parent.exists() and not parent.is_dir():
-        raise OutputError(f"output {out}: {parent} is not a folder", path=str(out))
+        raise OutputError(f"output {out}: {out.parent} is not a folder", path=str(out))
+    for above in parent.parents:  # a file on the way (a/file/b): refused now, not when the folder is created
+        if above.exists() and not above.is_dir():
+            raise OutputError(f"output {out}: {above} is not a folder", path=str(out))
+        if above.exists():
+            break
 
 
 def write_text(path: Path, text: str) -> None:
@@ -239,17 +346,17 @@ def stale_siblings(out: Path) -> list[tuple[Path, str]]:
         match = pattern.fullmatch(path.name)
         if match is None:
             continue
-        pid = int(match.group(2))
+        pid, kind = int(match.group(2)), match.group(1)
         if pid == os.getpid() or pid > 2**31 - 1 or _pid_alive(pid):
             continue
         try:
             if path.is_symlink() or not path.is_dir():
                 continue
-            if any(e.name not in REPORT_ENTRIES for e in path.iterdir()):
+            if foreign_entries(path, complete=kind == "old"):
                 continue
         except OSError:
             continue
-        found.append((path, match.group(1)))
+        found.append((path, kind))
     return found
 
 
@@ -278,24 +385,24 @@ def write_folder_atomically(out: Path, fill: Callable[[Path], None], *, force: b
     held back, so they complete once started. Before anything else, what killed writers of the same
     target left behind is tidied up (:func:`clean_stale_siblings`).
     """
-    out = Path(out)
+    given = Path(out)
+    out = _absolute(given)  # "." and ".." folded: the temporary sibling is beside the target, never in it
     if out.parent.is_dir():
         clean_stale_siblings(out)
-    check_target(out, force=force)
+    check_target(given, force=force)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise OutputError(f"cannot create {out.parent}: {exc.strerror}", path=str(out)) from None
-    name = Path(os.path.abspath(out)).name
-    tmp = out.parent / f".{name}.tmp-{os.getpid()}"
-    old = out.parent / f".{name}.old-{os.getpid()}"
+        raise OutputError(f"cannot create {given.parent}: {exc.strerror}", path=str(given)) from None
+    tmp = out.parent / f".{out.name}.tmp-{os.getpid()}"
+    old = out.parent / f".{out.name}.old-{os.getpid()}"
     shutil.rmtree(tmp, ignore_errors=True)
     try:
         with _sigterm_interrupts():
             tmp.mkdir()
             fill(tmp)
         with _signals_held():
-            check_target(out, force=force)  # again: the folder may have changed while we computed
+            check_target(given, force=force)  # again: the folder may have changed while we computed
             if out.exists():
                 out.rename(old)
                 try:
@@ -307,8 +414,8 @@ def write_folder_atomically(out: Path, fill: Callable[[Path], None], *, force: b
             else:
                 tmp.rename(out)
     except OSError as exc:
-        raise OutputError(f"cannot write {out}: {exc.strerror or exc}", path=str(out)) from None
+        raise OutputError(f"cannot write {given}: {exc.strerror or exc}", path=str(given)) from None
     finally:
         with _signals_held():
             shutil.rmtree(tmp, ignore_errors=True)
-    return out
+    return given
