@@ -29,7 +29,7 @@ NAMES = ("A1", "A4", "fig04", "fig05", "A9", "error-T-plan", "error-M1-kinetosta
 @pytest.fixture(scope="module")
 def jobs():
     study = paper_study()
-    by_name = {j.name: j for j in F.figure_jobs(study)}
+    by_name = {j.name: j for j in F.figure_jobs(study, which="all")}
     missing = [n for n in NAMES if n not in by_name]
     assert not missing, missing
     return [by_name[n] for n in NAMES]

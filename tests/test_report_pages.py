@@ -38,8 +38,8 @@ def reports(tmp_path_factory):
     """The same study written twice, each from a fresh computation (for the byte-identity test)."""
     base = tmp_path_factory.mktemp("pages")
     study = _study()
-    a = write_report(study, base / "a")
-    b = write_report(_study(), base / "b")
+    a = write_report(study, base / "a", figures="all")
+    b = write_report(_study(), base / "b", figures="all")
     return study, a, b
 
 
@@ -183,10 +183,11 @@ def test_markdown_order_summary_metrics_figures_conventions(reports):
     _, out, _ = reports
     text = (out / "report.md").read_text()
     heads = [line for line in text.splitlines() if line.startswith("## ")]
-    order = [h for h in heads if h in ("## Summary", "## Metrics", "## The paper's figures, rebuilt",
-                                       "## Error plots", "## Conventions", "## Settings", "## Versions", "## Command")]
+    order = [h for h in heads if h in ("## Summary", "## Metrics", "## Engines and simulations",
+                                       "## The paper's figures, rebuilt", "## Error plots", "## Conventions",
+                                       "## Settings", "## Versions", "## Command")]
     assert order == ["## Summary", "## Metrics", "## The paper's figures, rebuilt", "## Error plots",
-                     "## Conventions", "## Settings", "## Versions", "## Command"]
+                     "## Conventions", "## Settings", "## Versions", "## Command"]  # no engine rows in this study
     linked = re.findall(r"!\[[^\]]*\]\((figures/[^)]+\.png)\)", text)
     assert sorted(linked) == sorted(f"figures/{p.name}" for p in (out / "figures").glob("*.png"))
     for target in linked:  # each image is followed by its caption

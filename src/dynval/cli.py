@@ -14,6 +14,7 @@ import warnings
 from typing import Sequence
 
 from .errors import DynvalError, DynvalWarning, SettingsError
+from .report.figures import FIGURE_CHOICES
 
 
 class _Parser(argparse.ArgumentParser):
@@ -50,8 +51,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--servo-feedforward", choices=("on", "off"), default="on",
                    help="aba-servo: add the plan's RNEA torque to the PD torque (default on)")
     p.add_argument("--force", action="store_true", help="replace an existing dynval report in --out")
-    p.add_argument("--no-figures", dest="figures", action="store_false",
-                   help="write the numbers and pages without figures (faster)")
+    p.add_argument("--figures", choices=FIGURE_CHOICES, default="default",
+                   help="default: the engines, simulations and the study's own figures; all: also every error plot; "
+                        "none: no figures (fastest)")
+    p.add_argument("--no-figures", dest="figures", action="store_const", const="none", help="the same as --figures none")
 
     c = sub.add_parser("check-urdf", help="load a URDF (a file or a known name) with every check, and summarize it")
     c.add_argument("robot", help="a URDF file, or a known name (paper-2r, ur5, panda, ...)")

@@ -14,6 +14,8 @@ import warnings
 from pathlib import Path
 from typing import Callable
 
+from .report.figures import FIGURE_CHOICES
+
 
 def _csv_list(text: str) -> list[str]:
     return [t.strip() for t in text.split(",") if t.strip()]
@@ -21,7 +23,7 @@ def _csv_list(text: str) -> list[str]:
 
 def add_study_arguments(p) -> None:
     """The options `validate` and `compare` share: trajectory, output, model, derivatives, limits, gravity,
-    load, --force, --no-figures."""
+    load, --force, --figures/--no-figures."""
     p.add_argument("--trajectory", required=True,
                    help="paper-path, paper-speed-law, a .csv file or a .json/.yaml spec (quintic, fourier, csv)")
     p.add_argument("--out", required=True, help="report folder to write (created atomically)")
@@ -33,8 +35,10 @@ def add_study_arguments(p) -> None:
     p.add_argument("--gravity", default=None, help="GX,GY,GZ in m/s^2 (default 0,0,-9.81; the paper's arms: -y)")
     p.add_argument("--load", default=None, help="FRAME:FX,FY,FZ, a force in N (world axes) at a frame's origin")
     p.add_argument("--force", action="store_true", help="replace an existing dynval report in --out")
-    p.add_argument("--no-figures", dest="figures", action="store_false",
-                   help="write the numbers and pages without figures (faster)")
+    p.add_argument("--figures", choices=FIGURE_CHOICES, default="default",
+                   help="default: the engines, simulations and the study's own figures; all: also every error plot; "
+                        "none: no figures (fastest)")
+    p.add_argument("--no-figures", dest="figures", action="store_const", const="none", help="the same as --figures none")
 
 
 def add_subcommands(sub) -> None:

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .figures import figure_choice
 from .files import dumps_json, metrics_document, series_csv, write_folder_atomically, write_text
 from .markdown import render_markdown
 
 
-def write_report(study, out: str | Path, *, force: bool = False, figures: bool = True, html: bool = True,
+def write_report(study, out: str | Path, *, force: bool = False, figures: str | bool = "default", html: bool = True,
                  workers: int | None = None, progress=None) -> Path:
     """Write the report folder ``out`` for ``study``; returns its path.
 
@@ -16,21 +17,25 @@ def write_report(study, out: str | Path, *, force: bool = False, figures: bool =
     that is a file, a folder dynval did not write, or an existing report unless ``force``.
 
     Args:
-        figures: draw ``figures/*.png`` (the study's figure set and the error plots) and show them in
-            the pages; False writes the numbers and pages only (fast).
+        figures: which ``figures/*.png`` to draw and show in the pages: ``default`` (the engines, the
+            simulations and the study's figure set), ``all`` (also every error plot) or ``none`` (the
+            numbers and pages only, fast); True is ``default``, False ``none``
+            (:data:`~dynval.report.figures.FIGURE_CHOICES`).
         html: write ``report.html`` (one self-contained page) next to ``report.md``.
         workers: processes drawing the figures (default: the CPUs available, at most 4).
         progress: ``progress(label, done, total)`` after each figure (e.g. a progress bar).
     """
 
+    which = figure_choice(figures)
+
     def fill(tmp: Path) -> None:
         write_text(tmp / "metrics.json", dumps_json(metrics_document(study)))
         write_text(tmp / "series.csv", series_csv(study.series))
         drawn = None
-        if figures:
+        if which != "none":
             from .figures import write_figures
 
-            drawn = write_figures(study, tmp / "figures", workers=workers, progress=progress)
+            drawn = write_figures(study, tmp / "figures", workers=workers, which=which, progress=progress)
         write_text(tmp / "report.md", render_markdown(study, drawn))
         if html:
             from .pages import render_html

@@ -12,6 +12,12 @@ Nothing here names a method or a reference. The code draws what it is given:
 A :class:`FigureJob` draws one figure or raises :class:`SkipFigure` with the reason (the series it needs
 are not in the study): the report then shows a visible line instead of the figure, never a crash.
 
+Which figures a report draws (:data:`FIGURE_CHOICES`, ``dynval ... --figures``): ``default`` the ones a
+reader looks at first - the engines' agreement and the simulations (:mod:`dynval.report.engine_figures`)
+and the study's figure set (the paper's figures for the paper's arms); ``all`` adds the error plot of every
+(quantity, source) of the rows; ``none`` draws nothing. A figure's data are drawn once in a report: the
+error plots, which repeat the difference panels of a figure set, are only in ``all``.
+
 Determinism (same study, same bytes): figures are built on :class:`matplotlib.figure.Figure` (no pyplot
 state), under a fixed rc context (:data:`STYLE`: DejaVu Sans, the font matplotlib ships; fixed sizes,
 dpi, colours; ``svg.hashsalt``), and saved as PNG with ``metadata={"Software": None}`` (no software
@@ -83,9 +89,40 @@ FIGURE_SETS: dict[str, str] = {
 #: The start of a skipped figure's reason when drawing it raised an unexpected error (a bug in dynval).
 FAILED = "could not be drawn, a bug in dynval"
 
+#: The figure choices of a report (module docstring): ``--figures default|all|none``.
+FIGURE_CHOICES = ("default", "all", "none")
+
+
+def figure_choice(value: str | bool | None) -> str:
+    """``default``/``all``/``none`` from a choice or a flag (True: ``default``, False or None: ``none``).
+
+    Raises:
+        SettingsError: another word (it carries the value and the choices).
+    """
+    if value is True:
+        return "default"
+    if value is False or value is None:
+        return "none"
+    text = str(value).strip().lower()
+    if text not in FIGURE_CHOICES:
+        from ..errors import SettingsError
+
+        raise SettingsError(f"figures must be one of {', '.join(FIGURE_CHOICES)}, got {value!r}", figures=value,
+                            choices=FIGURE_CHOICES)
+    return text
+
 
 class SkipFigure(Exception):
     """Raised by a figure job whose data are not in the study; the message is the reason shown."""
+
+
+@dataclass(frozen=True)
+class Caption:
+    """A figure's caption: ``see``, one sentence saying what the reader should see (with the numbers), and
+    ``text``, how the figure is drawn (what each curve and panel is)."""
+
+    see: str
+    text: str
 
 
 @dataclass(frozen=True)
@@ -94,9 +131,10 @@ class FigureJob:
 
     Attributes:
         name: the file stem (``A1``, ``fig03``, ``error-M1-kinetostatics``) and the figure's label.
-        section: the heading it is listed under in the pages (``paper`` or ``errors``).
+        section: the heading it is listed under in the pages (a key of :data:`SECTIONS`).
         title: a short title (shown also when the figure is skipped).
-        make: ``() -> (Figure, caption)``; raises :class:`SkipFigure` when its data do not exist.
+        make: ``() -> (Figure, caption)``, the caption a :class:`Caption` or a plain string; raises
+            :class:`SkipFigure` when its data do not exist.
     """
 
     name: str
@@ -116,6 +154,7 @@ class FigureFile:
     file: str
     width: int
     height: int
+    see: str = ""
 
 
 @dataclass(frozen=True)
@@ -129,7 +168,7 @@ class SkippedFigure:
 
 
 #: The section headings, in page order.
-SECTIONS = {"paper": "The paper's figures, rebuilt", "errors": "Error plots"}
+SECTIONS = {"engines": "Engines and simulations", "paper": "The paper's figures, rebuilt", "errors": "Error plots"}
 
 
 # --- drawing helpers ------------------------------------------------------------------------------
@@ -386,8 +425,8 @@ def _difference(m, r) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
     return common[both], err, tuple(int(k) for k in common[~both])
 
 
-def error_curves(study) -> list[ErrorCurve]:
-    """The error curve behind every row of the study, in row order.
+def error_curves(study, *, rows: Sequence[Any] | None = None) -> list[ErrorCurve]:
+    """The error curve behind every row of the study (or of ``rows``), in row order.
 
     A row names its method series by (quantity, source, variant, coordinates) and its reference series
     by (quantity, reference, sampling, coordinates); where several series fit (a source with several
@@ -397,7 +436,7 @@ def error_curves(study) -> list[ErrorCurve]:
     for s in study.series:
         index[(s.quantity, s.source, s.coordinates)].append(s)
     out = []
-    for row in study.rows:
+    for row in (study.rows if rows is None else rows):
         methods = [s for s in index[(row.quantity, row.source, row.coordinates)] if s.variant == row.variant]
         refs = [s for s in index[(row.quantity, row.reference, row.coordinates)] if s.sampling == row.sampling]
         methods.sort(key=lambda s: (s.sampling != row.sampling, s.sampling))
@@ -441,7 +480,7 @@ def _fmt(x: float | None) -> str:
 
 def error_jobs(study, *, marks: Sequence[Mapping[str, Any]] | None = None) -> list[FigureJob]:
     """One error figure per (quantity, source) of the rows (see the module docstring)."""
-    marks = list(study.meta.get("marks", ())) if marks is None else list(marks)
+    marks = list(meta_value(study, "marks", ())) if marks is None else list(marks)
     groups: dict[tuple[str, str], list[ErrorCurve]] = defaultdict(list)
     for curve in error_curves(study):
         groups[(curve.row.quantity, curve.row.source)].append(curve)
@@ -588,17 +627,30 @@ def draw_error_figure(quantity: str, source: str, curves: Sequence[ErrorCurve],
 
 # --- running the jobs -----------------------------------------------------------------------------
 
-def figure_jobs(study, *, errors: bool = True) -> list[FigureJob]:
-    """The study's figure set (``meta["figure_set"]``) followed by the error plots."""
-    jobs: list[FigureJob] = []
-    name = study.meta.get("figure_set")
+def meta_value(study, key: str, default: Any = None) -> Any:
+    """``study.meta``'s ``key`` (a mapping's item or an attribute; ``default`` when absent or empty)."""
+    meta = getattr(study, "meta", None)
+    value = meta.get(key, default) if isinstance(meta, Mapping) else getattr(meta, key, default)
+    return default if value is None else value
+
+
+def figure_jobs(study, *, which: str | bool = "default") -> list[FigureJob]:
+    """The figures of a report (``which``: see :data:`FIGURE_CHOICES`): the engines and simulations, the
+    study's figure set (``meta`` ``figure_set``) and, for ``all``, the error plots."""
+    which = figure_choice(which)
+    if which == "none":
+        return []
+    from .engine_figures import engine_jobs
+
+    jobs: list[FigureJob] = list(engine_jobs(study))
+    name = meta_value(study, "figure_set")
     if name:
         target = FIGURE_SETS.get(str(name))
         if target is None:
             raise KeyError(f"unknown figure set {name!r}")
         module, _, func = target.partition(":")
         jobs += getattr(importlib.import_module(module), func)(study)
-    if errors:
+    if which == "all":
         jobs += error_jobs(study)
     return jobs
 
@@ -618,7 +670,8 @@ def _run_one(index: int, folder: str) -> FigureFile | SkippedFigure:
                                  f"{FAILED} ({type(exc).__name__}: {' '.join(str(exc).split())[:200]})")
         file = f"{job.name}.png"
         width, height = save_png(fig, Path(folder) / file)
-    return FigureFile(job.name, job.section, job.title, caption, f"figures/{file}", width, height)
+    see, text = (caption.see, caption.text) if isinstance(caption, Caption) else ("", str(caption))
+    return FigureFile(job.name, job.section, job.title, text, f"figures/{file}", width, height, see)
 
 
 def _prepare_fork() -> None:
@@ -763,10 +816,10 @@ def render(jobs: Sequence[FigureJob], folder: Path, *, workers: int | None = Non
     return [r for r in results if r is not None]
 
 
-def write_figures(study, folder: Path, *, workers: int | None = None, errors: bool = True,
+def write_figures(study, folder: Path, *, workers: int | None = None, which: str | bool = "default",
                   progress: Callable[[str, int, int], None] | None = None) -> list[FigureFile | SkippedFigure]:
-    """Build the study's figure jobs and draw them into ``folder``."""
-    return render(figure_jobs(study, errors=errors), folder, workers=workers, progress=progress)
+    """Build the study's figure jobs (``which``: :data:`FIGURE_CHOICES`) and draw them into ``folder``."""
+    return render(figure_jobs(study, which=which), folder, workers=workers, progress=progress)
 
 
 @dataclass(frozen=True)

@@ -163,7 +163,9 @@ def figure_sections(figures) -> list[str]:
             lines.append("")
         for f in items:
             if isinstance(f, FigureFile):
-                lines += [f"![{_md(f.title)}]({f.file})", "", f"**{_md(f.title)}.** {_md(f.caption)}", ""]
+                head = [f"**{_md(f.title)}.** {_md(f.see)}", ""] if f.see else []
+                body = [_md(f.caption)] if f.see else [f"**{_md(f.title)}.** {_md(f.caption)}"]
+                lines += [f"![{_md(f.title)}]({f.file})", "", *head, *body, ""]
     return lines
 
 

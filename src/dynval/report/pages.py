@@ -157,8 +157,8 @@ GENERIC_CONVENTIONS = (
 
 def _figure_dict(f: FigureFile | SkippedFigure) -> dict[str, Any]:
     if isinstance(f, FigureFile):
-        return {"name": f.name, "title": f.title, "caption": f.caption, "file": f.file, "width": f.width,
-                "height": f.height}
+        return {"name": f.name, "title": f.title, "see": f.see, "caption": f.caption, "file": f.file,
+                "width": f.width, "height": f.height}
     return {"name": f.name, "title": f.title, "reason": f.reason}
 
 
