@@ -375,7 +375,8 @@ def test_changed_file_and_unknown_load_frame_are_refused(tmp_path):
     from dynval.settings import Load, Settings
 
     robot = load_robot(SPATIAL)
-    moved = dataclasses.replace(robot, path=tmp_path / "x.urdf", sha256=robot.sha256)
+    assert robot.urdf == SPATIAL.read_bytes()  # a loaded robot holds the bytes Pinocchio read
+    moved = dataclasses.replace(robot, path=tmp_path / "x.urdf", sha256=robot.sha256, urdf=b"")  # a file only
     (tmp_path / "x.urdf").write_bytes(SPATIAL.read_bytes() + b"\n")
     with pytest.raises(ModelError, match="changed since"):
         lagrange.bind(moved)

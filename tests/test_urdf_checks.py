@@ -167,6 +167,7 @@ def mesh_robot(filename: str) -> bytes:
 @pytest.mark.parametrize("filename", [
     "package://my_arm/meshes/l1.stl", "package://my_arm/meshes/../meshes/l1.stl", "../meshes/l1.stl",
     "meshes/l1.stl", "file://{pkg}/meshes/l1.stl", "{pkg}/meshes/l1.stl", "https://example.invalid/l1.stl",
+    "file:{pkg}/meshes/l1.stl", "file:../meshes/l1.stl",
 ])
 def test_mesh_paths_inside_the_package_are_accepted(tmp_path, filename):
     """ROS layout pkg/urdf/arm.urdf: the package folder is pkg (the parent of urdf/)."""
@@ -178,6 +179,7 @@ def test_mesh_paths_inside_the_package_are_accepted(tmp_path, filename):
 @pytest.mark.parametrize("filename", [
     "package://my_arm/../other/x.stl", "package://../x.stl", "package:///etc/passwd", "package://my_arm/%2e%2e/%2e%2e/x",
     "../../secret.stl", "file:///etc/passwd", "file://otherhost/pkg/x.stl", "/etc/passwd", "..\\..\\x.stl",
+    "file:/etc/shadow", "file:../../x.stl", "FILE:/etc/shadow", "package:my_arm/x.stl",
 ])
 def test_mesh_paths_that_leave_the_package_are_refused(tmp_path, filename):
     (tmp_path / "pkg" / "urdf").mkdir(parents=True)

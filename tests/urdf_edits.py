@@ -14,4 +14,4 @@ def perturbed(robot, tmp_path: Path, old: str, new: str):
     data = text.replace(old, new).encode("utf-8")
     path = tmp_path / Path(robot.path).name
     path.write_bytes(data)
-    return dataclasses.replace(robot, path=path, sha256=hashlib.sha256(data).hexdigest())
+    return dataclasses.replace(robot, path=path, sha256=hashlib.sha256(data).hexdigest(), urdf=data)

@@ -59,6 +59,9 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("check-urdf", help="load a URDF (a file or a known name) with every check, and summarize it")
     c.add_argument("robot", help="a URDF file, or a known name (paper-2r, ur5, panda, ...)")
     c.add_argument("--model", default="literal", help="literal or uniform (the paper's arms only)")
+    from .cli_validate import add_robot_arguments
+
+    add_robot_arguments(c)
 
     from .bench import add_subcommand as add_bench  # bench
 
@@ -142,7 +145,9 @@ def _cmd_check_urdf(args: argparse.Namespace) -> int:
     from .robots import load_robot
     from .urdf_checks import summary_lines
 
-    robot = load_robot(args.robot, model=args.model)
+    from .cli_validate import load_options
+
+    robot = load_robot(args.robot, model=args.model, **load_options(args).kwargs())
     print("\n".join(summary_lines(robot)))
     return 0
 

@@ -45,9 +45,12 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
     with progress() as (status, advance):  # on stderr, and only on a terminal
         status("computing the comparison")
+        from .cli_validate import load_options, print_robot_warnings
+
         study = crosscheck(args.robot, args.trajectory, model=args.model, derivatives=args.derivatives,
                            allow_limits=args.allow_limits, gravity=gravity, load=load, sampling=args.sampling,
-                           mujoco=mujoco)
+                           mujoco=mujoco, load_options=load_options(args))
+        print_robot_warnings(study.robot)
         status("writing the report")
         path = write_report(study, out, force=args.force, figures=args.figures, progress=advance)
     counts = {v: sum(r.verdict == v for r in study.rows) for v in ("pass", "fail", "undefined")}

@@ -39,6 +39,50 @@ def add_study_arguments(p) -> None:
                    help="default: the engines, simulations and the study's own figures; all: also every error plot; "
                         "none: no figures (fastest)")
     p.add_argument("--no-figures", dest="figures", action="store_const", const="none", help="the same as --figures none")
+    add_robot_arguments(p)
+
+
+def add_robot_arguments(p) -> None:
+    """The options of how a robot description is read (:class:`~dynval.robots.LoadOptions`)."""
+    p.add_argument("--strict", action="store_true",
+                   help="refuse what is otherwise tolerated with a warning (an undeclared world link, a link that "
+                        "is no rigid body on its own although its merged body is)")
+    p.add_argument("--no-rotor-inertia", dest="rotor_inertia", action="store_false",
+                   help="leave out the file's rotor inertias (drake:rotor_inertia x gear_ratio^2, armature): "
+                        "the bare rigid bodies")
+    p.add_argument("--package-dir", action="append", default=[], metavar="NAME=PATH",
+                   help="a xacro file's $(find NAME) folder (repeatable; ROS_PACKAGE_PATH is searched too)")
+    p.add_argument("--xacro-arg", action="append", default=[], metavar="NAME:=VALUE",
+                   help="a xacro file's $(arg NAME) value (repeatable)")
+    p.add_argument("--max-joints", default=None, metavar="N",
+                   help="the most joints a URDF may have (default 1000)")
+
+
+def load_options(args: argparse.Namespace):
+    """The :class:`~dynval.robots.LoadOptions` of the options :func:`add_robot_arguments` added."""
+    from .cli import whole_number_option
+    from .errors import SettingsError
+    from .robots import LoadOptions
+
+    def pairs(values: list[str], sep: str, option: str) -> tuple[tuple[str, str], ...]:
+        out = []
+        for text in values:
+            name, found, value = text.partition(sep)
+            if not found or not name.strip() or not value.strip():
+                raise SettingsError(f"--{option} must be NAME{sep}VALUE, got {text!r}", option=option)
+            out.append((name.strip(), value.strip()))
+        return tuple(out)
+
+    limit = None if args.max_joints is None else whole_number_option(args.max_joints, "max-joints")
+    return LoadOptions(strict=args.strict, rotor_inertia=args.rotor_inertia,
+                       package_dirs=pairs(args.package_dir, "=", "package-dir"),
+                       xacro_args=pairs(args.xacro_arg, ":=", "xacro-arg"), max_joints=limit)
+
+
+def print_robot_warnings(robot) -> None:
+    """What the URDF checks tolerated, one ``dynval: warning:`` line each on stderr."""
+    for text in robot.warnings:
+        print(f"dynval: warning: {text}", file=sys.stderr)
 
 
 def add_subcommands(sub) -> None:
@@ -72,7 +116,9 @@ def cmd_validate(args: argparse.Namespace) -> int:
             warnings.simplefilter("always", JointLimitWarning)
             study = validate(args.robot, args.trajectory, model=args.model, closures=args.closures,
                              methods=args.methods, references=args.references, derivatives=args.derivatives,
-                             allow_limits=args.allow_limits, gravity=gravity, load=load)
+                             allow_limits=args.allow_limits, gravity=gravity, load=load,
+                             load_options=load_options(args))
+        print_robot_warnings(study.robot)
         for text in sorted({str(w.message) for w in caught if issubclass(w.category, JointLimitWarning)}):
             print(f"dynval: warning: {text}", file=sys.stderr)
         for w in caught:  # anything else goes on as it came

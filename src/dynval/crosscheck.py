@@ -32,13 +32,14 @@ writes it), ``joint`` otherwise. The verdict tolerances are :class:`~dynval.metr
 from __future__ import annotations
 
 import os
+import shlex
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
 from .errors import NotApplicableError, SettingsError
 from .metrics import Series, Tolerance
-from .robots import Robot, load_robot, with_gravity
+from .robots import LoadOptions, Robot, load_robot, with_gravity
 from .settings import Load, Settings
 from .study import Study, cross_rows
 
@@ -238,6 +239,8 @@ def crosscheck_samples(robot: Robot, samples: Mapping[str, Any], *, settings: Se
                                                                 else [])
                                            + (list(mujoco_reference.CONVENTIONS) if use_mujoco else [])}
     info["agreement"] = agreement(series, pairs)
+    if robot.warnings:
+        info["warnings"] = sorted(robot.warnings)
     if meta:
         extra = dict(meta)
         info["conventions"] = list(extra.pop("conventions", [])) + info["conventions"]
@@ -264,7 +267,7 @@ def canonical_command(*, robot: Any, trajectory: Any, model: str | None, derivat
 def crosscheck(robot: str | os.PathLike[str] | Robot, trajectory: Any, *, model: str | None = None,
             derivatives: str | None = None, allow_limits: bool = False, gravity: Sequence[float] | None = None,
             load: Load | str | None = None, settings: Settings | None = None, tolerance: Tolerance | None = None,
-            sampling: str | None = None, mujoco: bool | None = None) -> Study:
+            sampling: str | None = None, mujoco: bool | None = None, load_options: LoadOptions | None = None) -> Study:
     """``dynval compare ROBOT --trajectory SPEC``: the study (write it with :func:`~dynval.report.write_report`).
 
     Robot, trajectory, gravity and load are read as :func:`dynval.validate.validate` reads them
@@ -281,7 +284,8 @@ def crosscheck(robot: str | os.PathLike[str] | Robot, trajectory: Any, *, model:
 
     if isinstance(load, str):
         load = parse_load(load)
-    rob = robot if isinstance(robot, Robot) else load_robot(robot, model=model or "literal")
+    options = load_options or LoadOptions()
+    rob = robot if isinstance(robot, Robot) else load_robot(robot, model=model or "literal", **options.kwargs())
     spec = resolve_trajectory(trajectory)
     effective_load = load if load is not None else getattr(spec, "load", None)
     if settings is None:
@@ -295,4 +299,5 @@ def crosscheck(robot: str | os.PathLike[str] | Robot, trajectory: Any, *, model:
     samples = {label: samples[label]}
     command = canonical_command(robot=robot, trajectory=trajectory, model=model, derivatives=derivatives,
                                 allow_limits=allow_limits, gravity=gravity, load=load, sampling=label)
+    command += "".join(" " + shlex.quote(w) for w in options.argv())
     return crosscheck_samples(rob, samples, settings=settings, tolerance=tolerance, command=command, mujoco=mujoco)

@@ -99,3 +99,13 @@ class DynvalWarning(UserWarning):
 class CacheWarning(DynvalWarning):
     """The lagrange reference's disk cache was not used as it could have been (an entry refused, the cache
     off): the code was derived again. The message says why."""
+
+
+class URDFSizeError(URDFError):
+    """A URDF beyond a stated size limit (e.g. more joints than ``max_joints``); the message names the
+    limit and the option that raises it."""
+
+
+class XacroError(ModelError):
+    """A xacro file that cannot be expanded (the optional extra is missing, a package is not found, or
+    xacro itself refuses it)."""

@@ -4,10 +4,16 @@ A URDF is read three times, in this order, and refused at the first failure:
 
 1. as bytes, checked for a DTD / entity declarations (XXE, "billion laughs") with *defusedxml*
    before any other parser sees it; then by :mod:`dynval.urdf_checks` (tree, joints, masses and
-   inertias, mesh paths: one named error per problem, since Pinocchio accepts many broken files);
+   inertias judged body by body, mesh paths: one named error per problem, since Pinocchio accepts
+   many broken files; what it tolerates is a warning, ``Robot.warnings``);
 2. by *yourdfpy* (meshes are never loaded: dynamics does not need them), which validates the
    tree structure independently of Pinocchio;
-3. by Pinocchio (``pin.buildModelFromXML``), which gives the model the references run on.
+3. by Pinocchio (``pin.buildModelFromXML``, with ``mimic=True`` when the file has ``<mimic>`` joints),
+   which gives the model the references run on; a transmission's rotor inertia goes into
+   ``model.armature`` (see :func:`load_robot`).
+
+The bytes the engines read (``Robot.urdf``) are the file's, except that a ``world`` link the file
+names without declaring it is declared (the fixed base, as simulators take it).
 
 Conventions: SI units throughout; Pinocchio's joint order (depth-first over the tree) is the order
 of ``q``, and ``Robot.joint_names`` lists it. Gravity is not part of a Robot: it is a study setting
@@ -20,7 +26,7 @@ import hashlib
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -50,6 +56,11 @@ class Robot:
         joint_names: actuated joint names in Pinocchio's order (= the order of q, v, tau).
         closures: loop-closure declarations (closed-loop arms), empty for trees.
         path: the file on this machine (not written to reports).
+        urdf: the URDF bytes the engines read (the file's, with an undeclared ``world`` link declared);
+            empty: read ``path`` again.
+        summary: what :func:`~dynval.urdf_checks.check_urdf` found (bodies, mimic couplings, rotors...).
+        rotors: the rotor inertias applied (in ``model.armature``; empty with ``rotor_inertia=False``).
+        warnings: what was tolerated in the file, one sentence each naming its link or joint.
     """
 
     name: str
@@ -60,6 +71,10 @@ class Robot:
     joint_names: tuple[str, ...]
     closures: tuple[Any, ...] = ()
     path: Path | None = field(default=None, repr=False)
+    urdf: bytes = field(default=b"", repr=False)
+    summary: Any = field(default=None, repr=False)
+    rotors: tuple[Any, ...] = ()
+    warnings: tuple[str, ...] = ()
 
     @property
     def nq(self) -> int:
@@ -72,6 +87,87 @@ class Robot:
     def describe(self) -> dict[str, str]:
         """The ``robot`` block of metrics.json."""
         return {"name": self.name, "model": self.model_label, "source": self.source, "sha256": self.sha256}
+
+    @property
+    def mimics(self) -> tuple[Any, ...]:
+        """The ``<mimic>`` couplings Pinocchio's model holds (:class:`~dynval.urdf_checks.Mimic`)."""
+        if self.summary is None:
+            return ()
+        model = self.model
+        return tuple(m for m in self.summary.mimics if model.existJointName(m.follower)
+                     and model.joints[model.getJointId(m.follower)].shortname() == "JointModelMimic")
+
+    def description_notes(self) -> list[str]:
+        """What the report's settings say about the description: the base, couplings, rotors, what is
+        ignored (one sentence each; none for a plain tree of rigid bodies)."""
+        s = self.summary
+        if s is None:
+            return []
+        out = []
+        if s.world:
+            out.append("base: the link `world`, named by the file without being declared, is the fixed base")
+        for m in self.mimics:
+            out.append(f"mimic: {m.follower} = {m.multiplier:g} * {m.leader} + {m.offset:g} (not a coordinate of "
+                       "its own: trajectories give its leader)")
+        for r in self.rotors:
+            how = (f"rotor inertia {r.rotor_inertia:g} kg*m^2 x gear ratio {r.gear_ratio:g}^2" if r.source == "drake"
+                   else "armature")
+            out.append(f"rotor: {r.joint} carries a reflected inertia of {r.reflected:.6g} ({how}) on the "
+                       "diagonal of M")
+        if s.rotors and not self.rotors:
+            out.append("rotor: the file's rotor inertias (" + ", ".join(r.joint for r in s.rotors) + ") are left "
+                       "out (--no-rotor-inertia): the bare rigid bodies")
+        if s.damped:
+            out.append("joint damping and friction (" + ", ".join(s.damped) + ") are ignored: the inverse dynamics "
+                       "of rigid bodies has no friction term, and no engine here includes them (Pinocchio's RNEA, "
+                       "MuJoCo's mj_inverse with damping and friction set to zero, the Lagrangian)")
+        return out
+
+
+@dataclass(frozen=True)
+class LoadOptions:
+    """How a robot description is read (the keyword arguments of :func:`load_robot` besides the robot
+    itself), as one value a study can carry and record: see :func:`load_robot` for each."""
+
+    strict: bool = False
+    rotor_inertia: bool = True
+    package_dirs: tuple[tuple[str, str], ...] = ()
+    xacro_args: tuple[tuple[str, str], ...] = ()
+    max_joints: int | None = None
+
+    def kwargs(self) -> dict[str, Any]:
+        """The keyword arguments of :func:`load_robot`."""
+        return {"strict": self.strict, "rotor_inertia": self.rotor_inertia, "package_dirs": dict(self.package_dirs),
+                "xacro_args": dict(self.xacro_args), "max_joints": self.max_joints}
+
+    def argv(self) -> list[str]:
+        """The command-line words that give these options (for a study's recorded command)."""
+        words = ["--strict"] if self.strict else []
+        if not self.rotor_inertia:
+            words.append("--no-rotor-inertia")
+        for name, folder in self.package_dirs:
+            words += ["--package-dir", f"{name}={_portable(folder)}"]
+        for name, value in self.xacro_args:
+            words += ["--xacro-arg", f"{name}:={value}"]
+        if self.max_joints is not None:
+            words += ["--max-joints", str(self.max_joints)]
+        return words
+
+
+def _portable(folder: str) -> str:
+    """A folder for a recorded command: relative to the cwd when inside it, else its name."""
+    path = Path(folder).resolve()
+    try:
+        return path.relative_to(Path.cwd().resolve()).as_posix() or "."
+    except ValueError:
+        return path.name
+
+
+def description_settings(robot: "Robot") -> dict[str, Any]:
+    """The report settings' entry about the description (:meth:`Robot.description_notes`), empty when
+    there is nothing to say (a plain tree of rigid bodies: the paper's arms)."""
+    notes = robot.description_notes()
+    return {"description": notes} if notes else {}
 
 
 def check_xml_safe(data: bytes, path: Path | str) -> None:
@@ -201,15 +297,24 @@ def _check_with_yourdfpy(path: Path, data: bytes) -> None:
 
 
 def load_robot(robot: str | os.PathLike[str], *, model: str = "literal", closures: str | os.PathLike[str] | None = None,
-               check: bool = True) -> Robot:
-    """Load a robot by paper name, example-robot-data name or URDF path (fixed base).
+               check: bool = True, strict: bool = False, rotor_inertia: bool = True,
+               package_dirs: Mapping[str, str | os.PathLike[str]] | None = None,
+               xacro_args: Mapping[str, str] | None = None, max_joints: int | None = None) -> Robot:
+    """Load a robot by paper name, example-robot-data name, URDF or xacro path (fixed base).
 
     Args:
-        robot: ``paper-2r`` / ``paper-6r2t`` / an example-robot-data name / a URDF file.
+        robot: ``paper-2r`` / ``paper-6r2t`` / an example-robot-data name / a URDF or xacro file.
         model: ``literal`` or ``uniform`` (the paper's arms only; ignored otherwise).
         closures: an optional loop-closure file (YAML/JSON) beside the URDF; for the paper's
             6R2T arm the shipped ``*.closures.yaml`` is used automatically.
         check: run the yourdfpy cross-check (on by default).
+        strict: refuse what is otherwise tolerated with a warning (an undeclared ``world`` link, a link
+            that is no rigid body on its own although its merged body is: see :mod:`dynval.urdf_checks`).
+        rotor_inertia: apply the file's rotor (reflected) inertias, rotor_inertia * gear_ratio^2 on the
+            diagonal of M (Pinocchio's ``model.armature``); False: the bare rigid bodies.
+        package_dirs: package name -> folder, for a xacro file's ``$(find PKG)`` (with ``ROS_PACKAGE_PATH``;
+            see :mod:`dynval.xacro_files`). xacro_args: a xacro file's ``$(arg NAME)`` values.
+        max_joints: the most joints read (default :data:`~dynval.urdf_checks.MAX_JOINTS`).
 
     Returns:
         A frozen :class:`Robot`.
@@ -217,7 +322,8 @@ def load_robot(robot: str | os.PathLike[str], *, model: str = "literal", closure
     Raises:
         ModelError (and subclasses): unreadable, unsafe or inconsistent URDF.
     """
-    from .urdf_checks import check_size, check_urdf, first_native_error, native_stderr_captured
+    from .urdf_checks import (MAX_JOINTS, check_size, check_urdf, first_native_error, native_stderr_captured,
+                              with_world_link)
 
     path, label = resolve_robot(robot, model=model)
     check_size(path)
@@ -226,27 +332,100 @@ def load_robot(robot: str | os.PathLike[str], *, model: str = "literal", closure
     except OSError as exc:
         raise ModelError(f"{path}: cannot read: {exc.strerror}", path=str(path)) from None
     check_xml_safe(data, path.name)
-    check_urdf(data, path)  # structure, masses, inertias, joints, mesh paths (urdf_checks.py)
+    sha = hashlib.sha256(data).hexdigest()
+    from .xacro_files import expand_if_xacro
+
+    expanded = expand_if_xacro(data, path, package_dirs=package_dirs, xacro_args=xacro_args)
+    if expanded is not None:  # the file alone does not fix the robot: hash what it expands to
+        data = expanded
+        check_xml_safe(data, path.name)
+        sha = hashlib.sha256(data).hexdigest()
+    limit = MAX_JOINTS if max_joints is None else int(max_joints)
+    summary = check_urdf(data, path, strict=strict, max_joints=limit)  # urdf_checks.py
+    urdf = with_world_link(data) if summary.world else data
     if check:
-        _check_with_yourdfpy(path, data)
+        _check_with_yourdfpy(path, urdf)
     import pinocchio as pin  # only now: a refused file is refused quickly
 
     try:
         with native_stderr_captured() as native:  # urdfdom prints C++ diagnostics on fd 2
-            pmodel = pin.buildModelFromXML(data.decode("utf-8"))
+            pmodel = _build_model(pin, urdf.decode("utf-8"), joints=len(summary.joints), mimic=False)
     except Exception as exc:
         detail = first_native_error(native[0] if native else "") or " ".join(str(exc).split())
+        if "mimic joint is not in the kinematic tree" in detail:
+            detail = _mimic_order_detail(summary)
         raise ModelError(f"{path.name}: Pinocchio cannot build a model: {detail}", path=str(path)) from None
-    joint_names = tuple(str(n) for n in list(pmodel.names)[1:])
+    rotors = tuple(summary.rotors) if rotor_inertia else ()
+    for r in rotors:
+        pmodel.armature[pmodel.joints[pmodel.getJointId(r.joint)].idx_v] = r.reflected
+    joint_names = tuple(str(n) for i, n in enumerate(pmodel.names) if i and pmodel.joints[i].nv)
     closure_path = Path(closures) if closures is not None else _default_closures(path)
     closure_decl: tuple[Any, ...] = ()
     if closure_path is not None:
         from .closures import load_closures  # only closed-loop arms need it
 
         closure_decl = tuple(load_closures(closure_path, pmodel))
-    return Robot(name=str(pmodel.name), model_label=label, source=_source_label(path),
-                 sha256=hashlib.sha256(data).hexdigest(), model=pmodel, joint_names=joint_names,
-                 closures=closure_decl, path=path)
+    return Robot(name=str(pmodel.name), model_label=label, source=_source_label(path), sha256=sha, model=pmodel,
+                 joint_names=joint_names, closures=closure_decl, path=path, urdf=urdf, summary=summary,
+                 rotors=rotors, warnings=tuple(summary.warnings))
+
+
+def _build_model(pin: Any, text: str, *, joints: int, mimic: bool) -> Any:
+    """``pin.buildModelFromXML`` on a thread whose stack is sized for ``joints`` (Pinocchio's parser
+    recurses once per joint of a chain; see :data:`~dynval.urdf_checks.MAX_JOINTS`)."""
+    import threading
+
+    from .urdf_checks import parser_stack_bytes
+
+    out: list[Any] = []
+    failed: list[BaseException] = []
+
+    def build() -> None:
+        try:
+            out.append(pin.buildModelFromXML(text, mimic=mimic))
+        except BaseException as exc:  # handed to the caller's thread
+            failed.append(exc)
+
+    previous = threading.stack_size(parser_stack_bytes(joints))
+    try:
+        worker = threading.Thread(target=build, name="dynval-urdf-parser")
+        worker.start()
+    finally:
+        threading.stack_size(previous)
+    worker.join()
+    if failed:
+        raise failed[0]
+    return out[0]
+
+
+def _mimic_order_detail(summary: Any) -> str:
+    return ("a <mimic> joint comes before the joint it follows in Pinocchio's depth-first order (it visits "
+            "sibling joints sorted by name); Pinocchio builds a mimic joint only after its leader: "
+            + ", ".join(f"{m.follower!r} follows {m.leader!r}" for m in summary.mimics)
+            + " (renaming the joints so that each leader sorts first among siblings fixes it)")
+
+
+def urdf_bytes(robot: Robot) -> bytes:
+    """The URDF bytes the robot was built from: ``robot.urdf`` (what Pinocchio read), else its file read
+    again (it must still hash to ``robot.sha256``).
+
+    Raises:
+        NotApplicableError: neither bytes nor a file behind the robot.
+        ModelError: the file cannot be read, or changed since the robot was loaded.
+    """
+    if robot.urdf:
+        return robot.urdf
+    if robot.path is None:
+        from .errors import NotApplicableError
+
+        raise NotApplicableError(f"{robot.name}: no URDF behind the robot", robot=robot.name)
+    try:
+        data = Path(robot.path).read_bytes()
+    except OSError as exc:
+        raise ModelError(f"{robot.source}: cannot read: {exc.strerror}", path=robot.source) from None
+    if hashlib.sha256(data).hexdigest() != robot.sha256:
+        raise ModelError(f"{robot.source}: the file changed since the robot was loaded", path=robot.source)
+    return data
 
 
 def _default_closures(path: Path) -> Path | None:

@@ -22,7 +22,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from .errors import SettingsError
-from .robots import PAPER_ROBOTS, Robot, load_robot
+from .robots import PAPER_ROBOTS, LoadOptions, Robot, description_settings, load_robot
 from .settings import Load, Settings
 from .study import Study, run_study
 
@@ -98,7 +98,8 @@ def default_settings(robot: Robot, *, gravity: Sequence[float] | None = None, lo
         ld = load if load is not None else base.load
         return Settings(gravity=g, load=ld, report=_report_block(g, ld))  # type: ignore[arg-type]
     g = tuple(float(x) for x in (gravity if gravity is not None else DEFAULT_GRAVITY))
-    return Settings(gravity=g, load=load, report=_report_block(g, load))  # type: ignore[arg-type]
+    report = {**_report_block(g, load), **description_settings(robot)}
+    return Settings(gravity=g, load=load, report=report)  # type: ignore[arg-type]
 
 
 def _report_block(gravity: Sequence[float], load: Load | None) -> dict[str, Any]:
@@ -189,7 +190,7 @@ def validate(robot: str | os.PathLike[str] | Robot, trajectory: Any, *, model: s
              gravity: Sequence[float] | None = None, load: Load | str | None = None,
              settings: Settings | None = None, tolerance=None, command: str | None = None,
              meta: Mapping[str, Any] | None = None, case=None,
-             cross: Sequence[tuple[str, str]] | None = None) -> Study:
+             cross: Sequence[tuple[str, str]] | None = None, load_options: LoadOptions | None = None) -> Study:
     """Validate the methods on a robot along a trajectory against the references.
 
     Args:
@@ -214,6 +215,8 @@ def validate(robot: str | os.PathLike[str] | Robot, trajectory: Any, *, model: s
         cross: reference-vs-reference pairs, e.g. ``(("rnea", "lagrange"),)`` (see
             :func:`~dynval.study.cross_rows`); default :data:`DEFAULT_CROSS`, the pairs whose two
             references both run.
+        load_options: how the robot's description is read (:class:`~dynval.robots.LoadOptions`: strict,
+            rotor inertia, xacro packages and arguments, joint limit).
 
     Raises:
         DynvalError: bad robot, trajectory, option (one line naming the problem).
@@ -225,7 +228,7 @@ def validate(robot: str | os.PathLike[str] | Robot, trajectory: Any, *, model: s
     if isinstance(robot, Robot):
         rob = robot
     else:
-        rob = load_robot(robot, model=model or "literal", closures=closures)
+        rob = load_robot(robot, model=model or "literal", closures=closures, **(load_options or LoadOptions()).kwargs())
     spec = resolve_trajectory(trajectory)
     spec_load = getattr(spec, "load", None)
     effective_load = load if load is not None else spec_load
@@ -238,9 +241,10 @@ def validate(robot: str | os.PathLike[str] | Robot, trajectory: Any, *, model: s
         command = canonical_command(robot=robot, trajectory=trajectory, model=model, closures=closures,
                                     methods=methods, references=references, derivatives=derivatives,
                                     allow_limits=allow_limits, gravity=gravity, load=load)
+        command += "".join(" " + shlex.quote(w) for w in (load_options or LoadOptions()).argv())
     info: dict[str, Any] = {"title": f"dynval: {rob.name} on {first.name}",
                             "conventions": _conventions(rob, first)}
-    warnings = sorted({w for s in samples.values() for w in s.extra.get("warnings", ())})
+    warnings = sorted({w for s in samples.values() for w in s.extra.get("warnings", ())} | set(rob.warnings))
     if warnings:
         info["warnings"] = warnings
     if meta:

@@ -64,6 +64,48 @@
   command: check-urdf {file}
   words: [link 'link2', triangle inequality]
 
+# --- URDF: numbers at the edge of float64 (checked after the arithmetic that uses them) -----------
+- file: axis_norm_overflow.urdf
+  case: an axis of 1e200 0 0 whose norm overflows (the zero-axis check passed it; Pinocchio made it 0 0 0)
+  command: check-urdf {file}
+  words: [joint 'joint_A', norm that overflows]
+- file: inertia_overflow.urdf
+  case: inertias of 1e308 whose triangle sums overflow to inf (the check passed them)
+  command: check-urdf {file}
+  words: [link 'link1', "inertia ixx='1e308'", beyond the 1e+18 kg*m^2]
+- file: mass_1e308.urdf
+  case: a mass of 1e308 kg (the generated Lagrangian held a literal inf, NameError)
+  command: check-urdf {file}
+  words: [link 'link1', mass 1e+308 kg is beyond the 1e+12 kg]
+- file: mass_beyond_1e12.urdf
+  case: a mass beyond 1e12 kg
+  command: validate {file} --trajectory paper-path --out {out} --force --references rnea
+  words: [link 'link2', mass 5e+12 kg is beyond the 1e+12 kg]
+- file: denormal_mass.urdf
+  case: a subnormal mass (1e-320 kg)
+  command: check-urdf {file}
+  words: [link 'link2', "mass value='1e-320'", subnormal]
+- file: denormal_inertia.urdf
+  case: a subnormal inertia (1e-320 kg*m^2)
+  command: check-urdf {file}
+  words: [link 'link1', "inertia ixx='1e-320'", subnormal]
+
+# --- URDF: sizes (a stated limit, checked before any parser) ----------------------------------------
+- file: many_joints
+  case: more joints than --max-joints (Pinocchio's parser overflowed its stack, SIGSEGV, at 3,765 joints of a chain)
+  command: check-urdf {file}/arm.urdf --max-joints 2
+  words: [arm.urdf, refused, 3 joints, more than the 2, --max-joints]
+
+# --- URDF: names and mesh URIs that mislead --------------------------------------------------------
+- file: joint_name_forges_a_line.urdf
+  case: "a joint name with a line break that printed a forged 'dynval: error:' line on stdout"
+  command: check-urdf {file}
+  words: ["joint 'joint_B\\ndynval: error: forged line'", control character]
+- file: mesh_file_scheme_no_slashes.urdf
+  case: a mesh named file:/etc/shadow (a file URI without //, once taken as a relative name)
+  command: check-urdf {file}
+  words: [refused, "file:/etc/shadow", outside the robot's package folder]
+
 # --- URDF: the kinematic tree ------------------------------------------------------------------
 - file: joint_cycle.urdf
   case: a joint cycle

@@ -30,7 +30,6 @@ is ``not applicable`` with MuJoCo's reason.
 
 from __future__ import annotations
 
-import hashlib
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,7 +40,7 @@ import numpy as np
 from ..errors import ModelError, NotApplicableError, SettingsError
 from ..metrics import Series
 from ..quantities import generalized_force_series, joint_force_units
-from ..robots import Robot, check_xml_safe
+from ..robots import Robot, check_xml_safe, urdf_bytes
 from ..settings import Settings
 from ..trajectories import Samples
 
@@ -131,17 +130,13 @@ def engine(robot: Robot) -> Engine:
     if robot.closures:
         raise NotApplicableError(f"{robot.name}: closed loops are not modelled in the mujoco reference",
                                  robot=robot.name)
-    if robot.path is None:
-        raise NotApplicableError(f"{robot.name}: no URDF file to load into MuJoCo", robot=robot.name)
     key = (robot.sha256, robot.joint_names)
     if key in _ENGINES:
         return _ENGINES[key]
     import mujoco
 
-    data = Path(robot.path).read_bytes()
-    if hashlib.sha256(data).hexdigest() != robot.sha256:
-        raise ModelError(f"{robot.source}: the file changed since the robot was loaded", path=robot.source)
-    text, children = prepared_urdf(data, label=Path(robot.path).name)
+    data = urdf_bytes(robot)  # NotApplicableError without a URDF behind the robot
+    text, children = prepared_urdf(data, label=Path(robot.path).name if robot.path else robot.source)
     try:
         model = mujoco.MjModel.from_xml_string(text)
     except Exception as exc:  # mujoco raises ValueError with its compiler's message

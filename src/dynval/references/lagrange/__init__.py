@@ -39,7 +39,9 @@ order (``Robot.joint_names``, the layout of ``Samples.q``/``v``), mapped by join
 ``(cos, sin)`` pair of a continuous joint (nq = 2, nv = 1) read where Pinocchio stores it.
 Conventions shared with Pinocchio's URDF reader (so the two model the same machine): ``<mimic>`` is
 ignored (a mimic joint is an independent coordinate); ``<dynamics>`` damping/friction and joint
-limits do not enter the dynamics; massless links carry nothing; no armature. Rotation entries below
+limits do not enter the dynamics; massless links carry nothing, except that a link of mass 0 with a
+non-zero inertia keeps that inertia in its welded body (moved to a link of that body with mass, by
+rotation only: a massless inertia is the same about every point); no armature. Rotation entries below
 1e-14 (the round-off of rpy = +-pi/2) are taken as exact zeros.
 
 Not supported (``ModelError``): floating and planar joints. Closed-loop arms (a URDF spanning tree and

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from ...errors import ModelError, NotApplicableError, SettingsError
-from ...robots import Robot
+from ...robots import Robot, urdf_bytes
 from ...settings import Settings
 from ...trajectories import Samples
 from .cache import CacheUnavailable, _compile, cache_dir, cache_key, read_entry, signing_key, warn, write_entry
@@ -97,6 +97,19 @@ class LagrangeModel:
 
 _MEMORY: dict[str, LagrangeModel] = {}
 
+#: Most moving joints the symbolic Lagrangian is derived for (``$DYNVAL_LAGRANGE_MAX_JOINTS`` raises it).
+#: The derivation grows faster than n^2: a serial chain took 17 s at 60 joints, 54 s at 120, 202 s and
+#: 340 MB at 200 (one core of a loaded 2-core machine); real arms have up to a few tens.
+MAX_JOINTS = 256
+
+
+def max_joints() -> int:
+    """The limit in force: ``$DYNVAL_LAGRANGE_MAX_JOINTS`` when it is a whole number >= 1, else :data:`MAX_JOINTS`."""
+    import os
+
+    text = os.environ.get("DYNVAL_LAGRANGE_MAX_JOINTS", "").strip()
+    return int(text) if text.isdigit() and int(text) >= 1 else MAX_JOINTS
+
 
 def load_model(data: bytes, *, label: str = "URDF", use_disk: bool = True,
                points: tuple[str, ...] = ()) -> LagrangeModel:
@@ -110,6 +123,7 @@ def load_model(data: bytes, *, label: str = "URDF", use_disk: bool = True,
     signed with this user's key (:mod:`~dynval.references.lagrange.cache`); an entry that is not (altered,
     planted, not a regular file) is derived again and replaced, with a :class:`CacheWarning` saying why,
     as is a cache that cannot be used at all (then nothing is written).
+    More moving joints than :func:`max_joints` is ``NotApplicableError``, said before any derivation.
     """
     sha = hashlib.sha256(data).hexdigest()
     points = tuple(points)
@@ -118,6 +132,11 @@ def load_model(data: bytes, *, label: str = "URDF", use_disk: bool = True,
         hit = _MEMORY[key]
         return LagrangeModel(hit.tree, hit.key, hit.sha256, hit.namespace, cache="memory")
     tree = parse_urdf(data, label=label)
+    limit = max_joints()
+    if len(tree.coordinates) > limit:
+        raise NotApplicableError(f"lagrange: {label} has {len(tree.coordinates)} moving joints, more than the {limit} "
+                                 "the symbolic Lagrangian is derived for (its derivation takes minutes beyond 100 "
+                                 "joints); DYNVAL_LAGRANGE_MAX_JOINTS=N raises the limit", joints=len(tree.coordinates))
     links = tuple(link_of(tree, p) for p in points)
     for name, link in zip(points, links):
         if link is None:
@@ -245,7 +264,7 @@ def closure_frames(robot: Robot) -> tuple[str, ...]:
 
 
 def bind(robot: Robot, model: LagrangeModel | None = None) -> Bound:
-    """The lagrange model of ``robot``'s URDF (read again from ``robot.path``), bound to its q layout.
+    """The lagrange model of ``robot``'s URDF (:func:`robot_urdf`: parsed again by yourdfpy), bound to its q layout.
 
     For a closed-loop arm this is its spanning tree (the URDF), with the closures' pinned frames
     generated as points (:func:`closure_frames`); :mod:`dynval.references.lagrange.loops` adds the
@@ -257,15 +276,8 @@ def bind(robot: Robot, model: LagrangeModel | None = None) -> Bound:
             model's (then they do not describe the same machine).
     """
     if model is None:
-        if robot.path is None:
-            raise NotApplicableError(f"{robot.name}: no URDF file to derive the Lagrangian from", robot=robot.name)
-        try:
-            data = Path(robot.path).read_bytes()
-        except OSError as exc:
-            raise ModelError(f"{robot.source}: cannot read: {exc.strerror}", path=robot.source) from None
-        if hashlib.sha256(data).hexdigest() != robot.sha256:
-            raise ModelError(f"{robot.source}: the file changed since the robot was loaded", path=robot.source)
-        model = load_model(data, label=Path(robot.path).name, points=closure_frames(robot))
+        model = load_model(urdf_bytes(robot), label=Path(robot.path).name if robot.path else robot.source,
+                           points=closure_frames(robot))
     key = (model.key, robot.sha256, robot.joint_names)
     hit = _BOUND.get(key)
     if hit is not None and hit.model is model:

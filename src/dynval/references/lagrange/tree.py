@@ -124,6 +124,7 @@ def parse_urdf(data: bytes, *, label: str = "URDF") -> Tree:
         inertia = np.eye(3) if ine.inertia is None else np.asarray(ine.inertia, dtype=float)
         rot = o[:3, :3]
         inertials[link.name] = Inertial(float(ine.mass), o[:3, 3].copy(), rot @ inertia @ rot.T)
+    inertials = _fold_massless_inertias(roots[0], order, inertials)
     return Tree(name=str(robot.name), root=roots[0], joints=tuple(order), inertials=inertials,
                 coordinates=tuple(j.name for j in order if j.kind in MOVING))
 
@@ -150,4 +151,36 @@ def _depth_first(root: str, joints: list[Joint]) -> list[Joint]:
         j = stack.pop()
         out.append(j)
         stack.extend(reversed(children.get(j.child, [])))
+    return out
+
+
+def _fold_massless_inertias(root: str, joints: list[Joint], inertials: dict[str, Inertial]) -> dict[str, Inertial]:
+    """Move the inertia of each link with mass 0 (and a non-zero inertia) to a link with mass welded to it.
+
+    A link welded by fixed joints is part of its parent's rigid body. A mass-0 inertia is the same about
+    every point (no parallel-axis term), so it moves to any link of the same body by its rotation alone,
+    R I R^T; this keeps it in the Lagrangian, whose energy sums links with mass (Pinocchio and MuJoCo keep
+    it in the body too). The target is the body's first link with mass (depth-first order); a body with
+    no mass at all keeps nothing (the fixed base, or a body the URDF checks refuse).
+    """
+    folded = [name for name, ine in inertials.items() if ine.mass == 0.0 and np.any(ine.inertia != 0)]
+    if not folded:
+        return inertials
+    by_child = {j.child: j for j in joints}
+    # each link's body (the link at the top of its chain of fixed joints) and rotation in that top frame
+    top: dict[str, tuple[str, np.ndarray]] = {root: (root, np.eye(3))}
+    for j in joints:  # parents before children
+        head, rot = top[j.parent]
+        top[j.child] = (head, rot @ j.origin[:3, :3]) if j.kind == "fixed" else (j.child, np.eye(3))
+    out = dict(inertials)
+    for name in folded:
+        head, rot = top[name]
+        target = next((link for link in (head, *(j.child for j in joints)) if link in out and out[link].mass > 0
+                       and top[link][0] == head), None)
+        if target is None or name not in by_child:
+            continue
+        rel = top[target][1].T @ rot  # this link's axes -> the target's
+        moved = out[target]
+        out[target] = Inertial(moved.mass, moved.com, moved.inertia + rel @ out[name].inertia @ rel.T)
+        out[name] = Inertial(0.0, out[name].com, np.zeros((3, 3)))
     return out

@@ -1,0 +1,230 @@
+"""Real robot descriptions as their authors write them: one small URDF per quirk (tests/data/quirks/), each
+checked against a value obtained without dynval's code: a closed form, a body merged by hand (numbers in the
+file's comment), another engine (MuJoCo) that loads the file as it is."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dynval.errors import InertialError, KinematicTreeError
+from dynval.robots import load_robot, with_gravity
+
+QUIRKS = Path(__file__).parent / "data" / "quirks"
+GRAVITY_Y = np.array([0.0, -9.81, 0.0])
+
+
+def pin_terms(robot, q, v, a, gravity=GRAVITY_Y):
+    """RNEA torques and CRBA mass matrices (Pinocchio) at each row of q, v, a."""
+    import pinocchio as pin
+
+    model = with_gravity(robot.model, gravity)
+    data = model.createData()
+    tau = np.array([pin.rnea(model, data, qi, vi, ai) for qi, vi, ai in zip(q, v, a)])
+    mass = np.array([pin.crba(model, data, qi) for qi in q])
+    return tau, mass
+
+
+def mujoco_mass(robot, q):
+    """MuJoCo's mass matrix of the robot's file (loaded as it is: dynval's MuJoCo engine) at each q."""
+    pytest.importorskip("mujoco")
+    from dynval.references import mujoco as mj
+    from dynval.settings import Settings
+
+    zeros = np.zeros((len(q), robot.nv))
+    return mj.evaluate(robot, q, zeros, zeros, settings=Settings(gravity=(0.0, 0.0, 0.0)))["M"]
+
+
+def lagrange_terms(robot, q, v, a, gravity=GRAVITY_Y):
+    from dynval.references import lagrange
+    from dynval.settings import Settings
+
+    tau, terms = lagrange.inverse_dynamics(robot, q, v, a, settings=Settings(gravity=tuple(gravity)))
+    return tau, terms["M"]
+
+
+def states(n=7, nv=1, seed=0):
+    rng = np.random.default_rng(seed)
+    return rng.uniform(-2.5, 2.5, (n, nv)), rng.normal(size=(n, nv)), rng.normal(size=(n, nv))
+
+
+# -- 1. a world link the file names but does not declare ---------------------------------------------------
+
+def test_an_undeclared_world_is_the_fixed_base():
+    robot = load_robot(QUIRKS / "world_undeclared.urdf")
+    assert robot.summary.world and robot.joint_names == ("shoulder",)
+    assert b'<link name="world"' in robot.urdf and b'<link name="world"' not in (QUIRKS / "world_undeclared.urdf").read_bytes()
+    q, v, a = states()
+    # the pendulum in closed form: tau = (Izz + m l^2) qdd + m g l cos(q), l = 0.5 m, m = 2 kg, Izz = 0.2 kg*m^2
+    want = (0.2 + 2 * 0.5 ** 2) * a[:, 0] + 2 * 9.81 * 0.5 * np.cos(q[:, 0])
+    tau, _ = pin_terms(robot, q, v, a)
+    assert tau[:, 0] == pytest.approx(want, rel=1e-12, abs=1e-12)
+    assert lagrange_terms(robot, q, v, a)[0][:, 0] == pytest.approx(want, rel=1e-12, abs=1e-12)
+    assert mujoco_mass(robot, q)[:, 0, 0] == pytest.approx(np.full(len(q), 0.7), rel=1e-12)
+    assert any("base: the link `world`" in n for n in robot.description_notes())
+
+
+def test_strict_refuses_an_undeclared_world_as_before():
+    with pytest.raises(KinematicTreeError, match="parent link 'world' is not declared"):
+        load_robot(QUIRKS / "world_undeclared.urdf", strict=True)
+
+
+def test_only_a_parent_named_world_may_be_undeclared(tmp_path):
+    text = (QUIRKS / "world_undeclared.urdf").read_text().replace('"world"', '"ground"')
+    (tmp_path / "g.urdf").write_text(text)
+    with pytest.raises(KinematicTreeError, match="parent link 'ground' is not declared"):
+        load_robot(tmp_path / "g.urdf")
+
+
+# -- 2. a massless frame that carries inertia: kept in its parent's body -----------------------------------
+
+def test_a_massless_frame_with_inertia_is_merged_into_its_body():
+    robot = load_robot(QUIRKS / "massless_frame.urdf")
+    body = robot.model.inertias[1]
+    # by hand (the file's comment): mass 2, com (0.5, 0, 0), inertia diag(0.01, 0.2, 0.2) + Rz(90) diag(0.1, 0.2, 0.3) Rz^T
+    assert body.mass == pytest.approx(2.0)
+    assert np.asarray(body.lever) == pytest.approx([0.5, 0.0, 0.0], abs=1e-15)
+    assert np.asarray(body.inertia) == pytest.approx(np.diag([0.21, 0.3, 0.5]), abs=1e-15)
+    merged = next(b for b in robot.summary.bodies if b.top == "link1")
+    assert merged.links == ("link1", "tool") and merged.inertia == pytest.approx(np.diag([0.21, 0.3, 0.5]), abs=1e-15)
+    assert robot.warnings == ("tool: mass 0 with inertia (principal moments 0.1, 0.2, 0.3 kg*m^2): kept as part of "
+                              "link1's body",)
+
+
+def test_zeroing_a_massless_frames_inertia_is_not_neutral(tmp_path):
+    """The joint's inertia is Izz about the axis: 0.5 (merged, about the com) + m l^2 = 0.5 + 2 * 0.25 = 1.0
+    kg*m^2; MuJoCo, loading the file as it is, agrees; with the tool's inertia zeroed it would be 0.7."""
+    robot = load_robot(QUIRKS / "massless_frame.urdf")
+    q, v, a = states()
+    _, mass = pin_terms(robot, q, v, a)
+    assert mass[:, 0, 0] == pytest.approx(np.full(len(q), 1.0), rel=1e-14)
+    assert mujoco_mass(robot, q)[:, 0, 0] == pytest.approx(mass[:, 0, 0], rel=1e-12)
+    assert lagrange_terms(robot, q, v, a)[1][:, 0, 0] == pytest.approx(mass[:, 0, 0], rel=1e-12)
+    zeroed = (QUIRKS / "massless_frame.urdf").read_text().replace('ixx="0.1" ixy="0" ixz="0" iyy="0.2" iyz="0" izz="0.3"',
+                                                                  'ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"')
+    (tmp_path / "zeroed.urdf").write_text(zeroed)
+    _, bare = pin_terms(load_robot(tmp_path / "zeroed.urdf"), q, v, a)
+    assert bare[:, 0, 0] == pytest.approx(np.full(len(q), 0.7), rel=1e-14)
+
+
+def test_strict_refuses_a_massless_frame_with_inertia_as_before():
+    with pytest.raises(InertialError, match="link 'tool': mass must be > 0 kg, got 0 with a non-zero inertia"):
+        load_robot(QUIRKS / "massless_frame.urdf", strict=True)
+
+
+# -- 3. a point-mass tool (and a 1e-9 kg calibration frame) ------------------------------------------------
+
+def test_a_point_mass_tool_is_merged_by_parallel_axes():
+    robot = load_robot(QUIRKS / "point_mass_tool.urdf")
+    body = robot.model.inertias[1]
+    assert body.mass == pytest.approx(3.0 + 1e-9, rel=1e-15)
+    assert np.asarray(body.lever) == pytest.approx([0.5, 0.0, 0.1], rel=1e-8, abs=1e-9)
+    assert np.asarray(body.inertia) == pytest.approx(np.diag([0.07, 0.26, 0.2]), rel=1e-8, abs=1e-9)
+    assert robot.warnings == (
+        "tool: mass 1 kg with inertia 0 (a point mass): kept as part of link1's body",
+        "calibration_frame: mass 1e-09 kg with inertia 0 (a point mass): kept as part of link1's body")
+    q, v, a = states(seed=1)
+    # Izz about the axis: 0.2 + 3 kg * (0.5 m)^2 (the com is 0.5 m from the z axis) = 0.95 kg*m^2
+    want = np.full(len(q), 0.95)
+    assert pin_terms(robot, q, v, a)[1][:, 0, 0] == pytest.approx(want, rel=1e-8)
+    assert lagrange_terms(robot, q, v, a)[1][:, 0, 0] == pytest.approx(want, rel=1e-8)
+    assert mujoco_mass(robot, q)[:, 0, 0] == pytest.approx(want, rel=1e-8)
+
+
+def test_strict_refuses_a_point_mass_as_before():
+    with pytest.raises(InertialError, match="link 'tool': inertia is not positive definite"):
+        load_robot(QUIRKS / "point_mass_tool.urdf", strict=True)
+
+
+def test_a_moving_body_is_still_judged_after_merging(tmp_path):
+    """A point mass alone on a joint: its merged body is itself, whose inertia is not positive definite."""
+    text = (QUIRKS / "point_mass_tool.urdf").read_text()
+    (tmp_path / "p.urdf").write_text(text.replace('type="fixed">\n    <parent link="link1"/>',
+                                                  'type="revolute">\n    <parent link="link1"/><axis xyz="0 0 1"/>'
+                                                  '<limit lower="-1" upper="1" effort="1" velocity="1"/>'))
+    with pytest.raises(InertialError, match="link 'tool': its body .*'calibration_frame'.* not positive definite"):
+        load_robot(tmp_path / "p.urdf")
+
+
+# -- 6. a kinematics-only description ----------------------------------------------------------------------
+
+def test_a_kinematics_only_file_is_refused_with_what_dynamics_needs():
+    with pytest.raises(InertialError) as info:
+        load_robot(QUIRKS / "kinematics_only.urdf")
+    text = str(info.value)
+    assert "link 'link_1'" in text and "no <inertial>" in text and "joint 'joint_1'" in text
+    assert "the manufacturer's, a CAD export or an identification" in text
+
+
+# -- the command line ---------------------------------------------------------------------------------------
+
+def test_check_urdf_says_what_it_tolerated(capsys):
+    from dynval.cli import main
+
+    assert main(["check-urdf", str(QUIRKS / "world_undeclared.urdf")]) == 0
+    out = capsys.readouterr().out
+    assert "base: 'world' (named by the file without being declared: the fixed base)" in out
+    assert main(["check-urdf", str(QUIRKS / "massless_frame.urdf")]) == 0
+    assert "warning: tool: mass 0 with inertia" in capsys.readouterr().out
+    assert main(["check-urdf", str(QUIRKS / "massless_frame.urdf"), "--strict"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and err.startswith("dynval: error: massless_frame.urdf: link 'tool': mass must be > 0")
+
+
+# -- sizes: Pinocchio's recursive parser runs on a stack sized for the file ---------------------------------
+
+def chain_urdf(n: int) -> str:
+    """A serial chain of n revolute joints (1 kg links)."""
+    link = '<link name="l{i}"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>'
+    joint = ('<joint name="j{i}" type="revolute"><parent link="l{p}"/><child link="l{i}"/><origin xyz="0 0 0.1"/>'
+             '<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>')
+    parts = ['<robot name="chain">', link.format(i=0)]
+    for i in range(1, n + 1):
+        parts += [joint.format(i=i, p=i - 1), link.format(i=i)]
+    return "\n".join(parts + ["</robot>"])
+
+
+def test_a_long_chain_loads_where_pinocchio_alone_overflows_its_stack(tmp_path):
+    """With a 512 KiB stack (as a thread or a tight ulimit may have), Pinocchio's parser called directly dies
+    of SIGSEGV on 400 joints; dynval runs it on a stack sized for the file and loads it."""
+    import resource
+    import subprocess
+    import sys
+
+    (tmp_path / "chain.urdf").write_text(chain_urdf(400))
+
+    def small_stack():
+        resource.setrlimit(resource.RLIMIT_STACK, (512 << 10, 512 << 10))
+
+    direct = "import pinocchio, sys; pinocchio.buildModelFromXML(open(sys.argv[1]).read())"
+    plain = subprocess.run([sys.executable, "-c", direct, "chain.urdf"], cwd=tmp_path, preexec_fn=small_stack,
+                           capture_output=True)
+    assert plain.returncode == -11  # SIGSEGV: the hazard is real
+    proc = subprocess.run([sys.executable, "-m", "dynval", "check-urdf", "chain.urdf"], cwd=tmp_path,
+                          preexec_fn=small_stack, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "400 joints, nq = 400, nv = 400" in proc.stdout
+
+
+def test_more_joints_than_the_limit_are_refused_before_any_parser(tmp_path):
+    from dynval.errors import URDFSizeError
+    from dynval.urdf_checks import MAX_JOINTS
+
+    (tmp_path / "chain.urdf").write_text(chain_urdf(12))
+    with pytest.raises(URDFSizeError, match=r"12 joints, more than the 11 dynval reads \(--max-joints N"):
+        load_robot(tmp_path / "chain.urdf", max_joints=11)
+    assert load_robot(tmp_path / "chain.urdf").nv == 12 and MAX_JOINTS >= 1000
+
+
+def test_the_symbolic_lagrangian_states_its_joint_limit(tmp_path, monkeypatch):
+    from dynval.errors import NotApplicableError
+    from dynval.references import lagrange
+
+    (tmp_path / "chain.urdf").write_text(chain_urdf(3))
+    robot = load_robot(tmp_path / "chain.urdf")
+    monkeypatch.setenv("DYNVAL_LAGRANGE_MAX_JOINTS", "2")
+    lagrange.clear_memory_cache()
+    with pytest.raises(NotApplicableError, match="3 moving joints, more than the 2 .* DYNVAL_LAGRANGE_MAX_JOINTS=N"):
+        lagrange.bind(robot)
