@@ -32,6 +32,9 @@ REFERENCES: dict[str, ReferenceSpec] = {
     # forward dynamics: one implementation (references/aba.py), the scenario as its parameter
     "aba-replay": ReferenceSpec("aba-replay", aba.reference("replay"),
                                 title="ABA: the exact path's RNEA torques replayed open loop (C must follow the path)"),
+    "aba-shooting": ReferenceSpec("aba-shooting", aba.reference("shooting"),
+                                  title="ABA: every sample interval shot from the exact motion under its RNEA torques "
+                                        "(a local error the integrator bounds)"),
     "aba-paper-torques": ReferenceSpec("aba-paper-torques", aba.reference("paper-torques"),
                                        title="ABA: the paper's M1, M2 held over each sample interval, open loop"),
     "aba-free-coast": ReferenceSpec("aba-free-coast", aba.reference("free-coast"),

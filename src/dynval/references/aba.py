@@ -1,7 +1,9 @@
-"""Forward dynamics: Pinocchio's ABA integrated with scipy's ``solve_ivp`` in four named scenarios.
+"""Forward dynamics: Pinocchio's ABA integrated in five named scenarios (scipy's ``solve_ivp``; the
+shooting replay by a batched fixed-step Runge-Kutta scheme).
 
 One implementation, the scenario as a parameter (:func:`run`); the registry's ``aba-replay``,
-``aba-paper-torques``, ``aba-free-coast`` and ``aba-servo`` are :func:`reference` of a scenario.
+``aba-shooting``, ``aba-paper-torques``, ``aba-free-coast`` and ``aba-servo`` are :func:`reference` of a
+scenario.
 
 The state is y = [q, v] in Pinocchio's relative joint coordinates (rad, rad/s); dy/dt = [v, ABA(q, v,
 tau + J(q)^T F)] with gravity from the settings (m/s^2, world) and the load F (N, world, at a frame's
@@ -21,6 +23,18 @@ What each scenario drives the arm with, and from which state (``samples`` = the 
   pipeline and the integrator. Only samples that carry a continuous motion (the ``exact`` sampling)
   have one; on others the scenario gives no series (``aba-paper-torques`` is its sampled counterpart).
   eps is undefined where ``samples.a_defined`` is False (the restart is an impulse of the plan).
+* ``shooting`` - the replay judged in short shots (:func:`shooting`): each sample interval (k-1, k] of
+  each smooth segment of the same continuous motion starts on the motion (its exact state at t_k-1) and
+  is integrated under the motion's exact RNEA torque to t_k, where it is compared with sample k. An
+  error made in one shot is not carried into the next, so an arm that is unstable without its drives
+  (whose open-loop ``replay`` diverges whatever the engine does) is checked as closely as a stable one:
+  what is left is the local error of one interval, which the integrator bounds. All shots step
+  together (one ``pin.abaInParallel`` per Runge-Kutta stage over all of them), with the
+  Dormand-Prince 5th-order formula (:data:`DOPRI5`) at fixed steps; the steps per interval are doubled
+  from one until a run and the run at half its step agree within :data:`SHOOTING_TOL`, and the rows'
+  error bar is :data:`REPLAY_MARGIN` times their largest difference (:func:`replay_error_bar`, as the
+  replay's). Only samples with a continuous motion; the first sample is the exact start state; at a
+  restart (the paper path's corner) the shot ends on the left-hand state, as the replay's first segment.
 * ``paper-torques`` - the paper's M1, M2 (kinetostatics, variant ``x-component``, which agrees with
   RNEA) computed from the samples, mapped to joint torques tau = (M1 + M2, M2), held constant over each
   sample interval, open loop from the samples' state at k = 0. Hold alignment: the torque of sample k
@@ -81,8 +95,9 @@ from ..metrics import Series
 from ..robots import Robot, with_gravity
 from ..settings import Settings
 from ..trajectories import Samples
+from .batched import aba_batch, rnea_batch
 
-SCENARIOS = ("replay", "paper-torques", "free-coast", "servo")
+SCENARIOS = ("replay", "shooting", "paper-torques", "free-coast", "servo")
 
 #: scipy ``solve_ivp`` (method, rtol, atol) per scenario and kind of piece (atol on q in rad, v in rad/s):
 #: ``smooth`` = a segment of a continuous motion or a coast, ``held`` = one sample interval under a held
@@ -108,6 +123,21 @@ REPLAY_MARGIN = 2.0
 #: open-loop integration no longer follows the motion closely enough to check the pipeline).
 REPLAY_RESOLUTION = 1e-3
 
+#: The shooting replay's scheme (:func:`shoot`): the Dormand-Prince 5th-order Runge-Kutta formula (c, A, b;
+#: its 4th-order companion is not used), fixed steps, every shot stepping together.
+DOPRI5 = (
+    (0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0),
+    ((), (1 / 5,), (3 / 40, 9 / 40), (44 / 45, -56 / 15, 32 / 9),
+     (19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729),
+     (9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656)),
+    (35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84),
+)
+#: The steps per shot are doubled (1, 2, 4, ...) until a run and the run at half its step differ by at most
+#: atol + rtol * |y| in every state component (rad, rad/s; as the replay's DOP853 tolerances), or until
+#: :data:`SHOOTING_MAX_STEPS`.
+SHOOTING_TOL = (1e-10, 1e-12)
+SHOOTING_MAX_STEPS = 64
+
 #: The end-effector frame whose x, y are reported (the paper's point C).
 TIP_FRAME = "C"
 
@@ -125,6 +155,11 @@ REPORT_NOTES = (
     "open loop, its integration errors grow with the arm's own motion, so each of its `plan` rows is judged by "
     "the larger of the study's tolerance and twice the integrator's global error, estimated by a second run at "
     "rtol 1e-12, atol 1e-14 (the row's note gives the estimate). "
+    "`aba-shooting` (on `exact` only): the same torques, each sample interval integrated alone from the exact "
+    "state at its start (all intervals together, Dormand-Prince 5 at fixed steps, doubled until two runs agree "
+    "within rtol 1e-10, atol 1e-12) and compared with the next sample: a local error the integrator bounds, "
+    "so an arm that is unstable open loop is checked as closely as a stable one; its rows' error bar is twice "
+    "the difference from the shots at half the step (the row's note gives it). "
     "`aba-paper-torques` (on `paper-fd` only): the paper's M1, M2 (kinetostatics `x-component`) as joint "
     "torques (M1 + M2, M2), sample k's torque held over the interval (t_k-1, t_k] that ends at k (eq. 17's "
     "eps_k is the change of speed over that interval), open loop from the state at k = 0. `aba-free-coast`: no "
@@ -327,6 +362,138 @@ def replay_pieces(arm: Arm, samples: Samples, motion) -> list[Piece]:
     return pieces
 
 
+# --- the shooting replay: every sample interval from the motion, all shots stepping together ------------
+
+class BatchArm:
+    """:class:`Arm`'s ABA and RNEA on many states at once (``pin.abaInParallel``/``rneaInParallel``, one
+    thread, pools kept): arrays (S, nq) / (S, nv), SI, the same gravity and load as the arm."""
+
+    def __init__(self, arm: Arm) -> None:
+        import pinocchio as pin
+
+        self.arm = arm
+        self.pool = pin.ModelPool(arm.model, 1)
+        self.load_pool = pin.ModelPool(arm.load, 1) if arm.load is not None else None
+
+    def load_torque(self, q: np.ndarray) -> np.ndarray:
+        """-J(q)^T F (S, nv), as :meth:`Arm.load_torque`."""
+        zeros = np.zeros((len(q), self.arm.model.nv))
+        return rnea_batch(self.arm.load, q, zeros, zeros, pool=self.load_pool)
+
+    def accel(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """ABA (S, nv) under tau, gravity and the load, as :meth:`Arm.accel`."""
+        if self.arm.load is not None:
+            tau = tau - self.load_torque(q)
+        return aba_batch(self.arm.model, q, v, tau, pool=self.pool)
+
+    def torque(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """RNEA (S, nv) under gravity and the load, as :meth:`Arm.torque`."""
+        tau = rnea_batch(self.arm.model, q, v, a, pool=self.pool)
+        return tau if self.arm.load is None else tau + self.load_torque(q)
+
+
+def _advance(q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    """The configuration reached from q (S, nq) by the displacement dq (S, nv): q + dq (nq = nv here, see
+    :func:`_check_robot`; a joint with nq != nv would step with ``pin.integrate``)."""
+    return q + dq
+
+
+def shoot(accel: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray], t0: np.ndarray, h: np.ndarray,
+          q0: np.ndarray, v0: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """Integrate independent shots together: shot i from (q0[i], v0[i]) at t0[i] over h[i] s (times in s,
+    q in rad or m, v in rad/s or m/s) in ``steps`` equal steps of :data:`DOPRI5`.
+
+    ``accel(t (S,), q (S, nq), v (S, nv)) -> (S, nv)`` is the joint acceleration of every shot at its own
+    time (one batched ABA per stage). Returns the end states (q (S, nq), v (S, nv)).
+    """
+    c, A, b = DOPRI5
+    dt = (np.asarray(h, dtype=float) / steps)[:, None]
+    q, v = np.array(q0, dtype=float), np.array(v0, dtype=float)
+
+    def combine(weights, ks):
+        return sum(w * k for w, k in zip(weights, ks) if w)
+
+    for i in range(steps):
+        t = t0 + i * dt[:, 0]
+        kq: list[np.ndarray] = []
+        kv: list[np.ndarray] = []
+        for cs, row in zip(c, A):
+            qs = _advance(q, dt * combine(row, kq)) if row else q
+            vs = v + dt * combine(row, kv) if row else v
+            kq.append(vs)
+            kv.append(accel(t + cs * dt[:, 0], qs, vs))
+        q = _advance(q, dt * combine(b, kq))
+        v = v + dt * combine(b, kv)
+    return q, v
+
+
+def shooting(robot: Robot, samples: Samples, *, settings: Settings) -> tuple[Simulation, Simulation, int] | None:
+    """The shooting replay's states at the samples, and the same shots at half the step (its error estimate).
+
+    Every sample interval (k-1, k] of every smooth segment of ``samples.extra["motion"]`` is one shot: it
+    starts on the motion (its exact state at t_k-1) and integrates ABA under the motion's exact RNEA torque
+    (evaluated at the integrator's t) to t_k; sample k gets the shot's end state, and eps_k = ABA there
+    under the torque at t_k. The first segment's first sample is its exact start state. All shots step
+    together (:func:`shoot`); their steps are doubled from one per interval until two runs agree within
+    :data:`SHOOTING_TOL` (or :data:`SHOOTING_MAX_STEPS`). Returns (the run, the run at half its step, its
+    steps per interval), or None without a continuous motion.
+    """
+    motion = samples.extra.get("motion")
+    if motion is None:
+        return None
+    _check_robot(robot, "shooting")
+    load_frame = settings.load.frame if settings.load is not None else None
+    batch = BatchArm(Arm(robot, gravity=settings.gravity_vector, load_frame=load_frame,
+                         load_force=settings.load_force))
+    t, nv = samples.t, robot.model.nv
+    start = np.concatenate([np.arange(k0, k1) for k0, k1 in motion.segments])
+    segment = np.concatenate([np.full(k1 - k0, i) for i, (k0, k1) in enumerate(motion.segments)])
+
+    def exact(times: np.ndarray, seg: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        out = [np.empty((len(times), nv)) for _ in range(3)]
+        for i in np.unique(seg):
+            mask = seg == i
+            for whole, part in zip(out, motion.state(times[mask], int(i))):
+                whole[mask] = part
+        return out[0], out[1], out[2]
+
+    def accel(times: np.ndarray, q: np.ndarray, v: np.ndarray, seg: np.ndarray = segment) -> np.ndarray:
+        return batch.accel(q, v, batch.torque(*exact(times, seg)))
+
+    q0, v0, _ = exact(t[start], segment)
+    rtol, atol = SHOOTING_TOL
+    steps = 1
+    own = shoot(accel, t[start], t[start + 1] - t[start], q0, v0, steps)
+    while True:
+        again = shoot(accel, t[start], t[start + 1] - t[start], q0, v0, 2 * steps)
+        gap = max(float(np.max(np.abs(x - y) - (atol + rtol * np.abs(y)), initial=-1.0))
+                  for x, y in zip(own, again))
+        if not gap > 0 or 2 * steps >= SHOOTING_MAX_STEPS:  # NaN (a shot that blew up) ends it too
+            break
+        steps *= 2
+        own = again
+    first = motion.segments[0][0]
+    ks = np.concatenate([[first], start + 1])
+    seg_k = np.concatenate([[0], segment])
+    q_first, v_first, _ = exact(t[[first]], np.array([0]))
+    runs = []
+    for q_end, v_end in (own, again):
+        q = np.zeros((samples.n, nv))
+        v = np.zeros((samples.n, nv))
+        a = np.zeros((samples.n, nv))
+        q[ks] = np.concatenate([q_first, q_end])
+        v[ks] = np.concatenate([v_first, v_end])
+        a[ks] = accel(t[ks], q[ks], v[ks], seg_k)
+        defined = np.zeros(samples.n, dtype=bool)
+        defined[ks] = np.all(np.isfinite(q[ks]), axis=1) & np.all(np.isfinite(v[ks]), axis=1) & \
+            np.all(np.isfinite(a[ks]), axis=1)
+        q[~defined], v[~defined], a[~defined] = 0.0, 0.0, 0.0
+        bad = [int(samples.k[k]) for k in ks if not defined[k]]
+        why = (f"the shot ending there did not stay finite ({len(bad)} samples, first k = {bad[0]})" if bad else "")
+        runs.append(Simulation(q, v, a, defined, why))
+    return runs[0], runs[1], steps
+
+
 def paper_torques(robot: Robot, samples: Samples, settings: Settings) -> np.ndarray:
     """The paper's M1, M2 (kinetostatics ``x-component``) as joint torques (N, 2): tau = (M1 + M2, M2)."""
     from ..coordinates import forces_absolute_to_relative
@@ -510,6 +677,9 @@ def simulate(robot: Robot, samples: Samples, *, settings: Settings, scenario: st
     """
     if scenario not in SCENARIOS:
         raise SettingsError(f"unknown ABA scenario {scenario!r}: choose {', '.join(SCENARIOS)}", scenario=scenario)
+    if scenario == "shooting":
+        raise SettingsError("the shooting replay steps all its shots together: use shooting(), not simulate()",
+                            scenario=scenario)
     _check_robot(robot, scenario)
     nv = robot.model.nv
     integrators = INTEGRATORS[scenario] if integrators is None else integrators
@@ -536,8 +706,31 @@ def simulate(robot: Robot, samples: Samples, *, settings: Settings, scenario: st
     return integrate(arm, pieces, samples.t, nv, integrators)
 
 
+def shooting_series(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
+    """The ``aba-shooting`` reference: the shots' omega, eps, (C,) T at the samples and the plan targets,
+    each with the error bar of :func:`replay_error_bar` from the same shots at half the step."""
+    shot = shooting(robot, samples, settings=settings)
+    if shot is None:
+        return []
+    own, again, steps = shot
+    source = "aba-shooting"
+    why_a = "the plan's velocity jumps there: the shot ends on the left-hand state"
+    series = kinematic_series(robot, samples, own.q, own.v, own.a, source=source, variant="", defined=own.defined,
+                              a_defined=samples.a_defined, why=own.why_undefined, why_a=why_a)
+    check = kinematic_series(robot, samples, again.q, again.v, again.a, source=source, variant="",
+                             defined=again.defined, a_defined=samples.a_defined, why=again.why_undefined)
+    how = (f"each shot starts on the motion at sample k - 1 and integrates one sample interval ({steps} "
+           f"Dormand-Prince 5 step{'s' if steps > 1 else ''}); its integration error, estimated as the largest "
+           f"difference from the same shots at {2 * steps} steps")
+    cannot = (f"the shots cannot be integrated closely enough to check the pipeline at {2 * steps} steps per "
+              "interval (shorter sample intervals can)")
+    return series + replay_targets(plan_series(robot, samples), series, check, how=how, cannot=cannot)
+
+
 def run(robot: Robot, samples: Samples, *, settings: Settings, scenario: str) -> list[Series]:
     """The ``aba-<scenario>`` reference: its series and its targets (module docstring)."""
+    if scenario == "shooting":
+        return shooting_series(robot, samples, settings=settings)
     sim = simulate(robot, samples, settings=settings, scenario=scenario)
     if sim is None:
         return []
@@ -559,7 +752,9 @@ def run(robot: Robot, samples: Samples, *, settings: Settings, scenario: str) ->
     return series
 
 
-def replay_error_bar(own: Series, again: Series, plan: Series) -> tuple[float | None, str]:
+def replay_error_bar(own: Series, again: Series, plan: Series, *, how: str | None = None,
+                     cannot: str = "this open-loop replay cannot be integrated closely enough to check the "
+                                   "pipeline (a shorter or slower motion can)") -> tuple[float | None, str]:
     """The replay row's own tolerance (in the quantity's unit, or None: the study's applies) and its note.
 
     The replay is open loop, so its integration error is not the solver's rtol but the errors of every
@@ -573,13 +768,14 @@ def replay_error_bar(own: Series, again: Series, plan: Series) -> tuple[float | 
     run's own error; it is given only while it resolves the plan, i.e. is at most
     :data:`REPLAY_RESOLUTION` times the plan's largest |value|: beyond that the integration cannot follow
     the open-loop motion closely enough to check anything, the study's tolerance stays and the note says
-    why.
+    why (``cannot``). ``how``: what ``again`` is, for the note (default: the replay's second run).
     """
     both = own.defined & again.defined & plan.defined
     method, rtol, atol = REPLAY_CHECK["smooth"]
-    how = (f"the replay is open loop, so integration errors grow with the arm's own motion; the integrator's "
-           f"global error, estimated as the largest difference from a second run ({method} at rtol {rtol:g}, "
-           f"atol {atol:g})")
+    if how is None:
+        how = (f"the replay is open loop, so integration errors grow with the arm's own motion; the integrator's "
+               f"global error, estimated as the largest difference from a second run ({method} at rtol {rtol:g}, "
+               f"atol {atol:g})")
     if not np.any(both):
         return None, f"{how}, is unknown here (the second run gave no sample): the study's tolerance applies"
     est = float(np.max(np.abs(own.values[both] - again.values[both])))
@@ -587,15 +783,15 @@ def replay_error_bar(own: Series, again: Series, plan: Series) -> tuple[float | 
     bar = REPLAY_MARGIN * est
     if bar > REPLAY_RESOLUTION * scale:
         return None, (f"{how}, is {est:.3g} {own.unit}, more than {REPLAY_RESOLUTION / REPLAY_MARGIN:g} of the "
-                      f"plan's largest |{own.quantity}| ({scale:.3g} {own.unit}): this open-loop replay cannot be "
-                      "integrated closely enough to check the pipeline (a shorter or slower motion can); the "
-                      "study's tolerance applies")
+                      f"plan's largest |{own.quantity}| ({scale:.3g} {own.unit}): {cannot}; the study's tolerance "
+                      "applies")
     return bar, (f"{how}, is {est:.3g} {own.unit}; the row's tolerance is the larger of the study's and "
                  f"{REPLAY_MARGIN:g} x that estimate ({bar:.3g} {own.unit})")
 
 
-def replay_targets(plan: list[Series], own: list[Series], again: list[Series]) -> list[Series]:
-    """The replay's plan targets, each with its error bar and note (:func:`replay_error_bar`)."""
+def replay_targets(plan: list[Series], own: list[Series], again: list[Series], **note) -> list[Series]:
+    """The replay's plan targets, each with its error bar and note (:func:`replay_error_bar`; ``note``: its
+    ``how`` and ``cannot``)."""
     mine = {s.quantity: s for s in own}
     check = {s.quantity: s for s in again}
     out = []
@@ -603,8 +799,8 @@ def replay_targets(plan: list[Series], own: list[Series], again: list[Series]) -
         if target.quantity not in mine or target.quantity not in check:
             out.append(target)
             continue
-        bar, note = replay_error_bar(mine[target.quantity], check[target.quantity], target)
-        out.append(dataclasses.replace(target, tolerance=bar, row_note=note))
+        bar, text = replay_error_bar(mine[target.quantity], check[target.quantity], target, **note)
+        out.append(dataclasses.replace(target, tolerance=bar, row_note=text))
     return out
 
 

@@ -66,11 +66,12 @@ def _columns(x: np.ndarray) -> np.ndarray:
 
 
 def rnea_batch(model, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, threads: int | None = None,
-               out: np.ndarray | None = None) -> np.ndarray:
+               out: np.ndarray | None = None, pool=None) -> np.ndarray:
     """RNEA on every sample (N, nv), gravity as set in ``model``.
 
     ``threads``: see :func:`batch_threads`. ``out``: a C-ordered float (N, nv) array to write into
-    (returned); default a new one.
+    (returned); default a new one. ``pool``: a ``pin.ModelPool`` of ``model`` to reuse (one thread then),
+    default a new one per call.
     """
     import pinocchio as pin
 
@@ -81,8 +82,25 @@ def rnea_batch(model, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, threads: i
         raise ValueError(f"out must be a C-ordered float64 array of shape {(n, model.nv)}")
     if n == 0:
         return out
-    t = batch_threads(n, threads)
-    pin.rneaInParallel(t, pin.ModelPool(model, t), _columns(q), _columns(v), _columns(a), out.T)
+    t = 1 if pool is not None else batch_threads(n, threads)
+    pool = pool if pool is not None else pin.ModelPool(model, t)
+    pin.rneaInParallel(t, pool, _columns(q), _columns(v), _columns(a), out.T)
+    return out
+
+
+def aba_batch(model, q: np.ndarray, v: np.ndarray, tau: np.ndarray, *, threads: int | None = None,
+              pool=None) -> np.ndarray:
+    """ABA on every sample (N, nv): the joint accelerations under tau (N, nv), gravity as set in ``model``
+    (``threads``, ``pool``: as :func:`rnea_batch`)."""
+    import pinocchio as pin
+
+    n = len(q)
+    out = np.empty((n, model.nv))
+    if n == 0:
+        return out
+    t = 1 if pool is not None else batch_threads(n, threads)
+    pool = pool if pool is not None else pin.ModelPool(model, t)
+    pin.abaInParallel(t, pool, _columns(q), _columns(v), _columns(tau), out.T)
     return out
 
 
