@@ -81,7 +81,8 @@ def test_the_batch_equals_the_kkt_solved_sample_by_sample(case):
         assert scale > 10.0  # real forces (N), not a trivial zero solution
         got = np.concatenate([sol["qdd"][i], sol["lam"][i], sol["F"][i]])
         assert np.max(np.abs(got - x)) <= 1e-12 * scale
-        assert abs(sol["rcond"][i] - 1.0 / np.linalg.cond(kkt, 2)) <= 1e-12 * sol["rcond"][i]
+        exact = 1.0 / np.linalg.cond(kkt, 2)  # rcond is a lower estimate within a factor of the KKT size
+        assert exact / len(kkt) * (1 - 1e-12) <= sol["rcond"][i] <= exact * (1 + 1e-12)
         # the physics the solution must satisfy: M qdd + h = tau_load + S^T F + Jc^T lambda, Jc qdd + gamma = 0,
         # the imposed independent accelerations
         drive = np.zeros(nv)
@@ -96,7 +97,7 @@ def test_the_batch_equals_the_kkt_solved_sample_by_sample(case):
                                     tau_ext=loop.frame_force_torque(s.q[i], frame, force), k=int(s.k[i]))
         for key in ("F", "lam", "qdd"):
             np.testing.assert_allclose(one[key], sol[key][i], rtol=0, atol=1e-12 * np.max(np.abs(sol[key][i])))
-        assert abs(float(one["rcond"]) - sol["rcond"][i]) <= 1e-12 * sol["rcond"][i]
+        assert float(one["rcond"]) == sol["rcond"][i]
 
 
 def test_the_reference_skips_undefined_samples_and_keeps_the_defined_ones(case):
@@ -183,3 +184,28 @@ def test_a_dead_point_names_the_first_singular_sample(case):
     # one sample without k: the message names none
     with pytest.raises(DeadPointError, match=r"^dead point: the constrained"):
         loop.inverse_dynamics(dead, zero, np.zeros(2), independent)
+
+
+def test_regularity_from_the_estimate_gives_the_svd_verdicts():
+    """Matrices U diag(s) V^T with reciprocal 2-norm conditions spread around the threshold (1e-14..1e-10,
+    a dense grid near 1e-12): regular_stack's verdicts are the SVD's, its rcond a lower estimate within the
+    matrix size; a non-finite and an exactly singular matrix are not regular."""
+    from dynval.closures import SINGULAR_RCOND, regular_stack
+
+    rng = np.random.default_rng(5)
+    m = 10
+    wanted = np.concatenate([np.logspace(-14, -10, 40), SINGULAR_RCOND * np.linspace(0.5, 2.0, 31), [1.0, 0.3]])
+    stack = []
+    for r in wanted:
+        u, _ = np.linalg.qr(rng.normal(size=(m, m)))
+        w, _ = np.linalg.qr(rng.normal(size=(m, m)))
+        stack.append(u @ np.diag(np.logspace(0, np.log10(r), m)) @ w.T * rng.uniform(0.1, 10))
+    stack = np.array(stack)
+    rcond, regular = regular_stack(stack)
+    svd = np.linalg.svd(stack, compute_uv=False)
+    exact = svd[:, -1] / svd[:, 0]
+    np.testing.assert_array_equal(regular, exact >= SINGULAR_RCOND)
+    assert np.all(rcond <= exact * (1 + 1e-9)) and np.all(rcond >= exact / m * (1 - 1e-9))
+    bad = np.array([np.eye(3), np.full((3, 3), np.nan), np.ones((3, 3))])
+    rcond, regular = regular_stack(bad)
+    assert regular.tolist() == [True, False, False] and rcond[1] == 0.0 and rcond[2] < 1e-15

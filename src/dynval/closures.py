@@ -618,9 +618,10 @@ class ClosedLoop:
         """:meth:`inverse_dynamics` at N states: the KKT systems as one (N, m, m) stack.
 
         The Pinocchio terms come sample by sample (:meth:`dynamics_terms`); the KKT matrices, their
-        reciprocal condition numbers (singular values of the stack) and the solves are batched: the same
-        numbers, bit for bit, as one KKT system built and solved per sample (the same Pinocchio calls and
-        products; numpy's stacked SVD and solve make the same LAPACK calls per matrix).
+        regularity (:func:`regular_stack`: a Frobenius condition estimate, singular values only where it
+        cannot decide) and the solves are batched: the same numbers, bit for bit, as one KKT system built
+        and solved per sample (the same Pinocchio calls and products; numpy's stacked solve makes the same
+        LAPACK calls per matrix).
 
         Args:
             q (N, nq), v (N, nv), a_independent (N, n_ind): closed states and the independent
@@ -632,7 +633,10 @@ class ClosedLoop:
                 ``solved`` is False there: the caller reports them as undefined).
 
         Returns:
-            ``F`` (N, n_act), ``lam`` (N, nc), ``qdd`` (N, nv), ``rcond`` (N,), ``solved`` (N,).
+            ``F`` (N, n_act), ``lam`` (N, nc), ``qdd`` (N, nv), ``rcond`` (N,) (a lower estimate of the KKT
+            matrix's reciprocal 2-norm condition number, within a factor of its size: see
+            :func:`regular_stack`), ``solved`` (N,): the reciprocal condition is at least
+            :data:`SINGULAR_RCOND`.
 
         Raises:
             DeadPointError: a singular KKT matrix (``singular="raise"``); names the first such sample.
@@ -660,8 +664,7 @@ class ClosedLoop:
             if load is not None:
                 tau = tau + terms["tau_load"]
         rhs = np.concatenate([tau - terms["h"], -terms["gamma"], a_independent], axis=1)
-        rcond = rcond_stack(kkt)
-        solved = rcond >= SINGULAR_RCOND
+        rcond, solved = regular_stack(kkt)
         singular_rows = np.flatnonzero(~solved)
         if len(singular_rows) and singular == "mask":
             x = np.zeros((n, kkt.shape[1]))
@@ -700,7 +703,7 @@ class ClosedLoop:
 
         Returns:
             ``F`` (n_act,), ``lam`` (nc,), ``qdd`` (nv,) (all accelerations, dependent ones solved), and
-            ``rcond`` (the KKT matrix's reciprocal condition number).
+            ``rcond`` (a lower estimate of the KKT matrix's reciprocal condition number, as the batch's).
 
         Raises:
             DeadPointError: the KKT matrix is singular (the actuators have lost control of the motion).
@@ -758,6 +761,43 @@ def rcond_stack(a: np.ndarray) -> np.ndarray:
     s = np.linalg.svd(a, compute_uv=False)
     top = s[:, 0]
     return np.divide(s[:, -1], top, out=np.zeros(len(a)), where=top > 0)
+
+
+def regular_stack(a: np.ndarray, threshold: float = SINGULAR_RCOND) -> tuple[np.ndarray, np.ndarray]:
+    """Which of a stack of square matrices (N, m, m) are regular, ``1/cond_2 >= threshold``, decided exactly,
+    from a cheaper estimate than their singular values where it suffices.
+
+    The estimate is the Frobenius condition number's reciprocal, ``r_F = 1 / (||A||_F ||A^-1||_F)`` (one
+    batched inverse, a few times cheaper than a batched SVD): since ``||X||_2 <= ||X||_F <= sqrt(m) ||X||_2``,
+    ``r_2 / m <= r_F <= r_2`` for the reciprocal 2-norm condition r_2 (:func:`rcond_stack`). Where r_F
+    alone cannot tell the side of ``threshold`` (``threshold / (2m) <= r_F < 2 * threshold``: the bound's
+    factor m and a factor 2 for the inverse's own round-off), where the inverse is not finite, or when a
+    matrix of the stack is exactly singular (no inverse at all), r_2 is computed by SVD for those.
+
+    Returns:
+        ``rcond`` (N,): r_F, or r_2 where it was computed (0 for a non-finite matrix), a lower estimate of
+        r_2 within a factor m; ``regular`` (N,) bool: ``r_2 >= threshold``, the same verdicts as
+        ``rcond_stack(a) >= threshold``.
+    """
+    a = np.asarray(a, dtype=float)
+    n, m = len(a), a.shape[-1]
+    rcond = np.zeros(n)
+    finite = np.isfinite(a).all(axis=(1, 2))
+    try:
+        inverse = np.linalg.inv(a[finite])
+    except np.linalg.LinAlgError:  # an exactly singular matrix in the stack: no inverse for any of them
+        rcond[finite] = rcond_stack(a[finite])
+        return rcond, rcond >= threshold
+    product = np.linalg.norm(a[finite], axis=(1, 2)) * np.linalg.norm(inverse, axis=(1, 2))
+    estimate = np.divide(1.0, product, out=np.zeros(len(product)), where=np.isfinite(product) & (product > 0))
+    undecided = ~np.isfinite(product) | ((estimate >= threshold / (2 * m)) & (estimate < 2 * threshold))
+    rows = np.flatnonzero(finite)
+    rcond[rows] = estimate
+    if undecided.any():
+        rcond[rows[undecided]] = rcond_stack(a[rows[undecided]])
+    regular = np.zeros(n, dtype=bool)
+    regular[rows] = np.where(undecided, rcond[rows] >= threshold, estimate >= threshold)
+    return rcond, regular
 
 
 def _rcond(a: np.ndarray) -> float:
