@@ -135,12 +135,15 @@ class FigureJob:
         title: a short title (shown also when the figure is skipped).
         make: ``() -> (Figure, caption)``, the caption a :class:`Caption` or a plain string; raises
             :class:`SkipFigure` when its data do not exist.
+        all_only: when set, the figure is drawn with ``--figures all`` only and this is why (e.g. its panels are
+            other figures'): the default report shows the reason in its place.
     """
 
     name: str
     section: str
     title: str
     make: Callable[[], tuple[Any, str]]
+    all_only: str = ""
 
 
 @dataclass(frozen=True)
@@ -349,6 +352,10 @@ def save_png(fig, path: Path) -> tuple[int, int]:
     return int(round(w)), int(round(h))
 
 
+#: The gid of a mark's label (:func:`draw_marks`), so that a composite figure can keep one of them.
+MARK_LABEL = "mark-label"
+
+
 def draw_marks(ax, marks: Sequence[Mapping[str, Any]], *, label: bool = True) -> None:
     """Dotted vertical lines at the marked samples k, with their labels at the top of the axes."""
     from matplotlib.transforms import blended_transform_factory
@@ -358,7 +365,7 @@ def draw_marks(ax, marks: Sequence[Mapping[str, Any]], *, label: bool = True) ->
         ax.axvline(m["k"], color="#555555", linestyle=":", linewidth=1.0, zorder=1)
         if label:
             ax.text(m["k"], 0.985, f" {m.get('label', '')}", transform=trans, ha="left", va="top",
-                    fontsize=7, color="#444444", clip_on=True)
+                    fontsize=7, color="#444444", clip_on=True, gid=MARK_LABEL)
 
 
 def mark_undefined(ax, ks: Sequence[int], *, color: str = "#444444") -> None:
@@ -651,8 +658,16 @@ def figure_jobs(study, *, which: str | bool = "default") -> list[FigureJob]:
         module, _, func = target.partition(":")
         jobs += getattr(importlib.import_module(module), func)(study)
     if which == "all":
-        jobs += error_jobs(study)
-    return jobs
+        return jobs + error_jobs(study)
+    return [FigureJob(j.name, j.section, j.title, _skip_with(f"{j.all_only}; drawn with `--figures all`"))
+            if j.all_only else j for j in jobs]
+
+
+def _skip_with(reason: str) -> Callable[[], tuple[Any, str]]:
+    def make() -> tuple[Any, str]:
+        raise SkipFigure(reason)
+
+    return make
 
 
 _JOBS: list[FigureJob] = []
