@@ -137,21 +137,22 @@ def test_perturbed_urdf_and_summary_are_in_the_folder(main_sweep):
     outcome, out = main_sweep
     by_params = {(c.params["fv"], c.params["mass_scale"]): c for c in outcome.cases}
     case = by_params[(50.0, 1.1)]
-    text = (out / "cases" / case.id / "robot.urdf").read_text()
+    text = (out / "cases" / case.key / "robot.urdf").read_text()
     masses = sorted(float(x) for x in re.findall(r'<mass value="([^"]+)"', text))
     assert masses == pytest.approx([15.0 * 1.1, 18.0 * 1.1], rel=1e-15)
     cases = _table(out, "cases")
     assert list(cases.case_index) == list(range(len(outcome.cases)))
     assert set(cases.status) == {"ok"}
     summary = (out / "summary.md").read_text()
-    assert "## Error distributions by method and variant" in summary and "![" in summary
+    assert "## Methods: pass/fail and errors" in summary and "![" in summary
     assert (out / "summary.html").read_text().count("data:image/png;base64,") >= 2
     # the worst cases are linked to report folders that hold the same rows as their results
     links = re.findall(r"\(cases/([0-9a-f]{16})/report/report\.md\)", summary)
-    assert links and set(links) <= set(outcome.reports)
-    cid = links[0]
-    metrics = json.loads((out / "cases" / cid / "report" / "metrics.json").read_text())
-    result = json.loads((out / "cases" / cid / "result.json").read_text())
+    keys = {c.id: c.key for c in outcome.cases}
+    assert links and set(links) <= {keys[i] for i in outcome.reports}
+    key = links[0]
+    metrics = json.loads((out / "cases" / key / "report" / "metrics.json").read_text())
+    result = json.loads((out / "cases" / key / "result.json").read_text())
     assert metrics["rows"] == result["rows"]
 
 
@@ -186,9 +187,13 @@ def test_a_worker_killed_mid_sweep_loses_no_case_and_duplicates_none(main_sweep,
             os.kill(pid, signal.SIGKILL)
             killed.append(pid)
 
+    events = []
     outcome = run_sweep(spec, tmp_path / "killed", scheduler=client, progress=False, on_result=kill_one,
-                        figures=False)
+                        on_event=events.append, figures=False)
     assert killed and outcome.missing == [] and not outcome.errors
+    # the loss is said in one line naming the worker (Dask's own logs stay silent)
+    assert len(events) == 1 and re.fullmatch(r"worker tcp://127\.0\.0\.1:\d+ lost \(it was running \d+ case\(s\)\); "
+                                             r"Dask runs its cases on the other workers", events[0]), events
     client.wait_for_workers(2, timeout=60)
     after = set(client.run(os.getpid).values())
     assert killed[0] not in after  # the worker did die (its nanny started a new one)
@@ -228,7 +233,8 @@ def test_an_interrupted_sweep_resumes_and_ends_with_every_case_once(main_sweep, 
     assert 2 <= len(done) < len(FVS) * len(MASS)
     assert not list(out.glob("cases/*/.*tmp*"))  # no half-written result
     outcome = run_sweep(spec_file, out, scheduler=client, progress=False, figures=False)
-    assert set(outcome.skipped) == done and set(outcome.computed) == {c.id for c in outcome.cases} - done
+    done_ids = {c.id for c in outcome.cases if c.key in done}
+    assert set(outcome.skipped) == done_ids and set(outcome.computed) == {c.id for c in outcome.cases} - done_ids
     t = _table(out)
     assert t.case_id.nunique() == len(outcome.cases) and not t.duplicated(["case_id", *KEY]).any()
     got = t[t.source == "kinetostatics"].sort_values(["case_fv", "case_mass_scale", *KEY]).reset_index(drop=True)
@@ -316,12 +322,20 @@ def test_random_fourier_draws_and_quintic_durations():
         pytest.skip(f"example-robot-data's double pendulum: {exc}")
     fourier = [c for c in cases if c.params["trajectory_kind"] == "random-fourier"]
     names = ("joint1", "joint2")
+    w = 2 * np.pi * 0.5
+    t = np.linspace(0.0, 4.0, 4001)  # two periods, finer than the samples
     for c in fourier:
         rng = np.random.default_rng([5, c.params["trajectory_draw"]])
         spec = c.trajectory.spec
-        for name in names:
-            draws = rng.uniform(-0.4, 0.4, size=(3, 2))
-            assert spec["a"][name] == list(draws[:, 0]) and spec["b"][name] == list(draws[:, 1])
+        for name in names:  # position coefficients uniform in +-A/(sqrt(2) H), velocity ones times w*l
+            draws = rng.uniform(-0.4 / (np.sqrt(2) * 3), 0.4 / (np.sqrt(2) * 3), size=(3, 2))
+            lw = w * np.arange(1, 4)
+            assert np.allclose(spec["a"][name], draws[:, 0] * lw, rtol=1e-15, atol=0)
+            assert np.allclose(spec["b"][name], draws[:, 1] * lw, rtol=1e-15, atol=0)
+            # the series of TRAJECTORY-SPEC.md stays within the amplitude of its offset (rad)
+            a, b = np.asarray(spec["a"][name]), np.asarray(spec["b"][name])
+            q = sum(a[i] / lw[i] * np.sin(lw[i] * t) - b[i] / lw[i] * np.cos(lw[i] * t) for i in range(3))
+            assert np.max(np.abs(q)) <= 0.4
     assert sorted(c.params["duration"] for c in cases if c.params["trajectory"] == "reach") == [1.0, 1.5, 2.0]
 
 
@@ -335,7 +349,8 @@ def test_random_fourier_on_a_closed_loop_drives_its_actuated_joints():
 
     doc = {"robots": ["paper-6r2t"], "methods": ["method1"], "references": ["constraint", "lagrange"],
            "trajectories": [{"kind": "random-fourier", "name": "excite", "seed": 7, "count": 1, "harmonics": 2,
-                             "amplitude": 0.2, "base_frequency": 0.5, "duration": 2.0, "samples": 21}]}
+                             "amplitude": {"prismatic": 0.05}, "base_frequency": 0.5, "duration": 2.0,
+                             "samples": 21}]}
     (case,) = expand(parse_sweep(doc))
     spec = case.trajectory.spec
     urdf = yourdfpy.URDF.load(str(URDF_DIR / "paper_6r2t_literal.urdf"), build_scene_graph=False, load_meshes=False)
@@ -344,9 +359,11 @@ def test_random_fourier_on_a_closed_loop_drives_its_actuated_joints():
     for name, (lo, hi) in travel.items():
         assert spec["offset"][name] == pytest.approx(0.5 * (lo + hi))
     rng = np.random.default_rng([7, 0])
-    for name in spec["a"]:  # Pinocchio's order of the actuated joints, as documented
-        draws = rng.uniform(-0.2, 0.2, size=(2, 2))
-        assert spec["a"][name] == list(draws[:, 0]) and spec["b"][name] == list(draws[:, 1])
+    lw = 2 * np.pi * 0.5 * np.arange(1, 3)
+    for name in spec["a"]:  # Pinocchio's order of the actuated joints (prismatic: m), as documented
+        draws = rng.uniform(-0.05 / (np.sqrt(2) * 2), 0.05 / (np.sqrt(2) * 2), size=(2, 2))
+        assert np.allclose(spec["a"][name], draws[:, 0] * lw, rtol=1e-15, atol=0)
+        assert np.allclose(spec["b"][name], draws[:, 1] * lw, rtol=1e-15, atol=0)
     result = run_case(case)
     rows = [r for r in result["rows"] if r["source"] == "constraint" and r["reference"] == "lagrange"]
     assert {r["quantity"] for r in rows} == {"F3", "F4"} and all(r["verdict"] == "pass" for r in rows)
@@ -392,3 +409,219 @@ def test_sweep_folder_refuses_a_foreign_folder(tmp_path):
     assert main(["sweep", str(spec), "--out", str(tmp_path / "mine")]) == 2
     assert (tmp_path / "mine" / "notes.txt").read_text() == "keep"
     assert main(["sweep", str(spec), "--out", str(tmp_path / "x"), "--workers", "0"]) == 2
+
+
+# --- issue 19: identity, columns, the summary, the spec's new fields -------------------------------------
+
+def test_a_resume_after_the_installed_references_change_recomputes_exactly_the_affected_cases(
+        client, tmp_path, monkeypatch):
+    """mujoco's availability is hidden on the client (as if the extra were not installed): the cases that ask
+    for it run without it. With it back, a resume recomputes exactly those cases (now with mujoco rows), says
+    why, and reuses the others."""
+    import dataclasses as dc
+
+    from dynval.references import REFERENCES
+    from dynval.sweep import main_summary
+
+    if not REFERENCES["mujoco"].available():
+        pytest.skip("the mujoco extra is not installed")
+    doc = {"name": "extras", "methods": ["kinetostatics"], "reports": {"worst": 0},
+           "robots": [{"robot": "paper-2r", "references": ["rnea", "mujoco"]},
+                      {"robot": "paper-2r", "model": "uniform", "references": ["rnea"]}],
+           "trajectories": [{"kind": "paper-path", "vary": {"fv": [25.0, 50.0]}}]}
+    out = tmp_path / "extras"
+    with monkeypatch.context() as m:
+        m.setitem(REFERENCES, "mujoco", dc.replace(REFERENCES["mujoco"], available=lambda: False))
+        first = run_sweep(parse_sweep(doc), out, scheduler=client, progress=False, figures=False)
+    assert len(first.computed) == 4 and not first.errors
+    assert not (_table(out).reference == "mujoco").any()
+    second = run_sweep(parse_sweep(doc), out, scheduler=client, progress=False, figures=False)
+    literal = {c.id for c in second.cases if c.params["model"] == "literal"}
+    assert set(second.computed) == set(second.stale) == literal and len(literal) == 2
+    assert set(second.skipped) == {c.id for c in second.cases} - literal
+    assert set(second.stale.values()) == {"references now installed: mujoco"}
+    lines = main_summary(second, file=open(os.devnull, "w"))
+    assert "resume: 2 case(s) recomputed instead of reused: references now installed: mujoco (2 case(s))" in lines
+    t = _table(out)
+    with_mujoco = set(t[t.reference == "mujoco"].case_model)
+    assert with_mujoco == {"literal"} and t.case_id.nunique() == 4
+
+
+def test_every_varied_field_is_its_own_typed_column():
+    """A spec varying a load, a goal, samplings, an amplitude, gravity, servo gains, per-axis inertias and
+    centres of mass: each field its own column, as many distinct values as the spec gives it, typed."""
+    import pyarrow as pa
+
+    from dynval.sweep.report import arrow_table, cases_records
+
+    quintic = {"kind": "quintic", "name": "reach", "duration": 1.0, "samples": 11,
+               "start": {"joint1": 0.0, "joint2": 0.0}, "goal": {"joint1": 0.5, "joint2": 0.2}}
+    doc = {"name": "columns", "robots": ["double_pendulum"], "methods": ["method1"], "references": ["rnea"],
+           "trajectories": [
+               {**quintic, "vary": {"load": [{"frame": "link2", "force": [0.0, 0.0, -1.0]},
+                                             {"frame": "link2", "force": [0.0, 0.0, -2.5]}]}},
+               {**quintic, "name": "goals", "vary": {"goal": [{"joint1": 0.5, "joint2": 0.2},
+                                                             {"joint1": 1.0, "joint2": -0.3}]}},
+               {**quintic, "name": "samplings", "vary": {"samplings": [["exact"], ["exact", "paper-fd"]]}},
+               {"kind": "random-fourier", "name": "excite", "seed": 1, "count": 1, "harmonics": 2,
+                "base_frequency": 0.5, "duration": 2.0, "samples": 21, "vary": {"amplitude": [0.2, 0.4]}}],
+           "perturbations": [{"kind": "none"},
+                             {"kind": "scale", "name": "axes", "inertia": {"xx": [1.0, 1.5]}},
+                             {"kind": "scale", "name": "com", "com": [[0.0, 0.0, 0.01], [0.0, 0.0, 0.02]]}],
+           "settings": {"g": [9.81, 3.71], "servo": {"zeta": [0.7, 1.0]}}}
+    try:
+        cases = expand(parse_sweep(doc))
+    except SettingsError as exc:
+        pytest.skip(f"example-robot-data's double pendulum: {exc}")
+    columns, records = cases_records(cases, {})
+    table = arrow_table(columns, records)
+    expected = {"case_load.force.z": ({-1.0, -2.5}, pa.float64()), "case_load.frame": ({"link2"}, pa.string()),
+                "case_goal.joint1": ({0.5, 1.0}, pa.float64()), "case_goal.joint2": ({0.2, -0.3}, pa.float64()),
+                "case_samplings": ({"exact", "exact,paper-fd"}, pa.string()),
+                "case_amplitude": ({0.2, 0.4}, pa.float64()), "case_g": ({9.81, 3.71}, pa.float64()),
+                "case_gravity.z": ({-9.81, -3.71}, pa.float64()), "case_servo.zeta": ({0.7, 1.0}, pa.float64()),
+                "case_inertia_axes.xx": ({1.0, 1.5}, pa.float64()), "case_com_shift.z": ({0.01, 0.02}, pa.float64())}
+    for name, (values, typ) in expected.items():
+        col = table.column(name)
+        assert col.type == typ, name
+        assert {v for v in col.to_pylist() if v is not None} == values, name
+    # the cases differ exactly where their columns do: no two cases have the same parameters
+    params = [tuple(r[c] for c in columns if c.startswith("case_") and c not in ("case_key", "case_id",
+                                                                                "case_index")) for r in records]
+    assert len(set(params)) == len(cases) == 8 * 5 * 2 * 2  # 8 trajectories, 5 robots (perturbed), 2 g, 2 zeta
+
+
+def test_a_load_sweep_summary_shows_the_kinetostatics_error_against_the_load(client, tmp_path):
+    """RT (the load at C, N) varied: the summary has the pass/fail counts of every kinetostatics group at each
+    load (checked against the metrics table, counted here with pandas) and the error against the load (its
+    points against the table's rows). Physics: the printed M1 differs from the exact one by
+    (|Fi_S1| - Fix_S1)*(yS1 - yA), which does not depend on RT, so its max |error| is the same at every load,
+    while the x-component reading is exact on the paper's own samples at every load."""
+    loads = [0.0, 250.0, 500.0, 1000.0]
+    doc = {"name": "loads", "robots": ["paper-2r"], "trajectories": [{"kind": "paper-path"}],
+           "settings": {"rt": loads}, "methods": ["kinetostatics"], "references": ["rnea", "crba"],
+           "reports": {"worst": 1, "figures": False}}
+    out = tmp_path / "loads"
+    run_sweep(parse_sweep(doc), out, scheduler=client, progress=False)
+    t = _table(out)
+    t = t[t.source == "kinetostatics"].copy()
+    printed = t[(t.variant == "printed") & (t.quantity == "M1") & (t.sampling == "paper-fd")]
+    errs = printed.groupby("case_rt").max_abs_error.max()
+    assert sorted(errs.index) == loads and errs.max() > 1.0
+    assert np.allclose(errs.to_numpy(), errs.iloc[0], rtol=1e-9, atol=0)
+    xc = t[(t.variant == "x-component") & (t.sampling == "paper-fd")]
+    assert set(xc.verdict) == {"pass"} and set(xc.case_rt) == set(loads)
+    # pass/fail per load, counted from the table: a group fails in a case when one of its rows fails
+    t["effective"] = np.where(t.verdict == "undefined", t.verdict_where_defined, t.verdict)
+    per_case = t.groupby(["variant", "quantity", "sampling", "case_rt", "case_id"]).effective.agg(
+        lambda v: "fail" if (v == "fail").any() else "pass")
+    counts = per_case.groupby(["variant", "quantity", "sampling", "case_rt"]).agg(
+        lambda v: f"{(v == 'pass').sum()}/{(v == 'fail').sum()}")
+    summary = (out / "summary.md").read_text()
+    section = summary.split("### Pass/fail against `rt`")[1].split("\n## ")[0].split("\n###")[0]
+    header = "| method | variant | quantity | sampling | " + " | ".join(f"rt = {x:g}" for x in loads) + " |"
+    assert header in section
+    for (variant, quantity, sampling), row in counts.groupby(level=[0, 1, 2]):
+        cells = " | ".join(row.loc[(variant, quantity, sampling, x)] for x in loads)
+        assert f"| kinetostatics | {variant} | {quantity} | {sampling} | {cells} |" in section
+    assert "| kinetostatics | printed | M1 | paper-fd | " + " | ".join(["0/1"] * 4) + " |" in section
+    # the figure of the error against the load, and its points (the largest max_rel_error of each group)
+    assert "### kinetostatics: error against rt" in summary and (out / "figures" / "error-kinetostatics-rt.png").is_file()
+    pts = pd.read_csv(out / "figures" / "error-kinetostatics-rt.csv")
+    want = t.groupby(["variant", "quantity", "sampling", "case_key"]).max_rel_error.max()
+    got = pts.set_index(["variant", "quantity", "sampling", "case_key"]).max_rel_error
+    assert len(got) == len(want) == 12 * 2 * len(loads)
+    assert np.array_equal(got.sort_index().to_numpy(), want.sort_index().to_numpy())
+    assert set(pts.rt) == set(loads) and set(pts.robot) == {"paper-2r"}
+
+
+def test_a_worst_case_reruns_alone_from_its_command(client, tmp_path, monkeypatch):
+    """sweep.json keeps each case's generated trajectory spec and the command that reruns it alone; run from
+    the spec's folder, the command writes a report whose rows are the sweep's rows of that case."""
+    import shlex
+
+    from dynval.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    doc = small_spec(methods=["kinetostatics"], references=["rnea"], reports={"worst": 1},
+                     trajectories=[{"kind": "paper-path", "vary": {"fv": [25.0, 50.0]}}])
+    (tmp_path / "s.json").write_text(json.dumps(doc))
+    outcome = run_sweep("s.json", tmp_path / "o", scheduler=client, progress=False, figures=False)
+    marker = json.loads((tmp_path / "o" / "sweep.json").read_text())
+    worst = json.loads((tmp_path / "o" / "cases" / outcome.cases[0].key / "result.json").read_text())
+    record = next(r for r in marker["cases"] if r["key"] == worst["key"])
+    assert record["trajectory"] == {"spec": {"kind": "paper-path"}, "fv": record["params"]["fv"]}
+    assert record["perturbation"]["mass"] == {"link1": record["params"]["mass_scale"],
+                                              "link2": record["params"]["mass_scale"]}
+    words = shlex.split(record["command"])
+    assert words[:5] == ["dynval", "sweep", "s.json", "--case", worst["key"]]
+    assert main(words[1:] + ["--no-figures"]) == 0
+    alone = json.loads((tmp_path / words[-1] / "metrics.json").read_text())
+    assert alone["rows"] == worst["rows"]
+
+
+def test_random_fourier_amplitudes_per_joint_kind_and_left_out_joints():
+    """The Panda: revolute joints in rad, the fingers (prismatic, travel [0, 0.04] m) in m; a joint left out
+    has no harmonics; a plain number cannot reach a prismatic joint; an amplitude beyond a joint's travel
+    points to the spec's allow_limits."""
+    base = {"kind": "random-fourier", "name": "excite", "seed": 3, "count": 1, "harmonics": 2,
+            "base_frequency": 0.25, "duration": 4.0, "samples": 41}
+    doc = {"robots": ["panda"], "methods": ["method1"], "references": ["rnea"],
+           "trajectories": [{**base, "amplitude": {"revolute": 0.3, "prismatic": 0.01,
+                                                   "joints": {"panda_joint4": 0.1}},
+                             "exclude": ["panda_finger_joint2"]}]}
+    (case,) = expand(parse_sweep(doc))
+    spec = case.trajectory.spec
+    assert "panda_finger_joint2" not in spec["a"] and "panda_finger_joint1" in spec["a"]
+    assert spec["offset"]["panda_finger_joint1"] == pytest.approx(0.02)
+    w = 2 * np.pi * 0.25 * np.arange(1, 3)
+    rng = np.random.default_rng([3, 0])
+    for name in spec["a"]:  # Pinocchio's order; the left-out joint takes no draws
+        amp = 0.01 if "finger" in name else (0.1 if name == "panda_joint4" else 0.3)
+        draws = rng.uniform(-amp / (2 * np.sqrt(2)), amp / (2 * np.sqrt(2)), size=(2, 2))
+        assert np.allclose(spec["a"][name], draws[:, 0] * w, rtol=1e-15, atol=0), name
+    number = {**doc, "trajectories": [{**base, "amplitude": 0.3}]}
+    with pytest.raises(SettingsError, match="'panda_finger_joint1' is prismatic \\(m\\) and has no amplitude"):
+        expand(parse_sweep(number))
+    wide = {**doc, "trajectories": [{**base, "amplitude": {"revolute": 0.3, "prismatic": 0.05}}]}
+    with pytest.raises(SettingsError, match="may leave its URDF limits .* set allow_limits: true in the sweep spec"):
+        expand(parse_sweep(wide))
+    assert expand(parse_sweep({**wide, "allow_limits": True}))
+
+
+def test_centre_of_mass_and_per_axis_inertia_changes_reach_the_model():
+    """A shift of the centre of mass (m, link frame) moves Pinocchio's lever by exactly it and keeps the
+    rotational inertia about the centre of mass; a per-axis factor scales Ixx alone."""
+    from dynval.robots import load_robot
+    from dynval.sweep.task import case_robot
+
+    doc = small_spec(trajectories=[{"kind": "paper-path"}],
+                     perturbations=[{"kind": "scale", "name": "moved", "com": [0.1, -0.2, 0.05],
+                                     "inertia": {"xx": 2.0, "yy": 1.0, "zz": 1.0}}])
+    (case,) = expand(parse_sweep(doc))
+    nominal = load_robot("paper-2r").model
+    with case_robot(case) as (robot, _):
+        for j in (1, 2):
+            a, b = nominal.inertias[j], robot.model.inertias[j]
+            assert b.mass == a.mass
+            assert np.allclose(b.lever - a.lever, [0.1, -0.2, 0.05], rtol=0, atol=1e-15)
+            assert b.inertia[0, 0] == pytest.approx(2 * a.inertia[0, 0], rel=1e-15)
+            assert np.array_equal(b.inertia[1:, 1:], a.inertia[1:, 1:])
+
+
+def test_the_documented_example_runs(client, tmp_path):
+    """docs/sweep-spec.md's example, as written: every case runs; the UR5 runs only its own methods."""
+    import yaml
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "sweep-spec.md").read_text()
+    block = text.split("## Example")[1].split("```yaml\n")[1].split("```")[0]
+    spec = tmp_path / "example.yaml"
+    spec.write_text(block)
+    assert yaml.safe_load(block)["name"] == "example"
+    outcome = run_sweep(spec, tmp_path / "out", scheduler=client, progress=False)
+    assert len(outcome.cases) == 2 * 2 * 2 + 2 and not outcome.errors and not outcome.missing
+    t = _table(tmp_path / "out")
+    assert set(t[t.case_robot == "ur5"].source) <= {"method1", "rnea", "crba"}
+    assert set(t[t.case_robot == "ur5"].reference) <= {"rnea", "crba"}
+    assert {"kinetostatics", "method1"} <= set(t[t.case_robot == "paper-2r"].source)
+    assert (tmp_path / "out" / "summary.html").is_file()

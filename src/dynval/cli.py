@@ -3,7 +3,8 @@
 Exit codes: 0 success; 2 bad input (a DynvalError or a bad option: one line on stderr, no traceback);
 1 an unexpected error (a bug: a short message and a hint; the traceback only with ``--debug``);
 130 interrupted; 3 ``dynval compare`` wrote its report but two exact engines disagree (failing rows);
-4 ``dynval sweep`` wrote its tables but some cases failed or were lost.
+4 ``dynval sweep`` wrote its tables but some cases failed or were lost; 5 ``dynval sweep`` lost its Dask
+cluster (partial tables and summary written).
 """
 
 from __future__ import annotations

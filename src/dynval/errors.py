@@ -109,3 +109,19 @@ class URDFSizeError(URDFError):
 class XacroError(ModelError):
     """A xacro file that cannot be expanded (the optional extra is missing, a package is not found, or
     xacro itself refuses it)."""
+
+
+class ClusterLostError(DynvalError):
+    """A sweep lost its Dask cluster before its end: the scheduler went away, or no worker was left.
+
+    Carries ``scheduler`` (its address), ``done`` and ``missing`` (case counts) and ``out`` (the sweep
+    folder, whose finished cases are kept and whose tables and summary are written for what finished).
+    """
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """A sweep stopped by Ctrl-C or SIGTERM after writing what finished (``outcome``: its SweepOutcome)."""
+
+    def __init__(self, outcome: Any) -> None:
+        super().__init__("interrupted")
+        self.outcome = outcome

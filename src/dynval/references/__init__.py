@@ -13,13 +13,19 @@ from . import aba, constraint, crba, premise, rnea
 from . import lagrange, mujoco
 
 
+def _always() -> bool:
+    return True
+
+
 @dataclass(frozen=True)
 class ReferenceSpec:
-    """A registered reference: id (the ``reference`` of its rows), entry point, title."""
+    """A registered reference: id (the ``reference`` of its rows), entry point, title, and ``available()``:
+    whether it can run in this process (False when its optional extra is not installed)."""
 
     id: str
     run: Callable
     title: str = ""
+    available: Callable[[], bool] = _always
 
 
 REFERENCES: dict[str, ReferenceSpec] = {
@@ -44,7 +50,8 @@ REFERENCES: dict[str, ReferenceSpec] = {
     "lagrange": ReferenceSpec("lagrange", lagrange.run,
                               title="Euler-Lagrange equations derived symbolically from the URDF (yourdfpy), not Pinocchio"),
     "mujoco": ReferenceSpec("mujoco", mujoco.run,
-                            title="MuJoCo (optional extra): mj_inverse on the same URDF, quirks handled (see references/mujoco.py)"),
+                            title="MuJoCo (optional extra): mj_inverse on the same URDF, quirks handled (see references/mujoco.py)",
+                            available=mujoco.available),
     "constraint": ReferenceSpec("constraint", constraint.run,
                                 title="Closed-loop arms: constrained inverse dynamics (KKT from CRBA, nonLinearEffects and "
                                       "the closure Jacobians) and its forward replay with constraintDynamics"),

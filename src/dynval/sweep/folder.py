@@ -2,34 +2,39 @@
 
 The layout (a *sweep folder*, marked by ``sweep.json``)::
 
-    DIR/sweep.json              the spec as given, the cases (index, id, parameters), the versions
-    DIR/cases/<id>/result.json  one case's result (rows, or its named error), written atomically
-    DIR/cases/<id>/robot.urdf   the perturbed URDF the case ran on (perturbed cases only)
-    DIR/cases/<id>/report/      the full report folder (write_report) of a worst case
-    DIR/metrics.parquet, .csv   every case's metrics rows with its parameters (case_* columns)
-    DIR/cases.parquet, .csv     one row per case: parameters, status, error
-    DIR/summary.md, .html       error distributions per method and variant, worst and failed cases
+    DIR/sweep.json               the spec as given, the versions, and every case: index, key, id,
+                                 parameters, its generated trajectory spec, perturbation, settings,
+                                 methods and references, and the command that reruns it alone
+    DIR/cases/<key>/result.json  one case's result (rows, or its named error), written atomically
+    DIR/cases/<key>/robot.urdf   the perturbed URDF the case ran on (perturbed cases only)
+    DIR/cases/<key>/report/      the full report folder (write_report) of a worst case
+    DIR/metrics.parquet, .csv    every case's metrics rows with its parameters (case_* columns)
+    DIR/cases.parquet, .csv      one row per case: parameters, status, error
+    DIR/runs.csv                 where and how long each case ran (worker, seconds): the one file that
+                                 differs from one run of the same sweep to the next
+    DIR/summary.md, .html        pass/fail counts and errors against each varied parameter, worst cases
     DIR/figures/*.png
 
 ``result.json`` is written to a temporary file and renamed (never half a file); a result that does
-not read back whole (e.g. after a power cut) counts as not done. The folder refuses to be a file, a
+not read back whole (e.g. after a power cut) counts as not done, and one of another id (other code,
+other installed references: :mod:`dynval.sweep.case`) as stale: the case runs again. The folder refuses to be a file, a
 symbolic link or a non-empty folder that is not a sweep folder.
 """
 
 from __future__ import annotations
 
-import contextlib
+import dataclasses
 import json
-import os
+import shlex
+import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-import numpy as np
-
 from ..errors import OutputError
+from ..io import dumps_json, write_atomically
 from ..report.files import _test_pause, write_folder_atomically
-from .case import Case, code_versions
+from .case import Case, code_versions, stale_reason
 from .spec import SCHEMA, SweepSpec
 from .task import RESULT_SCHEMA
 
@@ -44,10 +49,13 @@ class SweepOutcome:
     """What :func:`run_sweep` did.
 
     Attributes:
-        out: the sweep folder. cases: every case of the spec.
-        results: case id -> result document (every case with a result).
+        out: the sweep folder. spec: the spec. cases: every case of the spec.
+        results: case id -> result document (every case with a result of its id).
         computed: ids computed by this run. skipped: ids whose result was already there.
-        missing: ids without a result (their task was lost). reports: ids with a report folder.
+        stale: id -> why its stored result was not reused (other code, other installed references).
+        missing: ids without a result (lost with their worker, or not run: the cluster was lost, or
+            the sweep interrupted). lost: id -> why a case is missing. reports: ids with a report folder.
+        stopped: None, or why the sweep stopped before its end (the cluster lost, interrupted).
     """
 
     out: Path
@@ -56,8 +64,11 @@ class SweepOutcome:
     results: dict[str, dict[str, Any]]
     computed: list[str] = field(default_factory=list)
     skipped: list[str] = field(default_factory=list)
+    stale: dict[str, str] = field(default_factory=dict)
     missing: list[str] = field(default_factory=list)
+    lost: dict[str, str] = field(default_factory=dict)
     reports: list[str] = field(default_factory=list)
+    stopped: str | None = None
 
     @property
     def errors(self) -> list[str]:
@@ -84,64 +95,48 @@ def check_sweep_folder(out: Path) -> None:
         doc = json.loads(marker.read_text(encoding="utf-8"))
     except (OSError, ValueError):
         doc = None
-    if not isinstance(doc, dict) or doc.get("schema") != SCHEMA:
+    if not isinstance(doc, dict) or not str(doc.get("schema", "")).startswith(SCHEMA.split("/")[0] + "/"):
         raise OutputError(f"folder {out} is not a dynval sweep folder (no {MARKER}): refusing to write into it",
                           path=str(out))
 
 
-def write_atomically(path: Path, data: bytes | str) -> None:
-    """Write ``path`` through a temporary sibling and a rename (never half a file)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    payload = data.encode("utf-8") if isinstance(data, str) else data
-    try:
-        with open(tmp, "wb") as fh:  # no fsync: after a power cut a result may read back empty or cut,
-            fh.write(payload)       # and read_result() then takes the case as not done (it runs again)
-        os.replace(tmp, path)
-    except OSError as exc:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise OutputError(f"cannot write {path}: {exc.strerror or exc}", path=str(path)) from None
-    except BaseException:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise
-
-
-def _plain(obj: Any) -> Any:
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    raise TypeError(f"{type(obj).__name__} is not JSON")
-
-
 def dumps(doc: Any) -> str:
     """JSON text of a result (floats by repr, so they read back exactly; no NaN/inf)."""
-    return json.dumps(doc, indent=1, sort_keys=False, allow_nan=False, default=_plain) + "\n"
+    return dumps_json(doc, indent=1)
 
 
-def read_result(out: Path, case: Case) -> dict[str, Any] | None:
-    """The case's stored result, or None if there is none or it is not a whole result of this case."""
-    path = Path(out) / "cases" / case.id / RESULT
+def case_folder(out: Path, case: Case) -> Path:
+    return Path(out) / "cases" / case.key
+
+
+def read_result(out: Path, case: Case) -> tuple[dict[str, Any] | None, str | None]:
+    """(the case's stored result, None) when it is a whole result of this case's id; else (None, why not):
+    ``None`` when there is no whole result of its key, the reason (:func:`~dynval.sweep.case.stale_reason`)
+    when the result is of another id."""
+    path = case_folder(out, case) / RESULT
     try:
         doc = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
-        return None
-    if not isinstance(doc, dict) or doc.get("schema") != RESULT_SCHEMA or doc.get("id") != case.id:
-        return None
+        return None, None
+    if not isinstance(doc, dict) or doc.get("schema") != RESULT_SCHEMA or doc.get("key") != case.key:
+        return None, None
     if doc.get("status") not in ("ok", "error") or not isinstance(doc.get("rows"), list):
-        return None
-    return doc
+        return None, None
+    if doc.get("id") != case.id:
+        return None, stale_reason(doc, case)
+    return doc, None
 
 
 def store_result(out: Path, case: Case, doc: Mapping[str, Any]) -> dict[str, Any]:
-    """Write a finished case: ``robot.urdf`` (perturbed cases) first, then ``result.json``."""
-    folder = Path(out) / "cases" / case.id
+    """Write a finished case: ``robot.urdf`` (perturbed cases) first, then ``result.json``; a report
+    folder of an earlier result of the case's key is removed (it is not this result's)."""
+    folder = case_folder(out, case)
     folder.mkdir(parents=True, exist_ok=True)
     doc = dict(doc)
     text = doc.pop("urdf", None)
     doc.pop("report", None)
+    if (folder / REPORT).exists():
+        shutil.rmtree(folder / REPORT)
     if text:
         write_atomically(folder / URDF, text)
     doc["urdf_file"] = URDF if text else None
@@ -151,21 +146,42 @@ def store_result(out: Path, case: Case, doc: Mapping[str, Any]) -> dict[str, Any
 
 
 def store_report(out: Path, case: Case, files: Mapping[str, bytes]) -> Path:
-    """Write a case's report folder ``cases/<id>/report`` atomically from its files' bytes."""
+    """Write a case's report folder ``cases/<key>/report`` atomically from its files' bytes."""
     def fill(tmp: Path) -> None:
         for rel, data in sorted(files.items()):
             target = tmp / rel
             target.parent.mkdir(parents=True, exist_ok=True)
             target.write_bytes(data)
 
-    return write_folder_atomically(Path(out) / "cases" / case.id / REPORT, fill, force=True)
+    return write_folder_atomically(case_folder(out, case) / REPORT, fill, force=True)
 
 
 def has_report(out: Path, case: Case) -> bool:
-    return (Path(out) / "cases" / case.id / REPORT / "metrics.json").is_file()
+    return (case_folder(out, case) / REPORT / "metrics.json").is_file()
+
+
+def rerun_command(spec: SweepSpec, case: Case) -> str:
+    """The command that reruns one case alone, in this process without Dask, and writes its full report
+    folder (``dynval sweep SPEC --case KEY --out cases/KEY/alone``, paths relative to the sweep folder's
+    parent when the spec file is under it, else the spec file's name)."""
+    where = spec.source or "SPEC"
+    return " ".join(shlex.quote(w) for w in ("dynval", "sweep", where, "--case", case.key, "--out",
+                                                f"{case.key}-alone"))
+
+
+def case_record(spec: SweepSpec, case: Case) -> dict[str, Any]:
+    """What ``sweep.json`` says of a case: enough to read it, and to run it again alone."""
+    return {"index": case.index, "key": case.key, "id": case.id, "params": dict(case.params),
+            "robot": case.robot.label, "trajectory": {"spec": dict(case.trajectory.spec), "fv": case.trajectory.fv},
+            "perturbation": None if case.perturbation is None else case.perturbation.to_dict(),
+            "settings": {"cg": case.cg, "rt": case.rt, "gravity": None if case.gravity is None else list(case.gravity),
+                         "servo": None if case.servo is None else dataclasses.asdict(case.servo)},
+            "methods": list(case.methods), "references": list(case.references),
+            "derivatives": case.derivatives, "allow_limits": case.allow_limits,
+            "command": rerun_command(spec, case)}
 
 
 def write_marker(out: Path, spec: SweepSpec, cases: Sequence[Case]) -> None:
     doc = {"schema": SCHEMA, "name": spec.name, "spec": spec.document, "versions": code_versions(),
-           "cases": [{"index": c.index, "id": c.id, "params": dict(c.params)} for c in cases]}
+           "cases": [case_record(spec, c) for c in cases]}
     write_atomically(Path(out) / MARKER, dumps(doc))

@@ -1,8 +1,12 @@
-"""A perturbed robot of a sweep case: its URDF rewritten with scaled masses and inertias.
+"""A perturbed robot of a sweep case: its URDF rewritten with scaled masses and inertias, moved centres of mass.
 
-:func:`perturb_urdf` rewrites the URDF with every listed link's ``<mass>`` scaled by its mass factor
-and its ``<inertia>`` (ixx, ixy, ixz, iyy, iyz, izz, kg*m^2 about the centre of mass) by its inertia
-factor; ``<visual>`` and ``<collision>`` are dropped (meshes are never loaded, and relative mesh paths
+:func:`perturb_urdf` rewrites the URDF link by link: ``<mass>`` times its mass factor; the
+``<inertia>`` (ixx, ixy, ixz, iyy, iyz, izz, kg*m^2 about the centre of mass, in the ``<inertial>``
+frame) times its inertia factor (all six entries: a positive factor keeps it positive definite and
+within the triangle inequality), then ixx, iyy, izz times their per-axis factors (products of inertia
+unchanged; a result that is not a physical inertia is refused when the robot is loaded, by
+:mod:`dynval.urdf_checks`); the ``<inertial><origin xyz>`` (the centre of mass, m, in the link frame)
+plus its shift (the inertia about the centre of mass is unchanged by the move). ``<visual>`` and ``<collision>`` are dropped (meshes are never loaded, and relative mesh paths
 would not resolve from the temporary folder the case writes it to). The text is parsed with
 defusedxml (no DTD, entities or external references).
 """
@@ -22,15 +26,24 @@ INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 
 @dataclass(frozen=True)
 class Factors:
-    """Scale factors of one case, link by link (dimensionless, > 0): ``mass`` of ``<mass>``,
-    ``inertia`` of the six ``<inertia>`` entries."""
+    """One case's changes, link by link (module docstring): ``mass`` factors of ``<mass>``, ``inertia``
+    factors of the six ``<inertia>`` entries, ``inertia_axes`` factors (fx, fy, fz) of ixx, iyy, izz
+    (dimensionless, > 0), ``com`` shifts (dx, dy, dz) of the centre of mass (m, link frame)."""
 
     mass: Mapping[str, float] = field(default_factory=dict)
     inertia: Mapping[str, float] = field(default_factory=dict)
+    inertia_axes: Mapping[str, tuple[float, float, float]] = field(default_factory=dict)
+    com: Mapping[str, tuple[float, float, float]] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
-        """The JSON form (part of the case id and of ``sweep.json``)."""
-        return {"mass": dict(self.mass), "inertia": dict(self.inertia)}
+        """The JSON form (part of the case key and of ``sweep.json``); empty parts left out (so a mass and
+        inertia scaling keeps the form it had before per-axis and centre-of-mass changes existed)."""
+        out: dict[str, Any] = {"mass": dict(self.mass), "inertia": dict(self.inertia)}
+        if self.inertia_axes:
+            out["inertia_axes"] = {k: list(v) for k, v in self.inertia_axes.items()}
+        if self.com:
+            out["com"] = {k: list(v) for k, v in self.com.items()}
+        return out
 
 
 def _parse(data: bytes) -> ET.Element:
@@ -63,22 +76,39 @@ def perturb_urdf(data: bytes, factors: Factors) -> str:
     """
     root = _parse(data)
     links = {str(link.get("name")): link for link in root.findall("link")}
-    for what, table in (("mass", factors.mass), ("inertia", factors.inertia)):
-        for name, f in sorted(table.items()):
-            link = links.get(name)
-            inertial = None if link is None else link.find("inertial")
-            if inertial is None:
-                raise ModelError(f"perturbation: link {name!r} has no <inertial> to scale", element=name)
-            if what == "mass":
-                el = inertial.find("mass")
-                el.set("value", repr(float(el.get("value")) * float(f)))
-            else:
-                el = inertial.find("inertia")
-                if el is None:
-                    raise ModelError(f"perturbation: link {name!r} has no <inertia> to scale", element=name)
-                for key in INERTIA_KEYS:
-                    if el.get(key) is not None:
-                        el.set(key, repr(float(el.get(key)) * float(f)))
+
+    def part(name: str, tag: str) -> ET.Element:
+        link = links.get(name)
+        inertial = None if link is None else link.find("inertial")
+        if inertial is None:
+            raise ModelError(f"perturbation: link {name!r} has no <inertial> to change", element=name)
+        if tag == "inertial":
+            return inertial
+        el = inertial.find(tag)
+        if el is None:
+            raise ModelError(f"perturbation: link {name!r} has no <{tag}> to scale", element=name)
+        return el
+
+    def scale(el: ET.Element, keys: tuple[str, ...], f: float) -> None:
+        for key in keys:
+            if el.get(key) is not None:
+                el.set(key, repr(float(el.get(key)) * float(f)))
+
+    for name, f in sorted(factors.mass.items()):
+        scale(part(name, "mass"), ("value",), f)
+    for name, f in sorted(factors.inertia.items()):
+        scale(part(name, "inertia"), INERTIA_KEYS, f)
+    for name, fs in sorted(factors.inertia_axes.items()):
+        el = part(name, "inertia")
+        for key, f in zip(("ixx", "iyy", "izz"), fs):
+            scale(el, (key,), f)
+    for name, shift in sorted(factors.com.items()):
+        inertial = part(name, "inertial")
+        origin = inertial.find("origin")
+        if origin is None:
+            origin = ET.SubElement(inertial, "origin")
+        xyz = [float(x) for x in (origin.get("xyz") or "0 0 0").split()]
+        origin.set("xyz", " ".join(repr(a + float(d)) for a, d in zip(xyz, shift)))
     for link in root.findall("link"):
         for tag in ("visual", "collision"):
             for el in link.findall(tag):

@@ -2,20 +2,28 @@
 
 Tables (written with pyarrow; CSV by this module, floats by ``repr`` so they read back exactly):
 
-* ``metrics``: one row per metrics row of every case that ran, columns ``case_index``, ``case_id``,
-  ``case_<parameter>`` (:func:`dynval.sweep.case.param_columns`), then the metrics.json row fields
-  (REPORT-SCHEMA.md; ``undefined_at`` as space-separated sample indices), then any extra row field.
-  Sorted by case index, then the row key (quantity, source, variant, reference, sampling, coordinates).
-* ``cases``: one row per case of the spec: index, id, parameters, ``status`` (``ok``, ``error``,
+* ``metrics``: one row per metrics row of every case that ran, columns ``case_index``, ``case_key``,
+  ``case_id``, ``case_<parameter>`` (:func:`dynval.sweep.case.param_columns`: every varied field its own
+  typed column), then the metrics.json row fields (REPORT-SCHEMA.md; ``undefined_at`` as space-separated
+  sample indices), then any extra row field. Sorted by case index, then the row key (quantity, source,
+  variant, reference, sampling, coordinates).
+* ``cases``: one row per case of the spec: index, key, id, parameters, ``status`` (``ok``, ``error``,
   ``missing``), ``error_type``, ``error_message``, ``error_internal``, ``rows``, ``notes``,
   ``warnings`` (JSON text), ``report`` (the case's report folder, relative, when written).
+* ``runs.csv``: where and how long each case with a result ran (``worker``, ``seconds``).
 
-The summary measures a case by its *case error*: for each (source, variant, reference, sampling),
-the largest ``max_rel_error`` (max |error| / max |reference|, dimensionless) over that case's rows of
-that group (every quantity and coordinate set). For every method (a source in the METHODS registry)
-its distributions over the cases are drawn as box plots against every swept parameter (a parameter
-with 2 to :data:`MAX_LEVELS` values; references checked against each other are in the tables only); worst cases are
-the ``worst`` cases with the largest case error of each source; they get their own report folders.
+The summary answers "which parameter breaks which method". A *group* is a (method, variant, quantity,
+sampling): the rows of a method's series of that quantity against every reference and coordinate set,
+on one sampling (``paper-fd``: the formula alone; ``exact``: the formula and the differences it is fed).
+In a case a group *fails* when any of its rows fails on the samples where it is defined
+(``verdict_where_defined`` for an undefined row), is *undefined* when a row is defined nowhere and none
+fails, and *passes* otherwise; its *error* is the largest ``max_rel_error`` (max |error| / max
+|reference|, dimensionless) of its rows. The summary gives, for each varied parameter, the pass/fail
+counts of every group at each of its values; for each numeric varied parameter and method a figure of
+the groups' errors against it, a panel per robot (figure slots go round the methods, so each method has
+its first figure before any has a second; ``reports.max_figures`` in all), each figure's points also
+written as CSV beside it; the ``worst`` cases of each source with the command that reruns each alone;
+the failed, missing and not-applicable ones.
 """
 
 from __future__ import annotations
@@ -37,23 +45,31 @@ import jinja2
 import numpy as np
 from markupsafe import Markup
 
+from ..io import write_atomically
 from ..methods import METHODS
-from ..references import REFERENCES
 from ..report.figures import PALETTE, figure_style, log_helps, new_figure, save_png, set_log_y
 from .case import Case, param_columns
-from .folder import SweepOutcome, write_atomically
+from .folder import SweepOutcome, rerun_command
 
 ROW_FIELDS = ("quantity", "unit", "source", "variant", "reference", "sampling", "coordinates", "max_abs_error",
               "k_at_max", "rms_error", "max_rel_error", "tolerance", "verdict", "samples_compared", "undefined_at",
               "verdict_where_defined", "note")
 ROW_KEY = ("quantity", "source", "variant", "reference", "sampling", "coordinates")
 CASE_FIELDS = ("status", "error_type", "error_message", "error_internal", "rows", "notes", "warnings", "report")
-#: A parameter with more distinct values than this is not drawn as boxes.
-MAX_LEVELS = 12
 #: At most this many summary figures by default (the spec's ``reports.max_figures``).
 MAX_FIGURES = 16
-#: Where a zero case error is drawn on a log axis.
+#: Where a zero error is drawn on a log axis.
 LOG_FLOOR = 1e-17
+#: A figure draws at most this many groups (the largest errors first); the others are in its CSV.
+MAX_SERIES = 10
+#: A parameter with more distinct values than this gets no pass/fail table (its figure remains).
+MAX_LEVELS = 24
+
+
+def is_method_row(row: Mapping[str, Any]) -> bool:
+    """A method's row (its ``kind``; before rows had one, a source in the methods registry)."""
+    kind = row.get("kind")
+    return kind == "method" if kind is not None else row.get("source") in METHODS
 
 
 # --- tables ---------------------------------------------------------------------------------------------
@@ -69,13 +85,14 @@ def metrics_records(cases: Sequence[Case], results: Mapping[str, Mapping[str, An
     params = param_columns(cases)
     extra = sorted({k for c in cases for r in results.get(c.id, {}).get("rows", []) for k in r
                     if k not in ROW_FIELDS})
-    columns = ["case_index", "case_id", *(f"case_{p}" for p in params), *ROW_FIELDS, *extra]
+    columns = ["case_index", "case_key", "case_id", *(f"case_{p}" for p in params), *ROW_FIELDS, *extra]
     records = []
     for c in sorted(cases, key=lambda c: c.index):
         doc = results.get(c.id)
         if doc is None or doc.get("status") != "ok":
             continue
-        head = {"case_index": c.index, "case_id": c.id, **{f"case_{p}": c.params.get(p) for p in params}}
+        head = {"case_index": c.index, "case_key": c.key, "case_id": c.id,
+                **{f"case_{p}": c.params.get(p) for p in params}}
         rows = sorted(doc["rows"], key=lambda r: tuple(str(r.get(k, "")) for k in ROW_KEY))
         for r in rows:
             rec = dict(head)
@@ -94,19 +111,20 @@ def cases_records(cases: Sequence[Case], results: Mapping[str, Mapping[str, Any]
                   reports: Sequence[str] = ()) -> tuple[list[str], list[dict]]:
     """(columns, records) of the cases table: one record per case, in index order."""
     params = param_columns(cases)
-    columns = ["case_index", "case_id", *(f"case_{p}" for p in params), *CASE_FIELDS]
+    columns = ["case_index", "case_key", "case_id", *(f"case_{p}" for p in params), *CASE_FIELDS]
     have = set(reports)
     records = []
     for c in sorted(cases, key=lambda c: c.index):
         doc = results.get(c.id)
         err = (doc or {}).get("error") or {}
-        rec = {"case_index": c.index, "case_id": c.id, **{f"case_{p}": c.params.get(p) for p in params},
+        rec = {"case_index": c.index, "case_key": c.key, "case_id": c.id,
+               **{f"case_{p}": c.params.get(p) for p in params},
                "status": "missing" if doc is None else doc["status"], "error_type": err.get("type"),
                "error_message": err.get("message"), "error_internal": err.get("internal"),
                "rows": None if doc is None else len(doc.get("rows", [])),
                "notes": None if doc is None else json.dumps(doc.get("notes", {}), sort_keys=True),
                "warnings": None if doc is None else json.dumps(doc.get("warnings", [])),
-               "report": f"cases/{c.id}/report" if c.id in have else None}
+               "report": f"cases/{c.key}/report" if c.id in have else None}
         records.append(rec)
     return columns, records
 
@@ -171,7 +189,7 @@ def parquet_bytes(columns: Sequence[str], records: Sequence[Mapping[str, Any]]) 
     return sink.getvalue().to_pybytes()
 
 
-# --- case errors and worst cases ---------------------------------------------------------------------
+# --- worst cases ---------------------------------------------------------------------------------------
 
 def _largest_errors(cases: Sequence[Case], results: Mapping[str, Mapping[str, Any]],
                     key: Callable[[Mapping[str, Any]], Any]) -> dict[Any, dict[str, tuple[float, dict]]]:
@@ -191,11 +209,6 @@ def _largest_errors(cases: Sequence[Case], results: Mapping[str, Mapping[str, An
             if best is None or x > best[0]:
                 out[k][c.id] = (float(x), r)
     return dict(out)
-
-
-def case_errors(cases: Sequence[Case], results: Mapping[str, Mapping[str, Any]]) -> dict[tuple, dict[str, tuple]]:
-    """(source, variant, reference, sampling) -> case id -> (case error, the row that gives it)."""
-    return _largest_errors(cases, results, lambda r: (r["source"], r["variant"], r["reference"], r["sampling"]))
 
 
 def worst_by_source(cases: Sequence[Case], results: Mapping[str, Mapping[str, Any]], n: int
@@ -224,7 +237,7 @@ def swept_parameters(cases: Sequence[Case]) -> list[tuple[str, list[Any]]]:
     out = []
     seen: list[frozenset] = []
     for p in param_columns(cases):
-        if "." in p:
+        if p.startswith(("mass_scale.", "inertia_scale.")):
             continue
         values = {c.params.get(p) for c in cases} - {None}
         if len(values) < 2:
@@ -244,6 +257,83 @@ def _sort_value(v: Any) -> tuple:
     return (0, float(v), "") if isinstance(v, (int, float)) and not isinstance(v, bool) else (1, 0.0, str(v))
 
 
+def _is_numeric(values: Sequence[Any]) -> bool:
+    return bool(values) and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+
+
+# --- groups: (method, variant, quantity) per case ----------------------------------------------------------
+
+Group = tuple[str, str, str, str]
+
+
+def row_verdict(row: Mapping[str, Any]) -> str:
+    """A row's verdict on the samples where it is defined (``undefined`` only when it has none)."""
+    v = str(row.get("verdict", "pass"))
+    return str(row.get("verdict_where_defined") or v) if v == "undefined" else v
+
+
+def group_outcomes(cases: Sequence[Case], results: Mapping[str, Mapping[str, Any]]
+                   ) -> dict[Group, dict[str, tuple[str, float | None]]]:
+    """(source, variant, quantity, sampling) of the methods' rows -> case id -> (verdict, error) (module
+    docstring): ``fail`` if any row fails where it is defined, else ``undefined`` if one is defined
+    nowhere, else ``pass``; the largest ``max_rel_error`` (None when no row has one)."""
+    out: dict[Group, dict[str, tuple[str, float | None]]] = defaultdict(dict)
+    rank = {"pass": 0, "undefined": 1, "fail": 2}
+    for c in cases:
+        doc = results.get(c.id)
+        if doc is None or doc.get("status") != "ok":
+            continue
+        for r in doc["rows"]:
+            if not is_method_row(r):
+                continue
+            g = (str(r["source"]), str(r.get("variant") or ""), str(r["quantity"]), str(r["sampling"]))
+            verdict, err = out[g].get(c.id, ("pass", None))
+            v = row_verdict(r)
+            if rank.get(v, 0) > rank[verdict]:
+                verdict = v
+            x = r.get("max_rel_error")
+            if x is not None and (err is None or x > err):
+                err = float(x)
+            out[g][c.id] = (verdict, err)
+    return {g: out[g] for g in sorted(out, key=_group_order)}
+
+
+def _group_order(g: Group) -> tuple:
+    order = {m: i for i, m in enumerate(METHODS)}
+    return (order.get(g[0], len(order)), g[0], g[1], g[2], g[3])
+
+
+def _group_label(g: Group) -> str:
+    return " ".join(x for x in (g[1], g[2], f"({g[3]})") if x)
+
+
+def pass_fail_tables(cases: Sequence[Case], groups: Mapping[Group, Mapping[str, tuple[str, float | None]]],
+                     swept: Sequence[tuple[str, list[Any]]]) -> list[dict[str, Any]]:
+    """For each varied parameter (at most :data:`MAX_LEVELS` values): each group's pass/fail/undefined
+    counts of cases at each value."""
+    value_of = {p: {c.id: c.params.get(p) for c in cases} for p, _ in swept}
+    tables = []
+    for p, values in swept:
+        if len(values) > MAX_LEVELS:
+            continue
+        rows = []
+        for g, per in groups.items():
+            cells = []
+            for v in values:
+                verdicts = [verdict for cid, (verdict, _) in per.items() if value_of[p][cid] == v]
+                cells.append({"pass": verdicts.count("pass"), "fail": verdicts.count("fail"),
+                              "undefined": verdicts.count("undefined")} if verdicts else None)
+            rows.append({"source": g[0], "variant": g[1], "quantity": g[2], "sampling": g[3], "cells": cells})
+        tables.append({"parameter": p, "values": [_fmt(v) for v in values], "rows": rows})
+    return tables
+
+
+def _cell_text(cell: Mapping[str, int] | None) -> str:
+    if cell is None:
+        return "-"
+    return f"{cell['pass']}/{cell['fail']}" + (f" ({cell['undefined']})" if cell["undefined"] else "")
+
+
 # --- figures ---------------------------------------------------------------------------------------------
 
 def _fmt(x: Any) -> str:
@@ -252,163 +342,141 @@ def _fmt(x: Any) -> str:
     return str(x)
 
 
-def box_stats(values) -> dict[str, Any]:
-    """Tukey's box of a sample: quartiles (linear interpolation), whiskers at the furthest values
-    within 1.5 IQR of the box, the values beyond them."""
-    v = np.sort(np.asarray(values, dtype=float))
-    q1, med, q3 = (float(x) for x in np.percentile(v, [25, 50, 75]))
-    iqr = q3 - q1
-    inside = v[(v >= q1 - 1.5 * iqr) & (v <= q3 + 1.5 * iqr)]
-    return {"q1": q1, "median": med, "q3": q3, "lo": float(inside.min()), "hi": float(inside.max()),
-            "fliers": v[(v < q1 - 1.5 * iqr) | (v > q3 + 1.5 * iqr)]}
+def figure_jobs(cases: Sequence[Case], groups: Mapping[Group, Mapping[str, tuple[str, float | None]]],
+                swept: Sequence[tuple[str, list[Any]]], *, max_figures: int = MAX_FIGURES
+                ) -> tuple[list[dict[str, Any]], list[str]]:
+    """The error-against-parameter figures to draw, as plain data (so that a Dask worker can draw them),
+    and the notes: one per (method, numeric varied parameter), slots going round the methods."""
+    notes = []
+    numeric = [(p, values) for p, values in swept if _is_numeric(values)]
+    if not numeric:
+        notes.append("No numeric parameter takes two or more values: no figures of errors against parameters.")
+        return [], notes
+    by_id = {c.id: c for c in cases}
+    sources = list(dict.fromkeys(g[0] for g in groups))
+    if not sources:
+        notes.append("No method produced rows: no figures.")
+        return [], notes
+    jobs, left = [], []
+    for p, _ in numeric:  # round robin: every method's figure for this parameter before the next parameter
+        for source in sources:
+            mine = {g: per for g, per in groups.items() if g[0] == source}
+            top = sorted(mine, key=lambda g: (-max((e for _, e in mine[g].values() if e is not None),
+                                                   default=-1.0), g))
+            points = []
+            for g in mine:
+                for cid, (verdict, err) in mine[g].items():
+                    c = by_id[cid]
+                    x = c.params.get(p)
+                    if err is None or x is None:
+                        continue
+                    points.append({"robot": str(c.params["robot"]), "variant": g[1], "quantity": g[2],
+                                   "sampling": g[3], "value": float(x), "case_key": c.key, "error": float(err),
+                                   "verdict": verdict})
+            if not points:
+                continue
+            if len(jobs) >= max_figures:
+                left.append(f"{source} against `{p}`")
+                continue
+            drawn = [_group_label(g) for g in top[:MAX_SERIES]]
+            jobs.append({"name": _slug(f"error-{source}-{p}"), "source": source, "parameter": p,
+                         "points": sorted(points, key=lambda q: (q["robot"], q["variant"], q["quantity"],
+                                                                 q["sampling"], q["value"], q["case_key"])),
+                         "drawn": drawn, "others": max(0, len(top) - MAX_SERIES)})
+    if left:
+        notes.append(f"At most {max_figures} figures (reports.max_figures in the spec): not drawn, see the "
+                     "tables: " + "; ".join(left) + ".")
+    return jobs, notes
 
 
-def _draw_boxes(ax, stats: Sequence[Mapping[str, Any]], positions: Sequence[float], width: float, color: str) -> None:
-    """Boxes drawn with a few collections (much faster than ``Axes.boxplot`` for many small panels)."""
-    pos = np.asarray(positions, dtype=float)
-    q1 = np.array([s["q1"] for s in stats])
-    q3 = np.array([s["q3"] for s in stats])
-    ax.bar(pos, q3 - q1, bottom=q1, width=width, color=color, alpha=0.55, edgecolor=color, linewidth=0.8)
-    ax.vlines(pos, [s["lo"] for s in stats], q1, color=color, linewidth=0.9)
-    ax.vlines(pos, q3, [s["hi"] for s in stats], color=color, linewidth=0.9)
-    ax.hlines([s["median"] for s in stats], pos - width / 2, pos + width / 2, color="#222222", linewidth=1.2)
-    fx = [p for p, s in zip(pos, stats) for _ in s["fliers"]]
-    fy = [y for s in stats for y in s["fliers"]]
-    if fx:
-        ax.plot(fx, fy, linestyle="none", marker="o", markersize=2.5, markerfacecolor="none", markeredgecolor=color)
-
-
-def draw_box_figure(source: str, reference: str, parameter: str, levels: Sequence[Any],
-                    groups: Mapping[tuple[str, str], Mapping[str, float]], level_of: Mapping[str, Any], path
-                    ) -> tuple[int, int, bool]:
-    """One figure: a panel per variant, a box per (parameter value, sampling) of the case errors.
-
-    Args:
-        groups: (variant, sampling) -> case id -> case error. level_of: case id -> its parameter value.
-        path: a file name or a binary file object the PNG is written to.
-
-    Returns:
-        (width, height in pixels, whether the y axis is logarithmic).
-    """
-    variants = sorted({v for v, _ in groups})
-    samplings = sorted({s for _, s in groups})
-    ncol = min(4, len(variants))
-    nrow = math.ceil(len(variants) / ncol)
-    panel = max(3.4, 1.0 + 0.32 * len(levels) * len(samplings))
-    width, height = min(panel * ncol, 16.0), 2.3 * nrow + 0.9
+def draw_error_figure(job: Mapping[str, Any], path) -> tuple[int, int, bool]:
+    """One figure: a panel per robot, each drawn group's errors (points) and their median at each value
+    (line) against the parameter. Returns (width, height in pixels, whether the y axis is logarithmic)."""
+    robots = sorted({q["robot"] for q in job["points"]})
+    ncol = min(3, len(robots))
+    nrow = math.ceil(len(robots) / ncol)
+    width, height = min(4.6 * ncol + 2.6, 16.0), 2.9 * nrow + 0.9
+    drawn = list(job["drawn"])
     with figure_style():
         fig = new_figure(width, height)
-        everything = [x for g in groups.values() for x in g.values()]
-        use_log = log_helps(np.asarray(everything, dtype=float))
+        ys = np.asarray([q["error"] for q in job["points"] if _point_label(job, q) in drawn], dtype=float)
+        use_log = log_helps(ys)
         axes = fig.subplots(nrow, ncol, squeeze=False, sharey=True)
-        fig.subplots_adjust(left=0.75 / width, right=1 - 0.15 / width, bottom=0.75 / height, top=1 - 0.75 / height,
-                            wspace=0.08, hspace=0.55)  # fixed margins (inches): no layout pass
-        nlev, nsam = len(levels), len(samplings)
-        span = 0.8 / nsam
-        for i, variant in enumerate(variants):
+        fig.subplots_adjust(left=0.75 / width, right=1 - 2.5 / width, bottom=0.7 / height, top=1 - 0.7 / height,
+                            wspace=0.08, hspace=0.45)  # fixed margins (inches), room for the legend on the right
+        for i, robot in enumerate(robots):
             ax = axes[i // ncol][i % ncol]
-            for j, sampling in enumerate(samplings):
-                stats, pos = [], []
-                for li, level in enumerate(levels):
-                    vals = [x for cid, x in groups.get((variant, sampling), {}).items() if level_of.get(cid) == level]
-                    if vals:
-                        arr = np.asarray(vals, dtype=float)
-                        stats.append(box_stats(np.maximum(arr, LOG_FLOOR) if use_log else arr))
-                        pos.append(li + (j - (nsam - 1) / 2) * span)
-                if not stats:
+            for j, label in enumerate(drawn):
+                pts = [q for q in job["points"] if q["robot"] == robot
+                       and _point_label(job, q) == label]
+                if not pts:
                     continue
                 color = PALETTE[j % len(PALETTE)]
-                _draw_boxes(ax, stats, pos, span * 0.85, color)
-                ax.plot([], [], color=color, linewidth=6, alpha=0.55, label=sampling)
-            ax.set_xticks(range(nlev))
-            ax.set_xticklabels([_fmt(v) for v in levels], rotation=30 if nlev > 6 else 0)
-            ax.set_xlim(-0.6, nlev - 0.4)
-            ax.set_title(variant or "(no variant)")
+                xs = np.asarray([q["value"] for q in pts])
+                yv = np.asarray([q["error"] for q in pts])
+                if use_log:
+                    yv = np.maximum(yv, LOG_FLOOR)
+                ax.plot(xs, yv, linestyle="none", marker="o", markersize=3, color=color, alpha=0.6)
+                levels = np.unique(xs)
+                ax.plot(levels, [float(np.median(yv[xs == v])) for v in levels], color=color, linewidth=1.2,
+                        label=label if i == 0 else None)
+            ax.set_title(robot)
             if use_log:
                 set_log_y(ax)
             if i % ncol == 0:
                 ax.set_ylabel("max rel. error")
-            if i // ncol == nrow - 1 or i + ncol >= len(variants):
-                ax.set_xlabel(parameter)
-            if i == 0:
-                ax.legend(loc="best", title="sampling")
-        for k in range(len(variants), nrow * ncol):
+            ax.set_xlabel(job["parameter"])
+        for k in range(len(robots), nrow * ncol):
             axes[k // ncol][k % ncol].set_visible(False)
-        if everything:  # the shared y range, from the data (bars of zero height do not autoscale)
-            ys = np.asarray(everything, dtype=float)
+        if len(ys):
+            lo, hi = float(np.maximum(ys, LOG_FLOOR).min() if use_log else ys.min()), float(ys.max())
             if use_log:
-                ys = np.maximum(ys, LOG_FLOOR)
-                axes[0][0].set_ylim(float(ys.min()) / 3.0, float(ys.max()) * 3.0)
+                axes[0][0].set_ylim(lo / 3.0, max(hi, lo) * 3.0)
             else:
-                pad = 0.06 * (float(ys.max()) - float(ys.min())) or 0.06 * max(abs(float(ys.max())), 1e-300)
-                axes[0][0].set_ylim(float(ys.min()) - pad, float(ys.max()) + pad)
-        fig.suptitle(f"{source} vs {reference}: case error against {parameter}")
+                pad = 0.06 * (hi - lo) or 0.06 * max(abs(hi), 1e-300)
+                axes[0][0].set_ylim(lo - pad, hi + pad)
+        handles, labels = axes[0][0].get_legend_handles_labels()
+        if handles:
+            fig.legend(handles, labels, loc="upper right", fontsize=7, title=job["source"], title_fontsize=8)
+        fig.suptitle(f"{job['source']}: error against {job['parameter']}")
         w, h = save_png(fig, path)
         return w, h, use_log
 
 
-def figure_jobs(cases: Sequence[Case], errors: Mapping[tuple, Mapping[str, tuple]], *,
-                max_figures: int = MAX_FIGURES) -> tuple[list[dict[str, Any]], list[str]]:
-    """The box plots to draw, as plain data (so that a Dask worker can draw them), and the notes."""
-    notes = []
-    params = []
-    for p, values in swept_parameters(cases):
-        if len(values) > MAX_LEVELS:
-            notes.append(f"`{p}` takes {len(values)} values (more than {MAX_LEVELS}): not drawn as boxes; "
-                         "see the tables.")
-        else:
-            params.append((p, values))
-    pairs: dict[tuple[str, str], dict[tuple[str, str], dict]] = defaultdict(dict)
-    others = set()
-    for (source, variant, reference, sampling), per in errors.items():
-        if source in METHODS:  # the methods under test; references checked against each other: tables only
-            pairs[(source, reference)][(variant, sampling)] = {cid: x for cid, (x, _) in per.items()}
-        else:
-            others.add(source)
-    if others:
-        notes.append(f"Rows whose source is not a method ({', '.join(f'`{x}`' for x in sorted(others))}: references "
-                     "checked against each other, simulated motions against their plan) are in the tables, not drawn.")
-    if not params:
-        notes.append("No parameter takes two or more values: no box plots.")
-        return [], notes
-    # the core references first (registry order: rnea, crba, premise, ...), every method at each
-    ref_rank = {r: i for i, r in enumerate(REFERENCES)}
-    src_rank = {m: i for i, m in enumerate(METHODS)}
-    order = sorted(pairs, key=lambda sr: (ref_rank.get(sr[1], len(ref_rank)), sr[1], src_rank.get(sr[0], 0), sr[0]))
-    jobs = []
-    left = []
-    for (source, reference) in order:
-        for p, values in params:
-            if len(jobs) >= max_figures:
-                left.append(f"{source} vs {reference} against `{p}`")
-                continue
-            jobs.append({"name": _slug(f"box-{source}-{reference}-{p}"), "source": source, "reference": reference,
-                         "parameter": p, "levels": list(values), "groups": pairs[(source, reference)],
-                         "level_of": {c.id: c.params.get(p) for c in cases}})
-    if left:
-        notes.append(f"At most {max_figures} figures (reports.max_figures in the spec): not drawn, see the tables: "
-                     + "; ".join(left) + ".")
-    return jobs, notes
+def _point_label(job: Mapping[str, Any], q: Mapping[str, Any]) -> str:
+    return _group_label((job["source"], q["variant"], q["quantity"], q["sampling"]))
+
+
+def figure_csv(job: Mapping[str, Any]) -> str:
+    """The figure's points (every group of the method, drawn or not) as CSV."""
+    cols = ["robot", "source", "variant", "quantity", "sampling", job["parameter"], "case_key", "max_rel_error",
+            "verdict"]
+    recs = [{**q, "source": job["source"], job["parameter"]: q["value"], "max_rel_error": q["error"]}
+            for q in job["points"]]
+    return csv_text(cols, recs)
 
 
 def render_job(job: Mapping[str, Any]) -> dict[str, Any]:
-    """Draw one job of :func:`figure_jobs` -> its page entry and the PNG bytes (``png``)."""
+    """Draw one job of :func:`figure_jobs` -> its page entry, the PNG bytes (``png``) and its CSV (``csv``)."""
     buf = io.BytesIO()
-    w, h, log = draw_box_figure(job["source"], job["reference"], job["parameter"], job["levels"], job["groups"],
-                                job["level_of"], buf)
-    source, reference, p = job["source"], job["reference"], job["parameter"]
-    return {"name": job["name"], "file": f"figures/{job['name']}.png", "width": w, "height": h,
-            "title": f"{source} vs {reference} against {p}", "png": buf.getvalue(),
-            "caption": (f"Case error (largest max_rel_error of the case's {source} rows against {reference}, per "
-                        f"variant and sampling) for each value of `{p}`; each box spans the cases at that value (all "
-                        "other parameters)." + (f" Log scale; a zero is drawn at {LOG_FLOOR:g}." if log else ""))}
+    w, h, log = draw_error_figure(job, buf)
+    source, p = job["source"], job["parameter"]
+    others = f" {job['others']} more groups are in the CSV." if job["others"] else ""
+    return {"name": job["name"], "file": f"figures/{job['name']}.png", "data": f"figures/{job['name']}.csv",
+            "width": w, "height": h, "title": f"{source}: error against {p}", "png": buf.getvalue(),
+            "csv": figure_csv(job),
+            "caption": (f"Each {source} group's error (the largest max_rel_error of its rows against every reference "
+                        f"and coordinate set, on one sampling) in each case, against `{p}`, a panel per robot; the line joins "
+                        f"the medians at each value. The {len(job['drawn'])} groups with the largest errors are "
+                        "drawn." + others + (f" Log scale; a zero is drawn at {LOG_FLOOR:g}." if log else ""))}
 
 
-def summary_figures(cases: Sequence[Case], errors: Mapping[tuple, Mapping[str, tuple]], folder: Path, *,
-                    client=None, max_figures: int = MAX_FIGURES) -> tuple[list[dict[str, Any]], list[str]]:
-    """Draw the box plots into ``folder`` (on the Dask ``client``'s workers when one is given, one task
-    per figure; else here); returns (figures: name, file, title, caption, width, height; notes)."""
-    jobs, notes = figure_jobs(cases, errors, max_figures=max_figures)
+def summary_figures(cases: Sequence[Case], groups: Mapping[Group, Mapping[str, tuple[str, float | None]]],
+                    swept: Sequence[tuple[str, list[Any]]], folder: Path, *, client=None,
+                    max_figures: int = MAX_FIGURES) -> tuple[list[dict[str, Any]], list[str]]:
+    """Draw the figures into ``folder`` (on the Dask ``client``'s workers when one is given, one task per
+    figure; else here) -> (figures: name, file, data, title, caption, width, height; notes)."""
+    jobs, notes = figure_jobs(cases, groups, swept, max_figures=max_figures)
     if not jobs:
         return [], notes
     if client is not None and len(jobs) > 1:
@@ -420,6 +488,7 @@ def summary_figures(cases: Sequence[Case], errors: Mapping[tuple, Mapping[str, t
     figures = []
     for f in drawn:
         (folder / f"{f['name']}.png").write_bytes(f.pop("png"))
+        (folder / f"{f['name']}.csv").write_text(f.pop("csv"), encoding="utf-8")
         figures.append(f)
     return figures, notes
 
@@ -439,8 +508,20 @@ def _params_text(case: Case, swept: Sequence[str]) -> str:
     return ", ".join(f"{k} = {_fmt(case.params.get(k))}" for k in keys)
 
 
-def page_data(outcome: SweepOutcome, *, lost: Mapping[str, str], figures: Sequence[Mapping[str, Any]], notes: Sequence[str]
-              ) -> dict[str, Any]:
+def runs_records(cases: Sequence[Case], results: Mapping[str, Mapping[str, Any]]) -> tuple[list[str], list[dict]]:
+    """(columns, records) of ``runs.csv``: where and how long each case with a result ran."""
+    cols = ["case_index", "case_key", "case_id", "status", "worker", "seconds"]
+    recs = []
+    for c in sorted(cases, key=lambda c: c.index):
+        doc = results.get(c.id)
+        if doc is not None:
+            run = doc.get("run") or {}
+            recs.append({"case_index": c.index, "case_key": c.key, "case_id": c.id, "status": doc["status"],
+                         "worker": run.get("worker"), "seconds": run.get("seconds")})
+    return cols, recs
+
+
+def page_data(outcome: SweepOutcome, *, figures: Sequence[Mapping[str, Any]], notes: Sequence[str]) -> dict[str, Any]:
     """Everything the Markdown and HTML pages show (the same content in both)."""
     cases = outcome.cases
     results = outcome.results
@@ -448,39 +529,50 @@ def page_data(outcome: SweepOutcome, *, lost: Mapping[str, str], figures: Sequen
     swept = swept_parameters(cases)
     swept_names = [p for p, _ in swept]
     reports = set(outcome.reports)
-    errors = case_errors(cases, results)
-    dist_rows = []
-    for key in sorted(errors):
-        per = errors[key]
-        vals = np.asarray([x for x, _ in per.values()], dtype=float)
-        worst_id = max(per, key=lambda cid: (per[cid][0], -by_id[cid].index))
-        dist_rows.append({"source": key[0], "variant": key[1], "reference": key[2], "sampling": key[3],
-                          "cases": len(per), "median": float(np.median(vals)),
-                          "p90": float(np.quantile(vals, 0.9)), "max": float(vals.max()), "worst": worst_id,
-                          "worst_report": worst_id in reports})
-    worst = []
+    groups = group_outcomes(cases, results)
+    overall = []
+    for g, per in groups.items():
+        verdicts = [v for v, _ in per.values()]
+        errs = [e for _, e in per.values() if e is not None]
+        worst = max(per, key=lambda cid: (per[cid][1] if per[cid][1] is not None else -1.0, -by_id[cid].index))
+        overall.append({"source": g[0], "variant": g[1], "quantity": g[2], "sampling": g[3], "cases": len(per),
+                        "pass": verdicts.count("pass"), "fail": verdicts.count("fail"),
+                        "undefined": verdicts.count("undefined"),
+                        "median": float(np.median(errs)) if errs else None, "max": max(errs) if errs else None,
+                        "worst": by_id[worst].key, "worst_report": worst in reports})
+    worst_rows = []
     for source, lst in worst_by_source(cases, results, max(outcome.spec.worst, 1)).items():
         for cid, x, r in lst:
-            worst.append({"source": source, "case": cid, "params": _params_text(by_id[cid], swept_names),
-                          "value": x, "quantity": r["quantity"], "variant": r["variant"],
-                          "reference": r["reference"], "sampling": r["sampling"], "k_at_max": r.get("k_at_max"),
-                          "report": cid in reports})
+            c = by_id[cid]
+            worst_rows.append({"source": source, "case": c.key, "params": _params_text(c, swept_names), "value": x,
+                               "quantity": r["quantity"], "variant": r["variant"], "reference": r["reference"],
+                               "sampling": r["sampling"], "k_at_max": r.get("k_at_max"), "report": cid in reports,
+                               "command": rerun_command(outcome.spec, c)})
     failed = []
     for c in cases:
         doc = results.get(c.id)
         if doc is not None and doc["status"] == "error":
-            failed.append({"case": c.id, "params": _params_text(c, swept_names), "type": doc["error"]["type"],
+            failed.append({"case": c.key, "params": _params_text(c, swept_names), "type": doc["error"]["type"],
                            "message": doc["error"]["message"], "internal": bool(doc["error"].get("internal"))})
-    missing = [{"case": c.id, "params": _params_text(c, swept_names), "why": lost.get(c.id, "no result")}
+    missing = [{"case": c.key, "params": _params_text(c, swept_names), "why": outcome.lost.get(c.id, "no result")}
                for c in cases if c.id not in results]
-    n_ok = sum(1 for d in results.values() if d["status"] == "ok")
+    not_applicable: dict[tuple[str, str], set[str]] = defaultdict(set)
+    for c in cases:
+        for mid, note in (results.get(c.id) or {}).get("notes", {}).items():
+            if str(note).startswith("not applicable"):
+                not_applicable[(str(c.params["robot"]), mid)].add(str(note))
+    runnable = {}
+    for c in cases:
+        runnable.setdefault(str(c.params["robot"]), (list(c.methods), list(c.references)))
+    n_ok = sum(1 for c in cases if (results.get(c.id) or {}).get("status") == "ok")
     return {
         "name": outcome.spec.name, "n": len(cases), "ok": n_ok, "failed": failed, "missing": missing,
-        "robots": sorted({c.params["robot"] for c in cases}),
-        "methods": list(outcome.spec.methods) if outcome.spec.methods else ["(all registered)"],
-        "references": list(outcome.spec.references) if outcome.spec.references else ["(all registered)"],
+        "stopped": outcome.stopped is not None,
+        "robots": [{"robot": r, "methods": m, "references": refs} for r, (m, refs) in runnable.items()],
         "swept": [(p, [_fmt(v) for v in values]) for p, values in swept],
-        "distribution": dist_rows, "worst": worst, "figures": list(figures), "notes": list(notes),
+        "overall": overall, "tables": pass_fail_tables(cases, groups, swept), "worst": worst_rows,
+        "not_applicable": [{"robot": r, "id": mid, "notes": sorted(n)} for (r, mid), n in sorted(not_applicable.items())],
+        "figures": list(figures), "notes": list(notes),
         "versions": dict(cases[0].versions) if cases else {},
     }
 
@@ -491,40 +583,64 @@ def _md_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]
             *("| " + " | ".join(r) + " |" for r in esc)]
 
 
-def _case_link_md(cid: str, has_report: bool) -> str:
-    return f"[`{cid}`](cases/{cid}/report/report.md)" if has_report else f"`{cid}`"
+def _case_link_md(key: str, has_report: bool) -> str:
+    return f"[`{key}`](cases/{key}/report/report.md)" if has_report else f"`{key}`"
 
 
 def render_markdown(d: Mapping[str, Any]) -> str:
     lines = [f"# dynval sweep: {d['name']}", ""]
-    lines.append(f"{d['n']} cases: {d['ok']} ok, {len(d['failed'])} failed, {len(d['missing'])} missing. "
-                 f"Robots: {', '.join(d['robots'])}. Methods: {', '.join(d['methods'])}. "
-                 f"References: {', '.join(d['references'])}.")
+    if d["stopped"]:
+        lines += ["**Partial**: the sweep stopped before its end; this summary covers the cases that finished "
+                  "(rerun the same command to finish).", ""]
+    lines.append(f"{d['n']} cases: {d['ok']} ok, {len(d['failed'])} failed, {len(d['missing'])} missing.")
     lines.append("")
-    lines.append("Versions: " + ", ".join(f"{k} {v}" for k, v in d["versions"].items()) + ".")
+    lines += _md_table(["robot", "methods", "references"],
+                       [[r["robot"], ", ".join(r["methods"]) or "-", ", ".join(r["references"]) or "-"]
+                        for r in d["robots"]])
+    lines.append("")
+    lines.append("Code: " + ", ".join(f"{k} {v}" for k, v in d["versions"].items()) + ".")
     lines.append("")
     lines.append("The tables: `metrics.parquet` / `metrics.csv` (every case's metrics rows, with its parameters in "
-                 "`case_*` columns) and `cases.parquet` / `cases.csv` (one row per case, with its status and error).")
-    lines += ["", "## Swept parameters", ""]
+                 "`case_*` columns), `cases.parquet` / `cases.csv` (one row per case, with its status and error), "
+                 "`runs.csv` (where and how long each case ran); `sweep.json` holds every case's generated "
+                 "trajectory spec and the command that reruns it alone.")
+    lines += ["", "## Varied parameters", ""]
     if d["swept"]:
         lines += _md_table(["parameter", "values"], [[f"`{p}`", ", ".join(v)] for p, v in d["swept"]])
     else:
         lines.append("None: every case has the same parameters.")
-    lines += ["", "## Error distributions by method and variant", "",
-              "Case error: the largest `max_rel_error` (max |error| / max |reference|) of a case's rows of that "
-              "source, variant, reference and sampling (every quantity and coordinate set). Over the cases:", ""]
-    lines += _md_table(["source", "variant", "reference", "sampling", "cases", "median", "90 %", "max", "worst case"],
-                       [[r["source"], r["variant"] or "-", r["reference"], r["sampling"], str(r["cases"]),
-                         _g(r["median"]), _g(r["p90"]), _g(r["max"]), _case_link_md(r["worst"], r["worst_report"])]
-                        for r in d["distribution"]])
-    lines += ["", "## Worst cases", "",
-              "For each source, the cases with its largest relative error (linked to their report folders "
-              "where written):", ""]
+    lines += ["", "## Methods: pass/fail and errors", "",
+              "A group is a method, variant, quantity and sampling; in a case it fails when any of its rows "
+              "(every reference and coordinate set) fails where it is defined, and its error is the largest "
+              "`max_rel_error` of its rows.", ""]
+    lines += _md_table(["method", "variant", "quantity", "sampling", "cases", "pass", "fail", "undefined",
+                        "median error", "max error", "worst case"],
+                       [[r["source"], r["variant"] or "-", r["quantity"], r["sampling"], str(r["cases"]), str(r["pass"]),
+                         str(r["fail"]), str(r["undefined"]), _g(r["median"]), _g(r["max"]),
+                         _case_link_md(r["worst"], r["worst_report"])] for r in d["overall"]])
+    for t in d["tables"]:
+        lines += ["", f"### Pass/fail against `{t['parameter']}`", "",
+                  "Cases passing/failing at each value (undefined in brackets).", ""]
+        lines += _md_table(["method", "variant", "quantity", "sampling",
+                            *(f"{t['parameter']} = {v}" for v in t["values"])],
+                           [[r["source"], r["variant"] or "-", r["quantity"], r["sampling"],
+                             *(_cell_text(c) for c in r["cells"])] for r in t["rows"]])
+    lines += ["", "## Errors against the parameters", ""]
+    for n in d["notes"]:
+        lines.append(f"- {n}")
+    if d["notes"]:
+        lines.append("")
+    for f in d["figures"]:
+        lines += [f"### {f['title']}", "", f"![{f['title']}]({f['file']})", "",
+                  f["caption"] + f" Points: [`{f['data']}`]({f['data']}).", ""]
+    lines += ["## Worst cases", "",
+              "For each source, the cases with its largest relative error (linked to their report folders where "
+              "written), and the command that reruns each alone:", ""]
     lines += _md_table(["source", "case", "parameters", "max rel. error", "quantity", "variant", "reference",
-                        "sampling", "k"],
+                        "sampling", "k", "rerun"],
                        [[w["source"], _case_link_md(w["case"], w["report"]), w["params"], _g(w["value"]),
-                         w["quantity"], w["variant"] or "-", w["reference"], w["sampling"], str(w["k_at_max"])]
-                        for w in d["worst"]])
+                         w["quantity"], w["variant"] or "-", w["reference"], w["sampling"], str(w["k_at_max"]),
+                         f"`{w['command']}`"] for w in d["worst"]])
     lines += ["", "## Failed cases", ""]
     if d["failed"]:
         lines += _md_table(["case", "parameters", "error", "message"],
@@ -536,13 +652,10 @@ def render_markdown(d: Mapping[str, Any]) -> str:
         lines += ["", "## Missing cases (no result: rerun the sweep to run them)", ""]
         lines += _md_table(["case", "parameters", "why"], [[f"`{m['case']}`", m["params"], m["why"]]
                                                            for m in d["missing"]])
-    lines += ["", "## Figures", ""]
-    for n in d["notes"]:
-        lines.append(f"- {n}")
-    if d["notes"]:
-        lines.append("")
-    for f in d["figures"]:
-        lines += [f"### {f['title']}", "", f"![{f['title']}]({f['file']})", "", f["caption"], ""]
+    if d["not_applicable"]:
+        lines += ["", "## Not applicable", ""]
+        lines += _md_table(["robot", "method or reference", "why"],
+                           [[n["robot"], n["id"], "; ".join(n["notes"])] for n in d["not_applicable"]])
     return "\n".join(lines).rstrip() + "\n"
 
 
@@ -563,92 +676,112 @@ code { font-family: "DejaVu Sans Mono", Menlo, monospace; font-size: 0.88em; bac
 table { border-collapse: collapse; font-size: 0.82rem; margin: 0.5rem 0 1rem; }
 th, td { border: 1px solid #d0d7de; padding: 0.18rem 0.45rem; text-align: left; vertical-align: top; }
 thead th { background: #f6f8fa; }
-td.num { text-align: right; font-variant-numeric: tabular-nums; }
-.fail { color: #b42318; } .note { color: #59636e; }
+.fail { color: #b42318; } .note { color: #59636e; } .partial { background: #fff4e5; padding: 0.5rem; }
 figure { margin: 1rem 0 2rem; } figure img { max-width: 100%; height: auto; border: 1px solid #d0d7de; }
 figcaption { color: #59636e; font-size: 0.88rem; }
 </style>
 </head>
 <body><main>
+{% macro table(header, rows) %}<div class="tablewrap"><table><thead><tr>{% for h in header %}<th>{{ h }}</th>{% endfor %}
+</tr></thead><tbody>{% for r in rows %}<tr>{% for c in r %}<td>{{ c }}</td>{% endfor %}</tr>
+{% endfor %}</tbody></table></div>{% endmacro %}
 <h1>dynval sweep: {{ d.name }}</h1>
+{% if d.stopped %}<p class="partial"><b>Partial</b>: the sweep stopped before its end; this summary covers the cases
+that finished (rerun the same command to finish).</p>{% endif %}
 <p>{{ d.n }} cases: {{ d.ok }} ok, <span class="{{ 'fail' if d.failed else '' }}">{{ d.failed|length }} failed</span>,
-{{ d.missing|length }} missing. Robots: {{ d.robots|join(', ') }}. Methods: {{ d.methods|join(', ') }}.
-References: {{ d.references|join(', ') }}.</p>
-<p class="note">Versions: {% for k, v in d.versions.items() %}{{ k }} {{ v }}{{ ', ' if not loop.last }}{% endfor %}.
+{{ d.missing|length }} missing.</p>
+{{ table(["robot", "methods", "references"], robots) }}
+<p class="note">Code: {% for k, v in d.versions.items() %}{{ k }} {{ v }}{{ ', ' if not loop.last }}{% endfor %}.
 Tables: <code>metrics.parquet</code> / <code>metrics.csv</code> (every case's metrics rows with its <code>case_*</code>
-parameters), <code>cases.parquet</code> / <code>cases.csv</code> (one row per case, status and error).</p>
-<h2>Swept parameters</h2>
-{% if d.swept %}<div class="tablewrap"><table><thead><tr><th>parameter</th><th>values</th></tr></thead><tbody>
-{% for p, v in d.swept %}<tr><td><code>{{ p }}</code></td><td>{{ v|join(', ') }}</td></tr>{% endfor %}
-</tbody></table></div>{% else %}<p>None: every case has the same parameters.</p>{% endif %}
-<h2>Error distributions by method and variant</h2>
-<p class="note">Case error: the largest <code>max_rel_error</code> (max |error| / max |reference|) of a case's rows of
-that source, variant, reference and sampling (every quantity and coordinate set). Over the cases:</p>
-<div class="tablewrap"><table><thead><tr><th>source</th><th>variant</th><th>reference</th><th>sampling</th><th>cases</th>
-<th>median</th><th>90 %</th><th>max</th><th>worst case</th></tr></thead><tbody>
-{% for r in d.distribution %}<tr><td>{{ r.source }}</td><td>{{ r.variant or '-' }}</td><td>{{ r.reference }}</td>
-<td>{{ r.sampling }}</td><td class="num">{{ r.cases }}</td><td class="num">{{ g(r.median) }}</td>
-<td class="num">{{ g(r.p90) }}</td><td class="num">{{ g(r.max) }}</td><td>{{ link(r.worst, r.worst_report) }}</td></tr>
-{% endfor %}</tbody></table></div>
-<h2>Worst cases</h2>
-<p class="note">For each source, the cases with its largest relative error (linked to their report folders where written).</p>
-<div class="tablewrap"><table><thead><tr><th>source</th><th>case</th><th>parameters</th><th>max rel. error</th>
-<th>quantity</th><th>variant</th><th>reference</th><th>sampling</th><th>k</th></tr></thead><tbody>
-{% for w in d.worst %}<tr><td>{{ w.source }}</td><td>{{ link(w.case, w.report) }}</td><td>{{ w.params }}</td>
-<td class="num">{{ g(w.value) }}</td><td>{{ w.quantity }}</td><td>{{ w.variant or '-' }}</td><td>{{ w.reference }}</td>
-<td>{{ w.sampling }}</td><td class="num">{{ w.k_at_max }}</td></tr>
-{% endfor %}</tbody></table></div>
-<h2>Failed cases</h2>
-{% if d.failed %}<div class="tablewrap"><table><thead><tr><th>case</th><th>parameters</th><th>error</th><th>message</th></tr></thead><tbody>
-{% for f in d.failed %}<tr><td><code>{{ f.case }}</code></td><td>{{ f.params }}</td><td class="fail">{{ f.type }}{{ ' (internal)' if f.internal }}</td>
-<td>{{ f.message }}</td></tr>{% endfor %}</tbody></table></div>{% else %}<p>None.</p>{% endif %}
-{% if d.missing %}<h2>Missing cases</h2><p class="note">No result: rerun the sweep to run them.</p>
-<div class="tablewrap"><table><thead><tr><th>case</th><th>parameters</th><th>why</th></tr></thead><tbody>
-{% for m in d.missing %}<tr><td><code>{{ m.case }}</code></td><td>{{ m.params }}</td><td>{{ m.why }}</td></tr>{% endfor %}
-</tbody></table></div>{% endif %}
-<h2>Figures</h2>
+parameters), <code>cases.parquet</code> / <code>cases.csv</code> (one row per case, status and error),
+<code>runs.csv</code> (where and how long each case ran); <code>sweep.json</code> holds every case's generated trajectory
+spec and the command that reruns it alone.</p>
+<h2>Varied parameters</h2>
+{% if d.swept %}{{ table(["parameter", "values"], swept) }}{% else %}<p>None: every case has the same parameters.</p>{% endif %}
+<h2>Methods: pass/fail and errors</h2>
+<p class="note">A group is a method, variant, quantity and sampling; in a case it fails when any of its rows (every
+reference and coordinate set) fails where it is defined, and its error is the largest <code>max_rel_error</code> of its
+rows.</p>
+{{ table(["method", "variant", "quantity", "sampling", "cases", "pass", "fail", "undefined", "median error", "max error", "worst case"], overall) }}
+{% for t in tables %}<h3>Pass/fail against <code>{{ t.parameter }}</code></h3>
+<p class="note">Cases passing/failing at each value (undefined in brackets).</p>
+{{ table(t.header, t.rows) }}{% endfor %}
+<h2>Errors against the parameters</h2>
 {% for n in d.notes %}<p class="note">{{ md(n) }}</p>{% endfor %}
 {% for f in d.figures %}<figure id="{{ f.name }}"><img src="data:image/png;base64,{{ images[f.name] }}" alt="{{ f.title }}"
-width="{{ f.width }}" height="{{ f.height }}"><figcaption><b>{{ f.title }}.</b> {{ md(f.caption) }}</figcaption></figure>
+width="{{ f.width }}" height="{{ f.height }}"><figcaption><b>{{ f.title }}.</b> {{ md(f.caption) }} Points:
+<a href="{{ f.data }}"><code>{{ f.data }}</code></a>.</figcaption></figure>
 {% endfor %}
+<h2>Worst cases</h2>
+<p class="note">For each source, the cases with its largest relative error (linked to their report folders where
+written), and the command that reruns each alone.</p>
+{{ table(["source", "case", "parameters", "max rel. error", "quantity", "variant", "reference", "sampling", "k", "rerun"], worst) }}
+<h2>Failed cases</h2>
+{% if d.failed %}{{ table(["case", "parameters", "error", "message"], failed) }}{% else %}<p>None.</p>{% endif %}
+{% if d.missing %}<h2>Missing cases</h2><p class="note">No result: rerun the sweep to run them.</p>
+{{ table(["case", "parameters", "why"], missing) }}{% endif %}
+{% if d.not_applicable %}<h2>Not applicable</h2>{{ table(["robot", "method or reference", "why"], na) }}{% endif %}
 </main></body></html>
 """
 
 
 def render_html(d: Mapping[str, Any], folder: Path) -> str:
     """One self-contained page (figures inlined) with the content of :func:`render_markdown`."""
-    def link(cid: str, has_report: bool) -> Markup:
-        code = f"<code>{html.escape(cid)}</code>"
-        return Markup(f'<a href="cases/{html.escape(cid)}/report/report.html">{code}</a>' if has_report else code)
+    def code(text: str) -> Markup:
+        return Markup(f"<code>{html.escape(text)}</code>")
+
+    def link(key: str, has_report: bool) -> Markup:
+        return Markup(f'<a href="cases/{html.escape(key)}/report/report.html">{code(key)}</a>') if has_report \
+            else code(key)
 
     def md(text: str) -> Markup:
         return Markup(re.sub(r"`([^`]+)`", lambda m: f"<code>{m.group(1)}</code>", html.escape(text)))
 
     images = {f["name"]: base64.b64encode((folder / f["file"]).read_bytes()).decode("ascii") for f in d["figures"]}
+    rows = {
+        "robots": [[r["robot"], ", ".join(r["methods"]) or "-", ", ".join(r["references"]) or "-"] for r in d["robots"]],
+        "swept": [[code(p), ", ".join(v)] for p, v in d["swept"]],
+        "overall": [[r["source"], r["variant"] or "-", r["quantity"], r["sampling"], r["cases"], r["pass"], r["fail"],
+                     r["undefined"],
+                     _g(r["median"]), _g(r["max"]), link(r["worst"], r["worst_report"])] for r in d["overall"]],
+        "tables": [{"parameter": t["parameter"],
+                    "header": ["method", "variant", "quantity", "sampling",
+                               *(f"{t['parameter']} = {v}" for v in t["values"])],
+                    "rows": [[r["source"], r["variant"] or "-", r["quantity"], r["sampling"],
+                              *(_cell_text(c) for c in r["cells"])] for r in t["rows"]]} for t in d["tables"]],
+        "worst": [[w["source"], link(w["case"], w["report"]), w["params"], _g(w["value"]), w["quantity"],
+                   w["variant"] or "-", w["reference"], w["sampling"], w["k_at_max"], code(w["command"])]
+                  for w in d["worst"]],
+        "failed": [[code(f["case"]), f["params"], Markup('<span class="fail">{}</span>').format(
+            f["type"] + (" (internal)" if f["internal"] else "")), f["message"]] for f in d["failed"]],
+        "missing": [[code(m["case"]), m["params"], m["why"]] for m in d["missing"]],
+        "na": [[n["robot"], n["id"], "; ".join(n["notes"])] for n in d["not_applicable"]],
+    }
     env = jinja2.Environment(autoescape=True, undefined=jinja2.StrictUndefined, keep_trailing_newline=True)
-    return env.from_string(HTML_TEMPLATE).render(d=d, images=images, g=_g, link=link, md=md)
+    return env.from_string(HTML_TEMPLATE).render(d=d, images=images, md=md, **rows)
 
 
-def write_outputs(outcome: SweepOutcome, *, lost: Mapping[str, str] | None = None, figures: bool = True, client=None) -> None:
+def write_outputs(outcome: SweepOutcome, *, figures: bool = True, client=None) -> None:
     """Write the tables, the figures and the summary pages into the sweep folder (each file atomically);
     the figures are drawn on ``client``'s workers when a Dask client is given."""
     out = outcome.out
-    lost = lost or {}
     columns, records = metrics_records(outcome.cases, outcome.results)
     write_atomically(out / "metrics.parquet", parquet_bytes(columns, records))
     write_atomically(out / "metrics.csv", csv_text(columns, records))
     ccols, crecs = cases_records(outcome.cases, outcome.results, outcome.reports)
     write_atomically(out / "cases.parquet", parquet_bytes(ccols, crecs))
     write_atomically(out / "cases.csv", csv_text(ccols, crecs))
+    write_atomically(out / "runs.csv", csv_text(*runs_records(outcome.cases, outcome.results)))
     tmp = out / f".figures.tmp-{os.getpid()}"
     shutil.rmtree(tmp, ignore_errors=True)
     try:
         if figures:
-            drawn, notes = summary_figures(outcome.cases, case_errors(outcome.cases, outcome.results), tmp / "figures",
+            groups = group_outcomes(outcome.cases, outcome.results)
+            drawn, notes = summary_figures(outcome.cases, groups, swept_parameters(outcome.cases), tmp / "figures",
                                            client=client, max_figures=outcome.spec.max_figures)
         else:
-            drawn, notes = [], ["Figures not drawn (--no-figures)."]
-        data = page_data(outcome, lost=lost, figures=drawn, notes=notes)
+            drawn, notes = [], ["Figures not drawn (--no-figures, or a sweep stopped before its end)."]
+        data = page_data(outcome, figures=drawn, notes=notes)
         write_atomically(out / "summary.md", render_markdown(data))
         write_atomically(out / "summary.html", render_html(data, tmp))
         old = out / "figures"

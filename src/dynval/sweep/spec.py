@@ -1,61 +1,15 @@
 """Sweep specs: many robots x trajectories x parameter perturbations x settings -> cases.
 
-A sweep spec is a YAML or JSON file (or a dict from Python) with these fields (only ``robots`` and
-``trajectories`` are required)::
-
-    name: paper-speeds                 # default: the file's stem
-    robots:                            # names (paper-2r, ur5, ...) or URDF files relative to the spec
-      - paper-2r
-      - {robot: paper-2r, model: uniform}
-      - {robot: arms/arm.urdf, closures: arms/arm.closures.yaml}
-    trajectories:
-      - paper-path                                      # a name, or a .json/.yaml/.csv file (relative)
-      - {kind: quintic, name: reach, duration: 2, samples: 101, start: {...}, goal: {...}}   # inline
-      - {kind: paper-path, vary: {fv: [25, 50, 100]}}   # the paper's path at several speeds FV (1/s)
-      - {kind: quintic, ..., vary: {duration: {from: 1.0, to: 3.0, num: 5}}}   # a grid of spec fields
-      - {kind: random-fourier, name: excite, seed: 7, count: 3, harmonics: 2, amplitude: 0.5,
-         base_frequency: 0.2, duration: 5, samples: 201}                       # random excitations
-    perturbations:                     # default: [{kind: none}]
-      - {kind: none}                                    # the robot as loaded
-      - {kind: scale, mass: [0.9, 1.0, 1.1], inertia: mass}   # every link by one factor per case
-      - {kind: random, seed: 3, count: 4,                # one factor per link and case, drawn
-         mass: {distribution: uniform, low: 0.9, high: 1.1},
-         inertia: {distribution: normal, mean: 1.0, std: 0.05}}
-    settings: {cg: [0, 1], rt: [0.0, 500.0]}           # a grid; rt (N) applies to the paper's arms only
-    methods: [kinetostatics, method1]                  # default: every registered method
-    references: [rnea, crba]                           # default: every registered reference
-    derivatives: central                               # CSV trajectories only
-    allow_limits: false
-    reports: {worst: 3, figures: false, max_figures: 16}   # worst cases' report folders (figures in them
-                                                           # or not); box plots in the summary at most
-
-Trajectory entries. ``vary`` maps fields of the entry to a list of values or ``{from, to, num}``
-(``num`` evenly spaced values, both ends included); the entry gives one trajectory per point of the
-grid of its ``vary`` fields. The paper's trajectories (``paper-path``, ``paper-speed-law``) take
-``fv`` (the paper's velocity factor FV, samples 1/FV s apart; default the paper's 50) as a field or in
-``vary``. ``random-fourier`` draws ``count`` finite Fourier series (TRAJECTORY-SPEC.md): for draw d,
-``numpy.random.default_rng([seed, d])`` gives, joint by joint in Pinocchio's order (a closed loop: its
-actuated joints, the ones its trajectories give) and harmonic by harmonic, ``a_jl`` then ``b_jl`` uniform in [-amplitude, amplitude] (rad/s); ``offset`` (rad) defaults
-to the middle of each joint's URDF limits (0 without limits). An entry may name the robots it applies
-to with ``robots: [label, ...]`` (labels as written under ``robots``).
-
-Perturbations scale, link by link, the ``<mass>`` and the ``<inertia>`` (all six entries, about the
-centre of mass: a positive factor keeps it positive definite and within the triangle inequality) of
-every URDF link that has mass (or those named in ``links``). ``inertia: mass`` uses the mass factor
-(a body scaled as a whole). ``scale``: ``mass``/``inertia`` are a number or a list (one case per
-value; two lists give their grid). ``random``: ``count`` draws; for robot R and draw d the factors
-come from ``numpy.random.default_rng(seed)`` fresh for every robot, drawn draw by draw, masses of the
-links in URDF order, then inertias. Distributions: ``uniform`` (``low``, ``high``), ``normal``
-(``mean`` = 1, ``std``), ``lognormal`` (``median`` = 1, ``sigma``); a factor <= 0 is refused. The
-perturbed robot is a rewritten URDF (see :mod:`dynval.sweep.perturb`), so the Pinocchio model and the
-``lagrange`` reference (which reads the URDF again) see the same machine.
-
-Cases: :mod:`dynval.sweep.case` expands a spec into its cases. Every bad field is a
-:class:`~dynval.errors.SettingsError` naming it.
+A sweep spec is a YAML or JSON file (or a dict from Python): robots, trajectories, perturbations
+and settings whose grid gives the cases. Its fields, their units and its rules (random draws, the
+perturbed URDF) are documented in the repository's ``docs/sweep-spec.md``; :func:`parse_sweep` turns
+it into a typed :class:`SweepSpec` and every bad field is a :class:`~dynval.errors.SettingsError`
+naming it. :mod:`dynval.sweep.case` expands a spec into its cases.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import json
 import math
@@ -71,14 +25,19 @@ from ..errors import DynvalError, SettingsError
 from ..methods import METHODS
 from ..references import REFERENCES
 from ..robots import EXAMPLE_ROBOTS, PAPER_ROBOTS
+from ..settings import Servo
 from ..trajectories.spec import PAPER_TRAJECTORIES, SPEC_SUFFIXES, parse_spec
 
-SCHEMA = "dynval.sweep/1"
+SCHEMA = "dynval.sweep/2"
 TOP_FIELDS = ("name", "robots", "trajectories", "perturbations", "settings", "methods", "references",
               "derivatives", "allow_limits", "reports")
+SETTINGS_FIELDS = ("cg", "rt", "gravity", "g", "servo")
+DERIVATIVES = ("central", "spline", "paper-fd")
+AXES = ("xx", "yy", "zz")
 PAPER_KINDS = ("paper-path", "paper-speed-law")
 RANDOM_FOURIER_FIELDS = ("kind", "name", "seed", "count", "harmonics", "amplitude", "base_frequency", "duration",
-                         "samples", "offset", "samplings", "load")
+                         "samples", "offset", "exclude", "samplings", "load")
+AMPLITUDE_FIELDS = ("revolute", "prismatic", "joints")
 DISTRIBUTIONS = {"uniform": ("low", "high"), "normal": ("mean", "std"), "lognormal": ("median", "sigma")}
 
 
@@ -163,6 +122,8 @@ class RobotEntry:
     arg: str
     model: str = "literal"
     closures: str | None = None
+    methods: tuple[str, ...] | None = None  # this robot's own lists (None: the spec's)
+    references: tuple[str, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -190,7 +151,9 @@ class PerturbationEntry:
     """One entry of ``perturbations`` (module docstring).
 
     ``mass``/``inertia``: for ``scale`` a tuple of factors; for ``random`` a :class:`Distribution`;
-    ``inertia`` may be the string ``"mass"`` (the mass factor). ``links``: restrict to these links.
+    ``inertia`` may be the string ``"mass"`` (the mass factor) or, for ``scale``, per-axis factors
+    ``{"xx": (...), "yy": (...), "zz": (...)}`` of ixx, iyy, izz. ``com``: shifts of the centre of
+    mass (m, the link's inertial frame; ``scale`` only). ``links``: restrict to these links.
     """
 
     kind: str
@@ -200,6 +163,7 @@ class PerturbationEntry:
     seed: int | None = None
     count: int = 1
     links: tuple[str, ...] | None = None
+    com: tuple[tuple[float, float, float], ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -225,15 +189,19 @@ class SweepSpec:
     perturbations: tuple[PerturbationEntry, ...]
     cg: tuple[int, ...] = (1,)
     rt: tuple[float | None, ...] = (None,)
+    gravity: tuple[tuple[float, float, float], ...] | None = None  # vectors (m/s^2, world axes)
+    g: tuple[float, ...] | None = None  # magnitudes (m/s^2) along the robot's own gravity direction
+    servo: tuple[Servo, ...] | None = None
     methods: tuple[str, ...] | None = None
     references: tuple[str, ...] | None = None
-    derivatives: str | None = None
+    derivatives: tuple[str | None, ...] = (None,)
     allow_limits: bool = False
     worst: int = 3
     figures: bool = False
     max_figures: int = 16
     base_dir: str | None = None
     document: Mapping[str, Any] = field(default_factory=dict)
+    source: str | None = None  # the spec file, relative to the working directory (else its name)
 
 
 # --- parsing -----------------------------------------------------------------------------------------
@@ -246,7 +214,12 @@ def load_sweep(path: str | os.PathLike[str]) -> SweepSpec:
     """
     path = Path(path)
     doc = read_document(path, error=SettingsError, what="a sweep spec")
-    return parse_sweep(doc, base_dir=path.resolve().parent, default_name=path.stem)
+    spec = parse_sweep(doc, base_dir=path.resolve().parent, default_name=path.stem)
+    try:
+        source = path.resolve().relative_to(Path.cwd().resolve()).as_posix()
+    except ValueError:
+        source = path.name
+    return dataclasses.replace(spec, source=source)
 
 
 def parse_sweep(doc: Any, *, base_dir: str | os.PathLike[str] | None = None, default_name: str = "sweep") -> SweepSpec:
@@ -276,18 +249,22 @@ def parse_sweep(doc: Any, *, base_dir: str | os.PathLike[str] | None = None, def
     if len({p.name for p in perturbations}) != len(perturbations):
         raise SettingsError("sweep spec: two perturbations have the same name (give each a 'name')",
                             field="perturbations")
-    settings = _mapping(doc.get("settings", {}), where=_where("settings"), allowed=("cg", "rt"))
+    settings = _mapping(doc.get("settings", {}), where=_where("settings"), allowed=SETTINGS_FIELDS)
     cg = tuple(_cg(v, i) for i, v in enumerate(values_field(settings.get("cg", [1]), where=_where("settings", "cg"))))
     rt_values = settings.get("rt")
     rt: tuple[float | None, ...] = (None,) if rt_values is None else tuple(
         _number(v, where=_where("settings", "rt", i)) for i, v in
         enumerate(values_field(rt_values, where=_where("settings", "rt"))))
+    gravity, g = _gravity(settings)
+    servo = _servo(settings.get("servo"))
     methods = _ids(doc.get("methods"), "methods")
     references = _ids(doc.get("references"), "references")
-    derivatives = doc.get("derivatives")
-    if derivatives is not None and derivatives not in ("central", "spline", "paper-fd"):
-        raise SettingsError(f"sweep spec: derivatives must be central, spline or paper-fd, got {derivatives!r}",
-                            field="derivatives")
+    derivatives = (None,) if doc.get("derivatives") is None else values_field(doc["derivatives"],
+                                                                             where=_where("derivatives"))
+    for d in derivatives:
+        if d is not None and d not in DERIVATIVES:
+            raise SettingsError(f"sweep spec: derivatives must be {', '.join(DERIVATIVES)} (or a list of them), "
+                                f"got {d!r}", field="derivatives")
     allow_limits = _flag(doc.get("allow_limits", False), where=_where("allow_limits"), field="allow_limits")
     reports = _mapping(doc.get("reports", {}), where=_where("reports"), allowed=("worst", "figures", "max_figures"))
     worst = _count(reports.get("worst", 3), where=_where("reports", "worst"), least=0, field="reports.worst")
@@ -295,10 +272,69 @@ def parse_sweep(doc: Any, *, base_dir: str | os.PathLike[str] | None = None, def
     max_figures = _count(reports.get("max_figures", 16), where=_where("reports", "max_figures"), least=0,
                          field="reports.max_figures")
     return SweepSpec(name=name.strip(), robots=robots, trajectories=trajectories, perturbations=perturbations,
-                     cg=cg, rt=rt, methods=methods, references=references, derivatives=derivatives,
+                     cg=cg, rt=rt, gravity=gravity, g=g, servo=servo, methods=methods, references=references,
+                     derivatives=tuple(derivatives),
                      allow_limits=allow_limits, worst=int(worst), figures=figures, max_figures=int(max_figures),
                      base_dir=str(base),
                      document=json.loads(json.dumps(doc, default=str)))
+
+
+def _vector3(value: Any, *, where: str, field: str) -> tuple[float, float, float]:
+    if not isinstance(value, (list, tuple)) or len(value) != 3:
+        raise SettingsError(f"{where} must be three numbers [x, y, z], got {value!r}", field=field)
+    x, y, z = (_number(v, where=where) for v in value)
+    return (x, y, z)
+
+
+def _vectors(value: Any, *, where: str, field: str) -> tuple[tuple[float, float, float], ...]:
+    """One vector ``[x, y, z]`` or a list of them -> a tuple of 3-tuples (each listed once)."""
+    if isinstance(value, (list, tuple)) and value and not isinstance(value[0], (list, tuple)):
+        value = [value]
+    out = tuple(_vector3(v, where=f"{where}[{i}]", field=field) for i, v in enumerate(_list(value, where=where)))
+    if len(set(out)) != len(out):
+        raise SettingsError(f"{where} lists a vector twice", field=field)
+    return out
+
+
+def _gravity(settings: Mapping[str, Any]) -> tuple[tuple[tuple[float, float, float], ...] | None,
+                                                    tuple[float, ...] | None]:
+    """``settings.gravity`` (vectors, m/s^2) or ``settings.g`` (magnitudes, m/s^2 >= 0), not both."""
+    if "gravity" in settings and "g" in settings:
+        raise SettingsError("sweep spec: settings give both gravity (vectors) and g (magnitudes): choose one",
+                            field="settings.gravity")
+    if "gravity" in settings:
+        return _vectors(settings["gravity"], where=_where("settings", "gravity"), field="settings.gravity"), None
+    if "g" in settings:
+        out = []
+        for i, v in enumerate(values_field(settings["g"], where=_where("settings", "g"))):
+            x = _number(v, where=_where("settings", "g", i))
+            if x < 0:
+                raise SettingsError(f"{_where('settings', 'g', i)} is a magnitude (m/s^2 >= 0), got {v!r}",
+                                    field="settings.g")
+            out.append(x)
+        return None, tuple(out)
+    return None, None
+
+
+def _servo(value: Any) -> tuple[Servo, ...] | None:
+    """``settings.servo``: ``{omega_n, zeta, feedforward}``, each a value or a list -> their grid of drives."""
+    if value is None:
+        return None
+    where = _where("settings", "servo")
+    value = _mapping(value, where=where, allowed=("omega_n", "zeta", "feedforward"))
+    base = Servo()
+    omega = values_field(value.get("omega_n", base.omega_n), where=f"{where}.omega_n")
+    zeta = values_field(value.get("zeta", base.zeta), where=f"{where}.zeta")
+    ff = values_field(value.get("feedforward", base.feedforward), where=f"{where}.feedforward")
+    out = []
+    for w, z, f in itertools.product(omega, zeta, ff):
+        _flag(f, where=f"{where}.feedforward", field="settings.servo")
+        try:
+            out.append(Servo(omega_n=_number(w, where=f"{where}.omega_n"), zeta=_number(z, where=f"{where}.zeta"),
+                             feedforward=f))
+        except SettingsError as exc:
+            raise SettingsError(f"{where}: {exc}", field="settings.servo") from None
+    return tuple(out)
 
 
 def _cg(value: Any, i: int) -> int:
@@ -307,17 +343,17 @@ def _cg(value: Any, i: int) -> int:
     return int(value)
 
 
-def _ids(value: Any, what: str) -> tuple[str, ...] | None:
+def _ids(value: Any, what: str, *, where: str = "sweep spec") -> tuple[str, ...] | None:
     if value is None:
         return None
-    ids = _list(value, where=_where(what), allow_scalar=True)
+    place = f"{where}.{what}"
+    ids = _list(value, where=place, allow_scalar=True)
     registry = METHODS if what == "methods" else REFERENCES
     for i, x in enumerate(ids):
         if x not in registry:
-            raise SettingsError(f"{_where(what, i)}: unknown id {x!r} (choose from {', '.join(registry)})",
-                                field=what)
+            raise SettingsError(f"{place}[{i}]: unknown id {x!r} (choose from {', '.join(registry)})", field=what)
     if len(set(ids)) != len(ids):
-        raise SettingsError(f"{_where(what)} lists an id twice", field=what)
+        raise SettingsError(f"{place} lists an id twice", field=what)
     return tuple(str(x) for x in ids)
 
 
@@ -325,7 +361,7 @@ def _robot_entry(value: Any, i: int, base: Path) -> RobotEntry:
     where = _where("robots", i)
     if isinstance(value, str):
         value = {"robot": value}
-    value = _mapping(value, where=where, allowed=("robot", "model", "closures"))
+    value = _mapping(value, where=where, allowed=("robot", "model", "closures", "methods", "references"))
     label = value.get("robot")
     if not isinstance(label, str) or not label.strip():
         raise SettingsError(f"{where}: 'robot' must be a robot name or a URDF file", field="robots")
@@ -348,7 +384,9 @@ def _robot_entry(value: Any, i: int, base: Path) -> RobotEntry:
         if not cpath.is_file():
             raise SettingsError(f"{where}: closures file {closures!r} does not exist", field="robots")
         closures = str(cpath.resolve())
-    return RobotEntry(label=label, arg=arg, model=model, closures=closures)
+    return RobotEntry(label=label, arg=arg, model=model, closures=closures,
+                      methods=_ids(value.get("methods"), "methods", where=where),
+                      references=_ids(value.get("references"), "references", where=where))
 
 
 def _trajectory_entry(value: Any, i: int, base: Path, robot_labels: Sequence[str]) -> TrajectoryEntry:
@@ -434,7 +472,10 @@ def _random_fourier_fields(spec: Mapping[str, Any], *, where: str) -> dict[str, 
     out["seed"] = _count(spec["seed"], where=f"{where}.seed", least=0, field="trajectories")
     out["count"] = _count(spec["count"], where=f"{where}.count")
     out["harmonics"] = _count(spec["harmonics"], where=f"{where}.harmonics")
-    out["amplitude"] = _number(spec["amplitude"], where=f"{where}.amplitude", positive=True)
+    out["amplitude"] = _amplitude(spec["amplitude"], where=f"{where}.amplitude")
+    exclude = spec.get("exclude", [])
+    out["exclude"] = tuple(str(x) for x in (_list(exclude, where=f"{where}.exclude", allow_scalar=True)
+                                           if exclude != [] else []))
     for key in ("base_frequency", "duration"):
         out[key] = _number(spec[key], where=f"{where}.{key}", positive=True)
     out["samples"] = _count(spec["samples"], where=f"{where}.samples", least=3, field="trajectories")
@@ -442,6 +483,37 @@ def _random_fourier_fields(spec: Mapping[str, Any], *, where: str) -> dict[str, 
     if offset is not None and not isinstance(offset, Mapping):
         raise SettingsError(f"{where}.offset must map joint names to numbers (rad or m)", field="trajectories")
     return out
+
+
+@dataclass(frozen=True)
+class Amplitude:
+    """A random-fourier entry's amplitudes: the largest excursion of a joint from its offset, rad for
+    revolute and continuous joints, m for prismatic ones (None: that kind of joint needs a per-joint value
+    or must be excluded); ``joints`` per joint (rad or m by the joint's kind)."""
+
+    revolute: float | None
+    prismatic: float | None
+    joints: Mapping[str, float] = field(default_factory=dict)
+
+    def of(self, name: str, kind: str) -> float | None:
+        """The amplitude of joint ``name`` of kind ``revolute``/``continuous``/``prismatic``."""
+        if name in self.joints:
+            return self.joints[name]
+        return self.prismatic if kind == "prismatic" else self.revolute
+
+
+def _amplitude(value: Any, *, where: str) -> Amplitude:
+    """A number (revolute and continuous joints, rad) or ``{revolute: rad, prismatic: m, joints: {name: x}}``."""
+    if not isinstance(value, Mapping):
+        return Amplitude(revolute=_number(value, where=where, positive=True), prismatic=None)
+    _mapping(value, where=where, allowed=AMPLITUDE_FIELDS)
+    kinds = {k: None if value.get(k) is None else _number(value[k], where=f"{where}.{k}", positive=True)
+             for k in ("revolute", "prismatic")}
+    joints = value.get("joints", {})
+    if not isinstance(joints, Mapping):
+        raise SettingsError(f"{where}.joints must map joint names to amplitudes (rad or m)", field="trajectories")
+    per = {str(k): _number(v, where=f"{where}.joints.{k}", positive=True) for k, v in joints.items()}
+    return Amplitude(revolute=kinds["revolute"], prismatic=kinds["prismatic"], joints=per)
 
 
 def _perturbation_entry(value: Any, i: int) -> PerturbationEntry:
@@ -456,12 +528,20 @@ def _perturbation_entry(value: Any, i: int) -> PerturbationEntry:
     if links is not None:
         links = tuple(str(x) for x in _list(links, where=f"{where}.links", allow_scalar=True))
     if kind == "scale":
-        _mapping(value, where=where, allowed=("kind", "name", "mass", "inertia", "links"))
+        _mapping(value, where=where, allowed=("kind", "name", "mass", "inertia", "com", "links"))
         mass = _factors(value.get("mass", 1.0), where=f"{where}.mass")
         inertia_doc = value.get("inertia", 1.0)
-        inertia = "mass" if inertia_doc == "mass" else _factors(inertia_doc, where=f"{where}.inertia")
+        if inertia_doc == "mass":
+            inertia: Any = "mass"
+        elif isinstance(inertia_doc, Mapping):  # per axis: factors of ixx, iyy, izz
+            _mapping(inertia_doc, where=f"{where}.inertia", allowed=AXES)
+            inertia = {a: _factors(inertia_doc.get(a, 1.0), where=f"{where}.inertia.{a}") for a in AXES}
+        else:
+            inertia = _factors(inertia_doc, where=f"{where}.inertia")
+        com = None if value.get("com") is None else _vectors(value["com"], where=f"{where}.com",
+                                                              field="perturbations")
         return PerturbationEntry(kind="scale", name=str(value.get("name", f"scale-{i}")), mass=mass,
-                                 inertia=inertia, links=links)
+                                 inertia=inertia, links=links, com=com)
     if kind == "random":
         _mapping(value, where=where, allowed=("kind", "name", "seed", "count", "mass", "inertia", "links"))
         seed = value.get("seed")

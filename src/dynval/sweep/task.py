@@ -16,15 +16,23 @@ result (the client keeps it as ``cases/<id>/robot.urdf``).
 Studies: the paper's 2R arm on the paper's trajectories goes through the paper preset
 (:func:`~dynval.paper.study.paper_study`, with the paper's case at the case's FV); everything else
 through :func:`~dynval.validate.validate`. For the paper's arms the settings are the paper's (gravity
--9.81*cg along y, RT at C); for other arms gravity (0, 0, -9.81*cg) m/s^2 and the trajectory spec's load.
+-9.81*cg along y, RT at C); for other arms gravity (0, 0, -9.81*cg) m/s^2 and the trajectory spec's load;
+a case's own gravity vector and servo drives replace those defaults.
+
+The study stays with its worker: :func:`compute_case` returns a :class:`CaseRun` (the result document
+and the study), so that a worst case's report folder is written later from the study already computed
+(:func:`report_files`), where it is, instead of computing the case again.
 """
 
 from __future__ import annotations
 
 import contextlib
 import dataclasses
+import os
 import tempfile
+import time
 import warnings
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterator
 
@@ -33,13 +41,14 @@ from ..paper.case import PAPER
 from ..paper.study import paper_study
 from ..report import write_report
 from ..robots import PAPER_ROBOTS, Robot, load_robot
+from ..settings import Settings
 from ..study import Study
 from ..trajectories.spec import parse_spec
-from ..validate import DEFAULT_GRAVITY, validate
-from .case import Case, closures_file, code_versions
+from ..validate import DEFAULT_GRAVITY, default_settings, validate
+from .case import Case, closures_file, code_versions, installed
 from .perturb import perturb_urdf
 
-RESULT_SCHEMA = "dynval.sweep-case/1"
+RESULT_SCHEMA = "dynval.sweep-case/2"
 
 
 @contextlib.contextmanager
@@ -65,73 +74,137 @@ def case_robot(case: Case) -> Iterator[tuple[Robot, str | None]]:
         yield perturbed, text
 
 
+def _settings(case: Case, robot: Robot, base: Settings) -> Settings:
+    """``base`` with the case's own gravity (m/s^2) and servo drives, recorded in the settings block."""
+    out = base
+    if case.gravity is not None:
+        out = dataclasses.replace(out, gravity=tuple(case.gravity),
+                                  report={**out.report, "gravity": [float(x) for x in case.gravity]})
+    if case.servo is not None:
+        out = dataclasses.replace(out, servo=case.servo, report={**out.report, **case.servo.describe()})
+    return out
+
+
 def build_study(case: Case, robot: Robot) -> Study:
     """The study of one case on its (possibly perturbed) robot."""
     traj = case.trajectory
     spec = dict(traj.spec)
     kind = spec.get("kind")
     paper = PAPER if traj.fv is None else dataclasses.replace(PAPER, fv=float(traj.fv))
-    if robot.name == "paper-2r" and kind in ("paper-path", "paper-speed-law"):
+    options = dict(methods=list(case.methods), references=list(case.references))
+    if robot.name == "paper-2r" and kind in ("paper-path", "paper-speed-law") and case.gravity is None:
         shipped = case.robot.arg in ("paper-2r", "2r") and case.perturbation is None
         urdf = None if shipped else str(robot.path)
         return paper_study(model=robot.model_label or "literal", cg=case.cg, rt=case.rt, trajectory=kind,
-                           methods=case.methods, references=case.references, case=paper, urdf=urdf)
+                           case=paper, urdf=urdf, servo=case.servo, **options)
     parsed = parse_spec(spec, base_dir=traj.base_dir)
+    options.update(derivatives=case.derivatives, allow_limits=case.allow_limits)
     if robot.name in PAPER_ROBOTS:
-        return validate(robot, parsed, settings=paper.settings(cg=case.cg, rt=case.rt), methods=case.methods,
-                        references=case.references, derivatives=case.derivatives, allow_limits=case.allow_limits,
-                        case=paper)
-    gravity = tuple(case.cg * g for g in DEFAULT_GRAVITY)
-    return validate(robot, parsed, gravity=gravity, methods=case.methods, references=case.references,
-                    derivatives=case.derivatives, allow_limits=case.allow_limits)
+        settings = _settings(case, robot, paper.settings(cg=case.cg, rt=case.rt))
+        return validate(robot, parsed, settings=settings, case=paper, **options)
+    gravity = tuple(case.cg * g for g in DEFAULT_GRAVITY) if case.gravity is None else case.gravity
+    if case.servo is None:
+        return validate(robot, parsed, gravity=gravity, **options)
+    base = default_settings(robot, gravity=gravity, load=getattr(parsed, "load", None))
+    return validate(robot, parsed, settings=_settings(case, robot, base), **options)
+
+
+#: The command-line hint of a joint-limit error, and what a sweep says instead.
+_LIMIT_HINTS = (("use --allow-limits (allow_limits=True) to run anyway", "set allow_limits: true in the sweep spec "
+                 "to run anyway"), ("use --allow-limits to run anyway", "set allow_limits: true in the sweep spec "
+                                    "to run anyway"))
 
 
 def _error(exc: BaseException) -> dict[str, Any]:
     internal = not isinstance(exc, DynvalError)
     message = " ".join(str(exc).split()) or type(exc).__name__
+    for cli, spec in _LIMIT_HINTS:
+        message = message.replace(cli, spec)
     return {"type": type(exc).__name__, "message": message, "internal": internal}
 
 
-def run_case(case: Case, *, report: bool = False, figures: bool = False) -> dict[str, Any]:
-    """Run one case (a Dask task): -> its result document (never raises for a bad case).
-
-    The document: ``schema``, ``id``, ``params``, ``status`` (``ok`` or ``error``), ``error``
-    (``{type, message, internal}`` or None), ``rows`` (metrics.json rows), ``notes``, ``versions``
-    (this worker's), ``urdf`` (the perturbed URDF text or None). With ``report``: also ``report``,
-    the report folder's files ``{relative path: bytes}`` (written by
-    :func:`~dynval.report.write_report` into a temporary folder).
-    """
-    doc: dict[str, Any] = {"schema": RESULT_SCHEMA, "id": case.id, "params": dict(case.params),
-                           "status": "ok", "error": None, "rows": [], "notes": {}, "warnings": [],
-                           "versions": code_versions(), "urdf": None}
+def _worker_name() -> str:
+    """The Dask worker running this task (its address), or ``local`` outside a worker."""
     try:
-        if doc["versions"] != dict(case.versions):
-            diff = [f"{k} {doc['versions'].get(k)} != {v}" for k, v in sorted(case.versions.items())
-                    if doc["versions"].get(k) != v]
-            raise SettingsError("this worker's versions differ from the client's: " + ", ".join(diff))
+        from distributed import get_worker  # the optional sweep extra
+
+        return str(get_worker().address)
+    except (ImportError, ValueError):
+        return f"local (pid {os.getpid()})"
+
+
+@dataclass(frozen=True, eq=False)
+class CaseRun:
+    """A computed case: its result document and, when it ran, the study (kept on the worker)."""
+
+    doc: dict[str, Any]
+    study: Study | None
+
+
+def _check_worker(case: Case, doc: dict[str, Any]) -> None:
+    """Refuse a case this worker would compute with other code or without a method/reference it asks for."""
+    if doc["versions"] != dict(case.versions):
+        diff = [f"{k} {doc['versions'].get(k)} != {v}" for k, v in sorted(case.versions.items())
+                if doc["versions"].get(k) != v]
+        raise SettingsError("this worker's code differs from the client's: " + ", ".join(diff))
+    have_m, have_r = installed()
+    lacking = [x for x in case.methods if x not in have_m] + [x for x in case.references if x not in have_r]
+    if lacking:
+        raise SettingsError(f"this worker cannot run {', '.join(lacking)} (its optional extra is not installed "
+                            "here, and it is on the client)", lacking=lacking)
+
+
+def compute_case(case: Case) -> CaseRun:
+    """Run one case (a Dask task) -> its :class:`CaseRun` (never raises for a bad case).
+
+    The document: ``schema``, ``id``, ``key``, ``identity`` (:attr:`Case.identity`), ``params``, ``status``
+    (``ok`` or ``error``), ``error`` (``{type, message, internal}`` or None), ``rows`` (metrics.json rows),
+    ``notes``, ``warnings``, ``versions`` (this worker's), ``run`` (``worker``, ``seconds``: where and how
+    long it ran), ``urdf`` (the perturbed URDF text or None).
+    """
+    t0 = time.perf_counter()
+    doc: dict[str, Any] = {"schema": RESULT_SCHEMA, "id": case.id, "key": case.key, "identity": case.identity,
+                           "params": dict(case.params), "status": "ok", "error": None, "rows": [], "notes": {},
+                           "warnings": [], "versions": code_versions(), "urdf": None}
+    study = None
+    try:
+        _check_worker(case, doc)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             with case_robot(case) as (robot, text):
                 doc["urdf"] = text
                 study = build_study(case, robot)
-                if report:
-                    doc["report"] = _report_files(study, figures=figures)
         doc["rows"] = [r.to_dict() for r in study.rows]
         doc["notes"] = {k: study.notes[k] for k in sorted(study.notes)}
         doc["warnings"] = sorted({" ".join(str(w.message).split()) for w in caught})
     except Exception as exc:  # a failing case is a result, not the end of the sweep
         doc.update(status="error", error=_error(exc), rows=[], notes={})
-        doc.pop("report", None)
-    return doc
+        study = None
+    doc["run"] = {"worker": _worker_name(), "seconds": round(time.perf_counter() - t0, 6)}
+    return CaseRun(doc=doc, study=study)
 
 
-def _report_files(study: Study, *, figures: bool) -> dict[str, bytes]:
+def result_doc(run: CaseRun) -> dict[str, Any]:
+    """The result document of a computed case (the small task the client gathers)."""
+    return run.doc
+
+
+def report_files(run: CaseRun, *, figures: bool) -> dict[str, bytes]:
+    """The report folder of a computed case, ``{relative path: bytes}`` (written by
+    :func:`~dynval.report.write_report` into a temporary folder); empty for a case that failed."""
+    if run.study is None:
+        return {}
     with tempfile.TemporaryDirectory(prefix="dynval-report-") as tmp:
         out = Path(tmp) / "report"
-        write_report(study, out, figures=figures, workers=1)
-        files = {}
-        for path in sorted(out.rglob("*")):
-            if path.is_file():
-                files[path.relative_to(out).as_posix()] = path.read_bytes()
-        return files
+        write_report(run.study, out, figures=figures, workers=1)
+        return {path.relative_to(out).as_posix(): path.read_bytes() for path in sorted(out.rglob("*"))
+                if path.is_file()}
 
+
+def run_case(case: Case, *, report: bool = False, figures: bool = False) -> dict[str, Any]:
+    """:func:`compute_case` -> the result document, with ``report`` (the report folder's files,
+    :func:`report_files`) when asked."""
+    run = compute_case(case)
+    if report and run.study is not None:
+        return {**run.doc, "report": report_files(run, figures=figures)}
+    return run.doc
