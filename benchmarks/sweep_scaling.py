@@ -1,6 +1,7 @@
 """Sweep throughput on Dask: cases per second against the number of workers, and where the time goes.
 
-Run: ``python benchmarks/sweep_scaling.py [--workers 1,2] [--fv 16] [--repeat 3] [--heavy] [--json out.json]``.
+Run: ``python benchmarks/sweep_scaling.py [--workers 1,2] [--fv 16] [--repeat 3] [--heavy] [--json out.json]``,
+or ``python benchmarks/sweep_scaling.py --held-out [--repeat 2] [--json out.json]`` (below).
 The sweep is the paper's 2R arm on its path at ``--fv`` speeds x 3 mass factors (0.9, 1.0, 1.1);
 methods kinetostatics + method1 against rnea + crba (``--heavy``: every method and reference, the
 real-world load of one case). For each worker count it measures, on a fresh LocalCluster:
@@ -19,6 +20,15 @@ and on each cluster's workers).
 ``--saturation inf,1.1`` compares dynval's scheduler setting (every task sent to a worker at once)
 with Dask's default queuing.
 A measurement, not a test: nothing is asserted. The machine's load average is printed with it.
+
+``--held-out``: the kind of sweep issue 19 measured (not the one the code was tuned on): the paper's 2R
+arm (both models, RT 0 and 500 N) on its path, the UR5 and the Panda on a quintic reach and a random
+Fourier draw, masses +-5 %, every method and reference that applies (full cases), the worst-case reports
+and the summary with figures: ``run_sweep`` whole, on a warm LocalCluster of 1 and of 2 workers (warm:
+dynval imported and the Lagrangian disk cache filled), repeats interleaved. For each it prints the wall
+time, the cases' median wall and CPU time (``runs.csv``), and the load average; and, once, what the
+worst-case reports cost when they are computed again (the old way) instead of written from the studies
+kept on the workers.
 
 Measured on the 2-core development machine (shared with other users' test runs; medians of 2-3 runs):
 
@@ -55,6 +65,144 @@ def spec_doc(n_fv: int, heavy: bool) -> dict:
     if not heavy:
         doc.update(methods=["kinetostatics", "method1"], references=["rnea", "crba"])
     return doc
+
+
+UR5_START = {"shoulder_pan_joint": 0.0, "shoulder_lift_joint": -1.2, "elbow_joint": 1.0, "wrist_1_joint": -0.8,
+             "wrist_2_joint": 0.5, "wrist_3_joint": 0.0}
+UR5_GOAL = {"shoulder_pan_joint": 1.0, "shoulder_lift_joint": -0.6, "elbow_joint": 1.8, "wrist_1_joint": -1.5,
+            "wrist_2_joint": 1.0, "wrist_3_joint": 0.6}
+PANDA_START = {"panda_joint1": 0.0, "panda_joint2": -0.5, "panda_joint3": 0.0, "panda_joint4": -2.0,
+               "panda_joint5": 0.0, "panda_joint6": 1.5, "panda_joint7": 0.7, "panda_finger_joint1": 0.02,
+               "panda_finger_joint2": 0.02}
+PANDA_GOAL = {"panda_joint1": 1.0, "panda_joint2": 0.3, "panda_joint3": 0.5, "panda_joint4": -1.2,
+              "panda_joint5": 0.6, "panda_joint6": 2.2, "panda_joint7": -0.3, "panda_finger_joint1": 0.035,
+              "panda_finger_joint2": 0.035}
+
+
+def held_out_doc(samples: int = 41) -> dict:
+    """The held-out sweep (module docstring): 16 full cases."""
+    arms = {"methods": ["method1"]}  # the paper's methods do not apply to them
+    reach = {"kind": "quintic", "name": "reach", "duration": 2.0, "samples": samples}
+    return {"name": "held-out",
+            "robots": ["paper-2r", {"robot": "paper-2r", "model": "uniform"}, {"robot": "ur5", **arms},
+                       {"robot": "panda", **arms}],
+            "trajectories": [
+                {"kind": "paper-path", "robots": ["paper-2r"]},
+                {**reach, "robots": ["ur5"], "start": UR5_START, "goal": UR5_GOAL},
+                {**reach, "robots": ["panda"], "start": PANDA_START, "goal": PANDA_GOAL},
+                {"kind": "random-fourier", "name": "excite", "robots": ["ur5", "panda"], "seed": 19, "count": 1,
+                 "harmonics": 2, "amplitude": {"revolute": 0.3, "prismatic": 0.01}, "base_frequency": 0.5,
+                 "duration": 2.0, "samples": samples}],
+            "perturbations": [{"kind": "scale", "name": "mass", "mass": [0.95, 1.05], "inertia": "mass"}],
+            "settings": {"rt": [0.0, 500.0]}, "reports": {"worst": 2, "max_figures": 8}}
+
+
+def _warm_worker() -> float:
+    """Imports and one robot load per arm in a worker (the first use of each costs seconds)."""
+    t0 = time.perf_counter()
+    import dynval.sweep.task  # noqa: F401
+    from dynval.robots import load_robot
+
+    for name in ("paper-2r", "ur5", "panda"):
+        load_robot(name)
+    return time.perf_counter() - t0
+
+
+def _median(xs):
+    return statistics.median(xs) if xs else float("nan")
+
+
+def measure_held_out(n: int, doc: dict, tmp: Path) -> dict:
+    """``run_sweep`` whole (cases, worst-case reports, tables, summary with figures) on a warm cluster of n."""
+    import csv
+    import logging
+
+    import dask
+    from distributed import Client, LocalCluster
+
+    from dynval.sweep import parse_sweep, run_sweep
+    from dynval.sweep.run import ONE_THREAD, _ignore_sigint_plugin
+
+    environ = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}), **ONE_THREAD}
+    with dask.config.set({"distributed.scheduler.worker-saturation": float("inf"),
+                          "distributed.nanny.pre-spawn-environ": environ}):  # as dynval sweep does
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                               silence_logs=logging.CRITICAL + 1)
+    client = Client(cluster)
+    client.register_plugin(_ignore_sigint_plugin())
+    try:
+        client.wait_for_workers(n)
+        warm = list(client.run(_warm_worker).values())
+        threads = list(client.run(lambda: {k: os.environ.get(k) for k in ("OMP_NUM_THREADS",
+                                                                          "OPENBLAS_NUM_THREADS")}).values())
+        load0 = os.getloadavg()[0]
+        t0 = time.perf_counter()
+        outcome = run_sweep(parse_sweep(doc), tmp / f"held-{n}", scheduler=client, progress=False, on_event=None)
+        wall = time.perf_counter() - t0
+        load1 = os.getloadavg()[0]
+    finally:
+        client.close()
+        cluster.close()
+    with open(tmp / f"held-{n}" / "runs.csv") as fh:
+        runs = list(csv.DictReader(fh))
+    return {"workers": n, "cases": len(outcome.cases), "errors": len(outcome.errors), "reports": len(outcome.reports),
+            "wall_s": wall, "case_wall_median_s": _median([float(r["seconds"]) for r in runs]),
+            "case_cpu_median_s": _median([float(r["cpu_seconds"]) for r in runs]),
+            "case_cpu_sum_s": sum(float(r["cpu_seconds"]) for r in runs), "warm_s": warm, "threads": threads,
+            "load": [load0, load1]}
+
+
+def measure_recomputed_reports(doc: dict, out: Path, n: int = 1) -> float:
+    """The worst-case reports computed again (the old way) in the folder of a finished sweep: seconds."""
+    import shutil
+
+    from dynval.sweep import parse_sweep, run_sweep
+
+    for report in out.glob("cases/*/report"):
+        shutil.rmtree(report)
+    t0 = time.perf_counter()
+    run_sweep(parse_sweep(doc), out, workers=n, progress=False, on_event=None, figures=False)
+    return time.perf_counter() - t0
+
+
+def held_out_main(args) -> int:
+    doc = held_out_doc()
+    counts = [int(x) for x in args.workers.split(",")]
+    os.environ.setdefault("DYNVAL_CACHE", tempfile.mkdtemp(prefix="dynval-bench-cache-"))
+    from dynval.sweep import expand, parse_sweep
+    from dynval.sweep.task import compute_case
+
+    seen = set()
+    for c in expand(parse_sweep(doc)):  # fill the Lagrangian disk cache (one derivation per URDF)
+        if c.robot.label not in seen:
+            seen.add(c.robot.label)
+            compute_case(c)
+    trials = []
+    with tempfile.TemporaryDirectory(prefix="dynval-sweep-bench-") as tmpdir:
+        tmp = Path(tmpdir)
+        for rep in range(args.repeat):
+            for n in counts:
+                trials.append(measure_held_out(n, doc, tmp / f"r{rep}"))
+                print(json.dumps(trials[-1]), flush=True)
+        recompute = measure_recomputed_reports(doc, tmp / "r0" / f"held-{counts[0]}", counts[0])
+    print(f"held-out sweep: {trials[0]['cases']} full cases, {os.cpu_count()} CPUs")
+    print(f"{'workers':>7} {'wall s':>8} {'speed-up':>8} {'case wall s':>11} {'case CPU s':>10} {'CPU sum s':>9} "
+          f"{'load before/after':>17}")
+    for t in trials:
+        base = _median([x["wall_s"] for x in trials if x["workers"] == counts[0]])
+        print(f"{t['workers']:>7} {t['wall_s']:>8.1f} {base / t['wall_s']:>8.2f} {t['case_wall_median_s']:>11.2f} "
+              f"{t['case_cpu_median_s']:>10.2f} {t['case_cpu_sum_s']:>9.1f} {t['load'][0]:>8.2f}/{t['load'][1]:<8.2f}")
+    for n in counts:
+        walls = [t["wall_s"] for t in trials if t["workers"] == n]
+        print(f"{n} worker(s): median wall {_median(walls):.1f} s over {len(walls)} run(s)")
+    if len(counts) > 1:
+        print(f"speed-up {counts[-1]} vs {counts[0]} workers (medians): "
+              f"{_median([t['wall_s'] for t in trials if t['workers'] == counts[0]]) / _median([t['wall_s'] for t in trials if t['workers'] == counts[-1]]):.2f}x")
+    print(f"worst-case reports computed again, as before (a rerun into the finished folder of {counts[0]} worker(s), "
+          f"cluster start included): {recompute:.1f} s")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"held_out": trials, "recomputed_reports_s": recompute}, indent=1))
+    return 0
 
 
 def _timed_import() -> float:
@@ -179,7 +327,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=1,
                         help="run every configuration this many times (interleaved); the table shows medians")
     parser.add_argument("--json", default=None, help="also write the numbers to this file")
+    parser.add_argument("--held-out", action="store_true",
+                        help="the held-out sweep (full cases, reports and summary) instead of the speeds x masses one")
     args = parser.parse_args(argv)
+    if args.held_out:
+        return held_out_main(args)
     doc = spec_doc(args.fv, args.heavy)
     counts = [int(x) for x in args.workers.split(",")]
     os.environ.setdefault("DYNVAL_CACHE", tempfile.mkdtemp(prefix="dynval-bench-cache-"))

@@ -625,3 +625,28 @@ def test_the_documented_example_runs(client, tmp_path):
     assert set(t[t.case_robot == "ur5"].reference) <= {"rnea", "crba"}
     assert {"kinetostatics", "method1"} <= set(t[t.case_robot == "paper-2r"].source)
     assert (tmp_path / "out" / "summary.html").is_file()
+
+
+def test_a_worker_without_a_references_extra_or_with_other_code_refuses_the_case(monkeypatch):
+    """A case asking for mujoco on a worker without it, or made by a client with other code, is refused
+    (named, flagged as no result of the case) instead of running without mujoco or with the other code."""
+    import dataclasses as dc
+
+    from dynval.references import REFERENCES
+    from dynval.sweep.task import compute_case
+
+    if not REFERENCES["mujoco"].available():
+        pytest.skip("the mujoco extra is not installed")
+    doc = small_spec(trajectories=[{"kind": "paper-path"}], perturbations=[{"kind": "none"}],
+                     methods=["kinetostatics"], references=["rnea", "mujoco"])
+    (case,) = expand(parse_sweep(doc))
+    assert case.references == ("rnea", "mujoco")
+    with monkeypatch.context() as m:
+        m.setitem(REFERENCES, "mujoco", dc.replace(REFERENCES["mujoco"], available=lambda: False))
+        run = compute_case(case)
+    assert run.doc["refused"] and run.doc["error"]["type"] == "WorkerMismatchError" and run.study is None
+    assert "cannot run mujoco" in run.doc["error"]["message"]
+    other = dc.replace(case, versions={**case.versions, "dynval_source": "0" * 64})
+    run = compute_case(other)
+    assert run.doc["refused"] and "dynval_source" in run.doc["error"]["message"]
+    assert compute_case(case).doc["status"] == "ok"

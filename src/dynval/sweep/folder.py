@@ -10,7 +10,7 @@ The layout (a *sweep folder*, marked by ``sweep.json``)::
     DIR/cases/<key>/report/      the full report folder (write_report) of a worst case
     DIR/metrics.parquet, .csv    every case's metrics rows with its parameters (case_* columns)
     DIR/cases.parquet, .csv      one row per case: parameters, status, error
-    DIR/runs.csv                 where and how long each case ran (worker, seconds): the one file that
+    DIR/runs.csv                 where and how long each case ran (worker, wall and CPU seconds): the one file that
                                  differs from one run of the same sweep to the next
     DIR/summary.md, .html        pass/fail counts and errors against each varied parameter, worst cases
     DIR/figures/*.png

@@ -10,7 +10,7 @@ Tables (written with pyarrow; CSV by this module, floats by ``repr`` so they rea
 * ``cases``: one row per case of the spec: index, key, id, parameters, ``status`` (``ok``, ``error``,
   ``missing``), ``error_type``, ``error_message``, ``error_internal``, ``rows``, ``notes``,
   ``warnings`` (JSON text), ``report`` (the case's report folder, relative, when written).
-* ``runs.csv``: where and how long each case with a result ran (``worker``, ``seconds``).
+* ``runs.csv``: where and how long each case with a result ran (``worker``, ``seconds``, ``cpu_seconds``).
 
 The summary answers "which parameter breaks which method". A *group* is a (method, variant, quantity,
 sampling): the rows of a method's series of that quantity against every reference and coordinate set,
@@ -510,14 +510,15 @@ def _params_text(case: Case, swept: Sequence[str]) -> str:
 
 def runs_records(cases: Sequence[Case], results: Mapping[str, Mapping[str, Any]]) -> tuple[list[str], list[dict]]:
     """(columns, records) of ``runs.csv``: where and how long each case with a result ran."""
-    cols = ["case_index", "case_key", "case_id", "status", "worker", "seconds"]
+    cols = ["case_index", "case_key", "case_id", "status", "worker", "seconds", "cpu_seconds"]
     recs = []
     for c in sorted(cases, key=lambda c: c.index):
         doc = results.get(c.id)
         if doc is not None:
             run = doc.get("run") or {}
             recs.append({"case_index": c.index, "case_key": c.key, "case_id": c.id, "status": doc["status"],
-                         "worker": run.get("worker"), "seconds": run.get("seconds")})
+                         "worker": run.get("worker"), "seconds": run.get("seconds"),
+                         "cpu_seconds": run.get("cpu_seconds")})
     return cols, recs
 
 

@@ -61,7 +61,7 @@ NO_WORKER_TIMEOUT = 60.0
 #: Seconds the client may spend reconnecting to its scheduler before the scheduler counts as lost.
 RECONNECT_GRACE = 5.0
 #: One BLAS/OpenMP thread per worker process: two cases on two cores, not two cases x N threads.
-ONE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+ONE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "DYNVAL_THREADS": "1",
               "VECLIB_MAXIMUM_THREADS": "1", "NUMEXPR_NUM_THREADS": "1"}
 _LOGGERS = ("distributed", "tornado", "bokeh", "asyncio")
 
@@ -407,7 +407,7 @@ def run_sweep(spec: SweepSpec | str | os.PathLike[str], out: str | os.PathLike[s
         try:
             if todo:
                 _compute(client(), todo, outcome, studies, progress=progress, on_result=on_result,
-                         keep=spec.worst if summary else 0)
+                         keep=spec.worst if summary else 0, on_event=on_event)
             if summary and spec.worst > 0:
                 _write_worst_reports(client, outcome, studies, progress)
         except ClusterLostError as exc:
@@ -437,7 +437,8 @@ def run_sweep(spec: SweepSpec | str | os.PathLike[str], out: str | os.PathLike[s
 
 
 def _compute(client: Any, todo: Sequence[Case], outcome: SweepOutcome, studies: dict[str, Any], *,
-             progress: bool | None, on_result: Callable[[Case, Mapping[str, Any]], None] | None, keep: int) -> None:
+             progress: bool | None, on_result: Callable[[Case, Mapping[str, Any]], None] | None, keep: int,
+             on_event: Callable[[str], None] | None) -> None:
     """Run ``todo`` on the cluster, writing each result as it arrives; with ``keep`` > 0 each study stays on
     its worker (``studies``: id -> its future) while its case is among a method's ``keep`` worst."""
     failed = [sum(1 for d in outcome.results.values() if d["status"] == "error")]
@@ -452,6 +453,14 @@ def _compute(client: Any, todo: Sequence[Case], outcome: SweepOutcome, studies: 
             futures[client.submit(run_case, c, key=f"dynval-case-{c.id}", pure=False)] = c
     with _progress(progress, len(todo), f"{outcome.spec.name}: cases") as advance:
         def done(case: Case, doc: Any, exc: BaseException | None) -> None:
+            if exc is None and doc.get("refused"):  # a worker with other code or extras: not a result
+                why = f"refused by worker {doc['run']['worker']}: {doc['error']['message']}"
+                if on_event is not None and why not in outcome.lost.values():
+                    on_event(f"case {case.key} {why}")
+                outcome.lost[case.id] = why
+                studies.pop(case.id, None)
+                advance(f"refused {case.key}")
+                return
             if exc is not None:
                 outcome.lost[case.id] = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
                 studies.pop(case.id, None)

@@ -51,6 +51,11 @@ from .perturb import perturb_urdf
 RESULT_SCHEMA = "dynval.sweep-case/2"
 
 
+class WorkerMismatchError(SettingsError):
+    """A worker refuses a case: its code (source hash, versions) or its installed extras differ from the
+    client's (``diff`` or ``lacking``). Not the case's result: the sweep lists the case as missing."""
+
+
 @contextlib.contextmanager
 def case_robot(case: Case) -> Iterator[tuple[Robot, str | None]]:
     """(the case's Robot, the perturbed URDF text or None), valid while the block runs (the perturbed
@@ -146,12 +151,12 @@ def _check_worker(case: Case, doc: dict[str, Any]) -> None:
     if doc["versions"] != dict(case.versions):
         diff = [f"{k} {doc['versions'].get(k)} != {v}" for k, v in sorted(case.versions.items())
                 if doc["versions"].get(k) != v]
-        raise SettingsError("this worker's code differs from the client's: " + ", ".join(diff))
+        raise WorkerMismatchError("this worker's code differs from the client's: " + ", ".join(diff), diff=diff)
     have_m, have_r = installed()
     lacking = [x for x in case.methods if x not in have_m] + [x for x in case.references if x not in have_r]
     if lacking:
-        raise SettingsError(f"this worker cannot run {', '.join(lacking)} (its optional extra is not installed "
-                            "here, and it is on the client)", lacking=lacking)
+        raise WorkerMismatchError(f"this worker cannot run {', '.join(lacking)} (its optional extra is not "
+                                  "installed here, and it is on the client)", lacking=lacking)
 
 
 def compute_case(case: Case) -> CaseRun:
@@ -159,10 +164,10 @@ def compute_case(case: Case) -> CaseRun:
 
     The document: ``schema``, ``id``, ``key``, ``identity`` (:attr:`Case.identity`), ``params``, ``status``
     (``ok`` or ``error``), ``error`` (``{type, message, internal}`` or None), ``rows`` (metrics.json rows),
-    ``notes``, ``warnings``, ``versions`` (this worker's), ``run`` (``worker``, ``seconds``: where and how
-    long it ran), ``urdf`` (the perturbed URDF text or None).
+    ``notes``, ``warnings``, ``versions`` (this worker's), ``run`` (``worker``, ``seconds``,
+    ``cpu_seconds``: where and how long it ran, wall clock and this process's CPU time), ``urdf`` (the perturbed URDF text or None).
     """
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     doc: dict[str, Any] = {"schema": RESULT_SCHEMA, "id": case.id, "key": case.key, "identity": case.identity,
                            "params": dict(case.params), "status": "ok", "error": None, "rows": [], "notes": {},
                            "warnings": [], "versions": code_versions(), "urdf": None}
@@ -177,10 +182,14 @@ def compute_case(case: Case) -> CaseRun:
         doc["rows"] = [r.to_dict() for r in study.rows]
         doc["notes"] = {k: study.notes[k] for k in sorted(study.notes)}
         doc["warnings"] = sorted({" ".join(str(w.message).split()) for w in caught})
+    except WorkerMismatchError as exc:  # not the case's result: the case runs again elsewhere or later
+        doc.update(status="error", error=_error(exc), rows=[], notes={}, refused=True)
+        study = None
     except Exception as exc:  # a failing case is a result, not the end of the sweep
         doc.update(status="error", error=_error(exc), rows=[], notes={})
         study = None
-    doc["run"] = {"worker": _worker_name(), "seconds": round(time.perf_counter() - t0, 6)}
+    doc["run"] = {"worker": _worker_name(), "seconds": round(time.perf_counter() - t0, 6),
+                  "cpu_seconds": round(time.process_time() - c0, 6)}
     return CaseRun(doc=doc, study=study)
 
 
