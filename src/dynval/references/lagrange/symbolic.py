@@ -146,24 +146,6 @@ class _Graph:
         return need
 
 
-def _code(e: Any) -> str:
-    """A node's expression as Python/numpy code (floats written with repr: they read back exactly)."""
-    if e.is_Symbol:
-        return e.name
-    if e.is_Integer:
-        return str(int(e)) if e >= 0 else f"({int(e)})"
-    if e.is_Number:
-        v = float(e)
-        return repr(v) if v >= 0 else f"({v!r})"
-    if e.is_Add:
-        return "(" + " + ".join(_code(a) for a in e.args) + ")"
-    if e.is_Mul:
-        return "*".join(_code(a) for a in e.args)
-    if e.is_Pow and e.exp.is_Integer and e.exp > 0:
-        return f"{_code(e.base)}**{int(e.exp)}"
-    raise TypeError(f"lagrange: cannot print {type(e).__name__}")  # a generator bug
-
-
 def _number(x: float, snap: float = 0.0) -> Any:
     import sympy
 
