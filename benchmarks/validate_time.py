@@ -40,12 +40,12 @@ def main() -> None:
     from dynval.references import REFERENCES
     from dynval.robots import load_robot
     from dynval.trajectories.spec import build_trajectory
-    from dynval.validate import default_settings
+    from dynval.study import StudyRequest, study_settings
 
     results = {}
     for name in args.robots.split(","):
         robot = load_robot(name)
-        settings = default_settings(robot)
+        settings = study_settings(robot, StudyRequest(robot=robot, trajectory=None))
         spec = fourier_spec(robot, args.samples)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")

@@ -374,7 +374,7 @@ def _two_t_closed_form(model_label: str, geometry_model, phi, omega):
 
 @pytest.fixture(scope="module")
 def method_series(literal, samples_literal):
-    from dynval.methods.method1_6r2t import run_four, run_six
+    from dynval.paper.method1_6r2t import run_four, run_six
 
     s = samples_literal["paper-fd"]
     out = {}
@@ -421,7 +421,7 @@ def test_appendix_reading_on_four_elements_uses_the_variable_own_inertia(samples
 
 
 def test_premise_moves_with_constant_energy_on_the_6r2t_arm(literal, samples_literal, geometry):
-    from dynval.references.premise_6r2t import run
+    from dynval.paper.premise_6r2t import run
 
     s = samples_literal["exact"]
     series = {x.quantity: x for x in run(literal, s, settings=PAPER.settings())}
@@ -457,10 +457,10 @@ def test_6r2t_study_rows_and_report_sentences(study):
     second = [r for r in rows if r.source == "constraint" and r.reference == "lagrange"]
     assert {(r.quantity, r.sampling) for r in second} == {(q, s) for q in ("F3", "F4") for s in ("paper-fd", "exact")}
     assert all((r.verdict_where_defined or r.verdict) == "pass" and r.max_abs_error <= 1e-6 for r in second)
-    assert study.meta["sixr2t"]["lagrange"]["F_max_rel"] <= 1e-12
-    text = " ".join(study.meta["conventions"])
+    assert study.meta.blocks["sixr2t"]["lagrange"]["F_max_rel"] <= 1e-12
+    text = " ".join(study.meta.conventions)
     assert "reconstruction" in text and "k = 51" in text and "impulse" in text
-    numbers = study.meta["sixr2t"]
+    numbers = study.meta.blocks["sixr2t"]
     assert numbers["replay"]["max_closure_drift_m"] <= 1e-6
     assert 0 < numbers["four_vs_six"]["two_t_deficit_max_rel"] < 0.05
     mu = numbers["transmission_deg"]
@@ -485,5 +485,5 @@ def test_the_second_derivation_finding_says_when_its_rows_fail(study):
     assert numbers["lagrange"]["agree"] is False and numbers["lagrange"]["F_max_abs_N"] == 5.0
     line = next(x for x in summary_findings(broken, numbers) if x.startswith("Second derivation"))
     assert "DIFFER" in line and "5 N" in line
-    good = next(x for x in summary_findings(study, study.meta["sixr2t"]) if x.startswith("Second derivation"))
+    good = next(x for x in summary_findings(study, study.meta.blocks["sixr2t"]) if x.startswith("Second derivation"))
     assert "within" in good and "DIFFER" not in good

@@ -179,7 +179,7 @@ def test_a_dead_point_names_the_first_singular_sample(case):
     defined[4] = False
     out = inverse_dynamics(robot, dataclasses.replace(samples, a_defined=defined), settings=settings)
     assert "(k = 118, 130)" in out["why"]  # an undefined row is not solved, so not named
-    series = constraint.run(robot, samples, settings=settings, replay=False)
+    series = constraint.run(robot, samples, settings=dataclasses.replace(settings, quantities=frozenset({"F"})))
     assert all(not x.defined[4] and "k = 108, 118, 130" in x.why_undefined for x in series)
     # one sample without k: the message names none
     with pytest.raises(DeadPointError, match=r"^dead point: the constrained"):

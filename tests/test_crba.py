@@ -7,6 +7,8 @@ import pytest
 
 from closed_form_2r import paper_parameters
 
+from dynval.settings import Settings
+
 
 def kinetic_energy_absolute(phi, omega, par):
     """T of the 2R arm in the paper's absolute angles: links as rigid bodies, S1, S2 at a1, a2 (J)."""
@@ -31,7 +33,7 @@ def mass_matrix_relative(q, par):
 def crba_series(paper_robot, paper_samples):
     from dynval.references import REFERENCES
 
-    return {label: {s.quantity: s for s in REFERENCES["crba"].run(paper_robot, s, settings=None)}
+    return {label: {s.quantity: s for s in REFERENCES["crba"].run(paper_robot, s, settings=Settings())}
             for label, s in paper_samples.items()}
 
 
@@ -134,7 +136,7 @@ def test_other_arm_energy_by_bodies():
             w = vel.angular
             v_com = vel.linear + np.cross(w, inertia.lever)
             expected[i] += 0.5 * (inertia.mass * v_com @ v_com + w @ inertia.inertia @ w)
-    series = {s.quantity: s for s in run(robot, samples, settings=None)}
+    series = {s.quantity: s for s in run(robot, samples, settings=Settings())}
     assert set(series) == {"T"} | {f"Jred{i}" for i in range(1, 7)}
     np.testing.assert_allclose(series["T"].values, expected, rtol=1e-12)
     jr = series["Jred3"]
@@ -159,5 +161,5 @@ def test_prismatic_joints_get_no_reduced_inertia():
     v = np.ones((n, model.nv))
     samples = Samples(name="still", sampling="exact", k=np.arange(n), t=0.1 * np.arange(n), q=q, v=v,
                       a=np.zeros_like(v), a_defined=np.ones(n, bool))
-    names = {s.quantity for s in run(robot, samples, settings=None)}
+    names = {s.quantity for s in run(robot, samples, settings=Settings())}
     assert names == {"T"} | {f"Jred{i + 1}" for i in revolute_v}

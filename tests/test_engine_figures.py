@@ -12,7 +12,7 @@ import warnings
 import numpy as np
 import pytest
 
-from dynval.crosscheck import crosscheck
+from dynval.validate import compare_engines as crosscheck
 from dynval.errors import SettingsError
 from dynval.report import figures as F
 from dynval.report.engine_figures import draw_forces, draw_mass, draw_simulations, engine_jobs, row_kind

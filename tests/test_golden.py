@@ -34,8 +34,8 @@ def _first_difference(want: bytes, got: bytes) -> str:
 
 @pytest.mark.parametrize("name", list(CASES))
 def test_report_numbers_keep_their_bytes(runs, name):
-    code, folder = runs[name]
-    assert code in (0, 3), f"{name}: dynval exited {code}"
+    (code, err), folder = runs[name]
+    assert code in (0, 3), f"{name}: dynval exited {code}: {err}"
     got = comparable(folder)
     for file, data in got.items():
         want = read_golden(name, file)

@@ -152,7 +152,7 @@ def quintic_spec(robot, seed: int) -> dict:
 @pytest.fixture(scope="session")
 def trajectory_studies(arm):
     """The compare study along a trajectory: the paper path for the paper's arm, a quintic otherwise."""
-    from dynval.crosscheck import crosscheck
+    from dynval.validate import compare_engines as crosscheck
 
     robot, frame = arm
     if robot.name == "paper-2r":
@@ -171,13 +171,14 @@ def test_along_a_trajectory_every_row_passes(trajectory_studies):
     assert {f"h{i + 1}" for i in range(n)} <= quantities and "T" in quantities
     assert all((r.verdict_where_defined or r.verdict) == "pass" for r in study.rows)
     limits = {"tau": TAU_RTOL, "h": TAU_RTOL, "M": M_RTOL, "T": M_RTOL}
-    for a in study.meta["agreement"]:
+    for a in study.meta.agreement:
         assert a["max_rel_error"] <= limits[a["quantities"]], a
 
 
 @pytest.mark.parametrize("case", ["ur5-inertia", "spatial-inertia-rpy"])
 def test_a_wrong_parameter_on_one_side_fails_loudly(case, tmp_path, capsys, monkeypatch):
-    from dynval import cli, crosscheck as crosscheck_module
+    from dynval import cli
+    from dynval.cli import compare as crosscheck_module
     from dynval.robots import load_robot
 
     if case == "ur5-inertia":  # ixx of the upper arm (about its centre of mass) 1 % larger
@@ -189,17 +190,17 @@ def test_a_wrong_parameter_on_one_side_fails_loudly(case, tmp_path, capsys, monk
         wrong = perturbed(robot, tmp_path, 'xyz="0.22 -0.04 0.06" rpy="-0.3 0.8 0.2"',
                           'xyz="0.22 -0.04 0.06" rpy="-0.3 0.85 0.2"')
         spec = quintic_spec(robot, seed=2)
-    study = crosscheck_module.crosscheck(wrong, spec)
+    study = crosscheck_module.compare_engines(wrong, spec)
     failing = [r for r in study.rows if r.verdict == "fail"]
     assert {r.quantity for r in failing} & {f"tau{i}" for i in range(1, 7)}
     assert any(r.quantity.startswith("M_") and r.source == "crba" for r in failing)
-    tau = next(a for a in study.meta["agreement"] if a["quantities"] == "tau")
+    tau = next(a for a in study.meta.agreement if a["quantities"] == "tau")
     assert tau["max_rel_error"] > 1e-5  # a million times the round-off level
 
     if case != "spatial-inertia-rpy":
         return
     # the command says so: exit code 3 and the failing rows on stderr (the same study, handed to the command)
-    monkeypatch.setattr(crosscheck_module, "crosscheck", lambda *args, **kwargs: study)
+    monkeypatch.setattr(crosscheck_module, "compare_engines", lambda *args, **kwargs: study)
     code = cli.main(["compare", robot.source, "--trajectory", "x.json", "--out", str(tmp_path / "report"),
                      "--no-figures"])
     assert code == 3
@@ -262,7 +263,7 @@ def test_compare_command_writes_a_report(tmp_path, capsys):
     header = (out / "series.csv").read_text().splitlines()[0]
     assert header == "k,t,quantity,unit,source,variant,sampling,coordinates,value"
     # same inputs, same bytes (computed again from scratch, derived code included)
-    from dynval.crosscheck import crosscheck
+    from dynval.validate import compare_engines as crosscheck
     from dynval.references import lagrange
     from dynval.report.files import dumps_json, metrics_document, series_csv
 
@@ -388,7 +389,7 @@ def test_changed_file_and_unknown_load_frame_are_refused(tmp_path):
 
 
 def test_compare_says_when_mujoco_is_missing(monkeypatch):
-    from dynval.crosscheck import crosscheck
+    from dynval.validate import compare_engines as crosscheck
     from dynval.references import mujoco
 
     monkeypatch.setattr(mujoco, "available", lambda: False)

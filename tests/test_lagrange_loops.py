@@ -174,7 +174,7 @@ def test_dead_points_and_unclosable_loops_are_undefined_at_their_samples(robot):
 def test_a_wrong_parameter_on_one_side_fails_loudly(tmp_path):
     """Rod 3's mass 1 % larger in the Lagrangian's URDF only: F3 and T fail. F4 does not: link 2 with
     actuator 4 balances about B without rod 3 (moments about B of link 2's loads and RT only)."""
-    from dynval.crosscheck import crosscheck
+    from dynval.validate import compare_engines as crosscheck
 
     robot = load_robot("paper-6r2t")
     text = Path(robot.path).read_text(encoding="utf-8")
@@ -185,7 +185,7 @@ def test_a_wrong_parameter_on_one_side_fails_loudly(tmp_path):
     study = crosscheck(wrong, "paper-path")
     failing = {(r.quantity, r.source) for r in study.rows if (r.verdict_where_defined or r.verdict) == "fail"}
     assert {("F3", "constraint"), ("T", "crba")} <= failing and ("F4", "constraint") not in failing
-    forces = next(a for a in study.meta["agreement"] if a["quantities"] == "F")
+    forces = next(a for a in study.meta.agreement if a["quantities"] == "F")
     assert forces["max_rel_error"] > 1e-5  # 0.02 kg on a 5 kN scale; round-off is 1e-15
 
 

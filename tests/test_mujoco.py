@@ -81,7 +81,7 @@ def test_fixed_links_stay_bodies():
 
 
 def test_compare_with_mujoco_passes(tmp_path):
-    from dynval.crosscheck import crosscheck
+    from dynval.validate import compare_engines as crosscheck
     from dynval.robots import load_robot
 
     robot = load_robot(Path(__file__).resolve().parent / "data" / "spatial_3joint.urdf")
@@ -89,7 +89,7 @@ def test_compare_with_mujoco_passes(tmp_path):
     pairs = {(r.source, r.reference) for r in study.rows}
     assert ("mujoco", "lagrange") in pairs
     assert all(r.verdict == "pass" for r in study.rows)
-    mj = {a["quantities"]: a["max_rel_error"] for a in study.meta["agreement"] if a["source"] == "mujoco"}
+    mj = {a["quantities"]: a["max_rel_error"] for a in study.meta.agreement if a["source"] == "mujoco"}
     assert set(mj) == {"tau", "M", "h", "T"} and max(mj.values()) <= TAU_RTOL
 
 

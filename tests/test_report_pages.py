@@ -238,8 +238,8 @@ def test_the_marked_sample_comes_from_the_study(tmp_path):
     from dynval.report.figures import error_jobs, figure_style
 
     study = paper_study(methods=["kinetostatics"], references=["rnea"])
-    assert study.meta["marks"] == [{"k": 50, "label": "corner k = 50"}]  # the paper's corner, k_corner
-    moved = dataclasses.replace(study, meta={**study.meta, "marks": [{"k": 30, "label": "a test mark"}]})
+    assert list(study.meta.marks) == [{"k": 50, "label": "corner k = 50"}]  # the paper's corner, k_corner
+    moved = dataclasses.replace(study, meta=dataclasses.replace(study.meta, marks=({"k": 30, "label": "a test mark"},)))
     job = next(j for j in error_jobs(moved) if j.name == "error-M1-kinetostatics")
     with figure_style():
         fig, caption = job.make()

@@ -141,10 +141,10 @@ def test_finite_difference_line_counts_the_comparisons_they_dominate(paper):
 
 def test_findings_of_a_study_are_rendered_in_the_summary(paper, tmp_path):
     study = paper["study"]
-    assert "findings" not in study.meta
+    assert not study.meta.findings
     assert "findings" not in paper["text"].split("## Details", 1)[0].lower()
     extra = ["A first finding: 1.5 N at k = 3.", "A second one, with a <tag> & `code`."]
-    out = write_report(dataclasses.replace(study, meta={**study.meta, "findings": extra}), tmp_path / "f",
+    out = write_report(dataclasses.replace(study, meta=dataclasses.replace(study.meta, findings=tuple(extra))), tmp_path / "f",
                        figures=False)
     got = read_report(out)
     assert bullets(got["top"])[-2:] == extra
@@ -158,7 +158,7 @@ def test_findings_of_a_study_are_rendered_in_the_summary(paper, tmp_path):
 
 @pytest.fixture(scope="module")
 def compare(tmp_path_factory):
-    from dynval.crosscheck import crosscheck
+    from dynval.validate import compare_engines as crosscheck
 
     spec = {"kind": "quintic", "name": "reach", "duration": 2.0, "samples": 21,
             "start": {"shoulder_pan_joint": 0.0, "shoulder_lift_joint": -1.0, "elbow_joint": 1.0,
@@ -262,10 +262,11 @@ def test_two_engines_that_differ_on_another_sampling_are_said_to_disagree():
         return Series(quantity="F3", unit="N", source=source, variant="", sampling=sampling, coordinates="joint",
                       k=k, t=0.1 * k, values=values)
 
-    rows = [compare(series("constraint", "paper-fd", base + 1e-11), series("lagrange", "paper-fd", base)),
-            compare(series("constraint", "exact", base + 5.0), series("lagrange", "exact", base))]
+    rows = [compare(series("constraint", "paper-fd", base + 1e-11), series("lagrange", "paper-fd", base), kind="engine"),
+            compare(series("constraint", "exact", base + 5.0), series("lagrange", "exact", base), kind="engine")]
     text = " ".join(summary_sentences(rows))
     assert "DISAGREE" in text and "`exact` samples max |error| 5 N" in text and "agrees" not in text
     assert "1 row DISAGREES" in _cross_text(rows, "paper-fd")
-    fine = [rows[0], compare(series("constraint", "exact", base + 2e-11), series("lagrange", "exact", base))]
+    fine = [rows[0], compare(series("constraint", "exact", base + 2e-11), series("lagrange", "exact", base),
+                             kind="engine")]
     assert "agrees" in " ".join(summary_sentences(fine)) and "they agree" in _cross_text(fine, "paper-fd")

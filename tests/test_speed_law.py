@@ -96,7 +96,7 @@ def studies():
 @pytest.mark.parametrize("trajectory", ["paper-path", "paper-speed-law"])
 def test_every_row_is_finite_or_undefined_with_its_samples(studies, trajectory):
     from dynval.methods import METHODS
-    from dynval.references import REFERENCES
+    from dynval.references import default_references
 
     study = studies[trajectory]
     assert study.trajectory == trajectory
@@ -116,7 +116,7 @@ def test_every_row_is_finite_or_undefined_with_its_samples(studies, trajectory):
         if mid in study.notes:
             continue
         assert {r.variant for r in study.rows if r.source == mid} == set(spec.variants), mid
-    for rid in REFERENCES:
+    for rid in default_references():  # the references a study runs when it names none
         if rid in study.notes:
             continue
         assert any(r.reference == rid for r in study.rows), rid

@@ -36,13 +36,13 @@ def study():
     from dynval.paper.case import PAPER
     from dynval.paper.path import paper_path
     from dynval.robots import load_robot
-    from dynval.study import run_study
+    from dynval.study import study_from_samples
 
     mp = pytest.MonkeyPatch()
     mp.setitem(METHODS, "probe", MethodSpec("probe", ("power-over-speed",), probe_run, sampling="paper-fd"))
     try:
         samples = {"paper-fd": paper_path(PAPER, sampling="paper-fd")}
-        yield run_study(load_robot("paper-2r"), samples, settings=PAPER.settings(cg=1), methods=["probe"],
+        yield study_from_samples(load_robot("paper-2r"), samples, settings=PAPER.settings(cg=1), methods=["probe"],
                         references=["rnea"])
     finally:
         mp.undo()

@@ -1221,7 +1221,7 @@ def run(args: argparse.Namespace) -> int:
             raise SettingsError(f"--budget must be positive, got {args.budget!r}")
         budget = Budget(run_s=run_s, total_s=2 * run_s, max_repeats=budget.max_repeats, max_bytes=budget.max_bytes)
     if args.threads is not None:
-        from .cli import whole_number_option
+        from .cli.options import whole_number_option
 
         os.environ["DYNVAL_THREADS"] = str(whole_number_option(args.threads, "threads"))
     threads = default_threads()
@@ -1285,7 +1285,7 @@ def add_subcommand(sub) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``python benchmarks/run.py [options]`` (the same options as ``dynval bench``)."""
-    from .cli import _Parser
+    from .cli.options import Parser as _Parser
     from .errors import DynvalError
 
     parser = _Parser(prog="benchmarks/run.py", description=__doc__.splitlines()[0])

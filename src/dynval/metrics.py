@@ -9,10 +9,25 @@ computed over the samples where both sides exist (``samples_compared`` says how 
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
-from typing import Any, Iterable
+from typing import Any, Iterable, Literal, Sequence
 
 import numpy as np
+
+#: What a row compares (``Row.kind``): a method's series against a reference (``method``), two engines or
+#: references against each other (``engine``), or a simulation against the motion it was asked to follow
+#: (``target``).
+RowKind = Literal["method", "engine", "target"]
+Verdict = Literal["pass", "fail", "undefined"]
+#: How v and a of a sampling were obtained: ``paper-fd`` (eq. 17 backward differences), ``exact`` (analytic),
+#: a CSV's scheme (``central``, ``spline``) or ``given`` (columns of the file).
+Sampling = str
+Coordinates = Literal["absolute", "relative", "joint"]
+
+#: ``source`` of a reference's target series: the motion a simulation was asked to follow (``plan``); a
+#: target is compared with that reference's own series only (rows of kind ``target``).
+TARGET_SOURCE = "plan"
 
 #: Units as REPORT-SCHEMA.md spells them.
 UNITS = {"torque": "N*m", "force": "N", "inertia": "kg*m^2", "speed": "rad/s", "acceleration": "rad/s^2",
@@ -125,11 +140,13 @@ class Row:
     verdict_where_defined: str | None = None
     note: str = ""
     extra: dict[str, Any] = field(default_factory=dict)
+    kind: RowKind = "method"
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {
             "quantity": self.quantity, "unit": self.unit, "source": self.source, "variant": self.variant,
             "reference": self.reference, "sampling": self.sampling, "coordinates": self.coordinates,
+            "kind": self.kind,
             "max_abs_error": self.max_abs_error, "k_at_max": self.k_at_max, "rms_error": self.rms_error,
             "max_rel_error": self.max_rel_error, "tolerance": self.tolerance, "verdict": self.verdict,
             "samples_compared": self.samples_compared,
@@ -154,7 +171,8 @@ def sample_list(ks: Iterable[int], limit: int = 10) -> str:
     return text + (f", ... ({len(ks)} samples)" if len(ks) > limit else "")
 
 
-def compare(method: Series, reference: Series, tolerance: Tolerance | None = None, *, note: str = "") -> Row:
+def compare(method: Series, reference: Series, tolerance: Tolerance | None = None, *, note: str = "",
+            kind: RowKind = "method") -> Row:
     """Compare two series of the same quantity on the samples k they share.
 
     error = method - reference. ``max_rel_error`` = max|error| / max|reference| over the compared
@@ -192,7 +210,7 @@ def compare(method: Series, reference: Series, tolerance: Tolerance | None = Non
     if not np.any(both):
         return Row(method.quantity, method.unit, method.source, method.variant, reference.source,
                    reference.sampling, method.coordinates, None, None, None, None, tol, "undefined", 0,
-                   undefined, None, "; ".join(notes))
+                   undefined, None, "; ".join(notes), kind=kind)
     err = diff[both]
     ks = common[both]
     abs_err = np.abs(err)
@@ -207,11 +225,11 @@ def compare(method: Series, reference: Series, tolerance: Tolerance | None = Non
     verdict = "undefined" if undefined else verdict_defined
     return Row(method.quantity, method.unit, method.source, method.variant, reference.source,
                reference.sampling, method.coordinates, max_abs, int(ks[i]), rms,
-               rel, tol, verdict, int(len(ks)), undefined, verdict_defined, "; ".join(notes))
+               rel, tol, verdict, int(len(ks)), undefined, verdict_defined, "; ".join(notes), kind=kind)
 
 
 def compare_all(method_series: Iterable[Series], reference_series: Iterable[Series],
-                tolerance: Tolerance | None = None) -> list[Row]:
+                tolerance: Tolerance | None = None, *, kind: RowKind = "method") -> list[Row]:
     """Every (method series, reference series) pair with the same quantity and coordinates.
 
     A reference series with ``applies_to`` is only paired with those sources. A series is never
@@ -225,5 +243,65 @@ def compare_all(method_series: Iterable[Series], reference_series: Iterable[Seri
                 continue
             if r.applies_to is not None and m.source not in r.applies_to:
                 continue
-            rows.append(compare(m, r, tolerance))
+            rows.append(compare(m, r, tolerance, kind=kind))
     return sorted(rows, key=lambda row: row.sort_key)
+
+
+def cross_rows(series: Sequence[Series], pairs: Sequence[tuple[str, str]],
+               tolerance: Tolerance | None = None) -> list[Row]:
+    """Engine rows: for each pair ``(a, b)`` of reference ids, every series of source ``a`` against the
+    series of source ``b`` with the same quantity, coordinates and sampling (``source = a``,
+    ``reference = b``, kind ``engine``; a ``b`` series with ``applies_to`` is used only if it applies to ``a``)."""
+    out: list[Row] = []
+    for a, b in pairs:
+        right = {(s.quantity, s.coordinates, s.sampling): s for s in series if s.source == b
+                 and (s.applies_to is None or a in s.applies_to)}
+        for s in series:
+            if s.source == a and (s.quantity, s.coordinates, s.sampling) in right:
+                out.append(compare(s, right[(s.quantity, s.coordinates, s.sampling)], tolerance, kind="engine"))
+    return sorted(out, key=lambda r: r.sort_key)
+
+
+_FAMILIES = ((re.compile(r"tau\d+|M[12]"), "tau"), (re.compile(r"F\d+"), "F"), (re.compile(r"M_\d+_\d+"), "M"),
+             (re.compile(r"h\d+"), "h"), (re.compile(r"T"), "T"))
+#: The families two engines are compared on (``dynval compare``): generalized forces, actuator forces, mass
+#: matrix entries, bias forces, kinetic energy. Every other quantity (reduced inertias, speeds, points, base
+#: reactions) is of family ``other``.
+ENGINE_FAMILIES = frozenset({"tau", "F", "M", "h", "T"})
+
+
+def family(quantity: str) -> str:
+    """The family a quantity belongs to: ``tau`` (generalized forces tau_i, the paper's M1, M2), ``F`` (a
+    closed loop's actuator forces), ``M`` (mass-matrix entries M_i_j), ``h`` (bias forces), ``T``
+    (kinetic energy), else ``other``."""
+    for pattern, name in _FAMILIES:
+        if pattern.fullmatch(quantity):
+            return name
+    return "other"
+
+
+def agreement(series: Sequence[Series], pairs: Sequence[tuple[str, str]]) -> list[dict[str, Any]]:
+    """Per (source, reference, family): max |difference| and its size relative to the family's largest
+    reference value (over every entry, sample and sampling where both are defined).
+
+    A relative error per entry would be meaningless for entries that are zero up to round-off (e.g.
+    M_5_6 of the UR5): this is the scale-aware summary of an engine comparison.
+    """
+    out = []
+    for a, b in pairs:
+        right = {(s.quantity, s.coordinates, s.sampling): s for s in series if s.source == b}
+        acc: dict[str, list[float]] = {}
+        for s in series:
+            r = right.get((s.quantity, s.coordinates, s.sampling))
+            if s.source != a or r is None or family(s.quantity) not in ENGINE_FAMILIES:
+                continue
+            both = s.defined & r.defined
+            entry = acc.setdefault(family(s.quantity), [0.0, 0.0])
+            if np.any(both):
+                entry[0] = max(entry[0], float(np.max(np.abs(s.values[both] - r.values[both]))))
+                entry[1] = max(entry[1], float(np.max(np.abs(r.values[both]))))
+        for fam in sorted(acc):
+            diff, scale = acc[fam]
+            out.append({"source": a, "reference": b, "quantities": fam, "max_abs_error": diff,
+                        "reference_scale": scale, "max_rel_error": diff / scale if scale > 0 else None})
+    return out

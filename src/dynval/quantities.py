@@ -61,3 +61,37 @@ def world_force_series(samples: Samples, force: np.ndarray, *, name: str, source
                    coordinates=coords, k=samples.k, t=samples.t, values=np.asarray(force)[:, i], defined=defined,
                    why_undefined=why_undefined, applies_to=applies_to)
             for i, axis in enumerate("xy")]
+
+
+def mass_entry(i: int, j: int) -> str:
+    """The quantity name of mass-matrix entry (i, j) (0-based indices in): ``M_{i+1}_{j+1}``."""
+    return f"M_{i + 1}_{j + 1}"
+
+
+def _mass_unit(a: str, b: str) -> str:
+    """kg*m^2 between two rotational coordinates, kg*m between a rotational and a prismatic one, kg otherwise."""
+    return {0: "kg*m^2", 1: "kg*m", 2: "kg"}[(a == "N") + (b == "N")]
+
+
+def matrix_series(samples: Samples, mass: np.ndarray, *, source: str, units: tuple[str, ...]) -> list[Series]:
+    """One series per upper-triangle entry of the mass matrix ``mass`` ((N, nv, nv), Pinocchio's order; it is
+    symmetric), quantity ``M_i_j`` (1-based); ``units`` are the generalized forces' (:func:`joint_force_units`),
+    from which each entry's unit follows."""
+    n = mass.shape[1]
+    return [Series(quantity=mass_entry(i, j), unit=_mass_unit(units[i], units[j]), source=source, variant="",
+                   sampling=samples.sampling, coordinates=samples.coordinates, k=samples.k, t=samples.t,
+                   values=mass[:, i, j])
+            for i in range(n) for j in range(i, n)]
+
+
+def bias_series(samples: Samples, h: np.ndarray, *, source: str, units: tuple[str, ...]) -> list[Series]:
+    """The bias forces h = C(q, qd) qd + g(q) ((N, nv), N*m or N per coordinate) as ``h1`` ... ``hN``."""
+    return [Series(quantity=f"h{i + 1}", unit=units[i], source=source, variant="", sampling=samples.sampling,
+                   coordinates=samples.coordinates, k=samples.k, t=samples.t, values=h[:, i])
+            for i in range(h.shape[1])]
+
+
+def energy_coordinates(samples: Samples) -> str:
+    """The coordinates label of the kinetic energy T: ``absolute`` for the paper's arms (samples with phi),
+    ``joint`` otherwise (T itself is the same number in any coordinates)."""
+    return "absolute" if samples.phi is not None else "joint"

@@ -6,9 +6,12 @@ Units: m/s^2 for gravity (world frame), N for forces (world frame, applied at a 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Mapping, Sequence
 
 import numpy as np
+
+from .errors import SettingsError
+from .metrics import Tolerance
 
 
 @dataclass(frozen=True)
@@ -44,8 +47,6 @@ class Servo:
     feedforward: bool = True
 
     def __post_init__(self) -> None:
-        from .errors import SettingsError
-
         if not (np.isfinite(self.omega_n) and self.omega_n > 0):
             raise SettingsError(f"servo natural frequency must be a positive number of rad/s, got {self.omega_n!r}",
                                 omega_n=self.omega_n)
@@ -67,12 +68,24 @@ class Settings:
         load: an optional external force (the paper's technological resistance RT at C).
         report: the settings block written to metrics.json (e.g. ``{"cg": 1, "rt": 500.0, "fv": 50}``).
         servo: the PD drives of the ``aba-servo`` reference.
+        tolerance: the study's verdict tolerances; a reference that judges its own work (an integrator's
+            error estimate, a closed loop's assembly) uses these, never defaults of its own.
+        quantities: the quantity families (:func:`dynval.metrics.family`: ``tau``, ``F``, ``M``, ``h``,
+            ``T``, ``other``) the study asks the references for; None: each reference's own defaults (what
+            the methods are compared with). ``dynval compare`` asks for the engine families.
     """
 
     gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
     load: Load | None = None
     report: dict[str, Any] = field(default_factory=dict)
     servo: Servo = field(default_factory=Servo)
+    tolerance: Tolerance = field(default_factory=Tolerance)
+    quantities: frozenset[str] | None = None
+
+    def wants(self, family: str, *, default: bool = True) -> bool:
+        """Whether a reference should produce the quantity family ``family`` (``default``: when the study
+        asks for no particular families)."""
+        return default if self.quantities is None else family in self.quantities
 
     @property
     def gravity_vector(self) -> np.ndarray:
@@ -82,3 +95,55 @@ class Settings:
     def load_force(self) -> np.ndarray:
         """The load force (N, world), zero when there is none."""
         return np.zeros(3) if self.load is None else np.asarray(self.load.force, dtype=float)
+
+
+def parse_load(text: str) -> Load:
+    """``FRAME:FX,FY,FZ`` (N, world axes) -> :class:`Load`.
+
+    Raises:
+        SettingsError: not of that form or not finite numbers.
+    """
+    frame, sep, rest = str(text).rpartition(":")
+    parts = [p.strip() for p in rest.split(",")]
+    if not sep or not frame.strip() or len(parts) != 3:
+        raise SettingsError(f"--load must be FRAME:FX,FY,FZ (N, world axes), got {text!r}", load=text)
+    return Load(frame.strip(), _vector(parts, what="--load"))
+
+
+def parse_gravity(value: str | Sequence[Any]) -> tuple[float, float, float]:
+    """``GX,GY,GZ`` (m/s^2, world axes; text or three numbers) -> a 3-tuple.
+
+    Raises:
+        SettingsError: not three finite numbers.
+    """
+    parts = [p.strip() for p in value.split(",")] if isinstance(value, str) else list(value)
+    if len(parts) != 3:
+        raise SettingsError(f"--gravity must be GX,GY,GZ (m/s^2), got {value!r}", gravity=str(value))
+    return _vector(parts, what="--gravity")
+
+
+def _vector(parts: Sequence[Any], *, what: str) -> tuple[float, float, float]:
+    out = []
+    for p in parts:
+        try:
+            if isinstance(p, bool):
+                raise ValueError
+            x = float(p)
+        except (TypeError, ValueError):
+            raise SettingsError(f"{what}: {p!r} is not a number") from None
+        if x != x or x in (float("inf"), float("-inf")):
+            raise SettingsError(f"{what}: {p!r} is not finite")
+        out.append(x)
+    return (out[0], out[1], out[2])
+
+
+def load_from_spec(value: Any) -> Load:
+    """A trajectory spec's ``load`` field, ``{"frame": NAME, "force": [FX, FY, FZ]}`` (N) -> Load."""
+    if isinstance(value, str):
+        return parse_load(value)
+    if not isinstance(value, Mapping) or set(value) - {"frame", "force"} or "frame" not in value:
+        raise SettingsError(f"a trajectory's load is {{'frame': NAME, 'force': [FX, FY, FZ]}}, got {value!r}")
+    force = value.get("force", (0.0, 0.0, 0.0))
+    if not isinstance(force, (list, tuple)) or len(force) != 3:
+        raise SettingsError(f"load force must be three numbers (N), got {force!r}")
+    return Load(str(value["frame"]), _vector(force, what="load force"))

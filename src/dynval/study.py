@@ -1,36 +1,121 @@
-"""One study: a robot, one trajectory in one or more samplings, methods and references -> rows.
+"""The front door: a typed :class:`StudyRequest` -> :func:`run_study` -> :class:`Study` (series and rows).
 
-The flow is one way: samples -> (method series, reference series) -> rows. Methods run on their own
-input sampling (the paper's methods on ``paper-fd``); every reference runs on every sampling, so a
-row with ``sampling: paper-fd`` measures the formula alone and a row with ``sampling: exact`` the
-formula plus the finite differences.
+Every study goes through here: ``dynval paper`` (the paper's presets build a request), ``dynval validate``
+(any arm, any trajectory), ``dynval compare`` (the engines against each other: a request with no methods
+and the engine quantity families), a sweep case, and the Python API.
 
-A method that does not apply to the robot (``NotApplicableError``) gives a ``not-applicable`` note
-in the study instead of rows; it never crashes the study.
+The flow is one way: robot -> samples -> (method series, reference series) -> rows. Methods run on their
+own input sampling (the paper's methods on ``paper-fd``); every reference runs on every sampling of the
+study, so a row with ``sampling: paper-fd`` measures the formula alone and a row with ``sampling: exact``
+the formula plus the finite differences. A method or reference that does not apply to the robot
+(``NotApplicableError``) gives a ``not applicable`` note instead of rows; it never ends the study.
 
-Targets. A reference that simulates a motion (the ``aba-*`` forward-dynamics references) may also
-return *target* series: series whose ``source`` is :data:`TARGET_SOURCE` (``plan``), holding what its
-own series should equal if the motion did what was asked (the planned path's C, speeds and energy;
-for a free coast the constant kinetic energy). Each target is compared with that reference's own
-series of the same quantity, coordinates and sampling only, giving rows such as
-``{"quantity": "xC", "source": "plan", "variant": "path", "reference": "aba-paper-torques", ...}``
-whose ``max_abs_error`` is how far the simulated C drifts from the path. Targets are not references
-for the methods; they are written to series.csv once per key.
+Rows come in three kinds (``Row.kind``): ``method`` (a method's series against a reference's),
+``engine`` (two references against each other: the pairs of :data:`ENGINE_PAIRS` whose two references
+both ran) and ``target`` (a simulation against what it was asked to follow: a reference may return
+*target* series whose ``source`` is :data:`~dynval.metrics.TARGET_SOURCE`, ``plan``, compared with its own
+series of the same quantity, coordinates and sampling only; written to series.csv once per key).
+
+The ``source`` of every series is stamped from the registry id of the method or reference that made it.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import os
+import shlex
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from pathlib import Path
+from typing import Any, Literal, Mapping, Sequence
 
 from .errors import NotApplicableError, SettingsError
-from .metrics import Row, Series, Tolerance, compare_all
-from .robots import Robot
-from .settings import Settings
+from .methods import METHODS, Method, resolve_method
+from .metrics import (ENGINE_FAMILIES, TARGET_SOURCE, Row, Series, Tolerance, agreement, compare_all,
+                      cross_rows)
+from .profiles import profile_of
+from .references import REFERENCES, default_references
+from .robots import LoadOptions, Robot, description_settings, load_robot
+from .settings import Load, Servo, Settings, load_from_spec, parse_gravity, parse_load  # noqa: F401
 from .trajectories import Samples
+from .trajectories.spec import build_trajectory, resolve_trajectory
 
-#: ``source`` of a reference's target series (module docstring): the motion it was asked to follow.
-TARGET_SOURCE = "plan"
+#: Gravity of a URDF arm (m/s^2, world frame, z up) when the request and the robot's profile give none.
+DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
+#: Engine rows (reference-vs-reference), run when both references run: Pinocchio's RNEA, CRBA,
+#: nonLinearEffects and constrained dynamics (closed loops), and MuJoCo, against the Lagrangian derived
+#: independently of Pinocchio.
+ENGINE_PAIRS = (("rnea", "lagrange"), ("crba", "lagrange"), ("nle", "lagrange"), ("constraint", "lagrange"),
+                ("mujoco", "lagrange"))
+#: The quantity families references give when a study asks for none in particular (M and h only on request).
+DEFAULT_FAMILIES = frozenset({"tau", "F", "T", "other"})
+#: The references of ``dynval compare``: the engines (``rnea`` or, on a closed loop, ``constraint``).
+COMPARE_REFERENCES = ("rnea", "constraint", "crba", "nle", "lagrange", "mujoco")
+
+Command = Literal["validate", "compare", "paper"]
+
+COMPARE_CONVENTIONS = (
+    "`compare`: Pinocchio (rnea, crba, nle = nonLinearEffects) against the Lagrangian derived independently "
+    "from the URDF (parsed with yourdfpy; energies, Euler-Lagrange equations, exact symbolic derivatives): every "
+    "row's reference is `lagrange`.",
+    "`M_i_j`: entry (i, j) of the mass matrix M(q), upper triangle, 1-based indices in Pinocchio's joint order "
+    "(kg*m^2 between rotational coordinates, kg*m rotational-prismatic, kg prismatic-prismatic).",
+    "`h_i`: the bias force h = C(q, qd) qd + g(q) (gravity included, no load); `T` = 1/2 qd^T M qd (J).",
+    "Torques include gravity and the load (a world force at a frame's origin, -J^T F on the Lagrangian side).",
+)
+COMPARE_CLOSED_LOOP_CONVENTIONS = (
+    "Closed loop: `constraint` (Pinocchio: KKT system from crba, nonLinearEffects and the closure Jacobians) against "
+    "`lagrange` (the spanning tree's Euler-Lagrange equations with the closures as Lagrange multipliers, the dependent "
+    "coordinates' positions, velocities and accelerations completed from its own closure kinematics) on the actuator "
+    "forces (N, conjugate to the actuator lengths; the independent coordinates' motion is imposed on both); `M_i_j` "
+    "and `h_i` are the spanning tree's (every URDF joint, Pinocchio's joint order) at the samples' closed states.",
+)
+GENERAL_ARM_CONVENTIONS = (
+    "Method 1 on a general arm: element i is joint i's own body, rotating at joint i's speed; 2T is summed body "
+    "by body (m*|v_S|^2 + omega^T*I_S*omega) from Pinocchio's forward velocities; JS_i is that body's inertia "
+    "about the joint axis through its centre of mass. Prismatic joints are not elements.",
+)
+
+
+@dataclass(frozen=True)
+class ReportMeta:
+    """What the report says besides rows and series (metrics.json's ``meta`` block, in this order).
+
+    Attributes:
+        title: the report's title.
+        conventions: sentences on coordinates, units and samplings, shown under "Conventions".
+        warnings: what the inputs triggered and the study tolerated (e.g. a joint limit left).
+        figure_set: a registered figure set (:data:`dynval.report.figures.FIGURE_SETS`) drawn before the
+            generic error plots, or None.
+        marks: samples marked on every plot, ``{"k": int, "label": str}`` each.
+        findings: a case's own findings, short sentences with their numbers (the summary's first list).
+        agreement: per engine pair and quantity family, the largest difference and its size relative to the
+            family's largest value (:func:`dynval.metrics.agreement`).
+        blocks: a case's own numbers, written under their names (the paper's ``speed_law``, ``sixr2t``).
+    """
+
+    title: str = ""
+    conventions: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
+    figure_set: str | None = None
+    marks: tuple[Mapping[str, Any], ...] = ()
+    findings: tuple[str, ...] = ()
+    agreement: tuple[Mapping[str, Any], ...] = ()
+    blocks: Mapping[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"title": self.title, "conventions": list(self.conventions)}
+        if self.warnings:
+            out["warnings"] = list(self.warnings)
+        if self.figure_set:
+            out["figure_set"] = self.figure_set
+        if self.marks:
+            out["marks"] = [dict(m) for m in self.marks]
+        if self.findings:
+            out["findings"] = list(self.findings)
+        if self.agreement:
+            out["agreement"] = [dict(a) for a in self.agreement]
+        out.update(self.blocks)
+        return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,6 +130,7 @@ class Study:
         rows: every comparison row (sorted by the metrics.json key).
         notes: method/reference ids -> why they did not run (not applicable...).
         command: the canonical command line that reproduces the study.
+        meta: what the report says besides rows (:class:`ReportMeta`).
     """
 
     robot: Robot
@@ -56,7 +142,7 @@ class Study:
     rows: tuple[Row, ...]
     notes: Mapping[str, str] = field(default_factory=dict)
     command: str = ""
-    meta: Mapping[str, Any] = field(default_factory=dict)
+    meta: ReportMeta = field(default_factory=ReportMeta)
 
     def dataframe(self):  # pragma: no cover - needs pandas, an optional dependency
         """The rows as a pandas DataFrame (pandas is imported only here)."""
@@ -65,57 +151,309 @@ class Study:
         return pd.DataFrame([r.to_dict() for r in self.rows])
 
 
-def run_study(robot: Robot, samples: Mapping[str, Samples], *, settings: Settings,
-              methods: Sequence[str] | None = None, references: Sequence[str] | None = None,
-              tolerance: Tolerance | None = None, command: str = "",
-              meta: Mapping[str, Any] | None = None, cross: Sequence[tuple[str, str]] = ()) -> Study:
-    """Run methods and references on the samples and compare them.
+@dataclass(frozen=True)
+class StudyRequest:
+    """Everything a study is asked to do; :func:`run_study` carries it out.
+
+    Attributes:
+        robot: a registered name (``paper-2r``, ``ur5``, ...), a URDF path, or a loaded :class:`Robot`.
+        trajectory: a name (``paper-path``), a CSV/JSON/YAML file, a spec dict or a spec object.
+        command: which command the request is (``validate``, ``compare``, ``paper``): what the recorded
+            command line starts with, and the defaults of methods, references and samplings.
+        model: ``literal``/``uniform`` for the paper's arms (default ``literal``).
+        closures: a loop-closure file for a closed-loop arm (default: the file beside the URDF).
+        methods: method ids or :class:`~dynval.methods.Method` objects (a user's own model); None: every
+            registered method (``compare``: none).
+        references: reference ids; None: every reference that runs by default (``compare``: the engines).
+        samplings: the samplings of the trajectory to run on (None: all it has; ``compare``: ``exact`` when
+            the trajectory has it, else its first).
+        derivatives: the scheme for a CSV's missing velocity/acceleration columns.
+        allow_limits: a URDF joint-limit violation is a warning instead of an error.
+        gravity: m/s^2, world axes (default: the robot profile's, else (0, 0, -9.81)).
+        load: a :class:`Load` or ``FRAME:FX,FY,FZ`` (N, world axes); default: the trajectory spec's, or the
+            robot profile's.
+        cg, rt: the paper's gravity switch and load at C (N), for robots whose profile takes them.
+        servo: the PD drives of ``aba-servo`` (default :class:`Servo`'s).
+        settings: complete settings (a preset's): then gravity, load, cg, rt and servo are not read.
+        tolerance: the verdict tolerances; they reach every reference (``Settings.tolerance``).
+        argv: the command's own words for the recorded command line (a preset's), e.g.
+            ``("paper", "--model", "literal", ...)``; None: made from the fields above.
+        meta: what a preset adds to the report (title, conventions, figure set, marks, findings, blocks).
+        case: a registered case's own data for its trajectories (the paper's :class:`PaperCase`).
+        load_options: how the robot's description is read (:class:`~dynval.robots.LoadOptions`: strict,
+            rotor inertia, xacro packages and arguments, joint limit).
+    """
+
+    robot: str | os.PathLike[str] | Robot
+    trajectory: Any
+    command: Command = "validate"
+    model: str | None = None
+    closures: str | os.PathLike[str] | None = None
+    methods: tuple[str | Method, ...] | None = None
+    references: tuple[str, ...] | None = None
+    samplings: tuple[str, ...] | None = None
+    derivatives: str | None = None
+    allow_limits: bool = False
+    gravity: tuple[float, float, float] | None = None
+    load: Load | str | None = None
+    cg: int = 1
+    rt: float | None = None
+    servo: Servo | None = None
+    settings: Settings | None = None
+    tolerance: Tolerance = field(default_factory=Tolerance)
+    argv: tuple[str, ...] | None = None
+    meta: ReportMeta | None = None
+    case: Any = None
+    load_options: LoadOptions = field(default_factory=LoadOptions)
+
+    def __post_init__(self) -> None:
+        for name in ("methods", "references", "samplings"):
+            value = getattr(self, name)
+            if value is not None:
+                if isinstance(value, (str, bytes)):
+                    value = (value,)
+                object.__setattr__(self, name, tuple(value))
+        if self.gravity is not None:
+            object.__setattr__(self, "gravity", parse_gravity(self.gravity))
+        if isinstance(self.load, str):
+            object.__setattr__(self, "load", parse_load(self.load))
+        if self.load_options is None:
+            object.__setattr__(self, "load_options", LoadOptions())
+
+
+# --------------------------------------------------------------------------------------------------
+# Options as the command line and the spec files give them
+# --------------------------------------------------------------------------------------------------
+
+def _report_block(gravity: Sequence[float], load: Load | None) -> dict[str, Any]:
+    out: dict[str, Any] = {"gravity": [float(x) for x in gravity]}
+    out["load"] = None if load is None else {"frame": load.frame, "force": [float(x) for x in load.force]}
+    return out
+
+
+def study_settings(robot: Robot, request: StudyRequest, *, spec_load: Load | None = None) -> Settings:
+    """The settings of a request on a robot: the request's own, else the robot profile's defaults
+    (the paper's arms: gravity -9.81*cg along y, RT at C) with the request's gravity/load over them, else
+    gravity (0, 0, -9.81) m/s^2 and no load; the request's tolerance and servo in every case."""
+    load = request.load if request.load is not None else spec_load
+    if request.settings is not None:
+        base = request.settings
+    else:
+        prof = profile_of(robot)
+        if prof is not None and prof.settings is not None:
+            base = prof.settings(cg=request.cg, rt=request.rt)
+            if request.gravity is not None or load is not None:
+                g = request.gravity if request.gravity is not None else base.gravity
+                ld = load if load is not None else base.load
+                base = Settings(gravity=g, load=ld, report=_report_block(g, ld))
+        else:
+            g = request.gravity if request.gravity is not None else DEFAULT_GRAVITY
+            base = Settings(gravity=g, load=load, report={**_report_block(g, load), **description_settings(robot)})
+        if request.servo is not None:
+            base = dataclasses.replace(base, servo=request.servo,
+                                       report={**base.report, **request.servo.describe()})
+    return dataclasses.replace(base, tolerance=request.tolerance)
+
+
+def check_load_frame(robot: Robot, load: Load | None) -> None:
+    """Refuse a load at a frame the robot does not have (before anything is computed)."""
+    if load is not None and not robot.model.existFrame(load.frame):
+        frames = sorted({str(f.name) for f in robot.model.frames})
+        raise SettingsError(f"{robot.name}: no frame {load.frame!r} for the load (frames: {', '.join(frames)})",
+                            frame=load.frame)
+
+
+# --------------------------------------------------------------------------------------------------
+# The canonical command
+# --------------------------------------------------------------------------------------------------
+
+def _label(value: Any) -> str:
+    """A robot/trajectory argument for the recorded command: names as given, files relative to the cwd
+    (or their name), never an absolute path of this machine."""
+    if isinstance(value, Robot):
+        return value.source
+    if isinstance(value, Mapping) or not isinstance(value, (str, os.PathLike)):
+        return "<spec>"
+    text = os.fspath(value)
+    path = Path(text)
+    if not path.exists():
+        return text
+    try:
+        return path.resolve().relative_to(Path.cwd().resolve()).as_posix()
+    except ValueError:
+        return path.name
+
+
+def command_words(request: StudyRequest, *, sampling: str | None = None) -> list[str]:
+    """The words after ``dynval`` that reproduce the request (without ``--out``: where a report is written
+    is not its content). A preset's own words (``request.argv``) are taken as they are."""
+    if request.argv is not None:
+        return list(request.argv)
+    words = [request.command, _label(request.robot), "--trajectory", _label(request.trajectory)]
+    if request.command == "compare" and sampling is not None:
+        words += ["--sampling", sampling]
+    if request.model:
+        words += ["--model", request.model]
+    if request.command != "compare":
+        if request.closures is not None:
+            words += ["--closures", _label(request.closures)]
+        if request.methods is not None:
+            words += ["--methods", ",".join(m if isinstance(m, str) else m.id for m in request.methods)]
+        if request.references is not None:
+            words += ["--references", ",".join(request.references)]
+    if request.derivatives:
+        words += ["--derivatives", request.derivatives]
+    if request.allow_limits:
+        words.append("--allow-limits")
+    if request.gravity is not None:
+        words += ["--gravity", ",".join(repr(float(x)) for x in request.gravity)]
+    if isinstance(request.load, Load):
+        words += ["--load", f"{request.load.frame}:" + ",".join(repr(float(x)) for x in request.load.force)]
+    return words + request.load_options.argv()
+
+
+def canonical_command(request: StudyRequest, *, sampling: str | None = None) -> str:
+    """The command line that reproduces a request, quoted for a POSIX shell."""
+    return " ".join(shlex.quote(w) for w in ["dynval", *command_words(request, sampling=sampling)])
+
+
+# --------------------------------------------------------------------------------------------------
+# Running a study
+# --------------------------------------------------------------------------------------------------
+
+def _conventions(robot: Robot, samples: Samples) -> tuple[str, ...]:
+    """The conventions of a joint-space study (a robot without the paper's absolute angles)."""
+    if samples.phi is not None:
+        return ()
+    names = samples.extra.get("joint_names") or robot.joint_names
+    lines = ["Coordinates `joint`: Pinocchio's joint coordinates, in its depth-first order; quantity index i "
+             "(tau_i, Jred_i, omega_i, eps_i) is joint " + ", ".join(f"{i + 1} = `{n}`" for i, n in enumerate(names))
+             + "."]
+    kinds = samples.extra.get("kind")
+    if kinds in ("quintic", "fourier"):
+        lines.append("`exact`: the trajectory's analytic derivatives; `paper-fd`: the paper's backward "
+                     "differences (eq. 17) of the same positions, v_0 = a_0 = 0 - what the paper's methods are fed.")
+    elif kinds == "csv":
+        lines.append(f"Velocities and accelerations: `{samples.extra.get('derivatives')}` "
+                     "(given columns are used as they are).")
+    return tuple(lines)
+
+
+def _choose_samplings(request: StudyRequest, samples: dict[str, Samples]) -> tuple[dict[str, Samples], str | None]:
+    """The samplings the request runs on, and the one compare names in its command (or None)."""
+    wanted = request.samplings
+    if wanted is None and request.command == "compare":
+        wanted = ("exact",) if "exact" in samples else (sorted(samples)[0],)
+    if wanted is None:
+        return samples, None
+    name = next(iter(samples.values())).name
+    for label in wanted:
+        if label not in samples:
+            raise SettingsError(f"trajectory {name!r} has no sampling {label!r} (it has {', '.join(sorted(samples))})",
+                                sampling=label)
+    chosen = {label: samples[label] for label in wanted}
+    return chosen, (wanted[0] if request.command == "compare" else None)
+
+
+def run_study(request: StudyRequest) -> Study:
+    """Carry out a request: load the robot, sample the trajectory, run methods and references, compare.
+
+    Raises:
+        DynvalError: a bad robot, trajectory or option (one line naming the problem).
+    """
+    robot = request.robot if isinstance(request.robot, Robot) else \
+        load_robot(request.robot, model=request.model or "literal", closures=request.closures,
+                   **request.load_options.kwargs())
+    spec = resolve_trajectory(request.trajectory)
+    spec_load = getattr(spec, "load", None)
+    settings = study_settings(robot, request, spec_load=spec_load)
+    check_load_frame(robot, settings.load)
+    samples = build_trajectory(robot, spec, derivatives=request.derivatives, allow_limits=request.allow_limits,
+                               case=request.case)
+    samples, compare_sampling = _choose_samplings(request, samples)
+    compare = request.command == "compare"
+    if compare:
+        settings = dataclasses.replace(settings, quantities=ENGINE_FAMILIES)
+    methods = request.methods if request.methods is not None else (() if compare else None)
+    references = request.references
+    if compare:  # the engines of this arm: RNEA's torques on a tree, the constrained dynamics' on a closed loop
+        skip = "rnea" if robot.closures else "constraint"
+        references = tuple(r for r in (COMPARE_REFERENCES if references is None else references)
+                           if r in REFERENCES and r != skip)
+    study = study_from_samples(robot, samples, settings=settings, methods=methods, references=references,
+                               tolerance=request.tolerance,
+                               command=canonical_command(request, sampling=compare_sampling))
+    first = next(iter(samples.values()))
+    extra = request.meta or ReportMeta()
+    warnings = tuple(sorted({w for s in samples.values() for w in s.extra.get("warnings", ())} | set(robot.warnings)))
+    if compare:
+        ran_mujoco = "mujoco" not in study.notes and any(s.source == "mujoco" for s in study.series)
+        conventions = COMPARE_CONVENTIONS + (COMPARE_CLOSED_LOOP_CONVENTIONS if robot.closures else ())
+        if ran_mujoco:
+            from .references.mujoco import CONVENTIONS as MUJOCO_CONVENTIONS
+
+            conventions += tuple(MUJOCO_CONVENTIONS)
+        title = (f"dynval compare: {robot.name} on {first.name}: Pinocchio" + (" and MuJoCo" if ran_mujoco else "")
+                 + " against the Lagrangian")
+        pairs = [p for p in ENGINE_PAIRS if p[0] in {s.source for s in study.series}]
+        meta = dataclasses.replace(extra, title=extra.title or title,
+                                   conventions=tuple(extra.conventions) + conventions, warnings=warnings,
+                                   agreement=tuple(agreement(study.series, pairs)))
+    else:
+        conventions = _conventions(robot, first)
+        if conventions:
+            conventions += GENERAL_ARM_CONVENTIONS
+        meta = dataclasses.replace(extra, title=extra.title or f"dynval: {robot.name} on {first.name}",
+                                   conventions=tuple(extra.conventions) + conventions, warnings=warnings)
+    return dataclasses.replace(study, meta=meta)
+
+
+def study_from_samples(robot: Robot, samples: Mapping[str, Samples], *, settings: Settings,
+                       methods: Sequence[str | Method] | None = None, references: Sequence[str] | None = None,
+                       tolerance: Tolerance | None = None, command: str = "",
+                       meta: ReportMeta | None = None, cross: Sequence[tuple[str, str]] | None = None) -> Study:
+    """Run methods and references on given samples and compare them (what :func:`run_study` does once
+    robot, samples and settings are known).
 
     Args:
         robot: the loaded robot.
         samples: sampling label -> Samples of one trajectory (e.g. ``paper-fd`` and ``exact``).
-        settings: gravity, load, report settings.
-        methods: method ids (default: all registered). references: reference ids (default: all).
-        tolerance: verdict tolerances (default: :class:`Tolerance`'s).
+        settings: gravity, load, report settings (its ``tolerance`` is replaced by ``tolerance`` if given).
+        methods: method ids or Method objects (default: all registered). references: reference ids
+            (default: those that run by default).
+        tolerance: verdict tolerances (default: the settings').
         command: the canonical command, recorded in the report.
-        cross: reference-vs-reference comparisons, pairs ``(a, b)`` of reference ids: rows with
-            ``source = a`` and ``reference = b`` (see :func:`cross_rows`); a pair whose references
-            did not run gives no rows.
+        cross: engine pairs (default: :data:`ENGINE_PAIRS` whose references both run).
 
     Raises:
-        SettingsError: an unknown method or reference id.
+        SettingsError: an unknown method or reference id, no samples, samples of several trajectories.
     """
-    from .methods import METHODS
-    from .references import REFERENCES
-
-    tolerance = tolerance or Tolerance()
-    method_ids = list(METHODS) if methods is None else list(methods)
-    reference_ids = list(REFERENCES) if references is None else list(references)
-    for mid in method_ids:
-        if mid not in METHODS:
-            raise SettingsError(f"unknown method {mid!r}: choose from {', '.join(METHODS)}", method=mid)
+    tolerance = tolerance or settings.tolerance
+    settings = dataclasses.replace(settings, tolerance=tolerance)
+    method_list = [resolve_method(m) for m in (list(METHODS) if methods is None else list(methods))]
+    reference_ids = default_references() if references is None else list(references)
     for rid in reference_ids:
         if rid not in REFERENCES:
             raise SettingsError(f"unknown reference {rid!r}: choose from {', '.join(REFERENCES)}", reference=rid)
-    for rid in (r for pair in cross for r in pair):
-        if rid not in REFERENCES:
-            raise SettingsError(f"unknown reference {rid!r} in cross: choose from {', '.join(REFERENCES)}",
-                                reference=rid)
     if not samples:
         raise SettingsError("a study needs at least one sampling of the trajectory")
     names = {s.name for s in samples.values()}
     if len(names) != 1:
         raise SettingsError(f"a study runs one trajectory, got {sorted(names)}")
+    wanted = set().union(*(m.outputs for m in method_list)) if method_list else set()
+    if wanted - DEFAULT_FAMILIES and settings.quantities is None:
+        # a method that gives M or h (a user's own model) asks the references for them too
+        settings = dataclasses.replace(settings, quantities=frozenset(wanted | DEFAULT_FAMILIES))
     notes: dict[str, str] = {}
     method_series: list[Series] = []
-    for mid in method_ids:
-        spec = METHODS[mid]
-        input_samples = samples.get(spec.sampling) or next(iter(samples.values()))
+    for method in method_list:
+        input_samples = samples.get(method.sampling) or next(iter(samples.values()))
         try:
-            for variant in spec.variants:
-                method_series += spec.run(robot, input_samples, variant=variant, settings=settings)
+            for variant in method.variants:
+                method_series += _stamped(method.run(robot, input_samples, variant=variant, settings=settings),
+                                          method.id)
         except NotApplicableError as exc:
-            notes[mid] = f"not applicable: {exc}"
+            notes[method.id] = f"not applicable: {exc}"
     reference_series: list[Series] = []
     targets: dict[tuple, Series] = {}
     target_rows: list[Row] = []
@@ -124,34 +462,26 @@ def run_study(robot: Robot, samples: Mapping[str, Samples], *, settings: Setting
         try:
             for label in sorted(samples):
                 out = spec.run(robot, samples[label], settings=settings)
-                own = [s for s in out if s.source != TARGET_SOURCE]
+                own = _stamped([s for s in out if s.source != TARGET_SOURCE], rid)
                 mine = [s for s in out if s.source == TARGET_SOURCE]
                 reference_series += own
-                target_rows += compare_all(mine, own, tolerance)
+                target_rows += compare_all(mine, own, tolerance, kind="target")
                 for s in mine:
                     targets.setdefault(s.key, s)
         except NotApplicableError as exc:
             notes[rid] = f"not applicable: {exc}"
-    rows = sorted(compare_all(method_series, reference_series, tolerance) + target_rows, key=lambda r: r.sort_key)
-    rows = sorted(rows + cross_rows(reference_series, cross, tolerance), key=lambda r: r.sort_key)
+    if cross is None:
+        ran = {s.source for s in reference_series}
+        cross = [p for p in ENGINE_PAIRS if set(p) <= ran]
+    rows = compare_all(method_series, reference_series, tolerance) + target_rows
+    rows += cross_rows(reference_series, cross, tolerance)
+    rows.sort(key=lambda r: r.sort_key)
     all_series = sorted(method_series + reference_series + list(targets.values()), key=lambda s: s.key)
     return Study(robot=robot, trajectory=next(iter(names)), samples=dict(samples), settings=settings,
                  tolerance=tolerance, series=tuple(all_series), rows=tuple(rows), notes=notes, command=command,
-                 meta=dict(meta or {}))
+                 meta=meta or ReportMeta())
 
 
-def cross_rows(series: Sequence[Series], pairs: Sequence[tuple[str, str]],
-               tolerance: Tolerance | None = None) -> list[Row]:
-    """Reference-vs-reference rows: for each pair ``(a, b)``, every series of source ``a`` against
-    the series of source ``b`` with the same quantity, coordinates and sampling (``source = a``,
-    ``reference = b``; a ``b`` series with ``applies_to`` is used only if it applies to ``a``)."""
-    from .metrics import compare
-
-    out: list[Row] = []
-    for a, b in pairs:
-        right = {(s.quantity, s.coordinates, s.sampling): s for s in series if s.source == b
-                 and (s.applies_to is None or a in s.applies_to)}
-        for s in series:
-            if s.source == a and (s.quantity, s.coordinates, s.sampling) in right:
-                out.append(compare(s, right[(s.quantity, s.coordinates, s.sampling)], tolerance))
-    return sorted(out, key=lambda r: r.sort_key)
+def _stamped(series: list[Series], source: str) -> list[Series]:
+    """The series with ``source`` set to the registry id that made them (one name per concept)."""
+    return [s if s.source == source else dataclasses.replace(s, source=source) for s in series]

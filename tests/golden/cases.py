@@ -31,10 +31,11 @@ for robot in ("ur5", "panda"):
 _RUNNER = "import sys; sys.modules['mujoco'] = None; from dynval.cli import main; sys.exit(main(sys.argv[1:]))"
 
 
-def run_case(name: str, out: Path) -> int:
-    """Run one case into ``out`` (a new folder); the process's exit code."""
+def run_case(name: str, out: Path) -> tuple[int, str]:
+    """Run one case into ``out`` (a new folder); the process's exit code and the end of its stderr."""
     argv = CASES[name] + ["--out", str(out), "--no-figures"]
-    return subprocess.run([sys.executable, "-c", _RUNNER, *argv], cwd=HERE, capture_output=True, text=True).returncode
+    done = subprocess.run([sys.executable, "-c", _RUNNER, *argv], cwd=HERE, capture_output=True, text=True)
+    return done.returncode, done.stderr[-2000:]
 
 
 def comparable(folder: Path) -> dict[str, bytes]:
@@ -60,15 +61,73 @@ def write_golden(name: str, files: dict[str, bytes]) -> None:
         path.write_bytes(gzip.compress(data, mtime=0))
 
 
-if __name__ == "__main__":
+def audit(name: str, folder: Path) -> list[str]:
+    """What changed against the golden copy, in words (for a commit that regenerates it): rows and series
+    added or removed, fields added, and every value that changed (none may change unless meant to)."""
+    import csv
+    import io
+
+    said: list[str] = []
+    old = json.loads(read_golden(name, "metrics.json"))
+    new = json.loads(comparable(folder)["metrics.json"])
+    key = ("quantity", "source", "variant", "reference", "sampling", "coordinates")
+    orows = {tuple(r[k] for k in key): r for r in old["rows"]}
+    nrows = {tuple(r[k] for k in key): r for r in new["rows"]}
+    if set(orows) - set(nrows):
+        said.append(f"rows removed: {sorted(set(orows) - set(nrows))[:5]} ({len(set(orows) - set(nrows))})")
+    if set(nrows) - set(orows):
+        said.append(f"rows added: {sorted(set(nrows) - set(orows))[:5]} ({len(set(nrows) - set(orows))})")
+    added, changed = set(), []
+    for k in set(orows) & set(nrows):
+        a, b = orows[k], nrows[k]
+        added |= set(b) - set(a)
+        changed += [(k, f, a[f], b.get(f)) for f in a if a[f] != b.get(f)]
+    if added:
+        said.append(f"row fields added: {sorted(added)}")
+    for k, f, a, b in sorted(changed, key=str)[:10]:
+        said.append(f"row {k} {f}: {a!r} -> {b!r}")
+    if len(changed) > 10:
+        said.append(f"... {len(changed)} row values changed")
+    for top in sorted(set(old) | set(new)):
+        if top != "rows" and old.get(top) != new.get(top):
+            said.append(f"{top}: {json.dumps(old.get(top))[:300]} -> {json.dumps(new.get(top))[:300]}")
+
+    def table(data: bytes) -> dict[tuple, tuple]:
+        rows = csv.reader(io.StringIO(data.decode()))
+        next(rows)
+        return {(r[2], r[4], r[5], r[6], r[7], r[0]): (r[1], r[3], r[8]) for r in rows}
+
+    ot, nt = table(read_golden(name, "series.csv")), table(comparable(folder)["series.csv"])
+    gone, new_keys = set(ot) - set(nt), set(nt) - set(ot)
+    if gone:
+        said.append(f"series samples removed: {len(gone)}, e.g. {sorted(gone)[:3]}")
+    if new_keys:
+        said.append(f"series samples added: {len(new_keys)}, e.g. {sorted(new_keys)[:3]}")
+    diff = [k for k in set(ot) & set(nt) if ot[k] != nt[k]]
+    if diff:
+        said.append(f"series values changed: {len(diff)}, e.g. " + "; ".join(f"{k}: {ot[k]} -> {nt[k]}"
+                                                                          for k in sorted(diff)[:3]))
+    return said
+
+
+def _main(argv: list[str]) -> None:
+    """``cases.py [--audit] [NAME ...]``: regenerate the golden copies (all, or the named ones); with
+    ``--audit`` only say what changed, and write nothing."""
     import tempfile
 
-    names = sys.argv[1:] or list(CASES)
+    only_audit = "--audit" in argv
+    names = [a for a in argv if a != "--audit"] or list(CASES)
     with tempfile.TemporaryDirectory() as tmp:
         for name in names:
             out = Path(tmp) / name
-            code = run_case(name, out)
-            print(f"{name}: exit {code}")
+            code, err = run_case(name, out)
             if code not in (0, 3):
-                raise SystemExit(f"{name}: dynval exited {code}")
-            write_golden(name, comparable(out))
+                raise SystemExit(f"{name}: dynval exited {code}: {err}")
+            said = audit(name, out) if golden_path(name, "metrics.json").exists() else ["new golden case"]
+            print(f"{name}: exit {code}" + "".join(f"\n  {line}" for line in said))
+            if not only_audit:
+                write_golden(name, comparable(out))
+
+
+if __name__ == "__main__":
+    _main(sys.argv[1:])

@@ -1,7 +1,7 @@
 """The paper's figures, rebuilt: Appendix A (A1-A14) and the text (3-19), the exact answer drawn over the
 paper's computation and the difference in a panel below.
 
-This is the paper-specific figure set (``study.meta["figure_set"] == "paper"``; see
+This is the paper-specific figure set (``study.meta.figure_set == "paper"``; see
 :mod:`dynval.report.figures`). Every figure is built from what the study holds: its samples (``paper-fd``,
 eq. 17's backward differences; ``exact``, the analytic derivatives of the path), its series (a method's
 output, a reference's) and its rows (which references each output was compared with). A figure whose
@@ -36,7 +36,7 @@ import numpy as np
 from matplotlib.ticker import MaxNLocator
 
 from ..report.figures import (MARK_LABEL, Caption, Curve, FigureJob, SkipFigure, clamp_to, draw_marks,
-                              focus_limits, layout_figure, log_helps, mark_undefined, meta_value, new_figure,
+                              focus_limits, layout_figure, log_helps, mark_undefined, new_figure,
                               plot_curves, set_log_y)
 
 #: The reading of each method that the paper itself computes (its figures show these).
@@ -79,7 +79,7 @@ class PaperData:
         from ..errors import NotApplicableError
 
         self.study = study
-        self.marks = list(meta_value(study, "marks", ()))
+        self.marks = list(study.meta.marks)
         self.fd = study.samples.get(OWN)
         self.ex = study.samples.get(EXACT)
         try:

@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Sequence
 
 from ..errors import SettingsError
-from ..robots import load_robot
-from ..study import Study
 from ..methods.method2 import REPORT_NOTES as METHOD2_NOTES
-from ..references.premise_method2 import REPORT_NOTES as PREMISE2_NOTES
 from ..references.aba import REPORT_NOTES as ABA_NOTES
+from ..references.premise_method2 import REPORT_NOTES as PREMISE2_NOTES
+from ..robots import load_robot
 from ..settings import Servo
+from ..study import ReportMeta, Study, StudyRequest, run_study
 from .case import PAPER, PaperCase
+from .path import speed_law_notes, speed_law_summary
+from .study_6r2t import sixr2t_study
 
 MODELS = ("literal", "uniform")
 #: Reference-vs-reference rows of the paper's report: Pinocchio (and MuJoCo, when installed) against the
@@ -32,15 +35,17 @@ CONVENTIONS = (
 ) + METHOD2_NOTES + PREMISE2_NOTES
 
 
-def canonical_command(*, model: str, cg: int, rt: float, trajectory: str, urdf: str | None = None,
-                      servo: Servo | None = None) -> str:
-    """The command that reproduces a study (without --out: where a report is written is not its content)."""
-    text = f"dynval paper --model {model} --cg {cg} --rt {rt!r} --trajectory {trajectory}"
-    text = text if urdf is None else f"{text} --urdf {urdf}"
+def command_words(*, model: str, cg: int, rt: float, trajectory: str, urdf: str | None = None,
+                  servo: Servo | None = None) -> tuple[str, ...]:
+    """The words of the ``dynval paper`` command that reproduces a study (without --out: where a report is
+    written is not its content)."""
+    words = ["paper", "--model", model, "--cg", str(cg), "--rt", repr(rt), "--trajectory", trajectory]
+    if urdf is not None:
+        words += ["--urdf", urdf]
     if servo is not None and servo != Servo():
-        text += (f" --servo-omega-n {servo.omega_n!r} --servo-zeta {servo.zeta!r} "
-                 f"--servo-feedforward {'on' if servo.feedforward else 'off'}")
-    return text
+        words += ["--servo-omega-n", repr(servo.omega_n), "--servo-zeta", repr(servo.zeta),
+                  "--servo-feedforward", "on" if servo.feedforward else "off"]
+    return tuple(words)
 
 
 def paper_study(*, model: str = "literal", cg: int = 1, rt: float | None = None, trajectory: str = "paper-path",
@@ -64,8 +69,6 @@ def paper_study(*, model: str = "literal", cg: int = 1, rt: float | None = None,
     if robot in ("6r2t", "paper-6r2t"):
         if urdf is not None:
             raise SettingsError("--urdf replaces the 2R arm's file; it does not apply to --robot 6r2t", urdf=urdf)
-        from .study_6r2t import sixr2t_study
-
         return sixr2t_study(model=model, cg=cg, rt=rt, trajectory=trajectory, methods=methods,
                             references=references, case=case)
     if robot not in ("2r", "paper-2r"):
@@ -77,28 +80,22 @@ def paper_study(*, model: str = "literal", cg: int = 1, rt: float | None = None,
     if trajectory not in TRAJECTORIES:
         raise SettingsError(f"unknown trajectory {trajectory!r}: choose {', '.join(TRAJECTORIES)}",
                             trajectory=trajectory)
-    from ..validate import validate  # the one machinery of every study: this is its paper preset
-
     robot = load_robot("paper-2r" if urdf is None else urdf, model=model)
-    import dataclasses
-
     servo = Servo() if servo is None else servo
     settings = case.settings(cg=cg, rt=rt)
     settings = dataclasses.replace(settings, servo=servo, report={**settings.report, **servo.describe()})
-    rt_value = settings.report["rt"]
     conventions = list(CONVENTIONS) + list(ABA_NOTES)
-    extra_meta: dict = {}
+    blocks: dict = {}
     if trajectory == "paper-speed-law":
-        from .path import speed_law_notes, speed_law_summary
-
         conventions += list(speed_law_notes(case))
-        extra_meta["speed_law"] = speed_law_summary(case)
-    return validate(robot, trajectory, settings=settings, methods=methods, references=references, case=case,
-                    cross=CROSS,
-                    command=canonical_command(model=model, cg=cg, rt=rt_value, trajectory=trajectory,
-                                              urdf=None if urdf is None else robot.source, servo=servo),
-                    meta={"title": f"dynval: the paper's 2R arm ({model}) on {trajectory}",
-                          "conventions": conventions, **extra_meta,
-                          # the report's figures: the paper's set, and the sample marked on every plot
-                          "figure_set": "paper",
-                          "marks": [{"k": case.k_corner, "label": f"corner k = {case.k_corner}"}]})
+        blocks["speed_law"] = speed_law_summary(case)
+    words = command_words(model=model, cg=cg, rt=settings.report["rt"], trajectory=trajectory,
+                          urdf=None if urdf is None else robot.source, servo=servo)
+    meta = ReportMeta(title=f"dynval: the paper's 2R arm ({model}) on {trajectory}", conventions=tuple(conventions),
+                      # the report's figures: the paper's set, and the sample marked on every plot
+                      figure_set="paper", marks=({"k": case.k_corner, "label": f"corner k = {case.k_corner}"},),
+                      blocks=blocks)
+    return run_study(StudyRequest(robot=robot, trajectory=trajectory, command="paper", settings=settings,
+                                  methods=None if methods is None else tuple(methods),
+                                  references=None if references is None else tuple(references),
+                                  argv=words, meta=meta, case=case))

@@ -21,7 +21,7 @@ import numpy as np
 from ..errors import SettingsError
 from ..metrics import Series
 from ..robots import load_robot
-from ..study import Study
+from ..study import ReportMeta, Study, StudyRequest, run_study
 from .case import PAPER, PaperCase
 
 METHODS = ("method1-4", "method1-6")
@@ -30,11 +30,6 @@ REFERENCES = ("constraint", "crba", "premise", "lagrange")
 #: the energy model's alone. And the Appendix reading.
 EXACT_READING = "inst-midrange-inst"
 APPENDIX_READING = "med-midrange-inst"
-
-
-def canonical_command(*, model: str, cg: int, rt: float, trajectory: str) -> str:
-    """The command that reproduces the study (without --out)."""
-    return f"dynval paper --robot 6r2t --model {model} --cg {cg} --rt {rt!r} --trajectory {trajectory}"
 
 
 def _series(study: Study, quantity: str, source: str, variant: str, sampling: str) -> Series | None:
@@ -65,7 +60,7 @@ def _geometry(model) -> tuple[np.ndarray, float, float, float]:
 
 
 def summary_findings(study: Study, numbers: dict[str, Any], case: PaperCase = PAPER) -> list[str]:
-    """The 6R2T report's key findings for its summary (``meta["findings"]``): one short sentence each, with
+    """The 6R2T report's key findings for its summary (``meta.findings``): one short sentence each, with
     its numbers, from the same numbers as :func:`findings` (whose long sentences stay in the Conventions)."""
     g, ad, ae, bf = _geometry(study.robot.model)
     out = [f"Geometry reconstructed, not read from the paper (Figure 15 is not in its text; shared/spec/6R2T.md): "
@@ -300,18 +295,6 @@ def _four_vs_six(study: Study) -> dict[str, Any]:
     return out
 
 
-#: The report's figure set for this study (figures 15-19), used once the report registers it.
-FIGURE_SET = "6r2t"
-
-
-def _figure_set() -> dict[str, str]:
-    try:
-        from ..report.figures import FIGURE_SETS
-    except ImportError:  # a build without figures
-        return {}
-    return {"figure_set": FIGURE_SET} if FIGURE_SET in FIGURE_SETS else {}
-
-
 def sixr2t_study(*, model: str = "literal", cg: int = 1, rt: float | None = None, trajectory: str = "paper-path",
                  methods: Sequence[str] | None = None, references: Sequence[str] | None = None,
                  case: PaperCase = PAPER) -> Study:
@@ -320,8 +303,6 @@ def sixr2t_study(*, model: str = "literal", cg: int = 1, rt: float | None = None
     Raises:
         SettingsError: unknown model, cg not 0/1, a trajectory other than ``paper-path``.
     """
-    from ..validate import validate
-
     if model not in ("literal", "uniform"):
         raise SettingsError(f"unknown model {model!r}: choose literal or uniform", model=model)
     if cg not in (0, 1):
@@ -330,16 +311,16 @@ def sixr2t_study(*, model: str = "literal", cg: int = 1, rt: float | None = None
         raise SettingsError(f"the 6R2T arm runs the paper-path only, got {trajectory!r}", trajectory=trajectory)
     robot = load_robot("paper-6r2t", model=model)
     settings = case.settings(cg=cg, rt=rt)
-    methods = list(METHODS) if methods is None else list(methods)
-    references = list(REFERENCES) if references is None else list(references)
-    study = validate(robot, trajectory, settings=settings, methods=methods, references=references, case=case,
-                     command=canonical_command(model=model, cg=cg, rt=settings.report["rt"], trajectory=trajectory),
-                     meta={"title": f"dynval: the paper's 6R2T arm ({model}) on {trajectory}",
-                           **_figure_set(),
-                           "marks": [{"k": case.k_corner, "label": f"corner k = {case.k_corner}"}]})
+    words = ("paper", "--robot", "6r2t", "--model", model, "--cg", str(cg), "--rt", repr(settings.report["rt"]),
+             "--trajectory", trajectory)
+    meta = ReportMeta(title=f"dynval: the paper's 6R2T arm ({model}) on {trajectory}",
+                      marks=({"k": case.k_corner, "label": f"corner k = {case.k_corner}"},))
+    study = run_study(StudyRequest(robot=robot, trajectory=trajectory, command="paper", settings=settings,
+                                   methods=tuple(METHODS if methods is None else methods),
+                                   references=tuple(REFERENCES if references is None else references),
+                                   argv=words, meta=meta, case=case))
     lines, numbers = findings(study, case)
-    meta = dict(study.meta)
-    meta["conventions"] = lines + list(meta.get("conventions", ()))
-    meta["findings"] = summary_findings(study, numbers, case) + list(meta.get("findings", ()))
-    meta["sixr2t"] = numbers
+    meta = dataclasses.replace(study.meta, conventions=tuple(lines) + tuple(study.meta.conventions),
+                               findings=tuple(summary_findings(study, numbers, case)) + tuple(study.meta.findings),
+                               blocks={**study.meta.blocks, "sixr2t": numbers})
     return dataclasses.replace(study, meta=meta)

@@ -59,7 +59,7 @@ coordinates for other arms (rotating joints only, numbered by their velocity ind
 ``xC``, ``yC`` (m, the frame ``C``, paper arms); ``T`` (J). eps at a sample is the acceleration the
 torque acting up to that sample gives there (the left-hand value where the torque jumps).
 
-Targets (:data:`dynval.study.TARGET_SOURCE`, ``plan``): each scenario also returns what its series
+Targets (:data:`dynval.metrics.TARGET_SOURCE`, ``plan``): each scenario also returns what its series
 should equal: variant ``path`` - the samples' own omega, eps, C and T (replay, paper-torques, servo);
 variant ``coast`` - T held at its value at k = 1 (free-coast). The study compares each with the
 reference's own series: those rows are the drift of C from the path, the servo's speed error, the
@@ -647,7 +647,7 @@ def kinematic_series(robot: Robot, samples: Samples, q: np.ndarray, v: np.ndarra
 
 def plan_series(robot: Robot, samples: Samples) -> list[Series]:
     """The target ``plan``/``path``: the samples' own omega, eps, C and T."""
-    from ..study import TARGET_SOURCE
+    from ..metrics import TARGET_SOURCE
 
     ok = np.ones(samples.n, dtype=bool)
     return kinematic_series(robot, samples, samples.q, samples.v, samples.a, source=TARGET_SOURCE, variant="path",
@@ -659,7 +659,7 @@ def coast_target(robot: Robot, samples: Samples) -> Series:
     """The target ``plan``/``coast``: T (J) held at its value at k = 1 on every sample."""
     import pinocchio as pin
 
-    from ..study import TARGET_SOURCE
+    from ..metrics import TARGET_SOURCE
 
     q1, v1 = np.asarray(samples.q[1], dtype=float), np.asarray(samples.v[1], dtype=float)
     t1 = 0.5 * float(v1 @ np.array(pin.crba(robot.model, robot.model.createData(), q1)) @ v1)

@@ -38,26 +38,28 @@ import numpy as np
 
 from ..closures import SINGULAR_RCOND, Baumgarte, ClosedLoop, v_index
 from ..errors import NotApplicableError, SettingsError
-from ..metrics import Series, Tolerance, sample_list
+from ..metrics import TARGET_SOURCE, Series, sample_list
+from ..profiles import profile_of
 from ..robots import Robot, with_gravity
 from ..settings import Settings
 from ..trajectories import Samples
 
 #: The integrator's tolerances for the forward replay.
 RTOL, ATOL = 1e-10, 1e-12
-#: ``source`` of target series (what a simulated motion should equal): :data:`dynval.study.TARGET_SOURCE`.
-TARGET = "plan"
+#: ``source`` of target series (what a simulated motion should equal): :data:`dynval.metrics.TARGET_SOURCE`.
+TARGET = TARGET_SOURCE
 
 
 def actuator_quantities(robot: Robot, actuated: tuple[str, ...]) -> list[tuple[str, str, int]]:
-    """(quantity, unit, v index) of each actuated joint, in the order of the output."""
-    from ..paper.sixr2t import ACTUATORS
-
+    """(quantity, unit, v index) of each actuated joint, in the order of the output: the names the robot's
+    profile gives its actuator forces (the paper's 6R2T arm: F3, F4), else ``tau{i}`` (i: v index, 1-based)."""
+    prof = profile_of(robot)
+    names = prof.actuator_quantities if prof is not None else ()
     model = robot.model
-    by_joint = dict((j, q) for q, j in ACTUATORS)
+    by_joint = dict((j, q) for q, j in names)
     out = []
-    if set(actuated) == set(by_joint):
-        for quantity, joint in ACTUATORS:
+    if by_joint and set(actuated) == set(by_joint):
+        for quantity, joint in names:
             out.append((quantity, "N", int(v_index(model, [joint])[0])))
         return out
     for joint in actuated:
@@ -275,9 +277,9 @@ def replay_for(robot: Robot, samples: Samples, *, settings: Settings) -> ReplayR
     return result
 
 
-def run(robot: Robot, samples: Samples, *, settings: Settings, replay: bool = True) -> list[Series]:
-    """The ``constraint`` reference: actuator forces; with the exact motion (and ``replay``), the
-    forward replay too.
+def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
+    """The ``constraint`` reference: actuator forces; with the exact motion, the forward replay too (when
+    the study asks for family ``other``, as it does by default; ``dynval compare`` does not).
 
     Replay series: ``xC``, ``yC`` (m, ``absolute``) of the simulated motion (this reference's own series)
     and their targets (source ``plan``, variant ``path``: the planned C), so that the study's rows say
@@ -295,7 +297,7 @@ def run(robot: Robot, samples: Samples, *, settings: Settings, replay: bool = Tr
     common = dict(source="constraint", variant="", sampling=samples.sampling, k=samples.k, t=samples.t)
     series = [Series(quantity=q, unit=u, coordinates="joint", values=sol["F"][:, i], defined=sol["defined"],
                      why_undefined=why, **common) for i, (q, u, _) in enumerate(names)]
-    if not replay or samples.extra.get("motion") is None or not robot.model.existFrame("C"):
+    if not settings.wants("other") or samples.extra.get("motion") is None or not robot.model.existFrame("C"):
         return series
     rep = replay_for(robot, samples, settings=settings)
 
@@ -309,7 +311,7 @@ def run(robot: Robot, samples: Samples, *, settings: Settings, replay: bool = Tr
     targets = [Series(quantity=name, unit="m", source=TARGET, variant="path", sampling=samples.sampling,
                       coordinates="absolute", k=samples.k, t=samples.t, values=rep.c_plan[:, axis])
                for axis, name in enumerate(("xC", "yC"))]
-    if rep.success and not rep.max_c_drift <= Tolerance().for_unit("m"):
+    if rep.success and not rep.max_c_drift <= settings.tolerance.for_unit("m"):
         # off the path: the integrator's or the pipeline's doing? A second, tighter run estimates the
         # integration error and gives the rows their error bar (as aba-replay's, see aba.replay_error_bar)
         from .aba import REPLAY_CHECK, replay_targets

@@ -27,8 +27,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..methods.bodies import rotating_joints
 from ..methods.method1 import ZERO_SPEED_RTOL
 from ..metrics import Series
+from ..quantities import energy_coordinates, joint_force_units, matrix_series
 from ..robots import Robot
 from ..settings import Settings
 from ..trajectories import Samples
@@ -95,20 +97,27 @@ def small_speed_samples(speed: np.ndarray, k: np.ndarray) -> list[list[int]]:
 
 
 def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
-    """The ``crba`` reference: T (J) and Jred_i = 2T/omega_i^2 (kg*m^2) on every sample."""
+    """The ``crba`` reference: T (J), Jred_i = 2T/omega_i^2 (kg*m^2) on every sample, and the mass-matrix
+    entries M_i_j when the study asks for family ``M`` (as ``dynval compare`` does)."""
     model = robot.model
-    energy = kinetic_energy(model, samples.q, samples.v)
+    want_m = settings.wants("M", default=False)
+    mass = mass_matrices(model, samples.q) if want_m else None
+    energy = kinetic_energy(model, samples.q, samples.v, mass=mass)
+    common = dict(source="crba", variant="", sampling=samples.sampling, k=samples.k, t=samples.t)
+    series = []
+    if want_m:
+        series += matrix_series(samples, mass, source="crba", units=joint_force_units(model))
+    if settings.wants("T"):
+        series.append(Series(quantity="T", unit="J", values=energy, coordinates=energy_coordinates(samples),
+                             **common))
+    if not settings.wants("other"):
+        return series
     if samples.phi is not None:
         speed, coords, numbers = samples.omega, "absolute", list(range(1, samples.omega.shape[1] + 1))
     else:
-        from ..methods.bodies import rotating_joints
-
         columns = [iv for _, iv in rotating_joints(model)]  # prismatic joints carry no kg*m^2 inertia
         speed, coords, numbers = np.asarray(samples.v)[:, columns], "joint", [iv + 1 for iv in columns]
     jred, ok = reduced_inertia(2.0 * energy, speed)
-    common = dict(source="crba", variant="", sampling=samples.sampling, coordinates=coords, k=samples.k,
-                  t=samples.t)
-    series = [Series(quantity="T", unit="J", values=energy, **common)]
     small = small_speed_samples(speed, samples.k)
     for i, n in enumerate(numbers):
         why = ""
@@ -119,5 +128,5 @@ def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
                 why += (f"; it is finite but over 1e4 times its full-speed size at k = "
                         f"{', '.join(str(x) for x in small[i])} (|omega{n}| < {SMALL_SPEED_RTOL:g}*max)")
         series.append(Series(quantity=f"Jred{n}", unit="kg*m^2", values=jred[:, i], defined=ok[:, i],
-                             why_undefined=why, **common))
+                             why_undefined=why, coordinates=coords, **common))
     return series

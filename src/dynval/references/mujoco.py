@@ -39,7 +39,7 @@ import numpy as np
 
 from ..errors import ModelError, NotApplicableError, SettingsError
 from ..metrics import Series
-from ..quantities import generalized_force_series, joint_force_units
+from ..quantities import bias_series, energy_coordinates, generalized_force_series, joint_force_units, matrix_series
 from ..robots import Robot, check_xml_safe, urdf_bytes
 from ..settings import Settings
 from ..trajectories import Samples
@@ -225,30 +225,18 @@ def evaluate(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, setti
     return {"tau": tau, "M": mass, "h": bias, "T": energy}
 
 
-def _series(robot: Robot, samples: Samples, out: dict) -> list[Series]:
-    """Generalized forces and T of one evaluation, named as the ``lagrange`` reference names them."""
-    from .lagrange import energy_coordinates
-
+def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
+    """The ``mujoco`` reference: generalized forces and T, as the ``lagrange`` reference names them; the
+    mass-matrix entries and bias forces too when the study asks for families ``M``, ``h``."""
+    out = evaluate(robot, samples.q, samples.v, samples.a, settings=settings, defined=samples.a_defined)
     why = "" if samples.a_defined.all() else "the acceleration is an impulse there (no finite torque)"
+    units = joint_force_units(robot.model)
     series = generalized_force_series(samples, out["tau"], source="mujoco", defined=samples.a_defined,
-                                      why_undefined=why, units=joint_force_units(robot.model))
+                                      why_undefined=why, units=units)
     series.append(Series(quantity="T", unit="J", source="mujoco", variant="", sampling=samples.sampling,
                          coordinates=energy_coordinates(samples), k=samples.k, t=samples.t, values=out["T"]))
-    return series
-
-
-def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
-    """The ``mujoco`` reference: generalized forces and T, as the ``lagrange`` reference names them."""
-    out = evaluate(robot, samples.q, samples.v, samples.a, settings=settings, defined=samples.a_defined)
-    return _series(robot, samples, out)
-
-
-def compare_series(robot: Robot, samples: Samples, *, settings: Settings, kinds: Sequence[str]) -> list[Series]:
-    """Everything ``dynval compare`` compares: generalized forces, T, M entries, h."""
-    from ..crosscheck import bias_series, matrix_series
-
-    out = evaluate(robot, samples.q, samples.v, samples.a, settings=settings, defined=samples.a_defined)
-    series = _series(robot, samples, out)
-    series += matrix_series(samples, out["M"], source="mujoco", kinds=kinds)
-    series += bias_series(samples, out["h"], source="mujoco", kinds=kinds)
+    if settings.wants("M", default=False):
+        series += matrix_series(samples, out["M"], source="mujoco", units=units)
+    if settings.wants("h", default=False):
+        series += bias_series(samples, out["h"], source="mujoco", units=units)
     return series

@@ -18,13 +18,12 @@ from ..metrics import Series
 from ..robots import Robot
 from ..settings import Settings
 from ..trajectories import Samples
-from . import premise_6r2t, premise_method1, premise_method2
+from . import premise_method1, premise_method2
 
 PREMISES: dict[str, Callable] = {
     "method1": premise_method1.run,
     "method2": premise_method2.run,
-    "method1-4": premise_6r2t.run,  # the 6R2T arm; its series apply to method1-4 and method1-6
-}
+}  # a case adds its methods' premises here (the paper: method1-4, whose series apply to method1-4 and method1-6)
 
 
 def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:

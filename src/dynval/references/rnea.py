@@ -124,7 +124,7 @@ def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
     why = "" if ok.all() else "the acceleration is an impulse there (no finite torque)"
     series = generalized_force_series(samples, tau, source="rnea", defined=ok, why_undefined=why,
                                       units=joint_force_units(robot.model))
-    if forces is not None:
+    if forces is not None and settings.wants("other"):
         for j, name in enumerate(("RA", "RB")):
             series += world_force_series(samples, forces[:, j, :2], name=name, source="rnea",
                                          defined=ok, why_undefined=why)

@@ -29,7 +29,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from .figures import (PALETTE, Caption, ErrorCurve, FigureJob, SkipFigure, _fmt, error_curves, layout_figure,
-                      mark_undefined, meta_value, set_log_y)
+                      mark_undefined, set_log_y)
 
 #: The source of a simulation's target series (the motion it was asked to follow).
 TARGET_SOURCE = "plan"
@@ -437,7 +437,7 @@ def draw_simulations(study, rows: Sequence[Any]):
     fig, axes = _panels("simulations", nrows, ncols, width=width, height=height, top_in=top_in, bottom_in=bottom_in,
                         hspace=0.8)
     axes = axes.reshape(nrows, ncols)
-    marks = list(meta_value(study, "marks", ()))
+    marks = list(study.meta.marks)
     k_all = np.concatenate([c.k for c in curves])
     pad = 0.03 * max(float(k_all.max() - k_all.min()), 1.0)
     verdict_words = []

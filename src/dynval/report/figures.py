@@ -4,9 +4,9 @@ Nothing here names a method or a reference. The code draws what it is given:
 
 * :func:`error_jobs`: for every metrics row, |error| = |method - reference| against the sample k; one
   figure per (quantity, source), one panel per (reference, sampling of the reference), one line per
-  (variant, coordinates). Marks (e.g. the corner of the paper's path) come from ``study.meta["marks"]``,
+  (variant, coordinates). Marks (e.g. the corner of the paper's path) come from ``study.meta.marks``,
   a list of ``{"k": int, "label": str}``.
-* figure sets: a study may name one in ``study.meta["figure_set"]``; :data:`FIGURE_SETS` maps that name
+* figure sets: a study may name one in ``study.meta.figure_set``; :data:`FIGURE_SETS` maps that name
   to a function ``(study) -> list[FigureJob]`` in a study-specific module (e.g. the paper's figures).
 
 A :class:`FigureJob` draws one figure or raises :class:`SkipFigure` with the reason (the series it needs
@@ -80,10 +80,8 @@ STYLE: dict[str, Any] = {
     "path.simplify": False,
 }
 
-#: Figure sets: ``study.meta["figure_set"]`` -> "module:function" returning the set's FigureJobs.
-FIGURE_SETS: dict[str, str] = {
-    "paper": "dynval.paper.figures:figure_jobs",
-}
+#: Figure sets: ``study.meta.figure_set`` -> "module:function" returning the set's FigureJobs.
+FIGURE_SETS: dict[str, str] = {}  # filled by the cases that have figure sets (the paper registers "paper")
 
 
 #: The start of a skipped figure's reason when drawing it raised an unexpected error (a bug in dynval).
@@ -487,7 +485,7 @@ def _fmt(x: float | None) -> str:
 
 def error_jobs(study, *, marks: Sequence[Mapping[str, Any]] | None = None) -> list[FigureJob]:
     """One error figure per (quantity, source) of the rows (see the module docstring)."""
-    marks = list(meta_value(study, "marks", ())) if marks is None else list(marks)
+    marks = list(study.meta.marks) if marks is None else list(marks)
     groups: dict[tuple[str, str], list[ErrorCurve]] = defaultdict(list)
     for curve in error_curves(study):
         groups[(curve.row.quantity, curve.row.source)].append(curve)
@@ -634,13 +632,6 @@ def draw_error_figure(quantity: str, source: str, curves: Sequence[ErrorCurve],
 
 # --- running the jobs -----------------------------------------------------------------------------
 
-def meta_value(study, key: str, default: Any = None) -> Any:
-    """``study.meta``'s ``key`` (a mapping's item or an attribute; ``default`` when absent or empty)."""
-    meta = getattr(study, "meta", None)
-    value = meta.get(key, default) if isinstance(meta, Mapping) else getattr(meta, key, default)
-    return default if value is None else value
-
-
 def figure_jobs(study, *, which: str | bool = "default") -> list[FigureJob]:
     """The figures of a report (``which``: see :data:`FIGURE_CHOICES`): the engines and simulations, the
     study's figure set (``meta`` ``figure_set``) and, for ``all``, the error plots."""
@@ -650,7 +641,7 @@ def figure_jobs(study, *, which: str | bool = "default") -> list[FigureJob]:
     from .engine_figures import engine_jobs
 
     jobs: list[FigureJob] = list(engine_jobs(study))
-    name = meta_value(study, "figure_set")
+    name = study.meta.figure_set
     if name:
         target = FIGURE_SETS.get(str(name))
         if target is None:

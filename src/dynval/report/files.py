@@ -66,8 +66,9 @@ def metrics_document(study) -> dict[str, Any]:
     }
     if study.notes:
         doc["notes"] = {k: study.notes[k] for k in sorted(study.notes)}
-    if study.meta:
-        doc["meta"] = dict(study.meta)
+    meta = study.meta.to_dict()
+    if any(meta.values()):
+        doc["meta"] = meta
     return doc
 
 

@@ -27,7 +27,7 @@ def metrics_table_rows(study) -> list[list[str]]:
     return out
 
 
-#: The summary's list of a study's own findings (``meta["findings"]``: short sentences with their numbers).
+#: The summary's list of a study's own findings (``meta.findings``: short sentences with their numbers).
 FINDINGS_TITLE = "This study's findings (the longer explanations are under Conventions):"
 #: The section of the per-pair sentences, below the summary.
 DETAILS_TITLE = "Details: every source against every reference"
@@ -56,20 +56,20 @@ def render_markdown(study, figures=None) -> str:
     from .summary import headline_sentences
     robot = study.robot
     samples = next(iter(study.samples.values()))
-    title = study.meta.get("title", f"dynval report: {robot.name} on {study.trajectory}")
+    title = study.meta.title or f"dynval report: {robot.name} on {study.trajectory}"
     lines = [f"# {title}", ""]
     lines += [f"Robot `{robot.name}`" + (f" (model `{robot.model_label}`)" if robot.model_label else "")
               + f" from `{robot.source}`; trajectory `{study.trajectory}`, {samples.n} samples; "
               f"samplings {', '.join(f'`{s}`' for s in sorted(study.samples))}.", ""]
     lines += ["## Summary", ""]
     own = "paper-fd" if "paper-fd" in study.samples else sorted(study.samples)[0]  # the methods' input
-    head = headline_sentences(study.rows, own_sampling=own, marks=study.meta.get("marks", ()))
+    head = headline_sentences(study.rows, own_sampling=own, marks=study.meta.marks)
     lines += [head[0], ""]
     lines += [f"- {s}" for s in head[1:]]
     lines += [f"- **`{k}` did not run**: {study.notes[k]}." for k in sorted(study.notes)]
-    lines += [f"- **Warning**: {w}." for w in study.meta.get("warnings", ())]
+    lines += [f"- **Warning**: {w}." for w in study.meta.warnings]
     lines.append("")
-    found = list(study.meta.get("findings", ()))
+    found = list(study.meta.findings)
     if found:
         lines += [f"**{FINDINGS_TITLE}**", ""] + [f"- {f}" for f in found] + [""]
     sentences = summary_sentences(study.rows, own_sampling=own)
@@ -129,7 +129,7 @@ def render_markdown(study, figures=None) -> str:
         lines += ["## Not run", ""]
         lines += [f"- `{k}`: {study.notes[k]}" for k in sorted(study.notes)]
         lines.append("")
-    conventions = list(study.meta.get("conventions", ()))
+    conventions = list(study.meta.conventions)
     lines += ["## Conventions", ""]
     lines += [f"- {c}" for c in conventions]
     lines += ["- Units SI: N*m, N, kg*m^2, rad/s, rad/s^2, m, J; angles in rad.",

@@ -1,7 +1,7 @@
 """The human pages' content, built once from a study and its figures, and ``report.html``.
 
 :func:`page_content` gathers what both pages show (summary with the study's own findings
-(``meta["findings"]``), the per-pair details, rankings, error budget, the metrics table
+(``meta.findings``), the per-pair details, rankings, error budget, the metrics table
 grouped by source, figures with captions and the figures that were skipped, notes, conventions,
 settings, versions, command); :mod:`dynval.report.markdown` writes it as Markdown and
 :func:`render_html` as ONE self-contained HTML page: the template
@@ -111,19 +111,19 @@ def page_content(study, figures: Sequence[FigureFile | SkippedFigure] | None = N
                              "figures": [_figure_dict(f) for f in items if isinstance(f, FigureFile)],
                              "skipped": [_figure_dict(f) for f in items if isinstance(f, SkippedFigure)]})
     return {
-        "title": study.meta.get("title", f"dynval report: {robot.name} on {study.trajectory}"),
+        "title": study.meta.title or f"dynval report: {robot.name} on {study.trajectory}",
         "intro": (f"Robot `{robot.name}`" + (f" (model `{robot.model_label}`)" if robot.model_label else "")
                   + f" from `{robot.source}`; trajectory `{study.trajectory}`, {samples.n} samples; samplings "
                   + ", ".join(f"`{s}`" for s in sorted(study.samples)) + "."),
-        "headline": headline_sentences(rows, own_sampling=own, marks=study.meta.get("marks", ())),
-        "findings": [str(f) for f in study.meta.get("findings", ())],
+        "headline": headline_sentences(rows, own_sampling=own, marks=study.meta.marks),
+        "findings": [str(f) for f in study.meta.findings],
         "findings_title": FINDINGS_TITLE,
         "details": summary_sentences(rows, own_sampling=own),
         "details_title": DETAILS_TITLE,
         "details_intro": DETAILS_INTRO,
         "simulations": target_sentences(rows),
         "not_run": [{"id": k, "why": study.notes[k]} for k in sorted(study.notes)],
-        "warnings": list(study.meta.get("warnings", ())),
+        "warnings": list(study.meta.warnings),
         "counts": counts,
         "n_rows": len(rows),
         "ranking_sentences": ranking_sentences(rows) if ranked else [],
@@ -136,7 +136,7 @@ def page_content(study, figures: Sequence[FigureFile | SkippedFigure] | None = N
         "sections": sections,
         "figures_written": sum(isinstance(f, FigureFile) for f in figures),
         "figures_skipped": sum(isinstance(f, SkippedFigure) for f in figures),
-        "conventions": list(study.meta.get("conventions", ())) + list(GENERIC_CONVENTIONS),
+        "conventions": list(study.meta.conventions) + list(GENERIC_CONVENTIONS),
         "settings": [f"{k} = {v}" for k, v in study.settings.report.items()]
         + [f"tolerance ({k}) = {v}" for k, v in vars(study.tolerance).items()],
         "versions": [f"{k} {v}" for k, v in versions().items()],

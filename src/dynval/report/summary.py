@@ -18,7 +18,7 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from ..metrics import Row, sample_list
+from ..metrics import TARGET_SOURCE, Row, sample_list
 
 
 def fmt(x: float | None, digits: int = 3) -> str:
@@ -66,12 +66,10 @@ def _where(r: Row) -> str:
     return f"{r.quantity} ({r.coordinates}), k = {r.k_at_max}"
 
 
-def is_method(source: str) -> bool:
-    """Whether ``source`` is a registered method (:data:`dynval.methods.METHODS`); other sources are
-    references or engines checked against a reference (reference-vs-reference rows)."""
-    from ..methods import METHODS
-
-    return source in METHODS
+def is_method(row: Row) -> bool:
+    """Whether a row compares a method with a reference (``Row.kind``); other rows are engines checked
+    against each other, or simulations against their targets."""
+    return row.kind == "method"
 
 
 def largest_per_unit(rows: Iterable[Row]) -> list[Row]:
@@ -112,7 +110,7 @@ def summary_sentences(rows: Sequence[Row], *, own_sampling: str = "paper-fd") ->
     out = []
     for (source, reference), variants in sorted(groups.items()):
         agree, disagree = [], []
-        method = is_method(source)
+        method = all(is_method(r) for vrows in variants.values() for r in vrows)
         for variant, vrows in sorted(variants.items()):
             same = [r for r in vrows if r.sampling == own_sampling]
             if not same:
@@ -417,13 +415,9 @@ def headline_sentences(rows: Sequence[Row], *, own_sampling: str = "paper-fd",
     rows = list(rows)
     if not rows:
         return ["No rows: nothing was compared."]
-    try:  # rows whose source is a reference's own target (the motion it was asked to follow)
-        from ..study import TARGET_SOURCE as target
-    except ImportError:  # pragma: no cover - older study module
-        target = None
-    checks = [r for r in rows if r.source == target]
-    methods = [r for r in rows if r.source != target and is_method(r.source)]
-    cross = [r for r in rows if r.source != target and not is_method(r.source)]
+    checks = [r for r in rows if r.kind == "target"]  # a simulation against the motion it was asked to follow
+    methods = [r for r in rows if r.kind == "method"]
+    cross = [r for r in rows if r.kind == "engine"]
     counts = verdict_counts(rows)
     undefined = [r for r in rows if r.verdict == "undefined"]
     undefined_k = sorted({k for r in undefined for k in r.undefined_at})
@@ -443,7 +437,7 @@ def headline_sentences(rows: Sequence[Row], *, own_sampling: str = "paper-fd",
                         + (f" ({_names(refs)})" if len(refs) <= 5 else ""))
     if checks:
         compared.append(f"{len(checks)} rows check a simulated reference against the motion it was asked to follow "
-                        f"(`{target}`: {sum(r.verdict == 'pass' for r in checks)} pass)")
+                        f"(`{TARGET_SOURCE}`: {sum(r.verdict == 'pass' for r in checks)} pass)")
     if compared:
         out.append("; ".join(compared) + ".")
     if cross:
@@ -576,16 +570,14 @@ def _cross_text(cross: Sequence[Row], own_sampling: str) -> str:
 
 def target_sentences(rows: Sequence[Row]) -> list[str]:
     """One sentence per simulated reference and sampling: how far its motion is from the motion it was
-    asked to follow (rows whose source is the study's target source, ``plan``; see :mod:`dynval.study`).
+    asked to follow (rows of kind ``target``; see :mod:`dynval.study`).
 
     C's drift is the largest error of the ``xC``/``yC`` rows, the speeds' of the ``omega*`` rows, the
     energy's of the ``T`` row (relative for a conserved energy, variant ``coast``). Read from the rows only.
     """
-    from ..study import TARGET_SOURCE
-
     groups: dict[tuple[str, str], list[Row]] = defaultdict(list)
     for r in rows:
-        if r.source == TARGET_SOURCE:
+        if r.kind == "target":
             groups[(r.reference, r.sampling)].append(r)
     out = []
     for (reference, sampling), grp in sorted(groups.items()):

@@ -42,9 +42,8 @@ from ..paper.study import paper_study
 from ..report import write_report
 from ..robots import PAPER_ROBOTS, Robot, load_robot
 from ..settings import Settings
-from ..study import Study
+from ..study import DEFAULT_GRAVITY, Study, StudyRequest, run_study, study_settings
 from ..trajectories.spec import parse_spec
-from ..validate import DEFAULT_GRAVITY, default_settings, validate
 from .case import Case, closures_file, code_versions, installed
 from .perturb import perturb_urdf
 
@@ -103,15 +102,18 @@ def build_study(case: Case, robot: Robot) -> Study:
         return paper_study(model=robot.model_label or "literal", cg=case.cg, rt=case.rt, trajectory=kind,
                            case=paper, urdf=urdf, servo=case.servo, **options)
     parsed = parse_spec(spec, base_dir=traj.base_dir)
-    options.update(derivatives=case.derivatives, allow_limits=case.allow_limits)
+    request = StudyRequest(robot=robot, trajectory=parsed, methods=tuple(case.methods),
+                           references=tuple(case.references), derivatives=case.derivatives,
+                           allow_limits=case.allow_limits, case=paper)
     if robot.name in PAPER_ROBOTS:
         settings = _settings(case, robot, paper.settings(cg=case.cg, rt=case.rt))
-        return validate(robot, parsed, settings=settings, case=paper, **options)
+        return run_study(dataclasses.replace(request, settings=settings))
     gravity = tuple(case.cg * g for g in DEFAULT_GRAVITY) if case.gravity is None else case.gravity
+    request = dataclasses.replace(request, gravity=gravity)
     if case.servo is None:
-        return validate(robot, parsed, gravity=gravity, **options)
-    base = default_settings(robot, gravity=gravity, load=getattr(parsed, "load", None))
-    return validate(robot, parsed, settings=_settings(case, robot, base), **options)
+        return run_study(request)
+    base = study_settings(robot, request, spec_load=getattr(parsed, "load", None))
+    return run_study(dataclasses.replace(request, settings=_settings(case, robot, base)))
 
 
 #: The command-line hint of a joint-limit error, and what a sweep says instead.

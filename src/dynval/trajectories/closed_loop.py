@@ -17,8 +17,8 @@ checked as usual), then each sampling is closed through the loops:
 The samples then hold every tree joint in Pinocchio's layout (``coordinates = joint``), with
 ``extra["independent"]`` the actuated joints (the coordinates whose motion was imposed) and, on ``exact``,
 ``extra["motion"]`` the closed motion at any time (what the forward replay of the ``constraint``
-reference integrates against). On the paper's 6R2T arm they also carry its four elements (absolute
-angles and rates, :func:`dynval.paper.sixr2t.element_samples`: the paper's Method 1 on four elements
+reference integrates against). On a robot whose profile completes its samples (the paper's 6R2T arm) they also carry what it adds (its four
+elements' absolute angles and rates: the paper's Method 1 on four elements
 and on six bodies then runs on the user's motion too), and an actuator through a dead point is an error.
 
 Errors: a joint other than the actuated ones in the spec (:class:`~dynval.errors.TrajectoryError` naming
@@ -35,6 +35,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..errors import ModelError, TrajectoryError
+from ..profiles import profile_of
 from . import Samples
 
 
@@ -212,12 +213,7 @@ def close_samplings(robot, view, actuated: tuple[str, ...], samplings: dict[str,
 
 
 def _with_elements(robot, samples: Samples) -> Samples:
-    """The paper's 6R2T arm: its four elements' absolute angles and rates added (what its Method 1 variants and
-    the ``crba`` reduced inertias read; :func:`dynval.paper.sixr2t.element_samples`); any other loop as it is."""
-    from ..errors import NotApplicableError
-    from ..paper.sixr2t import element_samples
-
-    try:
-        return element_samples(robot, samples)
-    except NotApplicableError:
-        return samples
+    """What a registered case adds to its closed-loop samples (:attr:`dynval.profiles.RobotProfile.complete_samples`;
+    the paper's 6R2T arm: its four elements' angles and rates); any other loop as it is."""
+    prof = profile_of(robot)
+    return samples if prof is None or prof.complete_samples is None else prof.complete_samples(robot, samples)

@@ -16,6 +16,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from ..errors import TrajectoryError
+from ..settings import load_from_spec
 from . import Samples
 from .derivatives import paper_fd
 from .joints import JointMap, finite_number
@@ -90,8 +91,6 @@ def load_field(spec: Mapping[str, Any]) -> Any:
     ``"FRAME:FX,FY,FZ"`` -> :class:`~dynval.settings.Load` (None when absent)."""
     if spec.get("load") is None:
         return None
-    from ..validate import load_from_spec
-
     return load_from_spec(spec["load"])
 
 

@@ -2,34 +2,43 @@
 
 A trajectory is given (TRAJECTORY-SPEC.md) as
 
-* a name: ``paper-path``, ``paper-speed-law`` (the paper's 2R arm);
+* a name registered by a case (:func:`register_kind` with ``named=True``: the paper's ``paper-path`` and
+  ``paper-speed-law``);
 * a CSV file (``*.csv``): time and joint positions by joint name;
 * a JSON or YAML spec file (``*.json``, ``*.yaml``, ``*.yml``) with a ``kind``: ``quintic``,
-  ``fourier``, ``csv`` (a path relative to the spec file), ``paper-path`` or ``paper-speed-law``;
+  ``fourier``, ``csv`` (a path relative to the spec file), or a registered kind;
 * from Python, also a spec ``dict`` or one of the spec dataclasses.
 
-Kinds (one module each): :mod:`.quintic`, :mod:`.fourier`, :mod:`.csv_file`, :mod:`.paper`.
+Kinds (one module each): :mod:`.quintic`, :mod:`.fourier`, :mod:`.csv_file`; a case registers its own
+(the paper's: :mod:`dynval.paper.trajectory`).
 """
 
 from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any, Mapping, Union
+from typing import Any, Mapping
 
 from ..documents import SUFFIXES, read_document
 from ..errors import TrajectoryError
 from . import Samples
 from .csv_file import CsvSpec
 from .fourier import FourierSpec
-from .paper import PAPER_TRAJECTORIES, PaperSpec
 from .quintic import QuinticSpec
 
-TrajectorySpec = Union[QuinticSpec, FourierSpec, CsvSpec, PaperSpec]
-
+#: A typed trajectory spec: a class with ``from_dict(spec, *, base_dir)`` and ``sample(robot, ...)``.
+TrajectorySpec = Any
 #: kind -> spec class (its ``from_dict`` checks the fields).
-KINDS: dict[str, type] = {"quintic": QuinticSpec, "fourier": FourierSpec, "csv": CsvSpec,
-                          **{name: PaperSpec for name in PAPER_TRAJECTORIES}}
+KINDS: dict[str, type] = {"quintic": QuinticSpec, "fourier": FourierSpec, "csv": CsvSpec}
+#: names a ``--trajectory`` may be given as (a case's trajectories: kind = name)
+NAMED: dict[str, type] = {}
+
+
+def register_kind(kind: str, spec_class: type, *, named: bool = False) -> None:
+    """Register a trajectory kind (``named``: ``--trajectory KIND`` alone is a complete trajectory)."""
+    KINDS[kind] = spec_class
+    if named:
+        NAMED[kind] = spec_class
 
 SPEC_SUFFIXES = SUFFIXES
 
@@ -71,19 +80,19 @@ def resolve_trajectory(trajectory: str | os.PathLike[str] | Mapping[str, Any] | 
     Raises:
         TrajectoryError: an unknown name or a file that does not exist.
     """
-    if isinstance(trajectory, (QuinticSpec, FourierSpec, CsvSpec, PaperSpec)):
+    if isinstance(trajectory, tuple(set(KINDS.values()))):
         return trajectory
     if isinstance(trajectory, Mapping):
         return parse_spec(trajectory)
     text = os.fspath(trajectory)
-    if text in PAPER_TRAJECTORIES:
-        return PaperSpec(kind=text, name=text)
+    if text in NAMED:
+        return NAMED[text].from_dict({"kind": text})
     path = Path(text)
     if path.is_file():
         return load_spec(path)
     if path.suffix.lower() in (".csv", *SPEC_SUFFIXES):
         raise TrajectoryError(f"trajectory file {text!r} does not exist", path=text)
-    raise TrajectoryError(f"trajectory {text!r} is neither a name ({', '.join(PAPER_TRAJECTORIES)}) nor a "
+    raise TrajectoryError(f"trajectory {text!r} is neither a name ({', '.join(NAMED)}) nor a "
                           ".csv/.json/.yaml file", trajectory=text)
 
 
@@ -98,7 +107,7 @@ def build_trajectory(robot, trajectory: str | os.PathLike[str] | Mapping[str, An
             (``central``, ``spline``, ``paper-fd``); overrides the spec's. Ignored by analytic kinds.
         allow_limits: turn a URDF joint-limit violation into a warning (``JointLimitWarning``, also
             kept in ``Samples.extra["warnings"]``) instead of an error.
-        case: the paper's case (:class:`~dynval.paper.case.PaperCase`) for its trajectories.
+        case: a case's own data for its named trajectories (the paper's ``PaperCase``).
 
     A closed-loop arm (closures) takes a spec of its actuated joints and closes every sampling through
     the loops (:mod:`dynval.trajectories.closed_loop`).
@@ -107,7 +116,7 @@ def build_trajectory(robot, trajectory: str | os.PathLike[str] | Mapping[str, An
         TrajectoryError: a bad spec, a joint missing or unknown, a limit violation, ...
     """
     spec = resolve_trajectory(trajectory)
-    if isinstance(spec, PaperSpec):
+    if getattr(spec, "own_samplings", False):  # a case's named trajectory samples itself on its arms
         return spec.sample(robot, case=case)
     if getattr(robot, "closures", ()):  # a closed loop: the spec gives the actuated joints, the loops the rest
         from .closed_loop import actuated_view, close_samplings

@@ -52,12 +52,13 @@ kinematics (``points``); :mod:`dynval.references.lagrange.loops` adds the closur
 from __future__ import annotations
 
 from ...metrics import Series
-from ...quantities import generalized_force_series, joint_force_units
+from ...quantities import (bias_series, energy_coordinates, generalized_force_series, joint_force_units,
+                           matrix_series)
 from ...robots import Robot
 from ...settings import Settings
 from ...trajectories import Samples
-from .model import (Bound, LagrangeModel, bind, clear_memory_cache, closure_frames, energy_coordinates,
-                    inverse_dynamics, load_model)
+from .model import Bound, LagrangeModel, bind, clear_memory_cache, closure_frames, inverse_dynamics, load_model
+from .loops import run as run_closed
 from .tree import Tree, link_of, parse_urdf
 from .codegen import generate_source
 
@@ -65,20 +66,30 @@ __all__ = ["Bound", "LagrangeModel", "Tree", "bind", "clear_memory_cache", "clos
            "generate_source", "inverse_dynamics", "link_of", "load_model", "parse_urdf", "run"]
 
 def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
-    """The ``lagrange`` reference: generalized forces (as :func:`generalized_force_series` names them) and T (J).
+    """The ``lagrange`` reference: generalized forces (as :func:`generalized_force_series` names them) and T (J);
+    the mass-matrix entries M_i_j and bias forces h_i too when the study asks for families ``M``, ``h``.
 
     A closed-loop arm (closures): the actuator forces and T of the closed loop, from the tree's
-    Lagrangian with the closures as multipliers (:func:`dynval.references.lagrange.loops.run`).
+    Lagrangian with the closures as multipliers (:func:`dynval.references.lagrange.loops.run`); its M and h
+    are the spanning tree's at the samples' closed states.
     """
+    units = joint_force_units(robot.model)
     if robot.closures:
-        from .loops import run as run_closed
-
-        return run_closed(robot, samples, settings=settings)
-    tau, terms = inverse_dynamics(robot, samples.q, samples.v, samples.a, settings=settings,
-                                  defined=samples.a_defined)
-    why = "" if samples.a_defined.all() else "the acceleration is an impulse there (no finite torque)"
-    series = generalized_force_series(samples, tau, source="lagrange", defined=samples.a_defined, why_undefined=why,
-                                      units=joint_force_units(robot.model))
-    series.append(Series(quantity="T", unit="J", source="lagrange", variant="", sampling=samples.sampling,
-                         coordinates=energy_coordinates(samples), k=samples.k, t=samples.t, values=terms["T"]))
+        series = run_closed(robot, samples, settings=settings)
+        terms = None
+    else:
+        tau, terms = inverse_dynamics(robot, samples.q, samples.v, samples.a, settings=settings,
+                                      defined=samples.a_defined)
+        why = "" if samples.a_defined.all() else "the acceleration is an impulse there (no finite torque)"
+        series = generalized_force_series(samples, tau, source="lagrange", defined=samples.a_defined,
+                                          why_undefined=why, units=units)
+        series.append(Series(quantity="T", unit="J", source="lagrange", variant="", sampling=samples.sampling,
+                             coordinates=energy_coordinates(samples), k=samples.k, t=samples.t, values=terms["T"]))
+    want_m, want_h = settings.wants("M", default=False), settings.wants("h", default=False)
+    if (want_m or want_h) and terms is None:
+        terms = bind(robot).terms(samples.q, samples.v, settings.gravity_vector)
+    if want_m:
+        series += matrix_series(samples, terms["M"], source="lagrange", units=units)
+    if want_h:
+        series += bias_series(samples, terms["Cqd"] + terms["g"], source="lagrange", units=units)
     return series

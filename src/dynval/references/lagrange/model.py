@@ -14,7 +14,7 @@ import numpy as np
 from ...errors import ModelError, NotApplicableError, SettingsError
 from ...robots import Robot, urdf_bytes
 from ...settings import Settings
-from ...trajectories import Samples
+from ...quantities import energy_coordinates  # noqa: F401  (re-exported for the loops module)
 from .cache import CacheUnavailable, _compile, cache_dir, cache_key, read_entry, signing_key, warn, write_entry
 from .codegen import generate_source
 from .tree import Tree, link_of, parse_urdf
@@ -319,8 +319,3 @@ def inverse_dynamics(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, 
     if defined is not None:
         tau = np.where(np.asarray(defined, bool)[:, None], tau, 0.0)
     return tau, terms
-
-
-def energy_coordinates(samples: Samples) -> str:
-    """The coordinates label of T (as the ``crba`` reference writes it): ``absolute`` for the paper's arms."""
-    return "absolute" if samples.phi is not None else "joint"

@@ -16,26 +16,22 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from ..errors import NotApplicableError, TrajectoryError
-from . import Samples
-from .common import check_fields
+from ..methods.planar2r import Planar2R
+from ..trajectories import Samples
+from ..trajectories.common import check_fields
+from .case import PAPER
+from .path import SAMPLINGS, paper_path, speed_law_samplings
+from .sixr2t import sixr2t_samplings
 
 FIELDS = ("kind", "name")
 
 
 def _paper_path_samplings(case) -> dict[str, Samples]:
-    from ..paper.path import SAMPLINGS, paper_path
-
     return {s: paper_path(case, sampling=s) for s in SAMPLINGS}
 
 
 def _speed_law_samplings(case) -> dict[str, Samples]:
-    from ..paper import path as paper_path_module
-
-    build = getattr(paper_path_module, "speed_law_samplings", None)
-    if build is None:
-        raise TrajectoryError("paper-speed-law: the paper's eq. 16 speed law is not available in this build "
-                              "(dynval.paper.path has no speed_law_samplings)", trajectory="paper-speed-law")
-    return dict(build(case))
+    return dict(speed_law_samplings(case))
 
 
 #: name -> function(case) -> {sampling: Samples}
@@ -51,8 +47,6 @@ def check_paper_arm(robot, case, *, trajectory: str) -> None:
     Raises:
         TrajectoryError: naming the trajectory and the reason.
     """
-    from ..methods.planar2r import Planar2R
-
     try:
         p = Planar2R.from_robot(robot)
     except NotApplicableError as exc:
@@ -70,6 +64,9 @@ class PaperSpec:
 
     kind: str
     name: str
+    #: it samples itself on any of the paper's arms, closed loops included (``build_trajectory`` hands it
+    #: the case and does not close it again)
+    own_samplings = True
 
     @classmethod
     def from_dict(cls, spec: Mapping[str, Any], *, base_dir: Path | None = None) -> "PaperSpec":
@@ -88,12 +85,8 @@ class PaperSpec:
         ``allow_limits`` and ``derivatives`` do not apply: the paper's arm has no joint limits and its
         samplings are the paper's own.
         """
-        from ..paper.case import PAPER
-
         case = PAPER if case is None else case
         if getattr(robot, "closures", ()):  # the 6R2T arm: the same path, through its loop closures
-            from ..paper.sixr2t import sixr2t_samplings
-
             return sixr2t_samplings(robot, case, trajectory=self.kind)
         check_paper_arm(robot, case, trajectory=self.kind)
         return PAPER_TRAJECTORIES[self.kind](case)

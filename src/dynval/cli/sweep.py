@@ -21,7 +21,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .errors import ClusterLostError, SettingsError, SweepInterrupted
+from ..errors import ClusterLostError, SettingsError, SweepInterrupted
+from .options import whole_number_option
 
 #: Exit code of a sweep whose tables were written but in which some cases failed or were lost.
 EXIT_CASES_FAILED = 4
@@ -48,9 +49,8 @@ def add_subcommand(sub) -> None:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from .cli import whole_number_option
-    from .sweep import main_summary, run_sweep  # start-up time: Dask, Pinocchio... only when a sweep runs
-    from .sweep.run import quiet_dask, run_one
+    from ..sweep import main_summary, run_sweep  # start-up time: Dask, Pinocchio... only when a sweep runs
+    from ..sweep.run import quiet_dask, run_one  # the same
 
     if args.case is not None:
         case, doc, folder = run_one(args.spec, args.case, args.out, figures=args.figures, force=args.force)

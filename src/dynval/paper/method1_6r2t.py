@@ -32,7 +32,7 @@ import numpy as np
 
 from ..errors import NotApplicableError, TrajectoryError
 from ..metrics import Series
-from .method1 import VARIANTS, Method1Variant, _why, method1_core
+from ..methods.method1 import VARIANTS, Method1Variant, _why, method1_core
 
 __all__ = ["VARIANTS", "element_energy", "run_four", "run_six"]
 
@@ -46,7 +46,7 @@ def element_energy(robot, samples, *, bodies: str) -> dict[str, np.ndarray]:
     Also returns ``sliding`` (N,): mu3*dL3^2 + mu4*dL4^2 (J), the energy the four-element model omits
     (twice the relative kinetic energy of each actuator's cylinder and rod).
     """
-    from ..paper.sixr2t import SixR2T, body_states
+    from .sixr2t import SixR2T, body_states
 
     if bodies not in ELEMENT_MODELS:
         raise ValueError(f"bodies must be one of {ELEMENT_MODELS}")

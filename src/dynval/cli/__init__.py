@@ -1,0 +1,89 @@
+"""The command line, ``dynval COMMAND ...``: thin. Parse, build the request, call the library, print,
+map errors to exit codes. One module per command; the options several commands share are declared once
+(:mod:`dynval.cli.options`).
+
+Exit codes: 0 success; 2 bad input (a DynvalError or a bad option: one line on stderr, no traceback);
+1 an unexpected error (a bug: a short message and a hint; the traceback only with ``--debug``);
+130 interrupted; 3 ``dynval compare`` wrote its report but two exact engines disagree (failing rows);
+4 ``dynval sweep`` wrote its tables but some cases failed or were lost; 5 ``dynval sweep`` lost its Dask
+cluster (partial tables and summary written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+from typing import Sequence
+
+from ..errors import DynvalError, DynvalWarning
+from . import bench, compare, paper, robots, sweep, validate
+from .options import Parser
+
+#: The command modules, in the order ``dynval --help`` lists them.
+MODULES = (paper, robots, bench, validate, compare, sweep)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = Parser(prog="dynval", description="Check dynamics methods against exact rigid-body dynamics.")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks of unexpected errors")
+    sub = parser.add_subparsers(dest="command", parser_class=Parser)
+    for module in MODULES:
+        module.add_subcommand(sub)
+    for subparser in sub.choices.values():  # --debug after the subcommand too; SUPPRESS keeps the top one
+        try:
+            subparser.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+        except argparse.ArgumentError:
+            pass  # the subcommand has its own --debug
+    return parser
+
+
+COMMANDS = {name: fn for module in MODULES for name, fn in module.COMMANDS.items()}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    previous = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None) -> None:
+        """A :class:`DynvalWarning` as one ``dynval: warning:`` line; any other warning as Python shows it."""
+        if issubclass(category, DynvalWarning):
+            print(f"dynval: warning: {' '.join(str(message).split())}", file=sys.stderr)
+        else:
+            previous(message, category, filename, lineno, file, line)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", DynvalWarning)  # said, never raised (also under -W error)
+        warnings.showwarning = show
+        return _main(argv)
+
+
+def _main(argv: Sequence[str] | None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv
+    try:
+        args = build_parser().parse_args(argv)
+        debug = debug or bool(getattr(args, "debug", False))  # also an abbreviation such as --deb
+        if args.command is None:
+            build_parser().print_help()
+            return 2
+        return COMMANDS[args.command](args)
+    except DynvalError as exc:
+        print(f"dynval: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("dynval: interrupted (a report folder is never left half-written)", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # the reader of stdout went away (`dynval ... | head`): stop quietly
+        import os
+
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # so that the final flush does not complain either
+        return 141
+    except Exception as exc:  # a bug: say so briefly
+        if debug:
+            import traceback
+
+            traceback.print_exc()
+        print(f"dynval: internal error: {type(exc).__name__}: {' '.join(str(exc).split())} "
+              "(this is a bug in dynval; rerun with --debug and report it)", file=sys.stderr)
+        return 1
