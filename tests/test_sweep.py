@@ -431,7 +431,7 @@ def test_a_resume_after_the_installed_references_change_recomputes_exactly_the_a
            "trajectories": [{"kind": "paper-path", "vary": {"fv": [25.0, 50.0]}}]}
     out = tmp_path / "extras"
     with monkeypatch.context() as m:
-        m.setitem(REFERENCES, "mujoco", dc.replace(REFERENCES["mujoco"], available=lambda: False))
+        m.setitem(REFERENCES, "mujoco", dc.replace(REFERENCES["mujoco"], installed=lambda: False))
         first = run_sweep(parse_sweep(doc), out, scheduler=client, progress=False, figures=False)
     assert len(first.computed) == 4 and not first.errors
     assert not (_table(out).reference == "mujoco").any()
@@ -642,7 +642,7 @@ def test_a_worker_without_a_references_extra_or_with_other_code_refuses_the_case
     (case,) = expand(parse_sweep(doc))
     assert case.references == ("rnea", "mujoco")
     with monkeypatch.context() as m:
-        m.setitem(REFERENCES, "mujoco", dc.replace(REFERENCES["mujoco"], available=lambda: False))
+        m.setitem(REFERENCES, "mujoco", dc.replace(REFERENCES["mujoco"], installed=lambda: False))
         run = compute_case(case)
     assert run.doc["refused"] and run.doc["error"]["type"] == "WorkerMismatchError" and run.study is None
     assert "cannot run mujoco" in run.doc["error"]["message"]
