@@ -43,6 +43,17 @@ Measured on the 2-core development machine (shared with other users' test runs; 
   the summary's box plots 6-8 s for 16 twelve-panel figures (drawn on the workers when the cluster is up).
 * worker-saturation inf against Dask's 1.1: no difference at low load; under a load average of 5-10
   inf gave 18-21 cases/s against 14-16 (noisy: the runs' spread is printed).
+
+``--held-out`` (16 full cases: 0.95-1.24 s of CPU each, 858-1207 rows; 9 worst-case reports; 8 summary
+figures), measured 2026-12-17 while the machine was shared with other engineers' test runs, load average
+8.9-13.7 on the 2 cores throughout (``benchmarks/results/sweep-held-out.json``): 1 worker 116.1 and 109.7 s,
+2 workers 118.2 and 108.5 s - a speed-up of 1.00x (the issue's goal is >= 1.7x on a quiet machine: not
+shown here, the machine was never quiet). What the numbers do show: a case's CPU time with two workers
+running is 1.15-1.24 s against 0.95-0.98 s alone (1.2x, was 1.45x), its wall time 6.9-7.2 s against
+3.4-3.7 s (each process got about a third of a core under that load); one BLAS/OpenMP/Pinocchio thread per
+worker (checked in the workers' environment). The worst-case reports written from the studies kept on the
+workers instead of computing their 9 cases again: computing them again (the old way) took 78.5 s in the
+same conditions, more than half of a whole run.
 """
 
 from __future__ import annotations
@@ -170,13 +181,16 @@ def held_out_main(args) -> int:
     counts = [int(x) for x in args.workers.split(",")]
     os.environ.setdefault("DYNVAL_CACHE", tempfile.mkdtemp(prefix="dynval-bench-cache-"))
     from dynval.sweep import expand, parse_sweep
-    from dynval.sweep.task import compute_case
+    from dynval.sweep.run import _urdf_of
+    from dynval.sweep.task import prepare_case
 
     seen = set()
-    for c in expand(parse_sweep(doc)):  # fill the Lagrangian disk cache (one derivation per URDF)
-        if c.robot.label not in seen:
-            seen.add(c.robot.label)
-            compute_case(c)
+    t0 = time.perf_counter()
+    for c in expand(parse_sweep(doc)):  # fill the Lagrangian disk cache: one derivation per (perturbed) URDF
+        if _urdf_of(c) not in seen:
+            seen.add(_urdf_of(c))
+            prepare_case(c)
+    print(f"Lagrangians of the {len(seen)} URDFs derived or read in {time.perf_counter() - t0:.1f} s", flush=True)
     trials = []
     with tempfile.TemporaryDirectory(prefix="dynval-sweep-bench-") as tmpdir:
         tmp = Path(tmpdir)

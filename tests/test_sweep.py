@@ -650,3 +650,36 @@ def test_a_worker_without_a_references_extra_or_with_other_code_refuses_the_case
     run = compute_case(other)
     assert run.doc["refused"] and "dynval_source" in run.doc["error"]["message"]
     assert compute_case(case).doc["status"] == "ok"
+
+
+def test_gravity_servo_and_derivatives_reach_each_case_request(tmp_path):
+    """Each point of the settings grid reaches its study: gravity (m/s^2, cg applied; g along the robot's own
+    down: -y for the paper's arms, -z for the others), the servo drives, the derivative scheme of a CSV."""
+    from dynval.settings import Servo
+    from dynval.study import study_settings
+    from dynval.sweep.task import case_robot, study_request
+
+    csv = tmp_path / "swing.csv"
+    t = np.linspace(0.0, 1.0, 21)
+    csv.write_text("t,joint1,joint2\n" + "".join(f"{x!r},{0.3 * x * x!r},{-0.2 * x!r}\n" for x in t))
+    doc = {"robots": ["double_pendulum", "paper-2r"], "methods": ["method1"], "references": ["rnea"],
+           "trajectories": [{"kind": "csv", "name": "swing", "path": "swing.csv", "robots": ["double_pendulum"]},
+                            {"kind": "paper-path", "robots": ["paper-2r"]}],
+           "derivatives": ["central", "spline"],
+           "settings": {"cg": [0, 1], "g": [3.71], "servo": {"omega_n": [10.0], "zeta": [0.5]}}}
+    try:
+        cases = expand(parse_sweep(doc, base_dir=tmp_path))
+    except SettingsError as exc:
+        pytest.skip(f"example-robot-data's double pendulum: {exc}")
+    pendulum = [c for c in cases if c.params["robot"] == "double_pendulum"]
+    assert sorted((c.cg, c.derivatives) for c in pendulum) == [(0, "central"), (0, "spline"), (1, "central"),
+                                                               (1, "spline")]
+    assert {c.derivatives for c in cases if c.params["robot"] == "paper-2r"} == {None}  # exact derivatives
+    for c in cases:
+        with case_robot(c) as (robot, _):
+            request = study_request(c, robot)
+            settings = request.settings if request.settings is not None else study_settings(robot, request)
+        down = (0.0, -1.0, 0.0) if c.params["robot"] == "paper-2r" else (0.0, 0.0, -1.0)
+        assert np.allclose(settings.gravity, [3.71 * c.cg * x for x in down], rtol=0, atol=0)
+        assert settings.servo == Servo(omega_n=10.0, zeta=0.5) and request.derivatives == c.derivatives
+        assert request.argv == ("sweep", "SPEC", "--case", c.key)

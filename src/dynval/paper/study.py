@@ -71,6 +71,20 @@ def paper_study(*, model: str = "literal", cg: int = 1, rt: float | None = None,
             raise SettingsError("--urdf replaces the 2R arm's file; it does not apply to --robot 6r2t", urdf=urdf)
         return sixr2t_study(model=model, cg=cg, rt=rt, trajectory=trajectory, methods=methods,
                             references=references, case=case)
+    return run_study(paper_request(model=model, cg=cg, rt=rt, trajectory=trajectory, methods=methods,
+                                   references=references, case=case, urdf=urdf, servo=servo, robot=robot))
+
+
+def paper_request(*, model: str = "literal", cg: int = 1, rt: float | None = None, trajectory: str = "paper-path",
+                  methods: Sequence[str] | None = None, references: Sequence[str] | None = None,
+                  case: PaperCase = PAPER, urdf: str | None = None, servo: Servo | None = None,
+                  robot: str = "2r") -> StudyRequest:
+    """The :class:`~dynval.study.StudyRequest` of :func:`paper_study` on the 2R arm (the same arguments), for a
+    caller that adjusts it before :func:`~dynval.study.run_study` (a sweep case: its gravity, its command).
+
+    Raises:
+        SettingsError, ModelError: as :func:`paper_study`.
+    """
     if robot not in ("2r", "paper-2r"):
         raise SettingsError(f"unknown paper robot {robot!r}: choose 2r or 6r2t", robot=robot)
     if model not in MODELS:
@@ -95,7 +109,7 @@ def paper_study(*, model: str = "literal", cg: int = 1, rt: float | None = None,
                       # the report's figures: the paper's set, and the sample marked on every plot
                       figure_set="paper", marks=({"k": case.k_corner, "label": f"corner k = {case.k_corner}"},),
                       blocks=blocks)
-    return run_study(StudyRequest(robot=robot, trajectory=trajectory, command="paper", settings=settings,
-                                  methods=None if methods is None else tuple(methods),
-                                  references=None if references is None else tuple(references),
-                                  argv=words, meta=meta, case=case))
+    return StudyRequest(robot=robot, trajectory=trajectory, command="paper", settings=settings,
+                        methods=None if methods is None else tuple(methods),
+                        references=None if references is None else tuple(references),
+                        argv=words, meta=meta, case=case)

@@ -97,6 +97,8 @@ class Case:
         methods, references: the ids this case runs (asked for and installed: :func:`runnable`).
         derivatives, allow_limits: as :func:`~dynval.validate.validate` takes them.
         versions: the code of the client (:func:`code_versions`): a worker with other code refuses the case.
+        command: the words after ``dynval`` that rerun the case alone (``sweep SPEC --case KEY``): its
+            study's recorded command.
     """
 
     index: int
@@ -115,6 +117,7 @@ class Case:
     derivatives: str | None
     allow_limits: bool
     versions: Mapping[str, str]
+    command: tuple[str, ...] = ()
 
     @property
     def identity(self) -> dict[str, Any]:
@@ -592,7 +595,8 @@ def expand(spec: SweepSpec) -> list[Case]:
                                           trajectory=traj, perturbation=factors, cg=s.cg, rt=s.rt,
                                           gravity=s.gravity, servo=s.servo, methods=methods, references=references,
                                           derivatives=s.derivatives, allow_limits=spec.allow_limits,
-                                          versions=versions))
+                                          versions=versions,
+                                          command=("sweep", spec.source or "SPEC", "--case", key)))
     if not cases:
         raise SettingsError("sweep spec: no case (every trajectory is restricted to other robots)", field="robots")
     return cases

@@ -160,16 +160,14 @@ def has_report(out: Path, case: Case) -> bool:
     return (case_folder(out, case) / REPORT / "metrics.json").is_file()
 
 
-def rerun_command(spec: SweepSpec, case: Case) -> str:
+def rerun_command(case: Case) -> str:
     """The command that reruns one case alone, in this process without Dask, and writes its full report
-    folder (``dynval sweep SPEC --case KEY --out cases/KEY/alone``, paths relative to the sweep folder's
-    parent when the spec file is under it, else the spec file's name)."""
-    where = spec.source or "SPEC"
-    return " ".join(shlex.quote(w) for w in ("dynval", "sweep", where, "--case", case.key, "--out",
-                                                f"{case.key}-alone"))
+    folder: ``dynval sweep SPEC --case KEY --out KEY-alone`` (SPEC: the spec file relative to the working
+    directory when it is under it, else its name)."""
+    return " ".join(shlex.quote(w) for w in ("dynval", *case.command, "--out", f"{case.key}-alone"))
 
 
-def case_record(spec: SweepSpec, case: Case) -> dict[str, Any]:
+def case_record(case: Case) -> dict[str, Any]:
     """What ``sweep.json`` says of a case: enough to read it, and to run it again alone."""
     return {"index": case.index, "key": case.key, "id": case.id, "params": dict(case.params),
             "robot": case.robot.label, "trajectory": {"spec": dict(case.trajectory.spec), "fv": case.trajectory.fv},
@@ -178,10 +176,10 @@ def case_record(spec: SweepSpec, case: Case) -> dict[str, Any]:
                          "servo": None if case.servo is None else dataclasses.asdict(case.servo)},
             "methods": list(case.methods), "references": list(case.references),
             "derivatives": case.derivatives, "allow_limits": case.allow_limits,
-            "command": rerun_command(spec, case)}
+            "command": rerun_command(case)}
 
 
 def write_marker(out: Path, spec: SweepSpec, cases: Sequence[Case]) -> None:
     doc = {"schema": SCHEMA, "name": spec.name, "spec": spec.document, "versions": code_versions(),
-           "cases": [case_record(spec, c) for c in cases]}
+           "cases": [case_record(c) for c in cases]}
     write_atomically(Path(out) / MARKER, dumps(doc))

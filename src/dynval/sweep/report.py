@@ -548,7 +548,7 @@ def page_data(outcome: SweepOutcome, *, figures: Sequence[Mapping[str, Any]], no
             worst_rows.append({"source": source, "case": c.key, "params": _params_text(c, swept_names), "value": x,
                                "quantity": r["quantity"], "variant": r["variant"], "reference": r["reference"],
                                "sampling": r["sampling"], "k_at_max": r.get("k_at_max"), "report": cid in reports,
-                               "command": rerun_command(outcome.spec, c)})
+                               "command": rerun_command(c)})
     failed = []
     for c in cases:
         doc = results.get(c.id)

@@ -54,7 +54,8 @@ from .folder import (SweepOutcome, check_sweep_folder, has_report, read_result, 
                      write_marker)
 from .report import worst_case_ids, write_outputs
 from .spec import SweepSpec, load_sweep
-from .task import compute_case, report_files, result_doc, run_case
+from .case import canonical_json
+from .task import compute_after, compute_case, prepare_case, report_files, result_doc, run_case
 
 #: Seconds without any worker after which a sweep on a cluster gives up (ClusterLostError).
 NO_WORKER_TIMEOUT = 60.0
@@ -444,13 +445,19 @@ def _compute(client: Any, todo: Sequence[Case], outcome: SweepOutcome, studies: 
     failed = [sum(1 for d in outcome.results.values() if d["status"] == "error")]
     worst = _Worst(keep)
     futures: dict[Any, Case] = {}
+    prepared = _prepare(client, todo)
     for c in todo:
+        ready = prepared.get(_urdf_of(c))
         if keep:
-            run = client.submit(compute_case, c, key=f"dynval-study-{c.id}", pure=False)
+            run = (client.submit(compute_case, c, key=f"dynval-study-{c.id}", pure=False) if ready is None else
+                   client.submit(compute_after, c, ready, key=f"dynval-study-{c.id}", pure=False))
             studies[c.id] = run
             futures[client.submit(result_doc, run, key=f"dynval-case-{c.id}", pure=False)] = c
-        else:
+        elif ready is None:
             futures[client.submit(run_case, c, key=f"dynval-case-{c.id}", pure=False)] = c
+        else:
+            run = client.submit(compute_after, c, ready, key=f"dynval-study-{c.id}", pure=False)
+            futures[client.submit(result_doc, run, key=f"dynval-case-{c.id}", pure=False)] = c
     with _progress(progress, len(todo), f"{outcome.spec.name}: cases") as advance:
         def done(case: Case, doc: Any, exc: BaseException | None) -> None:
             if exc is None and doc.get("refused"):  # a worker with other code or extras: not a result
@@ -479,6 +486,23 @@ def _compute(client: Any, todo: Sequence[Case], outcome: SweepOutcome, studies: 
                 on_result(case, outcome.results[case.id])
 
         _gather(client, futures, done)
+
+
+def _urdf_of(case: Case) -> str:
+    """What decides a case's URDF: the robot's file and the perturbation."""
+    return canonical_json([case.robot.sha256, None if case.perturbation is None else case.perturbation.to_dict()])
+
+
+def _prepare(client: Any, todo: Sequence[Case]) -> dict[str, Any]:
+    """One :func:`~dynval.sweep.task.prepare_case` task per URDF that two or more ``lagrange`` cases share
+    (URDF -> its future): the cases on it run after it, so that the Lagrangian is derived once, not once per
+    worker that happens to start one of them at the same time."""
+    groups: dict[str, list[Case]] = {}
+    for c in todo:
+        if "lagrange" in c.references:
+            groups.setdefault(_urdf_of(c), []).append(c)
+    return {u: client.submit(prepare_case, cs[0], key=f"dynval-prepare-{cs[0].key}", pure=False)
+            for u, cs in groups.items() if len(cs) > 1}
 
 
 def _report_alone(case: Case, *, figures: bool) -> dict[str, bytes]:

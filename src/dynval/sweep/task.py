@@ -38,13 +38,14 @@ from typing import Any, Iterator
 
 from ..errors import DynvalError, ModelError, SettingsError
 from ..paper.case import PAPER
-from ..paper.study import paper_study
+from ..paper.study import paper_request
+from ..references.lagrange import bind
 from ..report import write_report
 from ..robots import PAPER_ROBOTS, Robot, load_robot
-from ..settings import Settings
-from ..study import DEFAULT_GRAVITY, Study, StudyRequest, run_study, study_settings
+from ..study import Study, StudyRequest, run_study
 from ..trajectories.spec import parse_spec
 from .case import Case, closures_file, code_versions, installed
+from .spec import PAPER_KINDS
 from .perturb import perturb_urdf
 
 RESULT_SCHEMA = "dynval.sweep-case/2"
@@ -78,42 +79,37 @@ def case_robot(case: Case) -> Iterator[tuple[Robot, str | None]]:
         yield perturbed, text
 
 
-def _settings(case: Case, robot: Robot, base: Settings) -> Settings:
-    """``base`` with the case's own gravity (m/s^2) and servo drives, recorded in the settings block."""
-    out = base
-    if case.gravity is not None:
-        out = dataclasses.replace(out, gravity=tuple(case.gravity),
-                                  report={**out.report, "gravity": [float(x) for x in case.gravity]})
-    if case.servo is not None:
-        out = dataclasses.replace(out, servo=case.servo, report={**out.report, **case.servo.describe()})
-    return out
+def study_request(case: Case, robot: Robot) -> StudyRequest:
+    """The case's :class:`~dynval.study.StudyRequest` on its (possibly perturbed) robot: the paper's preset
+    (:func:`~dynval.paper.study.paper_request`) for the paper's 2R arm on the paper's trajectories, else the
+    request ``dynval validate`` makes; with the case's methods, references, gravity (m/s^2), cg, RT (N) and
+    servo drives, and as its recorded command the one that reruns the case alone (:attr:`Case.command`)."""
+    traj = case.trajectory
+    kind = traj.spec.get("kind")
+    paper = PAPER if traj.fv is None else dataclasses.replace(PAPER, fv=float(traj.fv))
+    if robot.name == "paper-2r" and kind in PAPER_KINDS:
+        shipped = case.robot.arg in ("paper-2r", "2r") and case.perturbation is None
+        request = paper_request(model=robot.model_label or "literal", cg=case.cg, rt=case.rt, trajectory=kind,
+                                methods=case.methods, references=case.references, case=paper,
+                                urdf=None if shipped else str(robot.path), servo=case.servo)
+        if case.gravity is not None:
+            s = request.settings
+            request = dataclasses.replace(request, settings=dataclasses.replace(
+                s, gravity=tuple(case.gravity), report={**s.report, "gravity": [float(x) for x in case.gravity]}))
+        return dataclasses.replace(request, argv=tuple(case.command))
+    paper_arm = robot.name in PAPER_ROBOTS
+    gravity = case.gravity
+    if gravity is None and case.cg == 0 and not paper_arm:  # an arm without a profile: cg switches gravity off
+        gravity = (0.0, 0.0, 0.0)
+    return StudyRequest(robot=robot, trajectory=parse_spec(dict(traj.spec), base_dir=traj.base_dir),
+                        methods=tuple(case.methods), references=tuple(case.references), derivatives=case.derivatives,
+                        allow_limits=case.allow_limits, gravity=gravity, cg=case.cg, rt=case.rt, servo=case.servo,
+                        case=paper if paper_arm else None, argv=tuple(case.command))
 
 
 def build_study(case: Case, robot: Robot) -> Study:
-    """The study of one case on its (possibly perturbed) robot."""
-    traj = case.trajectory
-    spec = dict(traj.spec)
-    kind = spec.get("kind")
-    paper = PAPER if traj.fv is None else dataclasses.replace(PAPER, fv=float(traj.fv))
-    options = dict(methods=list(case.methods), references=list(case.references))
-    if robot.name == "paper-2r" and kind in ("paper-path", "paper-speed-law") and case.gravity is None:
-        shipped = case.robot.arg in ("paper-2r", "2r") and case.perturbation is None
-        urdf = None if shipped else str(robot.path)
-        return paper_study(model=robot.model_label or "literal", cg=case.cg, rt=case.rt, trajectory=kind,
-                           case=paper, urdf=urdf, servo=case.servo, **options)
-    parsed = parse_spec(spec, base_dir=traj.base_dir)
-    request = StudyRequest(robot=robot, trajectory=parsed, methods=tuple(case.methods),
-                           references=tuple(case.references), derivatives=case.derivatives,
-                           allow_limits=case.allow_limits, case=paper)
-    if robot.name in PAPER_ROBOTS:
-        settings = _settings(case, robot, paper.settings(cg=case.cg, rt=case.rt))
-        return run_study(dataclasses.replace(request, settings=settings))
-    gravity = tuple(case.cg * g for g in DEFAULT_GRAVITY) if case.gravity is None else case.gravity
-    request = dataclasses.replace(request, gravity=gravity)
-    if case.servo is None:
-        return run_study(request)
-    base = study_settings(robot, request, spec_load=getattr(parsed, "load", None))
-    return run_study(dataclasses.replace(request, settings=_settings(case, robot, base)))
+    """The study of one case on its (possibly perturbed) robot: :func:`study_request` run."""
+    return run_study(study_request(case, robot))
 
 
 #: The command-line hint of a joint-limit error, and what a sweep says instead.
@@ -193,6 +189,28 @@ def compute_case(case: Case) -> CaseRun:
     doc["run"] = {"worker": _worker_name(), "seconds": round(time.perf_counter() - t0, 6),
                   "cpu_seconds": round(time.process_time() - c0, 6)}
     return CaseRun(doc=doc, study=study)
+
+
+def prepare_case(case: Case) -> bool:
+    """Derive (or read) the Lagrangian of the case's robot once, into the ``lagrange`` reference's disk cache,
+    before the other cases on the same URDF run: two workers then never derive the same one at the same
+    time. True when it was prepared (False: the case does not run ``lagrange``, or it failed: the case will
+    say why itself)."""
+    if "lagrange" not in case.references:
+        return False
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            with case_robot(case) as (robot, _):
+                bind(robot)
+    except Exception:  # noqa: BLE001 - the case itself reports what is wrong with its robot
+        return False
+    return True
+
+
+def compute_after(case: Case, ready: bool) -> CaseRun:  # noqa: ARG001 - ``ready`` orders the task after its prepare
+    """:func:`compute_case`, as a task that runs after the case's :func:`prepare_case`."""
+    return compute_case(case)
 
 
 def result_doc(run: CaseRun) -> dict[str, Any]:
