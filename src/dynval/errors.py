@@ -62,6 +62,17 @@ class NotApplicableError(DynvalError):
     """A method that does not apply to the given robot (e.g. the paper's planar 2R formulas)."""
 
 
+class MethodError(DynvalError):
+    """A user's own method (a model function, :mod:`dynval.methods.user`) failed on some or all of what it
+    was asked: it raised, or returned a quantity of the wrong shape, not numbers, or not finite numbers.
+
+    A study keeps going without what failed (the other methods and the quantities that did not fail are
+    compared as usual). Carries ``method`` (the method's id: the function's name), ``problems`` (one line
+    each, naming the function, the quantity and the shape it gave) and ``series`` (what it did give, to be
+    compared).
+    """
+
+
 class URDFError(ModelError):
     """A URDF that is well-formed XML but not a usable robot description.
 
@@ -94,6 +105,11 @@ class InertialError(URDFError):
 class DynvalWarning(UserWarning):
     """Something a user should know that does not stop the run; the CLI prints it as one
     ``dynval: warning:`` line on stderr (also under ``python -W error``)."""
+
+
+class MethodWarning(DynvalWarning):
+    """A method failed on some of what it was asked (:class:`MethodError`) and the study went on without
+    it: one line per problem, also in the report's notes."""
 
 
 class CacheWarning(DynvalWarning):

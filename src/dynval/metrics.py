@@ -263,7 +263,7 @@ def cross_rows(series: Sequence[Series], pairs: Sequence[tuple[str, str]],
 
 
 _FAMILIES = ((re.compile(r"tau\d+|M[12]"), "tau"), (re.compile(r"F\d+"), "F"), (re.compile(r"M_\d+_\d+"), "M"),
-             (re.compile(r"h\d+"), "h"), (re.compile(r"T"), "T"))
+             (re.compile(r"h\d+"), "h"), (re.compile(r"T"), "T"), (re.compile(r"ddq\d+"), "ddq"))
 #: The families two engines are compared on (``dynval compare``): generalized forces, actuator forces, mass
 #: matrix entries, bias forces, kinetic energy. Every other quantity (reduced inertias, speeds, points, base
 #: reactions) is of family ``other``.
@@ -273,7 +273,8 @@ ENGINE_FAMILIES = frozenset({"tau", "F", "M", "h", "T"})
 def family(quantity: str) -> str:
     """The family a quantity belongs to: ``tau`` (generalized forces tau_i, the paper's M1, M2), ``F`` (a
     closed loop's actuator forces), ``M`` (mass-matrix entries M_i_j), ``h`` (bias forces), ``T``
-    (kinetic energy), else ``other``."""
+    (kinetic energy), ``ddq`` (forward dynamics: the accelerations ddq_i under a given torque), else
+    ``other``."""
     for pattern, name in _FAMILIES:
         if pattern.fullmatch(quantity):
             return name

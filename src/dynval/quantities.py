@@ -73,20 +73,22 @@ def _mass_unit(a: str, b: str) -> str:
     return {0: "kg*m^2", 1: "kg*m", 2: "kg"}[(a == "N") + (b == "N")]
 
 
-def matrix_series(samples: Samples, mass: np.ndarray, *, source: str, units: tuple[str, ...]) -> list[Series]:
+def matrix_series(samples: Samples, mass: np.ndarray, *, source: str, units: tuple[str, ...],
+                  variant: str = "") -> list[Series]:
     """One series per upper-triangle entry of the mass matrix ``mass`` ((N, nv, nv), Pinocchio's order; it is
     symmetric), quantity ``M_i_j`` (1-based); ``units`` are the generalized forces' (:func:`joint_force_units`),
     from which each entry's unit follows."""
     n = mass.shape[1]
-    return [Series(quantity=mass_entry(i, j), unit=_mass_unit(units[i], units[j]), source=source, variant="",
+    return [Series(quantity=mass_entry(i, j), unit=_mass_unit(units[i], units[j]), source=source, variant=variant,
                    sampling=samples.sampling, coordinates=samples.coordinates, k=samples.k, t=samples.t,
                    values=mass[:, i, j])
             for i in range(n) for j in range(i, n)]
 
 
-def bias_series(samples: Samples, h: np.ndarray, *, source: str, units: tuple[str, ...]) -> list[Series]:
+def bias_series(samples: Samples, h: np.ndarray, *, source: str, units: tuple[str, ...],
+                variant: str = "") -> list[Series]:
     """The bias forces h = C(q, qd) qd + g(q) ((N, nv), N*m or N per coordinate) as ``h1`` ... ``hN``."""
-    return [Series(quantity=f"h{i + 1}", unit=units[i], source=source, variant="", sampling=samples.sampling,
+    return [Series(quantity=f"h{i + 1}", unit=units[i], source=source, variant=variant, sampling=samples.sampling,
                    coordinates=samples.coordinates, k=samples.k, t=samples.t, values=h[:, i])
             for i in range(h.shape[1])]
 
@@ -95,3 +97,21 @@ def energy_coordinates(samples: Samples) -> str:
     """The coordinates label of the kinetic energy T: ``absolute`` for the paper's arms (samples with phi),
     ``joint`` otherwise (T itself is the same number in any coordinates)."""
     return "absolute" if samples.phi is not None else "joint"
+
+
+def acceleration_units(units: tuple[str, ...]) -> tuple[str, ...]:
+    """The unit of each acceleration, from the generalized forces' units (:func:`joint_force_units`):
+    ``m/s^2`` for a prismatic coordinate (force in N), ``rad/s^2`` otherwise."""
+    return tuple("m/s^2" if u == "N" else "rad/s^2" for u in units)
+
+
+def acceleration_series(samples: Samples, ddq: np.ndarray, *, source: str, units: tuple[str, ...],
+                        variant: str = "", defined: np.ndarray | None = None, why_undefined: str = ""
+                        ) -> list[Series]:
+    """Forward-dynamics accelerations ((N, nv), Pinocchio's order) as ``ddq1`` ... ``ddqN`` (family ``ddq``);
+    ``units`` are the generalized forces' (:func:`joint_force_units`), from which each unit follows."""
+    acc = acceleration_units(units)
+    return [Series(quantity=f"ddq{i + 1}", unit=acc[i], source=source, variant=variant, sampling=samples.sampling,
+                   coordinates=samples.coordinates, k=samples.k, t=samples.t, values=ddq[:, i], defined=defined,
+                   why_undefined=why_undefined)
+            for i in range(ddq.shape[1])]

@@ -24,16 +24,17 @@ from __future__ import annotations
 import dataclasses
 import os
 import shlex
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal, Mapping, Sequence
 
-from .errors import NotApplicableError, SettingsError
+from .errors import MethodError, MethodWarning, NotApplicableError, SettingsError
 from .methods import METHODS, Method, resolve_method
 from .metrics import (ENGINE_FAMILIES, TARGET_SOURCE, Row, Series, Tolerance, agreement, compare_all,
-                      cross_rows)
+                      cross_rows, family)
 from .profiles import profile_of
-from .references import REFERENCES, default_references
+from .references import REFERENCES, default_references, on_request
 from .robots import LoadOptions, Robot, description_settings, load_robot
 from .settings import Load, Servo, Settings, load_from_spec, parse_gravity, parse_load  # noqa: F401
 from .trajectories import Samples
@@ -42,10 +43,10 @@ from .trajectories.spec import build_trajectory, resolve_trajectory
 #: Gravity of a URDF arm (m/s^2, world frame, z up) when the request and the robot's profile give none.
 DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
 #: Engine rows (reference-vs-reference), run when both references run: Pinocchio's RNEA, CRBA,
-#: nonLinearEffects and constrained dynamics (closed loops), and MuJoCo, against the Lagrangian derived
-#: independently of Pinocchio.
+#: nonLinearEffects, constrained dynamics (closed loops) and ABA's forward dynamics (family ddq, on request),
+#: and MuJoCo, against the Lagrangian derived independently of Pinocchio.
 ENGINE_PAIRS = (("rnea", "lagrange"), ("crba", "lagrange"), ("nle", "lagrange"), ("constraint", "lagrange"),
-                ("mujoco", "lagrange"))
+                ("mujoco", "lagrange"), ("aba", "lagrange"))
 #: The quantity families references give when a study asks for none in particular (M and h only on request).
 DEFAULT_FAMILIES = frozenset({"tau", "F", "T", "other"})
 #: The references of ``dynval compare``: the engines (``rnea`` or, on a closed loop, ``constraint``).
@@ -297,8 +298,13 @@ def command_words(request: StudyRequest, *, sampling: str | None = None) -> list
     if request.command != "compare":
         if request.closures is not None:
             words += ["--closures", _label(request.closures)]
-        if request.methods is not None:
-            words += ["--methods", ",".join(m if isinstance(m, str) else m.id for m in request.methods)]
+        if request.methods is not None:  # a user's model named by file, module or entry point: --method SPEC
+            named = [m for m in request.methods if not isinstance(m, str) and getattr(m, "spec", "")]
+            ids = [m if isinstance(m, str) else m.id for m in request.methods if not any(m is x for x in named)]
+            if ids or not named:
+                words += ["--methods", ",".join(ids)]
+            for m in named:
+                words += ["--method", m.spec]
         if request.references is not None:
             words += ["--references", ",".join(request.references)]
     if request.derivatives:
@@ -355,6 +361,18 @@ def _choose_samplings(request: StudyRequest, samples: dict[str, Samples]) -> tup
     return chosen, (wanted[0] if request.command == "compare" else None)
 
 
+def _own_samplings(request: StudyRequest, samples: dict[str, Samples]) -> dict[str, Samples]:
+    """A request whose methods all take a sampling other than the paper's backward differences (a user's model
+    takes ``exact``) runs on those samplings only, when the trajectory has them and the request names none:
+    the other samplings exist to tell a ``paper-fd`` method's formula error from its differencing error."""
+    if request.samplings is not None or not request.methods or request.command != "validate":
+        return samples
+    own = {resolve_method(m).sampling for m in request.methods}
+    if "paper-fd" in own or not own <= set(samples):
+        return samples
+    return {label: s for label, s in samples.items() if label in own}
+
+
 def run_study(request: StudyRequest) -> Study:
     """Carry out a request: load the robot, sample the trajectory, run methods and references, compare.
 
@@ -371,6 +389,7 @@ def run_study(request: StudyRequest) -> Study:
     samples = build_trajectory(robot, spec, derivatives=request.derivatives, allow_limits=request.allow_limits,
                                case=request.case)
     samples, compare_sampling = _choose_samplings(request, samples)
+    samples = _own_samplings(request, samples)
     compare = request.command == "compare"
     if compare:
         settings = dataclasses.replace(settings, quantities=ENGINE_FAMILIES)
@@ -419,20 +438,36 @@ def study_from_samples(robot: Robot, samples: Mapping[str, Samples], *, settings
         robot: the loaded robot.
         samples: sampling label -> Samples of one trajectory (e.g. ``paper-fd`` and ``exact``).
         settings: gravity, load, report settings (its ``tolerance`` is replaced by ``tolerance`` if given).
-        methods: method ids or Method objects (default: all registered). references: reference ids
-            (default: those that run by default).
+        methods: method ids or Method objects (default: all registered); their ids must differ from each
+            other and from every reference's. A method that fails on some of what it gives
+            (:class:`~dynval.errors.MethodError`: a user's model raised, or returned a wrong shape or NaN) gives
+            a note ``error: ...`` and a :class:`~dynval.errors.MethodWarning` per problem; the rest runs.
+        references: reference ids (default: those that run by default, and those that serve a quantity family
+            the methods gave, e.g. ``nle`` for bias forces h, ``aba`` for forward dynamics ddq). The references
+            are asked for the families the methods gave, within what each method says it may give
+            (``Method.outputs``).
         tolerance: verdict tolerances (default: the settings').
         command: the canonical command, recorded in the report.
         cross: engine pairs (default: :data:`ENGINE_PAIRS` whose references both run).
 
     Raises:
-        SettingsError: an unknown method or reference id, no samples, samples of several trajectories.
+        SettingsError: an unknown method or reference id, two methods of one id, a method with a reference's
+            id, no samples, samples of several trajectories.
     """
     tolerance = tolerance or settings.tolerance
     settings = dataclasses.replace(settings, tolerance=tolerance)
     method_list = [resolve_method(m) for m in (list(METHODS) if methods is None else list(methods))]
-    reference_ids = default_references() if references is None else list(references)
-    for rid in reference_ids:
+    ids = [m.id for m in method_list]
+    twice = sorted({i for i in ids if ids.count(i) > 1})
+    if twice:
+        raise SettingsError(f"two methods share the id {twice[0]!r} (the source of their rows): rename one",
+                            method=twice[0])
+    clash = sorted(set(ids) & set(REFERENCES))
+    if clash:
+        raise SettingsError(f"method {clash[0]!r} has a reference's id: its rows could not be told from the "
+                            "reference's; rename it", method=clash[0])
+    reference_ids = None if references is None else list(references)
+    for rid in reference_ids or ():
         if rid not in REFERENCES:
             raise SettingsError(f"unknown reference {rid!r}: choose from {', '.join(REFERENCES)}", reference=rid)
     if not samples:
@@ -440,20 +475,30 @@ def study_from_samples(robot: Robot, samples: Mapping[str, Samples], *, settings
     names = {s.name for s in samples.values()}
     if len(names) != 1:
         raise SettingsError(f"a study runs one trajectory, got {sorted(names)}")
-    wanted = set().union(*(m.outputs for m in method_list)) if method_list else set()
-    if wanted - DEFAULT_FAMILIES and settings.quantities is None:
-        # a method that gives M or h (a user's own model) asks the references for them too
-        settings = dataclasses.replace(settings, quantities=frozenset(wanted | DEFAULT_FAMILIES))
     notes: dict[str, str] = {}
     method_series: list[Series] = []
+    given: set[str] = set()  # the quantity families the methods gave (within what each says it may give)
     for method in method_list:
         input_samples = samples.get(method.sampling) or next(iter(samples.values()))
+        out: list[Series] = []
         try:
             for variant in method.variants:
-                method_series += _stamped(method.run(robot, input_samples, variant=variant, settings=settings),
-                                          method.id)
+                out += _stamped(method.run(robot, input_samples, variant=variant, settings=settings), method.id)
         except NotApplicableError as exc:
             notes[method.id] = f"not applicable: {exc}"
+        except MethodError as exc:  # a user's model failed on some or all quantities: say it, keep the rest
+            out += _stamped(list(getattr(exc, "series", ()) or ()), method.id)
+            problems = list(getattr(exc, "problems", ()) or [str(exc)])
+            notes[method.id] = "error: " + "; ".join(problems)
+            for line in problems:
+                warnings.warn(line, MethodWarning, stacklevel=2)
+        method_series += out
+        given |= {family(s.quantity) for s in out} & set(method.outputs)
+    if given - DEFAULT_FAMILIES and settings.quantities is None:
+        # a method that gives M, h or ddq (a user's own model) asks the references for them too
+        settings = dataclasses.replace(settings, quantities=frozenset(given | DEFAULT_FAMILIES))
+    if reference_ids is None:  # the default references, and those that serve what the methods gave
+        reference_ids = default_references() + [r for r in on_request(given) if r not in default_references()]
     reference_series: list[Series] = []
     targets: dict[tuple, Series] = {}
     target_rows: list[Row] = []
@@ -473,13 +518,25 @@ def study_from_samples(robot: Robot, samples: Mapping[str, Samples], *, settings
     if cross is None:
         ran = {s.source for s in reference_series}
         cross = [p for p in ENGINE_PAIRS if set(p) <= ran]
-    rows = compare_all(method_series, reference_series, tolerance) + target_rows
+    rows = _method_rows(method_series, reference_series, tolerance) + target_rows
     rows += cross_rows(reference_series, cross, tolerance)
     rows.sort(key=lambda r: r.sort_key)
     all_series = sorted(method_series + reference_series + list(targets.values()), key=lambda s: s.key)
     return Study(robot=robot, trajectory=next(iter(names)), samples=dict(samples), settings=settings,
                  tolerance=tolerance, series=tuple(all_series), rows=tuple(rows), notes=notes, command=command,
                  meta=meta or ReportMeta())
+
+
+def _method_rows(method_series: Sequence[Series], reference_series: Sequence[Series], tolerance: Tolerance
+                 ) -> list[Row]:
+    """Each method series against the reference series fed the same samples (the formula's error) and those
+    fed the exact ones (formula plus differencing), never against a reference fed other approximate samples
+    (a method on ``exact`` samples has nothing to learn from a reference on ``paper-fd`` ones)."""
+    rows: list[Row] = []
+    for sampling in sorted({s.sampling for s in method_series}):
+        mine = [s for s in method_series if s.sampling == sampling]
+        rows += compare_all(mine, [r for r in reference_series if r.sampling in (sampling, "exact")], tolerance)
+    return rows
 
 
 def _stamped(series: list[Series], source: str) -> list[Series]:

@@ -14,6 +14,7 @@ from typing import Any, Sequence
 
 from .errors import NotApplicableError
 from .methods import Method
+from .methods.user import as_method
 from .metrics import Tolerance
 from .robots import LoadOptions, Robot
 from .settings import Load, Settings
@@ -36,8 +37,10 @@ def validate(robot: str | os.PathLike[str] | Robot, trajectory: Any, *, model: s
             (see :mod:`dynval.trajectories.spec`).
         model: ``literal``/``uniform`` for the paper's arms (default ``literal``).
         closures: a loop-closure file for a closed-loop arm.
-        methods: method ids or :class:`~dynval.methods.Method` objects (default: every registered method;
-            one that does not apply to the robot becomes a ``not applicable`` note of the study).
+        methods: method ids, :class:`~dynval.methods.Method` objects, or plain functions: a user's own model
+            (:mod:`dynval.methods.user`: called with keyword arrays q, v, a, t (and tau), returning any of tau,
+            M, h, ddq, T); default: every registered method. One that does not apply to the robot becomes a
+            ``not applicable`` note of the study; a function that fails, an ``error`` note.
         references: reference ids (default: every reference that runs by default).
         samplings: the samplings to run on (default: every one the trajectory has).
         derivatives: the scheme for CSV velocity/acceleration columns (``central``, ``spline``, ``paper-fd``).
@@ -94,7 +97,7 @@ def compare_engines(robot: str | os.PathLike[str] | Robot, trajectory: Any, *, m
 def _request(command, robot, trajectory, *, tolerance: Tolerance | None, methods, references, samplings,
              gravity, **options) -> StudyRequest:
     return StudyRequest(robot=robot, trajectory=trajectory, command=command,
-                        methods=None if methods is None else tuple(methods),
+                        methods=None if methods is None else tuple(as_method(m) for m in methods),
                         references=None if references is None else tuple(references),
                         samplings=None if samplings is None else tuple(samplings),
                         gravity=None if gravity is None else gravity,

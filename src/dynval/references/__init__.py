@@ -5,7 +5,10 @@ A reference's ``run(robot, samples, *, settings) -> list[Series]`` is called on 
 also return *target* series (``source`` :data:`~dynval.metrics.TARGET_SOURCE`): what its own series should
 equal if a simulated motion did what was asked. ``settings.quantities`` says which quantity families the
 study asks for (:meth:`~dynval.settings.Settings.wants`); ``settings.tolerance`` is the study's.
-A reference with ``default=False`` runs only when a study names it (``nle``: ``dynval compare``).
+A reference with ``default=False`` runs only when a study names it (``nle``: ``dynval compare``), or, in a
+study that names no references, when a method gives a quantity family the reference ``serves``
+(:func:`on_request`: ``nle`` for a user's model that returns bias forces ``h``, ``aba`` for one that returns
+forward dynamics ``ddq``).
 """
 
 from __future__ import annotations
@@ -13,7 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable, Protocol, runtime_checkable
 
-from . import aba, constraint, crba, lagrange, mujoco, nle, premise, rnea
+from . import aba, constraint, crba, forward, lagrange, mujoco, nle, premise, rnea
 
 
 @runtime_checkable
@@ -38,14 +41,17 @@ def _always() -> bool:
 
 @dataclass(frozen=True)
 class ReferenceSpec:
-    """A registered reference: id (the ``reference`` of its rows), entry point, title, run by default, and
-    ``installed()``: whether it can run in this process (False when its optional extra is not installed)."""
+    """A registered reference: id (the ``reference`` of its rows), entry point, title, run by default,
+    ``installed()``: whether it can run in this process (False when its optional extra is not installed), and
+    ``serves``: the quantity families for which a reference that does not run by default runs on request
+    (a method of the study gives one of them: module docstring)."""
 
     id: str
     entry: Callable
     title: str = ""
     default: bool = True
     installed: Callable[[], bool] = lambda: True
+    serves: frozenset[str] = frozenset()
 
     def run(self, robot, samples, *, settings) -> list:
         return self.entry(robot, samples, settings=settings)
@@ -67,6 +73,13 @@ def register_reference(reference: Reference) -> Reference:
 def default_references() -> list[str]:
     """The ids a study runs when it names none."""
     return [rid for rid, ref in REFERENCES.items() if ref.default]
+
+
+def on_request(families: frozenset[str] | set[str]) -> list[str]:
+    """The ids of the references that do not run by default but serve one of ``families`` (the quantity
+    families the methods of a study gave), in registry order."""
+    return [rid for rid, ref in REFERENCES.items()
+            if not ref.default and set(getattr(ref, "serves", frozenset())) & set(families)]
 
 
 for _spec in (
@@ -95,6 +108,10 @@ for _spec in (
     ReferenceSpec("constraint", constraint.run,
                   title="Closed-loop arms: constrained inverse dynamics (KKT from CRBA, nonLinearEffects and "
                         "the closure Jacobians) and its forward replay with constraintDynamics"),
-    ReferenceSpec("nle", nle.run, title="Pinocchio nonLinearEffects: the bias forces h = C qd + g", default=False),
+    ReferenceSpec("nle", nle.run, title="Pinocchio nonLinearEffects: the bias forces h = C qd + g", default=False,
+                  serves=frozenset({"h"})),
+    ReferenceSpec("aba", forward.run, title="Pinocchio ABA: the accelerations under the torque that drives the "
+                                            "samples' motion (forward dynamics, family ddq)",
+                  default=False, serves=frozenset({"ddq"})),
 ):
     register_reference(_spec)

@@ -51,12 +51,15 @@ kinematics (``points``); :mod:`dynval.references.lagrange.loops` adds the closur
 
 from __future__ import annotations
 
+import numpy as np
+
 from ...metrics import Series
-from ...quantities import (bias_series, energy_coordinates, generalized_force_series, joint_force_units,
-                           matrix_series)
+from ...quantities import (acceleration_series, bias_series, energy_coordinates, generalized_force_series,
+                           joint_force_units, matrix_series)
 from ...robots import Robot
 from ...settings import Settings
 from ...trajectories import Samples
+from ..forward import UNDEFINED, driving_torque
 from .model import Bound, LagrangeModel, bind, clear_memory_cache, closure_frames, inverse_dynamics, load_model
 from .loops import run as run_closed
 from .tree import Tree, link_of, parse_urdf
@@ -86,10 +89,26 @@ def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
         series.append(Series(quantity="T", unit="J", source="lagrange", variant="", sampling=samples.sampling,
                              coordinates=energy_coordinates(samples), k=samples.k, t=samples.t, values=terms["T"]))
     want_m, want_h = settings.wants("M", default=False), settings.wants("h", default=False)
-    if (want_m or want_h) and terms is None:
+    want_ddq = settings.wants("ddq", default=False) and not robot.closures
+    if (want_m or want_h or want_ddq) and terms is None:
         terms = bind(robot).terms(samples.q, samples.v, settings.gravity_vector)
     if want_m:
         series += matrix_series(samples, terms["M"], source="lagrange", units=units)
     if want_h:
         series += bias_series(samples, terms["Cqd"] + terms["g"], source="lagrange", units=units)
+    if want_ddq:
+        series += _forward_dynamics(robot, samples, terms, settings=settings, units=units)
     return series
+
+
+def _forward_dynamics(robot: Robot, samples: Samples, terms: dict, *, settings: Settings,
+                      units: tuple[str, ...]) -> list[Series]:
+    """ddq = M^-1 (tau - C qd - g + J^T F) from the Lagrangian's own terms, under Pinocchio's driving torque
+    (:func:`dynval.references.forward.driving_torque`: the torque a user's forward dynamics is given)."""
+    tau, ok = driving_torque(robot, samples, settings=settings)
+    rhs = tau - terms["Cqd"] - terms["g"]
+    if settings.load is not None:
+        rhs = rhs + bind(robot).load_torque(samples.q, settings.load.frame, settings.load_force)
+    ddq = np.where(ok[:, None], np.linalg.solve(terms["M"], rhs[:, :, None])[:, :, 0], 0.0)
+    return acceleration_series(samples, ddq, source="lagrange", units=units, defined=ok,
+                               why_undefined="" if ok.all() else UNDEFINED)
