@@ -1,11 +1,12 @@
 """Time the human report of the full paper study: figures (per figure and in total), report.md, report.html.
 
-Run: ``python benchmarks/report_figures_time.py [--workers N] [--robot 2r|6r2t] [--repeat 3] [--per-figure]``.
+Run: ``python benchmarks/report_figures_time.py [--workers N] [--robot 2r|6r2t] [--figures default|all]
+[--repeat 3] [--per-figure]``.
 Prints the study time (not part of the report), then per repeat the wall time and CPU time (this process
 and its drawing workers) of the figures, the slowest figures (drawn serially once, with --per-figure,
 each on a new Figure), the page rendering, the number of figures and their total size, and the load
 average (the machine is shared: a loaded machine inflates every number). Writes the numbers (medians
-over the repeats, with min and max) to ``benchmarks/results/report-figures-<robot>.json`` (``--no-save``:
+over the repeats, with min and max) to ``benchmarks/results/report-figures-<robot>[-all].json`` (``--no-save``:
 not). A measurement, not a test: nothing is asserted.
 """
 
@@ -34,6 +35,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, default=None, help="drawing processes (default: dynval's choice)")
     parser.add_argument("--robot", default="2r", choices=("2r", "6r2t"))
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--figures", default="default", choices=("default", "all"),
+                        help="the report's figure choice (dynval ... --figures)")
     parser.add_argument("--per-figure", action="store_true", help="also time each figure serially")
     parser.add_argument("--no-save", action="store_true", help="do not write benchmarks/results/*.json")
     args = parser.parse_args(argv)
@@ -57,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
         for i in range(args.repeat):
             out = tmp / f"r{i}"
             c0, t0 = cpu(), time.perf_counter()
-            drawn = F.write_figures(study, out / "figures", workers=workers)
+            drawn = F.write_figures(study, out / "figures", workers=workers, which=args.figures)
             t_fig, c_fig = time.perf_counter() - t0, cpu() - c0
             t0 = time.perf_counter()
             render_markdown(study, drawn)
@@ -72,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
                          "figures": len(files), "skipped": len(drawn) - len(files), "png_bytes": size,
                          "html_bytes": len(html), "load_after": os.getloadavg()[0]})
         if args.per_figure:
-            jobs = F.figure_jobs(study)
+            jobs = F.figure_jobs(study, which=args.figures)
             times = []
             with F.figure_style():
                 for job in jobs:
@@ -101,7 +104,8 @@ def main(argv: list[str] | None = None) -> int:
                "html_bytes": runs[-1]["html_bytes"], "load_before": list(load_before),
                "cpus": os.cpu_count(), "python": platform.python_version(), "matplotlib": matplotlib.__version__,
                "machine": platform.machine()}
-        out = Path(__file__).parent / "results" / f"report-figures-{args.robot}.json"
+        suffix = "" if args.figures == "default" else f"-{args.figures}"
+        out = Path(__file__).parent / "results" / f"report-figures-{args.robot}{suffix}.json"
         out.write_text(json.dumps(doc, indent=2, sort_keys=True) + "\n")
         print(f"wrote {out}")
     return 0

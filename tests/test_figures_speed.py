@@ -143,3 +143,29 @@ def test_a_drawing_process_that_dies_is_an_error_not_a_hang(jobs, tmp_path):
     bad = list(jobs[:2]) + [F.FigureJob("dies", "paper", "dies", die)] + list(jobs[2:4])
     with pytest.raises(RuntimeError, match="exit code 3"):
         F.render(bad, tmp_path / "dead", workers=2)
+
+
+def test_a_reused_layout_gets_its_tick_labels_back(tmp_path):
+    """A figure that hides an Axes' tick labels (a panel with another below it) must not hide them in the next
+    figure drawn on the same layout: same bytes as on a new Figure."""
+    def job(hidden: int):
+        def make():
+            fig, axes = F.layout_figure(("test-grid",), 6.0, 4.0, lambda f: np.asarray(f.subplots(2, 2)).ravel())
+            for n, ax in enumerate(axes):
+                ax.plot(np.arange(10), np.arange(10) * (n + 1))
+                if n == hidden:
+                    ax.tick_params(labelbottom=False, labelleft=False)
+            return fig, "caption"
+        return make
+
+    first, second = job(0), job(3)
+    with F.figure_style():
+        fig, _ = second()
+        F.save_png(fig, tmp_path / "fresh.png")
+        with F.reusing_figures():
+            fig1, _ = first()
+            F.save_png(fig1, tmp_path / "first.png")
+            fig2, _ = second()
+            assert fig2 is fig1  # the layout was reused
+            F.save_png(fig2, tmp_path / "reused.png")
+    assert (tmp_path / "reused.png").read_bytes() == (tmp_path / "fresh.png").read_bytes()

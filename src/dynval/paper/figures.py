@@ -556,7 +556,7 @@ def _a9(d: PaperData):
     others = sorted(v for v in d.variants[source] if v != variant)
     fd = d.samples(OWN)
     ex_def = d.a_defined(EXACT)
-    fig, grid, top = _two_column(12.0, 10.2, 2, key_rows=2)
+    fig, grid, top = _two_column(11.0, 9.4, 2, key_rows=2)
     gaps = []
     # joint forces |RA|, |RB|
     block = grid[0][0]
@@ -896,7 +896,7 @@ def _point_dynamic(d: PaperData, point: str, name: str):
 
 
 def _a14(d: PaperData):
-    fig, grid, top = _two_column(12.0, 9.4, 2, key_rows=2)
+    fig, grid, top = _two_column(11.0, 9.4, 2, key_rows=2)
     refs: set[str] = set()
     others = ["method1"] if "method1" in d.variants else []
     see = []

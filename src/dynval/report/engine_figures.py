@@ -114,7 +114,7 @@ def _positive_log(ax, ys: Sequence[np.ndarray]) -> bool:
     """A log y axis when some value is positive (exact zeros are then not drawn)."""
     v = np.concatenate([y[np.isfinite(y)] for y in ys]) if ys else np.zeros(0)
     if np.any(v > 0):
-        set_log_y(ax)
+        set_log_y(ax, numticks=5)  # small panels: five decade labels read well (and draw fast)
         return True
     return False
 
@@ -235,8 +235,10 @@ def draw_forces(study, rows: Sequence[Any], *, colours: dict[tuple[str, str], st
         ax.set_xlim(float(k_all.min()) - pad, float(k_all.max()) + pad)
         if n % ncols == 0:
             ax.set_ylabel("|difference|", fontsize=7.5)
-        if n >= len(quantities) - ncols:
+        if n >= len(quantities) - ncols:  # no panel below: the k axis is labelled here only
             ax.set_xlabel("sample k")
+        else:
+            ax.tick_params(labelbottom=False)
     for ax in axes[len(quantities):]:
         ax.set_axis_off()
     handles = [Line2D([], [], color=colours[p], linewidth=1.3, label=f"{p[0]} − {p[1]}") for p in pairs]
@@ -431,7 +433,7 @@ def draw_simulations(study, rows: Sequence[Any]):
     ncols = max(len(u) for u in units.values())
     nrows = len(order)
     samplings = sorted({c.row.sampling for c in curves}, key=lambda s: (s != "exact", s))
-    dash = {s: DASHES[i % len(DASHES)] for i, s in enumerate(samplings)}
+    dash = {s: ("-", "-.", ":")[i % 3] for i, s in enumerate(samplings)}  # not dashed: that is the tolerance
     width, top_in, bottom_in = 3.5 * ncols + 0.7, 0.95, 0.5
     height = top_in + bottom_in + 2.0 * nrows
     fig, axes = _panels("simulations", nrows, ncols, width=width, height=height, top_in=top_in, bottom_in=bottom_in,
@@ -475,8 +477,10 @@ def draw_simulations(study, rows: Sequence[Any]):
             ax.set_xlim(float(k_all.min()) - pad, float(k_all.max()) + pad)
             if c_i == 0:
                 ax.set_ylabel(f"|difference|", fontsize=7.5)
-            if r_i == nrows - 1:
+            if r_i == nrows - 1 or c_i >= len(units[order[r_i + 1]]):  # no panel below this one
                 ax.set_xlabel("sample k")
+            else:
+                ax.tick_params(labelbottom=False)
         verdict_words.append(_simulation_words(ref + (f" ({variant})" if variant else ""), groups[g]))
     handles = [Line2D([], [], color="#444444", linestyle=dash[s], linewidth=1.2, label=f"fed the '{s}' samples")
                for s in samplings]

@@ -222,7 +222,9 @@ def reusing_figures() -> Iterator[None]:
 def _axes_state(ax) -> dict[str, Any]:
     """What a layout sets on an Axes and a figure may change: restored before the Axes is reused."""
     return {"labelsize": (ax.xaxis.label.get_fontsize(), ax.yaxis.label.get_fontsize()),
-            "axison": ax.axison, "aspect": (ax.get_aspect(), ax.get_adjustable())}
+            "axison": ax.axison, "aspect": (ax.get_aspect(), ax.get_adjustable()),
+            "ticklabels": {"labelbottom": ax.xaxis.get_tick_params()["labelbottom"],
+                           "labelleft": ax.yaxis.get_tick_params()["labelleft"]}}
 
 
 def _reset_axes(ax, state: Mapping[str, Any]) -> None:
@@ -244,6 +246,7 @@ def _reset_axes(ax, state: Mapping[str, Any]) -> None:
     ax.set_xlim(0, 1, auto=True)
     ax.set_ylim(0, 1, auto=True)
     ax.set_aspect(*state["aspect"])
+    ax.tick_params(**state["ticklabels"])
     ax.axison = state["axison"]
     ax.stale = True
 
@@ -391,12 +394,13 @@ def _decade_label(x: float, _pos: int | None = None) -> str:
     return f"1e{e}" if abs(np.log10(x) - e) < 1e-9 else ""
 
 
-def set_log_y(ax) -> None:
-    """A log y axis with plain decade labels (1e-3, ...), no minor labels (fast, no mathtext)."""
+def set_log_y(ax, *, numticks: int = 8) -> None:
+    """A log y axis with plain decade labels (1e-3, ...), at most about ``numticks`` of them, no minor labels
+    (fast, no mathtext)."""
     from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter, NullLocator
 
     ax.set_yscale("log")
-    ax.yaxis.set_major_locator(LogLocator(base=10.0, numticks=8))
+    ax.yaxis.set_major_locator(LogLocator(base=10.0, numticks=numticks))
     ax.yaxis.set_major_formatter(FuncFormatter(_decade_label))
     ax.yaxis.set_minor_locator(NullLocator())
     ax.yaxis.set_minor_formatter(NullFormatter())
@@ -804,7 +808,7 @@ def render(jobs: Sequence[FigureJob], folder: Path, *, workers: int | None = Non
     total = len(_JOBS)
     results: list[FigureFile | SkippedFigure | None] = [None] * total
     try:
-        if workers == 1 or total < 4:
+        if workers == 1 or total < 2:
             with reusing_figures():
                 for i in range(total):
                     results[i] = _run_one(i, str(folder))
