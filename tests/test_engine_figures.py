@@ -169,3 +169,17 @@ def test_simulation_panels_show_the_worst_quantity_at_each_sample(replay_study):
         ks = sorted(k for k, v in worst.items() if v > 0)
         assert list(line.get_xdata()) == ks and np.allclose(line.get_ydata(), [worst[k] for k in ks], rtol=0, atol=0)
     assert caption.see.startswith("aba-replay (path): fed the 'exact' samples it holds")
+
+
+def test_the_engine_figures_come_right_after_the_summary(replay_study, tmp_path):
+    from dynval.report import write_report
+
+    out = write_report(replay_study, tmp_path / "r")
+    heads = [ln for ln in (out / "report.md").read_text().splitlines() if ln.startswith("## ")]
+    section = "## " + F.SECTIONS["engines"]
+    assert heads.index("## Summary") < heads.index(section) < heads.index("## Metrics")
+    html = (out / "report.html").read_text()
+    assert html.index('id="summary"') < html.index('id="engines"') < html.index('id="metrics"')
+    assert html.count("<img") == len(list((out / "figures").glob("*.png"))) == 2
+    for name in ("engines-forces", "simulations"):
+        assert f"](figures/{name}.png)" in (out / "report.md").read_text()

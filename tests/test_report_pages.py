@@ -183,7 +183,7 @@ def test_markdown_order_summary_metrics_figures_conventions(reports):
     _, out, _ = reports
     text = (out / "report.md").read_text()
     heads = [line for line in text.splitlines() if line.startswith("## ")]
-    order = [h for h in heads if h in ("## Summary", "## Metrics", "## Engines and simulations",
+    order = [h for h in heads if h in ("## Summary", "## Metrics", "## Figures: the engines and the simulations",
                                        "## The paper's figures, rebuilt", "## Error plots", "## Conventions",
                                        "## Settings", "## Versions", "## Command")]
     assert order == ["## Summary", "## Metrics", "## The paper's figures, rebuilt", "## Error plots",

@@ -678,13 +678,18 @@ def gather_method(d: PaperData, quantity: str, source: str, *, sym: str, unit: s
                     getattr(fd, "omega" if kinematic == "ω" else "eps")[:, idx], style=dict(KINEMATIC))
         plot.main.append(kin)
         plot.anchor.append(kin)
-    small: dict[int, tuple[str, Any, list[Curve]]] = {}  # a reference series shared by several sources: one panel
+    small: dict[int, tuple[str, str, Any, list[Curve]]] = {}  # a reference shared by several sources: one panel
+    answers = [d.references(quantity, src, d.variant(src))[:1] for src in sources]
+    # one exact answer for every source (e.g. the 6R2T premise of method1-4 and method1-6): drawn with them
+    shared = not single and all(answers) and len({id(a[0][1]) for a in answers}) == 1
     for si, src in enumerate(sources):
         variant = d.variant(src)
         m = d.method(quantity, src, variant)
         mark = "" if not kinematic else "ᴰ" if src.startswith("method1") else "ᵈ" if src.startswith("method2") else ""
         name = f"{sub(sym + quantity[-1])}{mark}"
-        mc = Curve(f"{name} {src} ({variant})", m.k, m.values, m.defined, paper_style(si))
+        # a later method thinner: where two coincide, the first still shows around it
+        mc = Curve(f"{name} {src} ({variant})", m.k, m.values, m.defined,
+                   paper_style(si, linewidth=1.7 if si == 0 else 1.1))
         plot.main.append(mc)
         plot.anchor.append(mc)
         refs = d.references(quantity, src, variant)
@@ -694,14 +699,15 @@ def gather_method(d: PaperData, quantity: str, source: str, *, sym: str, unit: s
         rest = list(refs)
         if refs:
             ref, r = refs[0]
-            ec = Curve(f"{ref}: the exact answer" + (f" for {src}" if not single else ""), r.k, r.values, r.defined,
-                       exact_style(si))
+            ec = Curve(f"{ref}: the exact answer" + ("" if single else " of each" if shared else f" for {src}"),
+                       r.k, r.values, r.defined, exact_style(0 if shared else si))
             same_r = dict(d.references(quantity, src, variant, sampling=OWN)).get(ref) if single else None
             sc = (Curve(f"{ref} fed the paper's samples", same_r.k, same_r.values, same_r.defined, same_style(si))
                   if same_r is not None else None)
-            if single:
+            if single or shared:
                 rest = refs[1:]
-                plot.main.append(ec)
+                if si == 0:
+                    plot.main.append(ec)
                 if sc is not None:
                     plot.main.append(sc)
             if kin_diff and kin is not None:
@@ -726,11 +732,11 @@ def gather_method(d: PaperData, quantity: str, source: str, *, sym: str, unit: s
             plot.diffs.append(mc.minus(kin, f"{src} − kinematic", **diff_style(si)))
         thin = {**paper_style(si), "linewidth": 1.0}
         for ref, r in rest:
-            title, series, curves = small.setdefault(id(r), (ref + (f" ({src}'s)" if r.applies_to else ""), r, []))
+            _, title, series, curves = small.setdefault(
+                id(r), (ref, ref + (f" ({src}'s)" if r.applies_to and not shared else ""), r, []))
             curves.append(Curve(src, mc.k, mc.values, mc.defined, thin))
     order = {r: i for i, r in enumerate(PREFERRED_REFERENCES)}
-    for title, r, curves in sorted(small.values(), key=lambda e: (order.get(r_id := e[0].split(" ")[0], len(order)),
-                                                                  r_id, e[0])):
+    for _, title, r, curves in sorted(small.values(), key=lambda e: (order.get(e[0], len(order)), e[0], e[1])):
         rc = Curve(title, r.k, r.values, r.defined, {"color": "#222222", "linestyle": "--", "linewidth": 1.0})
         tops = [(c.label, largest(c.minus(rc, ""))) for c in curves]
         gaps = ", ".join(("" if len(tops) == 1 else f"{name} ") + ("-" if t is None else fmt(t[0])) for name, t in tops)

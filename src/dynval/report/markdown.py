@@ -88,6 +88,8 @@ def render_markdown(study, figures=None) -> str:
                   "for a free coast its energy at k = 1). Largest |error| over the samples.", ""]
         lines += [f"- {s}" for s in drift]
         lines.append("")
+    if figures is not None:
+        lines += figure_sections(figures, lead=True)
 
     ranked = merged_rankings(study.rows)
     if ranked:
@@ -124,7 +126,7 @@ def render_markdown(study, figures=None) -> str:
     lines += _table(METRICS_HEADER, metrics_table_rows(study))
     lines.append("")
     if figures is not None:
-        lines += figure_sections(figures)
+        lines += figure_sections(figures, lead=False)
     if study.notes:
         lines += ["## Not run", ""]
         lines += [f"- `{k}`: {study.notes[k]}" for k in sorted(study.notes)]
@@ -147,12 +149,15 @@ def render_markdown(study, figures=None) -> str:
     return "\n".join(lines)
 
 
-def figure_sections(figures) -> list[str]:
-    """Markdown of the figures: one section per figure section, skipped figures first (one line each)."""
-    from .figures import SECTIONS, FigureFile, SkippedFigure
+def figure_sections(figures, *, lead: bool | None = None) -> list[str]:
+    """Markdown of the figures: one section per figure section, skipped figures first (one line each);
+    ``lead``: only the sections shown after the summary (True) or only the others (False)."""
+    from .figures import LEAD_SECTIONS, SECTIONS, FigureFile, SkippedFigure
 
     lines: list[str] = []
     for key, heading in SECTIONS.items():
+        if lead is not None and (key in LEAD_SECTIONS) != lead:
+            continue
         items = [f for f in figures if f.section == key]
         if not items:
             continue

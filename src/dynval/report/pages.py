@@ -20,7 +20,7 @@ import base64
 from pathlib import Path
 from typing import Any, Sequence
 
-from .figures import SECTIONS, FigureFile, SkippedFigure
+from .figures import LEAD_SECTIONS, SECTIONS, FigureFile, SkippedFigure
 from .markdown import DETAILS_INTRO, DETAILS_TITLE, FINDINGS_TITLE
 from .summary import error_budget, rows_by_source, verdict_counts, fmt, headline_sentences, rank_variants, ranking_sentences, ranking_table, \
     summary_sentences, target_sentences
@@ -107,7 +107,7 @@ def page_content(study, figures: Sequence[FigureFile | SkippedFigure] | None = N
     for key, heading in SECTIONS.items():
         items = [f for f in figures if f.section == key]
         if items:
-            sections.append({"key": key, "heading": heading,
+            sections.append({"key": key, "heading": heading, "lead": key in LEAD_SECTIONS,
                              "figures": [_figure_dict(f) for f in items if isinstance(f, FigureFile)],
                              "skipped": [_figure_dict(f) for f in items if isinstance(f, SkippedFigure)]})
     return {
