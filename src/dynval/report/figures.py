@@ -225,9 +225,13 @@ def reusing_figures() -> Iterator[None]:
 def _axes_state(ax) -> dict[str, Any]:
     """What a layout sets on an Axes and a figure may change: restored before the Axes is reused."""
     return {"labelsize": (ax.xaxis.label.get_fontsize(), ax.yaxis.label.get_fontsize()),
-            "axison": ax.axison, "aspect": (ax.get_aspect(), ax.get_adjustable()),
-            "ticklabels": {"labelbottom": ax.xaxis.get_tick_params()["labelbottom"],
-                           "labelleft": ax.yaxis.get_tick_params()["labelleft"]}}
+            "axison": ax.axison, "aspect": (ax.get_aspect(), ax.get_adjustable()), "ticklabels": _tick_labels(ax)}
+
+
+def _tick_labels(ax) -> dict[str, bool]:
+    """Whether an Axes shows its bottom and left tick labels (a figure may hide them)."""
+    return {"labelbottom": ax.xaxis.get_tick_params()["labelbottom"],
+            "labelleft": ax.yaxis.get_tick_params()["labelleft"]}
 
 
 def _reset_axes(ax, state: Mapping[str, Any]) -> None:
@@ -249,7 +253,8 @@ def _reset_axes(ax, state: Mapping[str, Any]) -> None:
     ax.set_xlim(0, 1, auto=True)
     ax.set_ylim(0, 1, auto=True)
     ax.set_aspect(*state["aspect"])
-    ax.tick_params(**state["ticklabels"])
+    if _tick_labels(ax) != state["ticklabels"]:  # (applying tick parameters touches every tick: only if changed)
+        ax.tick_params(**state["ticklabels"])
     ax.axison = state["axison"]
     ax.stale = True
 
