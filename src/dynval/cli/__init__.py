@@ -4,7 +4,8 @@ map errors to exit codes. One module per command; the options several commands s
 
 Exit codes: 0 success; 2 bad input (a DynvalError or a bad option: one line on stderr, no traceback);
 1 an unexpected error (a bug: a short message and a hint; the traceback only with ``--debug``);
-130 interrupted; 3 ``dynval compare`` wrote its report but two exact engines disagree (failing rows);
+130 interrupted; 3 ``dynval compare`` wrote its report but two exact engines disagree (failing rows), or
+``dynval check-log`` wrote its report but a joint's residual is beyond its tolerance;
 4 ``dynval sweep`` wrote its tables but some cases failed or were lost; 5 ``dynval sweep`` lost its Dask
 cluster (partial tables and summary written).
 """
@@ -17,11 +18,11 @@ import warnings
 from typing import Sequence
 
 from ..errors import DynvalError, DynvalWarning
-from . import bench, compare, paper, robots, sweep, validate
+from . import bench, check_log, compare, paper, robots, sweep, validate
 from .options import Parser
 
 #: The command modules, in the order ``dynval --help`` lists them.
-MODULES = (paper, robots, bench, validate, compare, sweep)
+MODULES = (paper, robots, bench, validate, compare, check_log, sweep)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -169,10 +169,10 @@ class SkippedFigure:
 
 
 #: The section headings, in page order.
-SECTIONS = {"engines": "Figures: the engines and the simulations", "paper": "The paper's figures, rebuilt",
-            "errors": "Error plots"}
+SECTIONS = {"checks": "Your data against the model", "engines": "Figures: the engines and the simulations",
+            "paper": "The paper's figures, rebuilt", "errors": "Error plots"}
 #: The sections shown right after the summary (what a reader looks at first); the others follow the metrics.
-LEAD_SECTIONS = ("engines",)
+LEAD_SECTIONS = ("checks", "engines")
 
 
 # --- drawing helpers ------------------------------------------------------------------------------

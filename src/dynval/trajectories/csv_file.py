@@ -18,15 +18,16 @@ from __future__ import annotations
 import csv
 import io
 from dataclasses import dataclass
+from decimal import Decimal, InvalidOperation
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Collection, Iterator, Mapping, Sequence
 
 import numpy as np
 
 from ..errors import SettingsError, TrajectoryError
 from . import Samples
 from .common import check_fields, load_field, check_limits, joint_samples, name_field, require
-from .derivatives import SCHEMES, derivatives as compute_derivatives
+from .derivatives import SCHEMES, piecewise
 from .joints import JointMap
 
 KIND = "csv"
@@ -43,14 +44,33 @@ class CsvTable:
     columns: Mapping[str, np.ndarray]
 
 
-def parse_csv(text: str, *, source: str) -> CsvTable:
-    """Parse the CSV text; checks the shape (t present, numbers, >= 3 rows, t strictly increasing).
+def _rows(text: str) -> Iterator[list[str]]:
+    """The CSV's rows, without blank lines and lines starting with ``#``."""
+    return (r for r in csv.reader(io.StringIO(text))
+            if r and any(c.strip() for c in r) and not r[0].lstrip().startswith("#"))
+
+
+def csv_header(text: str) -> list[str]:
+    """The column names of a CSV text (its first row that is not blank or a comment; [] when empty)."""
+    return [c.strip() for c in next(_rows(text), [])]
+
+
+def parse_csv(text: str, *, source: str, time: str = "t", columns: Collection[str] | None = None,
+              relative_time: bool = False) -> CsvTable:
+    """Parse the CSV text; checks the shape (the time column present, numbers, >= 3 rows, times strictly
+    increasing: a repeated time is named a duplicated sample).
+
+    Args:
+        time: the time column's name (s; ``t`` in dynval's own files).
+        columns: read only these columns besides the time (another tool's export may hold text columns
+            dynval does not need); None: every column, each a number.
+        relative_time: times as seconds after the first row, each difference taken exactly from the decimal
+            text (an integer timestamp in ns since 1970 keeps its resolution, which a double does not).
 
     Raises:
         TrajectoryError: naming the column (``joint``) and/or the data row ``k``.
     """
-    rows = [r for r in csv.reader(io.StringIO(text))
-            if r and any(c.strip() for c in r) and not r[0].lstrip().startswith("#")]
+    rows = list(_rows(text))
     if not rows:
         raise TrajectoryError(f"{source}: the CSV is empty")
     header = [c.strip() for c in rows[0]]
@@ -61,32 +81,46 @@ def parse_csv(text: str, *, source: str) -> CsvTable:
         if name in seen:
             raise TrajectoryError(f"{source}: column {name!r} appears twice", joint=name)
         seen.add(name)
-    if "t" not in header:
-        raise TrajectoryError(f"{source}: no 't' column (time in s)")
+    if time not in header:
+        raise TrajectoryError(f"{source}: no {time!r} column (time in s)")
+    wanted = list(header) if columns is None else [time] + [c for c in columns if c != time]
+    missing = [c for c in wanted if c not in seen]
+    if missing:
+        raise TrajectoryError(f"{source}: no column {missing[0]!r} (the header has {', '.join(header)})",
+                              joint=missing[0])
+    index = [header.index(c) for c in wanted]
     data = rows[1:]
     if len(data) < 3:
         raise TrajectoryError(f"{source}: needs at least three samples, got {len(data)}")
-    values = np.empty((len(data), len(header)))
+    values = np.empty((len(data), len(wanted)))
+    first: Decimal | None = None
     for k, row in enumerate(data):
         if len(row) != len(header):
             raise TrajectoryError(f"{source}: row k = {k} has {len(row)} cells, the header {len(header)}", k=k)
-        for c, cell in enumerate(row):
+        for c, h in enumerate(index):
+            cell = row[h].strip()
             try:
-                values[k, c] = float(cell.strip())
-            except ValueError:
-                raise TrajectoryError(f"{source}: column {header[c]!r} at k = {k}: {cell.strip()!r} is not a "
-                                      "number", joint=header[c], k=k) from None
+                if relative_time and c == 0:
+                    exact = Decimal(cell)
+                    first = exact if first is None else first
+                    values[k, c] = float(exact - first) if exact.is_finite() else float("nan")
+                else:
+                    values[k, c] = float(cell)
+            except (ValueError, InvalidOperation):
+                raise TrajectoryError(f"{source}: column {wanted[c]!r} at k = {k}: {cell!r} is not a "
+                                      "number", joint=wanted[c], k=k) from None
             if not np.isfinite(values[k, c]):
-                raise TrajectoryError(f"{source}: column {header[c]!r} is not finite at k = {k} "
-                                      f"({cell.strip()!r})", joint=header[c], k=k)
-    columns = {name: values[:, c] for c, name in enumerate(header)}
-    t = columns.pop("t")
+                raise TrajectoryError(f"{source}: column {wanted[c]!r} is not finite at k = {k} "
+                                      f"({cell!r})", joint=wanted[c], k=k)
+    table = {name: values[:, c] for c, name in enumerate(wanted)}
+    t = table.pop(time)
     steps = np.diff(t)
     if np.any(steps <= 0):
         k = int(np.argmax(steps <= 0)) + 1
+        what = "a duplicated sample" if t[k] == t[k - 1] else "time goes back"
         raise TrajectoryError(f"{source}: t is not strictly increasing at k = {k} (t = {t[k - 1]!r} then "
-                              f"{t[k]!r})", k=k)
-    return CsvTable(t=t, columns=columns)
+                              f"{t[k]!r}: {what})", k=k)
+    return CsvTable(t=t, columns=table)
 
 
 def read_csv_file(path: Path) -> str:
@@ -142,8 +176,10 @@ class CsvSpec:
 
 
 def samples_from_table(robot, table: CsvTable, *, name: str, derivatives: str | None = None,
-                       allow_limits: bool = False, source: str = "csv") -> dict[str, Samples]:
-    """One sampling of a parsed CSV on ``robot`` (module docstring)."""
+                       allow_limits: bool = False, source: str = "csv", pieces: Sequence[int] = ()
+                       ) -> dict[str, Samples]:
+    """One sampling of a parsed CSV on ``robot`` (module docstring); ``pieces``: the rows where a new piece
+    starts (after a gap in time), each differentiated on its own (:func:`~dynval.trajectories.derivatives.piecewise`)."""
     scheme = derivatives or "central"
     if scheme not in SCHEMES:
         raise SettingsError(f"unknown derivatives scheme {scheme!r}: choose {', '.join(SCHEMES)}", scheme=scheme)
@@ -165,7 +201,7 @@ def samples_from_table(robot, table: CsvTable, *, name: str, derivatives: str | 
     theta = np.empty((n, jmap.nv))
     for j in jmap.joints:
         theta[:, j.index] = table.columns[j.name]
-    v, a = compute_derivatives(table.t, theta, scheme)
+    v, a = piecewise(table.t, theta, scheme, starts=pieces)
     for j in jmap.joints:
         if j.name in given["qd"]:
             v[:, j.index] = given["qd"][j.name]

@@ -10,11 +10,15 @@ All schemes take times ``t`` (N,) in s, strictly increasing (not necessarily uni
   first and second derivatives. Exact for positions that are cubic in t.
 * ``paper-fd``: the paper's eq. 17, backward differences v_k = (x_k - x_{k-1})/(t_k - t_{k-1}),
   v_0 = 0, and a likewise from v (a_0 = 0). On uniform samples 1/(t_k - t_{k-1}) is the paper's FV.
+
+Pieces (:func:`piecewise`): samples with a gap in time between them are differentiated piece by piece,
+never across the gap. Error bound (:func:`error_bound`): the scheme's own error on smooth positions,
+estimated from the samples themselves by Richardson's rule (module :data:`ORDERS`).
 """
 
 from __future__ import annotations
 
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -74,3 +78,58 @@ def derivatives(t: np.ndarray, x: np.ndarray, scheme: str = "central") -> tuple[
         raise SettingsError(f"unknown derivatives scheme {scheme!r}: choose {', '.join(SCHEMES)}",
                             scheme=scheme) from None
     return fn(t, x)
+
+
+def piecewise(t: np.ndarray, x: np.ndarray, scheme: str = "central", *, starts: Sequence[int] = ()
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """(v, a) by the named scheme on each piece of the samples separately: a piece starts at index 0 and at
+    every index of ``starts`` (e.g. after a gap in time); each piece needs the scheme's samples (N >= 3).
+
+    Raises:
+        SettingsError: an unknown scheme.
+    """
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    bounds = [0, *sorted(int(k) for k in starts if 0 < int(k) < len(t)), len(t)]
+    if len(bounds) == 2:
+        return derivatives(t, x, scheme)
+    v, a = np.empty_like(x), np.empty_like(x)
+    for k0, k1 in zip(bounds[:-1], bounds[1:]):
+        v[k0:k1], a[k0:k1] = derivatives(t[k0:k1], x[k0:k1], scheme)
+    return v, a
+
+
+#: The order p of each scheme's error in the step h, for the velocity and the acceleration, at its worst
+#: sample (the ends included) on smooth positions: ``central`` v O(h^2), a O(h) (its one-sided ends);
+#: ``spline`` (not-a-knot) v O(h^3), a O(h^2); ``paper-fd`` O(h) both (and no estimate at k = 0).
+ORDERS: dict[str, tuple[int, int]] = {"central": (2, 1), "spline": (3, 2), "paper-fd": (1, 1)}
+#: The factor on Richardson's estimate that makes it a bound: near the ends the error's observed order falls
+#: short of the asymptotic one (the spline's acceleration: measured 1.11 vs a true 1.24 rad/s^2 at 101 samples).
+BOUND_FACTOR = 2.0
+
+
+def error_bound(t: np.ndarray, x: np.ndarray, scheme: str = "central", *, starts: Sequence[int] = ()
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """The largest error of the scheme's velocity and acceleration per column (n,) each, on these samples.
+
+    Richardson's rule: with D_h the scheme on every sample and D_2h on every other one (step 2h), the error
+    of D_h is about |D_h - D_2h| / (2^p - 1) for an error of order p (:data:`ORDERS`); the bound is
+    :data:`BOUND_FACTOR` times its largest value over the samples that both share, piece by piece. It bounds
+    the scheme's truncation error on smooth positions (a test checks it against exact derivatives of smooth
+    signals); on measured positions it is also the noise the scheme passes on, which it does not separate.
+    A piece of fewer than 5 samples has no step-2h estimate: its bound is infinite.
+    """
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    pv, pa = ORDERS.get(scheme, (1, 1))
+    bounds = [0, *sorted(int(k) for k in starts if 0 < int(k) < len(t)), len(t)]
+    ev, ea = np.zeros(x.shape[1]), np.zeros(x.shape[1])
+    for k0, k1 in zip(bounds[:-1], bounds[1:]):
+        if k1 - k0 < 5:
+            return np.full(x.shape[1], np.inf), np.full(x.shape[1], np.inf)
+        v, a = derivatives(t[k0:k1], x[k0:k1], scheme)
+        v2, a2 = derivatives(t[k0:k1:2], x[k0:k1:2], scheme)
+        ev = np.maximum(ev, np.abs(v[::2] - v2).max(axis=0) / (2**pv - 1))
+        ea = np.maximum(ea, np.abs(a[::2] - a2).max(axis=0) / (2**pa - 1))
+    return BOUND_FACTOR * ev, BOUND_FACTOR * ea
+

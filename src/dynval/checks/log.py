@@ -1,0 +1,524 @@
+"""A recorded torque log against the exact inverse dynamics on its own states (``dynval check-log ROBOT LOG.csv``).
+
+The log (CSV, read by :mod:`dynval.trajectories.csv_file`): a time column ``t`` (s), every actuated joint's
+position by joint name (rad, or m for a prismatic joint), optionally ``qd:<joint>`` and ``qdd:<joint>``
+(rad/s, rad/s^2), and ``tau:<joint>`` (N*m, or N): torques measured on a robot or computed by another
+simulator. Another tool's column names are mapped with :class:`ColumnMap` (``--columns``): e.g. a ROS
+``rostopic echo -p /joint_states`` export (``%time`` in ns, ``field.position0`` ...) or a MuJoCo script's
+``qpos_0`` ... columns.
+
+What is computed, per joint i with a ``tau:`` column:
+
+* the residual r_i(k) = tau_log_i(k) - tau_ref_i(q, qd, qdd)(k) for each reference (``rnea``, ``lagrange``), on
+  the log's own states with the study's gravity and load: the usual rows (``source`` ``log``, variant
+  ``measured``, ``kind`` method; max |r| and where, RMS), and a per-joint residual figure;
+* velocities and accelerations where the log gives none: by the scheme ``derivatives`` (``spline`` by default:
+  the not-a-knot cubic spline through the positions, or ``central`` differences;
+  :mod:`dynval.trajectories.derivatives`), piece by piece between gaps in time. Their error bound
+  (:func:`~dynval.trajectories.derivatives.error_bound`, Richardson's rule on the log's own positions) is
+  carried into torque, |dtau_i| <= max_k sum_j |M_ij| da_j + |dtau_i/dqd_j| dv_j (Pinocchio's RNEA
+  derivatives), as each joint's error bar: a row passes when |r| is within the larger of the tolerance and
+  that bar. The report also gives the scheme's true error and the bound on a noise-free test signal at the
+  log's own time stamps (:func:`noise_free_check`);
+* ``friction`` (``--friction viscous,coulomb``): the residual against rnea fitted by least squares per joint,
+  r_i ~ fv_i qd_i + fc_i sign(qd_i), with standard errors from the fit's residual variance
+  (s^2 (X^T X)^-1, s^2 = RSS / (n - p)); samples with |qd_i| below :data:`STICTION_RTOL` of its largest are left
+  out of a Coulomb fit (friction at rest is set-valued). Rows of variant ``friction-removed`` then compare
+  tau_log - friction with the references, and they are the ones judged.
+
+Times: the log's steps may be unequal (the schemes take any strictly increasing times); a step longer than
+:data:`GAP_FACTOR` times the median step is a gap, and the pieces on either side are differentiated apart
+(each needs 5 samples); a repeated time is refused (a duplicated sample), as is time going back. Times are
+taken relative to the first sample, exactly (``t`` in the report is seconds after it).
+
+Verdict (:attr:`LogCheck.passed`): every judged row within its tolerance -> exit 0; some joint not -> 3 (the
+findings say which joint, by how much, where); bad input -> 2.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import SettingsError, TrajectoryError
+from ..metrics import Row, Series, Tolerance
+from ..quantities import generalized_force_series, joint_force_units
+from ..references.rnea import joint_torques
+from ..report.figures import FIGURE_SETS
+from ..robots import Robot, load_robot, with_gravity
+from ..settings import Load, Settings
+from ..study import ReportMeta, Study, StudyRequest, study_from_samples, study_settings
+from ..trajectories import Samples
+from ..trajectories.csv_file import CsvTable, csv_header, parse_csv, read_csv_file, samples_from_table
+from ..trajectories.derivatives import error_bound, piecewise
+
+#: The schemes a log's missing velocities and accelerations may be estimated with (``paper-fd``'s v_0 = 0 is
+#: no estimate of a log's first velocity).
+LOG_SCHEMES = ("spline", "central")
+#: A step longer than this many times the median step is a gap in the log.
+GAP_FACTOR = 5.0
+#: Friction terms ``--friction`` may name.
+FRICTION_TERMS = ("viscous", "coulomb")
+#: Samples with |qd| below this fraction of the joint's largest |qd| are left out of a Coulomb fit.
+STICTION_RTOL = 1e-2
+#: The references a log is checked against by default.
+DEFAULT_REFERENCES = ("rnea", "lagrange")
+#: The figure set of a log check's report.
+FIGURE_SETS["check-log"] = "dynval.checks.figures:log_jobs"
+
+
+@dataclass(frozen=True)
+class ColumnMap:
+    """Which columns of a CSV hold time, positions, velocities, accelerations and torques.
+
+    Each pattern names a column of joint ``{joint}`` (its URDF name) or of index ``{i}`` (0-based, in the
+    robot's joint order: ``Robot.joint_names``, as the report's conventions list them); ``time_scale``
+    turns the time column into seconds (1e-9 for nanoseconds). The default is dynval's own format.
+    """
+
+    t: str = "t"
+    q: str = "{joint}"
+    qd: str = "qd:{joint}"
+    qdd: str = "qdd:{joint}"
+    tau: str = "tau:{joint}"
+    time_scale: float = 1.0
+
+    @classmethod
+    def parse(cls, text: str | None, *, time_scale: float | None = None) -> "ColumnMap":
+        """``t=%time,q=field.position{i},qd=field.velocity{i},tau=field.effort{i}`` -> a map (keys not given
+        keep dynval's names).
+
+        Raises:
+            SettingsError: a key other than t, q, qd, qdd, tau, or a joint pattern without {joint} or {i}.
+        """
+        values: dict[str, Any] = {}
+        for item in [x.strip() for x in (text or "").split(",") if x.strip()]:
+            key, sep, pattern = item.partition("=")
+            key, pattern = key.strip(), pattern.strip()
+            if not sep or key not in ("t", "q", "qd", "qdd", "tau") or not pattern:
+                raise SettingsError(f"--columns: {item!r} is not KEY=COLUMN with KEY one of t, q, qd, qdd, tau",
+                                    columns=text)
+            if key != "t" and "{joint}" not in pattern and "{i}" not in pattern:
+                raise SettingsError(f"--columns: {key}={pattern!r} names one column for every joint: put {{joint}} "
+                                    "(the joint's name) or {i} (its index) in it", columns=text)
+            values[key] = pattern
+        if time_scale is not None:
+            if not (np.isfinite(time_scale) and time_scale > 0):
+                raise SettingsError(f"--time-scale must be a positive number, got {time_scale!r}")
+            values["time_scale"] = float(time_scale)
+        return cls(**values)
+
+    def column(self, key: str, joint: str, index: int) -> str:
+        return getattr(self, key).replace("{joint}", joint).replace("{i}", str(index))
+
+    def describe(self) -> dict[str, Any]:
+        return {k: v for k, v in dataclasses.asdict(self).items()}
+
+
+@dataclass(frozen=True)
+class Log:
+    """A log read from its CSV: times (s after the first sample), the samples of the robot's joints, the
+    torques (N, nv) of the joints that have them, and how each part was obtained."""
+
+    name: str
+    source: str
+    samples: Samples
+    tau: np.ndarray
+    has_tau: tuple[bool, ...]
+    given: tuple[str, ...]
+    scheme: str | None
+    pieces: tuple[int, ...]
+    steps: Mapping[str, float]
+
+
+def read_log(robot: Robot, path: str | Path, *, columns: ColumnMap | None = None, derivatives: str | None = None,
+             allow_limits: bool = False) -> Log:
+    """Read a log (module docstring) into samples of ``robot`` and its torques.
+
+    Raises:
+        TrajectoryError: a missing column, a number that is not, a repeated time, time going back, a piece
+            between gaps too short to differentiate, no torque column.
+        SettingsError: an unknown scheme.
+    """
+    path = Path(path)
+    cmap = columns or ColumnMap()
+    scheme = derivatives or LOG_SCHEMES[0]
+    if scheme not in LOG_SCHEMES:
+        raise SettingsError(f"check-log: derivatives must be one of {', '.join(LOG_SCHEMES)}, got {scheme!r}",
+                            scheme=scheme)
+    text = read_csv_file(path)
+    header = set(csv_header(text))
+    names = robot.joint_names
+    wanted: dict[str, str] = {}  # dynval's column name -> the file's
+    for i, joint in enumerate(names):
+        wanted[joint] = cmap.column("q", joint, i)
+        for key, prefix in (("qd", "qd:"), ("qdd", "qdd:"), ("tau", "tau:")):
+            col = cmap.column(key, joint, i)
+            if col in header:
+                wanted[prefix + joint] = col
+    file_cols = list(dict.fromkeys(wanted.values()))
+    if len(file_cols) != len(wanted):
+        raise TrajectoryError(f"{path.name}: --columns maps two quantities to one column", path=str(path))
+    table = parse_csv(text, source=path.name, time=cmap.t, columns=file_cols, relative_time=True)
+    by_name = {mine: table.columns[theirs] for mine, theirs in wanted.items()}
+    t = table.t * cmap.time_scale
+    if not any(k.startswith("tau:") for k in by_name):
+        raise TrajectoryError(f"{path.name}: no torque column (tau:<joint>, or --columns tau=PATTERN; e.g. "
+                              f"{cmap.column('tau', names[0], 0)!r})", path=str(path))
+    steps = np.diff(t)
+    median = float(np.median(steps))
+    gaps = [int(k) + 1 for k in np.nonzero(steps > GAP_FACTOR * median)[0]]
+    taus = {k[4:]: v for k, v in by_name.items() if k.startswith("tau:")}
+    kinematic = CsvTable(t=t, columns={k: v for k, v in by_name.items() if not k.startswith("tau:")})
+    given = tuple(sorted(k for k in kinematic.columns if ":" in k))
+    needs = len(given) < 2 * len(names)
+    if needs:
+        bounds = [0, *gaps, len(t)]
+        for k0, k1 in zip(bounds[:-1], bounds[1:]):
+            if k1 - k0 < 5:
+                raise TrajectoryError(f"{path.name}: the samples k = {k0}..{k1 - 1} between gaps in time (a step "
+                                      f"over {GAP_FACTOR:g} x the median {median:.6g} s) are too few to estimate "
+                                      "velocities and accelerations (5 needed): cut them, or give qd:/qdd: columns",
+                                      k=k0, path=str(path))
+    samples = samples_from_table(robot, kinematic, name=path.stem, derivatives=scheme, allow_limits=allow_limits,
+                                 source=path.name, pieces=gaps)
+    s = next(iter(samples.values()))
+    tau = np.zeros((len(t), robot.nv))
+    has = []
+    for i, joint in enumerate(names):
+        has.append(joint in taus)
+        if joint in taus:
+            tau[:, i] = taus[joint]
+    return Log(name=path.stem, source=path.name, samples=s, tau=tau, has_tau=tuple(has), given=given,
+               scheme=scheme if needs else None, pieces=tuple(gaps),
+               steps={"min": float(steps.min()), "median": median, "max": float(steps.max())})
+
+
+# --------------------------------------------------------------------------------------------------
+# The derivative estimate's error, in torque
+# --------------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class DerivativeBound:
+    """The error bound of the estimated velocities (rad/s or m/s) and accelerations per joint (0 where the
+    log gives them), and the torque bound they give per joint (N*m or N)."""
+
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    torque: np.ndarray
+
+
+def derivative_bound(robot: Robot, log: Log, *, settings: Settings) -> DerivativeBound:
+    """The bound of the log's estimated derivatives (Richardson, :func:`error_bound`) and, through the RNEA
+    derivatives at every sample, the torque error it can make: max_k sum_j |M_ij| da_j + |dtau_i/dqd_j| dv_j."""
+    nv = robot.nv
+    s = log.samples
+    if log.scheme is None:
+        zero = np.zeros(nv)
+        return DerivativeBound(zero, zero, zero)
+    theta = s.extra["theta"]
+    dv, da = error_bound(s.t, theta, log.scheme, starts=log.pieces)
+    for i, joint in enumerate(robot.joint_names):
+        if f"qd:{joint}" in log.given:
+            dv[i] = 0.0
+        if f"qdd:{joint}" in log.given:
+            da[i] = 0.0
+    model = with_gravity(robot.model, settings.gravity_vector)
+    data = model.createData()
+    bound = np.zeros(nv)
+    for k in range(s.n):
+        pin.computeRNEADerivatives(model, data, s.q[k], s.v[k], s.a[k])
+        mass = np.triu(data.M) + np.triu(data.M, 1).T
+        bound = np.maximum(bound, np.abs(mass) @ da + np.abs(data.dtau_dv) @ dv)
+    return DerivativeBound(dv, da, bound)
+
+
+def noise_free_check(log: Log) -> list[dict[str, Any]]:
+    """The scheme and its bound on a noise-free test signal at the log's own time stamps, per joint whose
+    derivatives are estimated: x(t) = A sin(w t + 0.3) with A half the joint's range in the log and w its
+    typical frequency, sqrt(rms(qdd) / rms(q - mean q)) of the estimates (at most a quarter of the Nyquist
+    frequency of the median step). Returns per joint: A, w, the scheme's true largest error of qd and qdd
+    there, and the bound :func:`error_bound` gives for it (it should not be smaller)."""
+    if log.scheme is None:
+        return []
+    s = log.samples
+    theta = s.extra["theta"]
+    out = []
+    for i, joint in enumerate(s.extra["joint_names"]):
+        x = theta[:, i]
+        spread = float(np.sqrt(np.mean((x - x.mean()) ** 2)))
+        if spread == 0.0:
+            continue
+        amp = max(float(x.max() - x.min()) / 2.0, spread)
+        omega = float(np.sqrt(np.sqrt(np.mean(s.a[:, i] ** 2)) / spread))
+        omega = min(omega, np.pi / (4.0 * log.steps["median"])) or 1.0
+        signal = amp * np.sin(omega * s.t + 0.3)
+        v_true = amp * omega * np.cos(omega * s.t + 0.3)
+        a_true = -amp * omega**2 * np.sin(omega * s.t + 0.3)
+        v_est, a_est = piecewise(s.t, signal, log.scheme, starts=log.pieces)
+        bv, ba = error_bound(s.t, signal[:, None], log.scheme, starts=log.pieces)
+        out.append({"joint": joint, "amplitude": amp, "omega": omega,
+                    "qd_error": float(np.abs(v_est - v_true).max()), "qd_bound": float(bv[0]),
+                    "qdd_error": float(np.abs(a_est - a_true).max()), "qdd_bound": float(ba[0])})
+    return out
+
+
+# --------------------------------------------------------------------------------------------------
+# Friction
+# --------------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class FrictionFit:
+    """The least-squares fit of one joint's residual r ~ fv qd + fc sign(qd).
+
+    Attributes:
+        joint: the joint's name. terms: the terms fitted (``viscous``, ``coulomb``).
+        coefficients, standard_errors: per term (viscous N*m*s/rad or N*s/m; Coulomb N*m or N).
+        used: the samples the fit used (bool, (N,)). rms_before, rms_after: RMS residual over them.
+    """
+
+    joint: str
+    terms: tuple[str, ...]
+    coefficients: tuple[float, ...]
+    standard_errors: tuple[float, ...]
+    used: np.ndarray = field(repr=False)
+    rms_before: float = 0.0
+    rms_after: float = 0.0
+
+    def friction(self, qd: np.ndarray) -> np.ndarray:
+        """The fitted friction torque at velocities qd."""
+        out = np.zeros_like(np.asarray(qd, dtype=float))
+        for term, c in zip(self.terms, self.coefficients):
+            out += c * (qd if term == "viscous" else np.sign(qd))
+        return out
+
+    def describe(self, unit: str) -> dict[str, Any]:
+        per = "N*s/m" if unit == "N" else "N*m*s/rad"
+        return {"joint": self.joint, "samples": int(self.used.sum()), "rms_before": self.rms_before,
+                "rms_after": self.rms_after,
+                **{f"{term}": {"value": c, "standard_error": se, "unit": per if term == "viscous" else unit}
+                   for term, c, se in zip(self.terms, self.coefficients, self.standard_errors)}}
+
+
+def fit_friction(joint: str, residual: np.ndarray, qd: np.ndarray, terms: Sequence[str]) -> FrictionFit:
+    """Fit r ~ sum of the terms (module docstring) by least squares, with standard errors.
+
+    Raises:
+        TrajectoryError: fewer samples than terms + 1 where the joint moves.
+    """
+    qd = np.asarray(qd, dtype=float)
+    residual = np.asarray(residual, dtype=float)
+    top = float(np.abs(qd).max()) if len(qd) else 0.0
+    used = np.abs(qd) > STICTION_RTOL * top if "coulomb" in terms else np.ones(len(qd), dtype=bool)
+    used &= top > 0
+    p = len(terms)
+    if int(used.sum()) <= p:
+        raise TrajectoryError(f"check-log: joint {joint!r} moves at {int(used.sum())} samples, too few to fit "
+                              f"{', '.join(terms)} friction", joint=joint)
+    X = np.stack([qd[used] if t == "viscous" else np.sign(qd[used]) for t in terms], axis=1)
+    y = residual[used]
+    coef, *_ = np.linalg.lstsq(X, y, rcond=None)
+    rss = float(np.sum((y - X @ coef) ** 2))
+    cov = rss / (len(y) - p) * np.linalg.inv(X.T @ X)
+    return FrictionFit(joint=joint, terms=tuple(terms), coefficients=tuple(float(c) for c in coef),
+                       standard_errors=tuple(float(np.sqrt(max(c, 0.0))) for c in np.diag(cov)), used=used,
+                       rms_before=float(np.sqrt(np.mean(y**2))), rms_after=float(np.sqrt(rss / len(y))))
+
+
+# --------------------------------------------------------------------------------------------------
+# The log as a method of a study
+# --------------------------------------------------------------------------------------------------
+
+#: The log's method id (the ``source`` of its rows).
+LOG_SOURCE = "log"
+
+
+@dataclass(frozen=True, eq=False)
+class LogTorques:
+    """The log's torques as a method (``source`` ``log``): variant ``measured``, and ``friction-removed``
+    (tau_log minus the fitted friction; undefined where a Coulomb fit left the sample out) when fitted. Each
+    joint's series carries the derivative estimate's torque bound as its error bar."""
+
+    log: Log
+    bar: np.ndarray
+    fits: tuple[FrictionFit | None, ...] = ()
+    id: str = LOG_SOURCE
+    title: str = "the log's torques"
+    outputs: frozenset[str] = frozenset({"tau"})
+
+    @property
+    def sampling(self) -> str:
+        return self.log.samples.sampling
+
+    @property
+    def variants(self) -> tuple[str, ...]:
+        return ("measured", "friction-removed") if self.fits else ("measured",)
+
+    def run(self, robot: Robot, samples: Samples, *, variant: str, settings: Settings) -> list[Series]:
+        units = joint_force_units(robot.model)
+        tau = self.log.tau.copy()
+        defined = np.ones((samples.n, robot.nv), dtype=bool)
+        if variant == "friction-removed":
+            for i, fit in enumerate(self.fits):
+                if fit is not None:
+                    tau[:, i] -= fit.friction(samples.v[:, i])
+                    if "coulomb" in fit.terms:
+                        defined[:, i] = fit.used
+        out = []
+        for i, series in enumerate(generalized_force_series(samples, tau, source=self.id, variant=variant,
+                                                            units=units)):
+            if not self.log.has_tau[i]:
+                continue
+            note = ""
+            if self.bar[i] > 0:
+                note = (f"error bar {self.bar[i]:.3g} {units[i]}: the torque the {self.log.scheme} estimate of "
+                        "velocities and accelerations can make (the log block's derivative bound)")
+            why = ("" if defined[:, i].all() else
+                   f"Coulomb friction is set-valued where |qd| < {STICTION_RTOL:g} x its largest: not compared")
+            out.append(dataclasses.replace(series, defined=defined[:, i], why_undefined=why,
+                                           tolerance=float(self.bar[i]) if self.bar[i] > 0 else None, row_note=note))
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class LogCheck:
+    """What ``dynval check-log`` found: the study (rows, series, the report's meta) and whether every joint's
+    judged residual is within its tolerance."""
+
+    study: Study
+    log: Log
+    bound: DerivativeBound
+    fits: tuple[FrictionFit | None, ...]
+    judged: tuple[Row, ...]
+
+    @property
+    def passed(self) -> bool:
+        return all((r.verdict_where_defined or r.verdict) == "pass" for r in self.judged)
+
+
+def check_log(robot: str | Path | Robot, log_path: str | Path, *, columns: ColumnMap | None = None,
+              derivatives: str | None = None, tolerance: float | None = None, friction: Sequence[str] = (),
+              references: Sequence[str] | None = None, gravity: Sequence[float] | str | None = None,
+              load: Load | str | None = None, allow_limits: bool = False, argv: Sequence[str] | None = None
+              ) -> LogCheck:
+    """Check a torque log against the references on its own states (module docstring).
+
+    Args:
+        robot: a robot name, URDF path or loaded Robot. log_path: the CSV.
+        columns: another tool's column names (:class:`ColumnMap`). derivatives: ``spline`` or ``central``.
+        tolerance: the residual a joint may have (N*m, or N for a prismatic joint); default the study's torque
+            tolerance (:class:`~dynval.metrics.Tolerance`). A measured log needs its noise level.
+        friction: terms to fit (``viscous``, ``coulomb``). references: default ``rnea``, ``lagrange``.
+        gravity, load: as ``dynval validate`` takes them. argv: the command's words for the report.
+
+    Raises:
+        DynvalError: a bad robot, log or option (one line naming it).
+    """
+    friction = tuple(friction)
+    bad = [t for t in friction if t not in FRICTION_TERMS]
+    if bad or len(set(friction)) != len(friction):
+        raise SettingsError(f"--friction takes {', '.join(FRICTION_TERMS)} (each once), got {', '.join(friction)}",
+                            friction=friction)
+    if tolerance is not None and not (np.isfinite(tolerance) and tolerance >= 0):
+        raise SettingsError(f"--tolerance must be a number >= 0 (N*m), got {tolerance!r}")
+    robot = robot if isinstance(robot, Robot) else load_robot(robot)
+    if robot.closures:
+        raise SettingsError(f"check-log: {robot.name} has loop closures; a log of a closed-loop arm is not supported "
+                            "yet (its actuator forces need the constraint reference)")
+    base = Tolerance()
+    tol = Tolerance(torque=tolerance, force=tolerance) if tolerance is not None else base
+    request = StudyRequest(robot=robot, trajectory=None, gravity=gravity, load=load, tolerance=tol)
+    settings = study_settings(robot, request)
+    log = read_log(robot, log_path, columns=columns, derivatives=derivatives, allow_limits=allow_limits)
+    samples = log.samples
+    bound = derivative_bound(robot, log, settings=settings)
+    fits: list[FrictionFit | None] = []
+    if friction:
+        ok = samples.a_defined
+        tau_rnea = joint_torques(robot, samples.q, samples.v, np.where(ok[:, None], samples.a, 0.0),
+                                 settings=settings)
+        for i, joint in enumerate(robot.joint_names):
+            fits.append(fit_friction(joint, log.tau[:, i] - tau_rnea[:, i], samples.v[:, i], friction)
+                        if log.has_tau[i] else None)
+    method = LogTorques(log=log, bar=bound.torque, fits=tuple(fits))
+    words = list(argv) if argv is not None else ["check-log", robot.source, log.source]
+    study = study_from_samples(robot, {samples.sampling: samples}, settings=settings, methods=[method],
+                               references=list(references or DEFAULT_REFERENCES), tolerance=tol,
+                               command=" ".join(["dynval", *words]))
+    judged_variant = method.variants[-1]
+    judged = tuple(r for r in study.rows if r.kind == "method" and r.source == LOG_SOURCE
+                   and r.variant == judged_variant)
+    rows = tuple(_with_time(r, samples) for r in study.rows)
+    meta = _meta(robot, log, bound, tuple(fits), judged, settings=settings, tol=tol, columns=columns or ColumnMap(),
+                 friction=friction)
+    study = dataclasses.replace(study, rows=rows, meta=meta)
+    judged = tuple(r for r in rows if r.kind == "method" and r.source == LOG_SOURCE and r.variant == judged_variant)
+    return LogCheck(study=study, log=log, bound=bound, fits=tuple(fits), judged=judged)
+
+
+def _with_time(row: Row, samples: Samples) -> Row:
+    """The row with ``t_at_max`` (s after the log's first sample) beside ``k_at_max``."""
+    if row.k_at_max is None:
+        return row
+    return dataclasses.replace(row, extra={**row.extra, "t_at_max": float(samples.t[int(row.k_at_max)])})
+
+
+_JOINT = re.compile(r"tau(\d+)")
+
+
+def _meta(robot: Robot, log: Log, bound: DerivativeBound, fits: tuple[FrictionFit | None, ...],
+          judged: Sequence[Row], *, settings: Settings, tol: Tolerance, columns: ColumnMap,
+          friction: Sequence[str]) -> ReportMeta:
+    names = robot.joint_names
+    units = joint_force_units(robot.model)
+    s = log.samples
+    findings = []
+    for r in sorted(judged, key=lambda r: (int(_JOINT.fullmatch(r.quantity).group(1)), r.reference)):
+        i = int(_JOINT.fullmatch(r.quantity).group(1)) - 1
+        if r.max_abs_error is None:
+            findings.append(f"{names[i]} ({r.quantity}) against {r.reference}: no sample compared ({r.note})")
+            continue
+        ok = (r.verdict_where_defined or r.verdict) == "pass"
+        where = f"k = {r.k_at_max} (t = {float(s.t[r.k_at_max]):.6g} s)"
+        own = tol.for_unit(r.unit)
+        allowed = (f"its tolerance {r.tolerance:.3g} {r.unit}" if r.tolerance <= own else
+                   f"the {r.tolerance:.3g} {r.unit} it may have (the derivative estimate's error bar; tolerance "
+                   f"{own:.3g})")
+        findings.append(f"{names[i]} ({r.quantity}) against {r.reference}: " + ("within" if ok else "BEYOND")
+                        + f" {allowed}: worst |residual| {r.max_abs_error:.3g} {r.unit} at {where}, RMS "
+                        f"{r.rms_error:.3g} {r.unit}" + ("" if ok else f", {r.max_abs_error - r.tolerance:.3g} "
+                                                                        f"{r.unit} over"))
+    block: dict[str, Any] = {
+        "file": log.source, "columns": columns.describe(), "joints_with_torque":
+            [n for n, has in zip(names, log.has_tau) if has],
+        "given": list(log.given), "time_steps": dict(log.steps), "gaps_after_k": [k - 1 for k in log.pieces],
+        "derivatives": {"scheme": log.scheme or "given", "bound": [
+            {"joint": n, "qd": float(bound.velocity[i]), "qdd": float(bound.acceleration[i]),
+             "torque": float(bound.torque[i]), "torque_unit": units[i]} for i, n in enumerate(names)],
+            "test_signal": noise_free_check(log)},
+        "tolerance": {"torque": tol.torque, "force": tol.force},
+        "judged": "friction-removed" if friction else "measured",
+        "passed": all((r.verdict_where_defined or r.verdict) == "pass" for r in judged),
+    }
+    if friction:
+        block["friction"] = [f.describe(units[i]) for i, f in enumerate(fits) if f is not None]
+    conventions = (
+        "Residual = the log's torque - the reference's torque on the log's own states (q, qd, qdd), with the "
+        "settings' gravity and load; `log` `measured`: the log as written"
+        + ("; `log` `friction-removed`: minus the fitted friction (the rows judged)." if friction else "."),
+        "Times: s after the log's first sample. Velocities and accelerations: "
+        + ("given by the log." if log.scheme is None else
+           f"`{log.scheme}` (dynval.trajectories.derivatives) where the log gives none"
+           + (f", piece by piece between the gaps after k = {', '.join(str(k - 1) for k in log.pieces)}"
+              if log.pieces else "")
+           + "; a joint's error bar is the torque their error bound can make (Richardson's rule, the log "
+             "block's derivatives.bound), and a row passes within the larger of the tolerance and its bar."),
+    )
+    return ReportMeta(title=f"dynval check-log: {robot.name}, {log.source}", conventions=conventions,
+                      figure_set="check-log", findings=tuple(findings), blocks={"log": block})

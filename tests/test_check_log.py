@@ -1,0 +1,229 @@
+"""``dynval check-log`` (issue 15, point 2): a torque log against the exact inverse dynamics on its own states.
+
+The logs are made here: Pinocchio's RNEA along an analytic Fourier motion (whose exact derivatives are known),
+plus a known viscous and Coulomb friction and Gaussian noise; a MuJoCo simulation written as a MuJoCo script
+would write it; a ROS ``rostopic echo -p /joint_states`` export. What is asserted comes from those known
+values: the friction coefficients put in, least-squares theory (the standard errors' coverage), the exact
+derivatives (the derivative bound against the true error), MuJoCo's own dynamics.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dynval.checks.log import ColumnMap, check_log, fit_friction
+from dynval.cli import main
+from dynval.errors import SettingsError, TrajectoryError
+from dynval.references.rnea import joint_torques
+from dynval.robots import load_robot, urdf_bytes
+from dynval.settings import Settings
+from dynval.trajectories.derivatives import derivatives, error_bound
+from dynval.trajectories.spec import build_trajectory, resolve_trajectory
+
+URDF = Path(__file__).resolve().parents[1] / "examples" / "two_link.urdf"
+JOINTS = ("shoulder", "elbow")
+FV = (0.5, 0.2)   # N*m*s/rad, per joint
+FC = (0.3, 0.8)   # N*m
+NOISE = 0.02      # N*m
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return load_robot(str(URDF))
+
+
+@pytest.fixture(scope="module")
+def motion(robot):
+    """401 samples over 4 s of an analytic Fourier motion, with its exact derivatives and RNEA torques."""
+    spec = {"kind": "fourier", "name": "log", "duration": 4.0, "samples": 401, "base_frequency": 0.25,
+            "offset": {"shoulder": 0.2, "elbow": 0.6}, "a": {"shoulder": [0.8, -0.5, 0.3], "elbow": [-0.6, 0.4]},
+            "b": {"shoulder": [0.4, 0.2], "elbow": [0.3, -0.3, 0.2]}}
+    s = build_trajectory(robot, resolve_trajectory(spec))["exact"]
+    tau = joint_torques(robot, s.q, s.v, s.a, settings=Settings())
+    return {"t": s.t, "q": s.extra["theta"], "v": s.v, "a": s.a, "tau": tau}
+
+
+def write_log(path: Path, t, columns: dict) -> Path:
+    names = ["t", *columns]
+    lines = [",".join(names)] + [",".join(repr(float(x)) for x in [t[k], *(columns[c][k] for c in columns)])
+                                 for k in range(len(t))]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def native(path: Path, m, tau, *, rows=slice(None), given=False) -> Path:
+    cols = {j: m["q"][rows, i] for i, j in enumerate(JOINTS)}
+    if given:
+        cols.update({f"qd:{j}": m["v"][rows, i] for i, j in enumerate(JOINTS)})
+        cols.update({f"qdd:{j}": m["a"][rows, i] for i, j in enumerate(JOINTS)})
+    cols.update({f"tau:{j}": tau[rows, i] for i, j in enumerate(JOINTS)})
+    return write_log(path, m["t"][rows], cols)
+
+
+def with_friction(m, seed=1):
+    noise = NOISE * np.random.default_rng(seed).standard_normal(m["tau"].shape)
+    return m["tau"] + np.asarray(FV) * m["v"] + np.asarray(FC) * np.sign(m["v"]) + noise
+
+
+def test_derivative_bound_holds_and_is_tight_on_smooth_signals():
+    """The Richardson bound is at least the true error and at most a few times it (both schemes, equal and
+    jittered steps)."""
+    rng = np.random.default_rng(0)
+    for n in (51, 201, 1001):
+        for jitter in (0.0, 0.3):
+            h = 2.0 / (n - 1)
+            t = np.linspace(0, 2, n) + jitter * h * np.r_[0, rng.uniform(-0.5, 0.5, n - 2), 0]
+            w = np.array([1.7, 3.1])
+            x = np.sin(w * t[:, None] + 0.4)
+            v_true, a_true = w * np.cos(w * t[:, None] + 0.4), -w**2 * np.sin(w * t[:, None] + 0.4)
+            for scheme in ("spline", "central"):
+                v, a = derivatives(t, x, scheme)
+                bv, ba = error_bound(t, x, scheme)
+                ev, ea = np.abs(v - v_true).max(0), np.abs(a - a_true).max(0)
+                assert np.all(bv >= ev) and np.all(ba >= ea), (n, jitter, scheme)
+                assert np.all(bv <= 6 * ev) and np.all(ba <= 6 * ea), (n, jitter, scheme)
+
+
+def test_noise_free_log_residual_is_at_the_derivative_bound(robot, motion, tmp_path):
+    log = native(tmp_path / "clean.csv", motion, motion["tau"])
+    check = check_log(robot, log, references=("rnea", "lagrange"))
+    assert check.passed and check.log.scheme == "spline"
+    for r in check.judged:
+        i = int(r.quantity[3:]) - 1
+        bar = check.bound.torque[i]
+        assert r.verdict == "pass" and r.max_abs_error <= bar <= 5 * r.max_abs_error, (r.quantity, r.reference)
+        assert r.tolerance == pytest.approx(bar)
+    # the velocity and acceleration bounds hold against the motion's exact derivatives
+    s = check.log.samples
+    assert np.all(np.abs(s.a - motion["a"]).max(0) <= check.bound.acceleration)
+    assert np.all(np.abs(s.v - motion["v"]).max(0) <= check.bound.velocity)
+    # the report's own noise-free test signal: the bound holds there too
+    for entry in check.study.meta.blocks["log"]["derivatives"]["test_signal"]:
+        assert entry["qdd_error"] <= entry["qdd_bound"] and entry["qd_error"] <= entry["qd_bound"]
+    # given exact derivatives: no bar, the residual is round-off
+    exact = check_log(robot, native(tmp_path / "given.csv", motion, motion["tau"], given=True), references=("rnea",))
+    assert exact.passed and all(r.max_abs_error < 1e-12 and r.tolerance == 1e-6 for r in exact.judged)
+
+
+def test_friction_is_recovered_within_its_standard_errors(robot, motion, tmp_path):
+    log = native(tmp_path / "friction.csv", motion, with_friction(motion))
+    check = check_log(robot, log, friction=("viscous", "coulomb"), tolerance=5 * NOISE, references=("rnea",))
+    for i, fit in enumerate(check.fits):
+        (fv, fc), (sv, sc) = fit.coefficients, fit.standard_errors
+        assert abs(fv - FV[i]) <= 3 * sv and abs(fc - FC[i]) <= 3 * sc, fit
+        assert sv < 0.02 * FV[i] and sc < 0.02 * FC[i]
+        assert fit.rms_after == pytest.approx(NOISE, rel=0.15)  # what is left is the noise put in
+    assert check.passed and {r.variant for r in check.judged} == {"friction-removed"}
+    # without the fit the same log is beyond the same tolerance on both joints: exit 3, rows say where
+    out = tmp_path / "r"
+    code = main(["check-log", str(URDF), str(log), "--tolerance", str(5 * NOISE), "--references", "rnea",
+                 "--no-figures", "--out", str(out)])
+    assert code == 3
+    doc = json.loads((out / "metrics.json").read_text())
+    failing = [r for r in doc["rows"] if r["kind"] == "method" and r["verdict"] == "fail"]
+    assert {r["quantity"] for r in failing} == {"tau1", "tau2"} and all("t_at_max" in r for r in failing)
+    assert any("BEYOND" in f and "shoulder" in f for f in doc["meta"]["findings"])
+
+
+def test_the_standard_errors_are_calibrated():
+    """Over independent noise draws about 68 % of the estimates lie within one reported standard error."""
+    t = np.linspace(0, 4, 400)
+    qd = 1.3 * np.sin(1.1 * t) + 0.4 * np.cos(3.0 * t)
+    inside = []
+    for seed in range(40):
+        r = 0.5 * qd + 0.3 * np.sign(qd) + NOISE * np.random.default_rng(100 + seed).standard_normal(len(t))
+        fit = fit_friction("j", r, qd, ("viscous", "coulomb"))
+        inside += [abs(c - true) <= se for c, se, true in zip(fit.coefficients, fit.standard_errors, (0.5, 0.3))]
+    assert 0.55 <= np.mean(inside) <= 0.8
+
+
+def test_a_joint_that_disagrees_is_named_with_where(robot, motion, tmp_path):
+    tau = motion["tau"].copy()
+    tau[250:, 1] += 0.05  # the elbow's log drifts by 0.05 N*m after t = 2.5 s
+    log = native(tmp_path / "drift.csv", motion, tau, given=True)
+    check = check_log(robot, log, tolerance=0.01, references=("rnea",))
+    assert not check.passed
+    bad = [r for r in check.judged if r.verdict == "fail"]
+    assert [r.quantity for r in bad] == ["tau2"] and bad[0].max_abs_error == pytest.approx(0.05, abs=1e-9)
+    assert bad[0].k_at_max >= 250
+    assert any(f.startswith("elbow (tau2) against rnea: BEYOND its tolerance 0.01 N*m") for f in check.study.meta.findings)
+
+
+def test_unequal_steps_and_gaps_are_handled_duplicates_refused(robot, motion, tmp_path):
+    keep = np.r_[0:150, 190:401]  # a gap of 0.4 s (40 steps) after k = 149
+    check = check_log(robot, native(tmp_path / "gap.csv", motion, motion["tau"], rows=keep), references=("rnea",))
+    assert check.log.pieces == (150,) and check.passed
+    s = check.log.samples  # the pieces are differentiated apart: no smearing across the gap
+    assert np.abs(s.a - motion["a"][keep]).max() <= check.bound.acceleration.max()
+    short = np.r_[0:150, 190:193, 240:401]  # a piece of three samples between two gaps
+    with pytest.raises(TrajectoryError, match="too few to estimate"):
+        check_log(robot, native(tmp_path / "short.csv", motion, motion["tau"], rows=short), references=("rnea",))
+    text = (tmp_path / "gap.csv").read_text().splitlines()
+    (tmp_path / "dup.csv").write_text("\n".join(text[:11] + [text[10]] + text[11:]) + "\n")
+    code = main(["check-log", str(URDF), str(tmp_path / "dup.csv"), "--no-figures", "--out", str(tmp_path / "d")])
+    assert code == 2
+    with pytest.raises(TrajectoryError, match="a duplicated sample"):
+        check_log(robot, tmp_path / "dup.csv")
+    with pytest.raises(SettingsError, match="--friction takes"):
+        check_log(robot, tmp_path / "gap.csv", friction=("stribeck",))
+
+
+def test_a_ros_joint_states_export(robot, motion, tmp_path):
+    """``rostopic echo -p /joint_states``: %time in ns since 1970, text columns, joints by index."""
+    t_ns = 1_718_000_000_123_456_789 + np.round(motion["t"] * 1e9).astype(np.int64)
+    head = ["%time", "field.header.seq", "field.header.stamp", "field.header.frame_id", "field.name0", "field.name1",
+            "field.position0", "field.position1", "field.velocity0", "field.velocity1", "field.effort0",
+            "field.effort1"]
+    tau = with_friction(motion)
+    lines = [",".join(head)]
+    for k in range(len(t_ns)):
+        lines.append(",".join([str(t_ns[k]), str(k), str(t_ns[k]), "", "shoulder", "elbow",
+                               *(repr(float(x)) for x in (*motion["q"][k], *motion["v"][k], *tau[k]))]))
+    path = tmp_path / "joint_states.csv"
+    path.write_text("\n".join(lines) + "\n")
+    cmap = ColumnMap.parse("t=%time,q=field.position{i},qd=field.velocity{i},tau=field.effort{i}", time_scale=1e-9)
+    ros = check_log(robot, path, columns=cmap, friction=("viscous", "coulomb"), tolerance=5 * NOISE,
+                    references=("rnea",))
+    mine = check_log(robot, native(tmp_path / "same.csv", motion, tau), friction=("viscous", "coulomb"),
+                     tolerance=5 * NOISE, references=("rnea",))
+    assert np.array_equal(ros.log.samples.t, np.round(motion["t"] * 1e9) * 1e-9)  # ns resolution kept
+    assert ros.log.given == ("qd:elbow", "qd:shoulder")
+    for a, b in zip(ros.fits, mine.fits):
+        assert np.allclose(a.coefficients, b.coefficients, atol=3 * max(b.standard_errors))
+    with pytest.raises(TrajectoryError, match="no '%time' column"):
+        check_log(robot, native(tmp_path / "plain.csv", motion, tau), columns=cmap)
+
+
+def test_a_mujoco_simulation_log(robot, tmp_path):
+    """A MuJoCo script's log (time, qpos[i], qvel[i], qacc[i], qfrc_applied[i]) of the same URDF driven by a PD
+    loop: MuJoCo's dynamics and Pinocchio's agree on every logged state."""
+    mujoco = pytest.importorskip("mujoco")
+    from dynval.references.mujoco import prepared_urdf  # the URDF as MuJoCo should read it (no meshes)
+
+    model = mujoco.MjModel.from_xml_string(prepared_urdf(urdf_bytes(robot))[0])
+    model.opt.timestep = 1e-3
+    model.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    data = mujoco.MjData(model)
+    data.qpos[:] = (0.3, 0.5)
+    rows = []
+    for k in range(600):
+        goal = np.array([0.3 + 0.4 * np.sin(2.0 * data.time), 0.5 + 0.5 * np.sin(3.0 * data.time)])
+        data.qfrc_applied[:] = 60.0 * (goal - data.qpos) - 8.0 * data.qvel  # a PD drive in the script
+        mujoco.mj_forward(model, data)
+        rows.append([data.time, *data.qpos, *data.qvel, *data.qacc, *data.qfrc_applied])
+        mujoco.mj_step(model, data)
+    head = ["time", "qpos[0]", "qpos[1]", "qvel[0]", "qvel[1]", "qacc[0]", "qacc[1]", "qfrc_applied[0]",
+            "qfrc_applied[1]"]
+    path = tmp_path / "mujoco.csv"
+    path.write_text("\n".join([",".join(head)] + [",".join(repr(float(x)) for x in r) for r in rows]) + "\n")
+    cmap = ColumnMap.parse("t=time,q=qpos[{i}],qd=qvel[{i}],qdd=qacc[{i}],tau=qfrc_applied[{i}]")
+    check = check_log(robot, path, columns=cmap, references=("rnea", "lagrange"))
+    assert check.passed and all(r.max_abs_error < 1e-9 for r in check.judged)
+    # positions only (velocities and accelerations estimated): within the derivative bound
+    only_q = ColumnMap.parse("t=time,q=qpos[{i}],tau=qfrc_applied[{i}]")
+    est = check_log(robot, path, columns=only_q, references=("rnea",))
+    assert est.passed and all(r.max_abs_error > 1e-9 for r in est.judged)
