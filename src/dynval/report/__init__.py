@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from . import engine_figures  # noqa: F401  (registers the figures every report draws first)
 from .figures import figure_choice
 from .files import dumps_json, metrics_document, series_csv, write_folder_atomically, write_text
 from .markdown import render_markdown

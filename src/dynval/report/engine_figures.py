@@ -28,8 +28,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .figures import (PALETTE, Caption, ErrorCurve, FigureJob, SkipFigure, _fmt, error_curves, layout_figure,
-                      mark_undefined, set_log_y)
+from .figures import (EVERY_REPORT, PALETTE, Caption, ErrorCurve, FigureJob, SkipFigure, _fmt, error_curves,
+                      layout_figure, mark_undefined, set_log_y)
 
 #: The source of a simulation's target series (the motion it was asked to follow).
 TARGET_SOURCE = "plan"
@@ -497,3 +497,6 @@ def draw_simulations(study, rows: Sequence[Any]):
             + ("; dotted vertical line: " + ", ".join(f"{m.get('label', '')} (k = {m['k']})" for m in marks)
                if marks else "") + ".")
     return fig, Caption(see, text)
+
+
+EVERY_REPORT.append(engine_jobs)

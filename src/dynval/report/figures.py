@@ -81,6 +81,9 @@ STYLE: dict[str, Any] = {
 }
 
 #: Figure sets: ``study.meta.figure_set`` -> "module:function" returning the set's FigureJobs.
+#: The job lists every report draws first, ``(study) -> [FigureJob]`` (:mod:`dynval.report.engine_figures`
+#: adds the engines' agreement and the simulations when it is imported, as :mod:`dynval.report` does).
+EVERY_REPORT: list[Callable[[Any], list["FigureJob"]]] = []
 FIGURE_SETS: dict[str, str] = {}  # filled by the cases that have figure sets (the paper registers "paper")
 
 
@@ -650,9 +653,7 @@ def figure_jobs(study, *, which: str | bool = "default") -> list[FigureJob]:
     which = figure_choice(which)
     if which == "none":
         return []
-    from .engine_figures import engine_jobs
-
-    jobs: list[FigureJob] = list(engine_jobs(study))
+    jobs: list[FigureJob] = [job for make in EVERY_REPORT for job in make(study)]
     name = study.meta.figure_set
     if name:
         target = FIGURE_SETS.get(str(name))
