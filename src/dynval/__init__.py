@@ -23,6 +23,11 @@ from .errors import DynvalError, NotApplicableError, TrajectoryError
 from .frames import to_dataframe
 from .methods import Method, register_method
 from .metrics import Row, Series, Tolerance, compare
+
+# The top layer: the paper's case registers its robots, trajectories, methods and figures on import.
+from .paper.path import paper_path  # noqa: E402
+from .paper.study import paper_study  # noqa: E402
+from .paper.trajectory import PaperSpec  # noqa: E402
 from .references import Reference, register_reference
 from .report import write_report
 from .robots import Robot, known_robots, load_robot
@@ -33,13 +38,9 @@ from .trajectories.common import JointLimitWarning
 from .trajectories.csv_file import CsvSpec
 from .trajectories.fourier import FourierSpec
 from .trajectories.quintic import QuinticSpec
-from .trajectories.spec import build_trajectory, resolve_trajectory as load_trajectory
+from .trajectories.spec import build_trajectory
+from .trajectories.spec import resolve_trajectory as load_trajectory
 from .validate import compare_engines, validate
-
-# The top layer: the paper's case registers its robots, trajectories, methods and figures on import.
-from .paper.path import paper_path  # noqa: E402
-from .paper.study import paper_study  # noqa: E402
-from .paper.trajectory import PaperSpec  # noqa: E402
 
 __all__ = ["CsvSpec", "DynvalError", "FourierSpec", "JointLimitWarning", "Load", "Method", "NotApplicableError",
            "PaperSpec", "QuinticSpec", "Reference", "ReportMeta", "Robot", "Row", "Samples", "Series", "Settings",

@@ -50,7 +50,28 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from .io import dumps_json, versions as io_versions, write_atomically
+from .cli.options import Parser as _Parser
+from .cli.options import whole_number_option
+from .closures import ClosedLoop
+from .coordinates import absolute_to_relative
+from .errors import DynvalError, NotApplicableError, SettingsError, TrajectoryError
+from .io import dumps_json, write_atomically
+from .io import versions as io_versions
+from .methods import METHODS
+from .paper.case import PAPER
+from .paper.path import paper_path
+from .paper.sixr2t import sixr2t_samples
+from .paper.study import TRAJECTORIES, paper_study
+from .references import REFERENCES
+from .references.batched import available_cpus, kinetic_energy
+from .references.batched import default_threads as batched_threads
+from .references.rnea import joint_torques
+from .report import write_report
+from .robots import load_robot, with_gravity
+from .settings import Load, Settings
+from .trajectories import Samples
+from .trajectories.fourier import fourier_series
+from .trajectories.joints import JointMap
 
 SCHEMA = "dynval.bench/1"
 #: Sample counts of a full run and of ``--quick``.
@@ -131,7 +152,6 @@ class FourierMotion:
         self._to = to_pinocchio
 
     def state(self, t, segment: int):
-        from .trajectories.fourier import fourier_series
 
         scalar = np.ndim(t) == 0
         q, v, acc = fourier_series(np.atleast_1d(np.asarray(t, dtype=float)), self.offset, self.a, self.b, self.wf)
@@ -142,7 +162,6 @@ class FourierMotion:
 def _fourier(n: int, offset: np.ndarray, amplitude: np.ndarray, *, seed: int, dt: float = DT):
     """t (N,), q, qd, qdd (N, len(offset)) of a seeded finite Fourier series (exact derivatives), and
     (offset, a, b, wf), its coefficients."""
-    from .trajectories.fourier import fourier_series
 
     wf = 2 * np.pi * BASE_FREQUENCY
     offset = np.asarray(offset, float)
@@ -162,9 +181,6 @@ def period_samples(dt: float = DT) -> int:
 
 def _paper_2r_samples(n: int, *, seed: int, amplitude: float, name: str):
     """Fourier series in the paper's absolute angles around the paper path's start pose."""
-    from .coordinates import absolute_to_relative
-    from .paper.path import paper_path
-    from .trajectories import Samples
 
     phi0 = paper_path(sampling="exact").phi[0]  # the paper's elbow-up start pose (rad)
     t, phi, omega, eps, coeffs = _fourier(n, phi0, np.full(2, amplitude), seed=seed)
@@ -180,7 +196,6 @@ def _paper_2r_samples(n: int, *, seed: int, amplitude: float, name: str):
 
 def _tile(samples, n: int):
     """The first period of periodic samples repeated to n samples (t = k * DT)."""
-    from .trajectories import Samples
 
     p = samples.n
     reps = -(-n // p)
@@ -201,7 +216,6 @@ def head(samples, m: int):
     """The first ``m`` samples (arrays of ``extra`` cut too; a continuous motion ends at sample m - 1)."""
     import copy
 
-    from .trajectories import Samples
 
     n = samples.n
 
@@ -247,8 +261,6 @@ def synthetic_samples(robot, n: int, *, seed: int = SEED, name: str = "bench-fou
     if robot.name == "paper-2r":
         return _paper_2r_samples(n, seed=seed, amplitude=PAPER_AMPLITUDES[0], name=name)
     if robot.closures:
-        from .errors import TrajectoryError
-        from .paper.sixr2t import sixr2t_samples
 
         last: Exception | None = None
         for amplitude in PAPER_AMPLITUDES:
@@ -264,7 +276,6 @@ def synthetic_samples(robot, n: int, *, seed: int = SEED, name: str = "bench-fou
             return _tile(one, n)
         raise last  # type: ignore[misc]
     from .trajectories.common import joint_samples
-    from .trajectories.joints import JointMap
 
     jmap = JointMap.from_model(robot.model, robot_name=robot.name)
     offset, amplitude = _joint_amplitudes(jmap)
@@ -280,8 +291,6 @@ def synthetic_samples(robot, n: int, *, seed: int = SEED, name: str = "bench-fou
 def bench_settings(robot):
     """The settings of a robot's benchmark: the paper's for its arms (gravity -y, RT at C); for other arms
     gravity -z and a 10 N downward load at the model's last frame (so that the load path is timed too)."""
-    from .paper.case import PAPER
-    from .settings import Load, Settings
 
     if robot.name in ("paper-2r", "paper-6r2t"):
         return PAPER.settings()
@@ -322,7 +331,6 @@ class Context:
     @property
     def model(self):
         if "model" not in self.cache:
-            from .robots import with_gravity
 
             self.cache["model"] = with_gravity(self.robot.model, self.settings.gravity_vector)
         return self.cache["model"]
@@ -349,8 +357,6 @@ def _reference_item(spec) -> Item:
 
 def _pipeline(threads: int | None):
     def prepare(ctx: Context, samples):
-        from .references.batched import kinetic_energy
-        from .references.rnea import joint_torques
 
         t = ctx.threads if threads is None else threads
 
@@ -435,7 +441,6 @@ PROX = (1e-12, 1e-8, 20)
 def _constraint_dynamics_loop(ctx: Context, samples):
     import pinocchio as pin
 
-    from .closures import ClosedLoop
 
     loop = ClosedLoop(ctx.model, ctx.robot.closures)
     model, data = loop.model, loop.model.createData()
@@ -479,8 +484,6 @@ def baseline_items(robot, parallel: int) -> list[Item]:
 def items_for(robot, threads: int, parallel: int = 1) -> list[Item]:
     """Every method, every reference, the pipeline (on ``threads``; and on ``parallel`` threads when that is
     more) and the baselines, in that order."""
-    from .methods import METHODS
-    from .references import REFERENCES
 
     items = [_method_item(spec) for spec in METHODS.values()]
     items += [_reference_item(spec) for spec in REFERENCES.values()]
@@ -585,7 +588,6 @@ def _measure_size(states: Sequence[_State], ctx: Context, samples, budget: Budge
     The repeats run in rounds over the items (one call of each item per round), so that a change of the
     machine's load during the size is shared by all items and the ratios between them stay fair.
     """
-    from .errors import NotApplicableError
 
     n = samples.n
     active: list[tuple[_State, dict[str, Any], Callable[[], Any], int, list[float]]] = []
@@ -760,7 +762,6 @@ def bench_robot(spec: str, sizes: Sequence[int], budget: Budget, *, threads: int
     ``threads``: of the pipeline and the references (the library's default); ``parallel``: the threads of
     the extra ``pipeline xP`` and ``pin.rneaInParallel xP`` items (default: the CPUs available).
     """
-    from .robots import load_robot
 
     name, model, stem = _robot_label(spec)
     doc: dict[str, Any] = {"schema": SCHEMA, "robot": {"spec": spec, "file": stem}}
@@ -774,7 +775,6 @@ def bench_robot(spec: str, sizes: Sequence[int], budget: Budget, *, threads: int
     doc["settings"] = {"gravity": list(ctx.settings.gravity),
                        "load": None if ctx.settings.load is None else
                        {"frame": ctx.settings.load.frame, "force": list(ctx.settings.load.force)}}
-    from .references.batched import available_cpus
 
     items = items_for(robot, threads, available_cpus() if parallel is None else parallel)
     if only:
@@ -832,8 +832,6 @@ def bench_paper_study(*, repeats: int, figures: bool = True, figure_repeats: int
     ``figure_repeats`` runs), literal model."""
     import tempfile
 
-    from .paper.study import TRAJECTORIES, paper_study
-    from .report import write_report
 
     doc: dict[str, Any] = {"trajectories": list(TRAJECTORIES), "model": "literal", "repeats": repeats,
                            "figure_repeats": figure_repeats if figures else 0}
@@ -1163,7 +1161,6 @@ def write_json(doc: dict[str, Any], path: Path) -> Path:
 # --- entry points ----------------------------------------------------------------------------------
 
 def default_threads() -> int:
-    from .references.batched import default_threads as batched_threads
 
     return batched_threads()
 
@@ -1192,7 +1189,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _int_list(text: str, what: str) -> list[int]:
-    from .errors import SettingsError
 
     try:
         out = [int(float(x)) for x in text.split(",") if x.strip()]
@@ -1205,7 +1201,6 @@ def _int_list(text: str, what: str) -> list[int]:
 
 def run(args: argparse.Namespace) -> int:
     """Run the benchmark as parsed by :func:`add_arguments`; 0 on success."""
-    from .errors import SettingsError
 
     # OpenMP threads that spin after a parallel call would steal the core of the next measurement
     # (effective only if Pinocchio's OpenMP runtime is not loaded yet; recorded in machine.environment)
@@ -1221,7 +1216,6 @@ def run(args: argparse.Namespace) -> int:
             raise SettingsError(f"--budget must be positive, got {args.budget!r}")
         budget = Budget(run_s=run_s, total_s=2 * run_s, max_repeats=budget.max_repeats, max_bytes=budget.max_bytes)
     if args.threads is not None:
-        from .cli.options import whole_number_option
 
         os.environ["DYNVAL_THREADS"] = str(whole_number_option(args.threads, "threads"))
     threads = default_threads()
@@ -1285,8 +1279,6 @@ def add_subcommand(sub) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``python benchmarks/run.py [options]`` (the same options as ``dynval bench``)."""
-    from .cli.options import Parser as _Parser
-    from .errors import DynvalError
 
     parser = _Parser(prog="benchmarks/run.py", description=__doc__.splitlines()[0])
     add_arguments(parser)

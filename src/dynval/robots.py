@@ -30,7 +30,17 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .errors import ModelError, UnknownRobotError, UnsafeFileError
+from .errors import ModelError, NotApplicableError, SettingsError, UnknownRobotError, UnsafeFileError
+from .urdf_checks import (
+    MAX_JOINTS,
+    check_size,
+    check_urdf,
+    first_native_error,
+    native_stderr_captured,
+    parser_stack_bytes,
+    with_world_link,
+)
+from .xacro_files import expand_if_xacro
 
 #: Folder of the URDF files shipped with dynval (the paper's arms).
 URDF_DIR = Path(__file__).resolve().parent / "urdf"
@@ -255,7 +265,6 @@ def resolve_robot(name_or_path: str | os.PathLike[str], *, model: str = "literal
         UnknownRobotError: nothing of that name or path exists.
         SettingsError: an unknown model label for a paper arm.
     """
-    from .errors import SettingsError
 
     text = os.fspath(name_or_path)
     key = {"2r": "paper-2r", "6r2t": "paper-6r2t"}.get(text, text)
@@ -322,8 +331,6 @@ def load_robot(robot: str | os.PathLike[str], *, model: str = "literal", closure
     Raises:
         ModelError (and subclasses): unreadable, unsafe or inconsistent URDF.
     """
-    from .urdf_checks import (MAX_JOINTS, check_size, check_urdf, first_native_error, native_stderr_captured,
-                              with_world_link)
 
     path, label = resolve_robot(robot, model=model)
     check_size(path)
@@ -333,7 +340,6 @@ def load_robot(robot: str | os.PathLike[str], *, model: str = "literal", closure
         raise ModelError(f"{path}: cannot read: {exc.strerror}", path=str(path)) from None
     check_xml_safe(data, path.name)
     sha = hashlib.sha256(data).hexdigest()
-    from .xacro_files import expand_if_xacro
 
     expanded = expand_if_xacro(data, path, package_dirs=package_dirs, xacro_args=xacro_args)
     if expanded is not None:  # the file alone does not fix the robot: hash what it expands to
@@ -375,7 +381,6 @@ def _build_model(pin: Any, text: str, *, joints: int, mimic: bool) -> Any:
     recurses once per joint of a chain; see :data:`~dynval.urdf_checks.MAX_JOINTS`)."""
     import threading
 
-    from .urdf_checks import parser_stack_bytes
 
     out: list[Any] = []
     failed: list[BaseException] = []
@@ -416,7 +421,6 @@ def urdf_bytes(robot: Robot) -> bytes:
     if robot.urdf:
         return robot.urdf
     if robot.path is None:
-        from .errors import NotApplicableError
 
         raise NotApplicableError(f"{robot.name}: no URDF behind the robot", robot=robot.name)
     try:

@@ -31,10 +31,10 @@ from typing import Any, Literal, Mapping, Sequence
 
 from .errors import MethodError, MethodWarning, NotApplicableError, SettingsError
 from .methods import METHODS, Method, resolve_method
-from .metrics import (ENGINE_FAMILIES, TARGET_SOURCE, Row, Series, Tolerance, agreement, compare_all,
-                      cross_rows, family)
+from .metrics import ENGINE_FAMILIES, TARGET_SOURCE, Row, Series, Tolerance, agreement, compare_all, cross_rows, family
 from .profiles import profile_of
 from .references import REFERENCES, default_references, on_request
+from .references.mujoco import CONVENTIONS as MUJOCO_CONVENTIONS
 from .robots import LoadOptions, Robot, description_settings, load_robot
 from .settings import Load, Servo, Settings, load_from_spec, parse_gravity, parse_load  # noqa: F401
 from .trajectories import Samples
@@ -409,7 +409,6 @@ def run_study(request: StudyRequest) -> Study:
         ran_mujoco = "mujoco" not in study.notes and any(s.source == "mujoco" for s in study.series)
         conventions = COMPARE_CONVENTIONS + (COMPARE_CLOSED_LOOP_CONVENTIONS if robot.closures else ())
         if ran_mujoco:
-            from .references.mujoco import CONVENTIONS as MUJOCO_CONVENTIONS
 
             conventions += tuple(MUJOCO_CONVENTIONS)
         title = (f"dynval compare: {robot.name} on {first.name}: Pinocchio" + (" and MuJoCo" if ran_mujoco else "")

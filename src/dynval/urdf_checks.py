@@ -70,8 +70,16 @@ from urllib.parse import unquote, urlsplit
 
 import numpy as np
 
-from .errors import (FloatingBaseError, InertialError, JointError, KinematicTreeError, MalformedURDFError,
-                     UnsafeFileError, URDFSizeError)
+from .closures import actuated_joints
+from .errors import (
+    FloatingBaseError,
+    InertialError,
+    JointError,
+    KinematicTreeError,
+    MalformedURDFError,
+    UnsafeFileError,
+    URDFSizeError,
+)
 
 #: Joint types of the URDF specification.
 JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
@@ -904,7 +912,6 @@ def summary_lines(robot: Any) -> list[str]:
             lines.append("joint damping/friction ignored (not part of inverse dynamics): " + ", ".join(summary.damped))
         lines += [f"warning: {w}" for w in robot.warnings]
     if robot.closures:
-        from .closures import actuated_joints
 
         rows = sum(c.size for c in robot.closures)
         lines.append(f"loop closures: {len(robot.closures)} ({rows} constraint rows: {model.nv - rows} degrees of "

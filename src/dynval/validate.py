@@ -18,7 +18,7 @@ from .methods.user import as_method
 from .metrics import Tolerance
 from .robots import LoadOptions, Robot
 from .settings import Load, Settings
-from .study import Study, StudyRequest, run_study
+from .study import COMPARE_REFERENCES, Study, StudyRequest, run_study
 
 
 def validate(robot: str | os.PathLike[str] | Robot, trajectory: Any, *, model: str | None = None,
@@ -81,7 +81,6 @@ def compare_engines(robot: str | os.PathLike[str] | Robot, trajectory: Any, *, m
         NotApplicableError: ``mujoco=True`` and MuJoCo cannot be used here (not installed, a closed loop, a
             URDF it refuses).
     """
-    from .study import COMPARE_REFERENCES
 
     references = tuple(r for r in COMPARE_REFERENCES if r != "mujoco")
     study = run_study(_request("compare", robot, trajectory, model=model, closures=closures, methods=(),

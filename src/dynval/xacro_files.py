@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any, Iterator, Mapping
 
 from .errors import XacroError
+from .urdf_checks import MAX_URDF_BYTES
 
 #: The xacro namespaces seen in the wild (ROS 1 and ROS 2 spellings).
 XACRO_NAMESPACES = ("http://www.ros.org/wiki/xacro", "http://ros.org/wiki/xacro", "http://wiki.ros.org/xacro",
@@ -87,7 +88,6 @@ def expand_if_xacro(data: bytes, path: Path, *, package_dirs: Mapping[str, str |
             detail = f"{detail} ({first})"
         raise XacroError(f"{path.name}: xacro cannot expand it: {detail}", path=str(path)) from None
     out = text.encode("utf-8")
-    from .urdf_checks import MAX_URDF_BYTES
 
     if len(out) > MAX_URDF_BYTES:
         raise XacroError(f"{path.name}: refused: it expands to {len(out)} bytes, more than any robot description "

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import argparse
 
+from ..bench import run
+
 
 def add_subcommand(sub) -> None:
     from ..bench import add_arguments  # the benchmark machinery, only for this command (start-up time)
@@ -15,7 +17,6 @@ def add_subcommand(sub) -> None:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from ..bench import run
 
     return run(args)
 

@@ -9,10 +9,14 @@ from pathlib import Path
 from typing import Callable
 
 from ..errors import SettingsError
+from ..report import write_report
 from ..report.figures import FIGURE_CHOICES
+from ..report.files import check_target
+from ..report.terminal import progress
 from ..robots import LoadOptions
 from ..settings import Servo, parse_gravity, parse_load
 from ..study import Study
+from ..trajectories.common import JointLimitWarning
 
 
 class Parser(argparse.ArgumentParser):
@@ -154,10 +158,6 @@ def study_and_report(args: argparse.Namespace, compute: Callable[[], Study], *, 
     Warnings the study triggers that a user should read (a joint limit left with --allow-limits...) are
     printed once each as ``dynval: warning: ...`` on stderr.
     """
-    from ..report import write_report
-    from ..report.files import check_target
-    from ..report.terminal import progress
-    from ..trajectories.common import JointLimitWarning
 
     out = Path(args.out)
     check_target(out, force=args.force)  # fail before computing anything

@@ -26,6 +26,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..blocks import blocks
+from ..coordinates import forces_absolute_to_relative
 from ..errors import NotApplicableError, SettingsError
 from ..metrics import Series
 from ..quantities import generalized_force_series, world_force_series
@@ -112,8 +114,6 @@ def kinetostatics_arrays(p: Planar2R, phi: np.ndarray, omega: np.ndarray, eps: n
 
 def run(robot: Robot, samples: Samples, *, variant: str, settings: Settings) -> list[Series]:
     """The kinetostatics method: M1, M2 (both coordinate sets), RAx, RAy, RBx, RBy."""
-    from ..blocks import blocks
-    from ..coordinates import forces_absolute_to_relative
 
     p = Planar2R.from_robot(robot)
     gy, rt = planar_loads(settings, robot.name)

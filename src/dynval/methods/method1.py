@@ -54,7 +54,12 @@ from itertools import product
 
 import numpy as np
 
-from ..errors import SettingsError
+from ..blocks import blocks
+from ..errors import NotApplicableError, SettingsError, TrajectoryError
+from ..metrics import Series
+from .bodies import own_inertias, rotating_joints, twice_kinetic_energy
+from .kinetostatics import point_kinematics
+from .planar2r import Planar2R
 
 DENS = ("med", "inst")
 AVGS = ("midrange", "midrange-no-k0", "mean")
@@ -228,8 +233,6 @@ def planar2r_two_t(p, phi: np.ndarray, omega: np.ndarray) -> np.ndarray:
     2T = m1*|v_S1|^2 + JS1*omega1^2 + m2*|v_S2|^2 + JS2*omega2^2, with v_S1, v_S2 from
     :func:`dynval.methods.kinetostatics.point_kinematics` (absolute angles phi, rad; speeds, rad/s).
     """
-    from ..blocks import blocks
-    from .kinetostatics import point_kinematics
 
     out = np.empty(len(phi))
     for sl in blocks(len(phi)):  # per-sample formulas, evaluated on cache-sized blocks (dynval.blocks)
@@ -269,21 +272,18 @@ def _energy(robot, samples) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[in
     Raises:
         NotApplicableError: an arm without a rotating joint (joint coordinates).
     """
-    from ..errors import NotApplicableError
 
     global _LAST
     last = _LAST  # read once: another thread may replace it
     if last[0] is robot and last[1] is samples:
         return last[2]
     if samples.phi is not None:
-        from .planar2r import Planar2R
 
         p = Planar2R.from_robot(robot)
         omega = samples.omega
         two_t = planar2r_two_t(p, samples.phi, omega)
         out = (omega, two_t, np.array([p.js1, p.js2]), [1, 2], "absolute")
     else:
-        from .bodies import own_inertias, rotating_joints, twice_kinetic_energy
 
         joints = rotating_joints(robot.model)
         if not joints:
@@ -319,8 +319,6 @@ def run(robot, samples, *, variant: str, settings) -> list:
             difference over the constant step 1/FV).
         SettingsError: an unknown variant.
     """
-    from ..errors import NotApplicableError, TrajectoryError
-    from ..metrics import Series
 
     v = Method1Variant.parse(variant)
     try:

@@ -72,6 +72,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..blocks import blocks
+from ..coordinates import relative_to_absolute
 from ..errors import NotApplicableError, SettingsError, TrajectoryError
 from ..metrics import Series
 from ..quantities import world_force_series
@@ -223,7 +225,6 @@ def method2_arrays(p: Planar2R, phi: np.ndarray, omega: np.ndarray, *, fv: float
     The per-sample part (eq. 5 at each sample) is evaluated on cache-sized blocks (:mod:`dynval.blocks`),
     the averages and the backward difference over all samples.
     """
-    from ..blocks import blocks
 
     if isinstance(variant, str):
         variant = Method2Variant.parse(variant)
@@ -255,7 +256,6 @@ def method2_arrays(p: Planar2R, phi: np.ndarray, omega: np.ndarray, *, fv: float
 
 def link_motion(samples: Samples) -> tuple[np.ndarray, np.ndarray]:
     """The absolute phi (rad) and omega (rad/s) of a 2R arm's samples (from q, v when phi is absent)."""
-    from ..coordinates import relative_to_absolute
 
     if samples.phi is not None:
         return np.asarray(samples.phi, float), np.asarray(samples.omega, float)

@@ -35,9 +35,28 @@ from typing import Any, Callable, Sequence
 import numpy as np
 from matplotlib.ticker import MaxNLocator
 
-from ..report.figures import (MARK_LABEL, Caption, Curve, FigureJob, SkipFigure, clamp_to, draw_marks,
-                              focus_limits, layout_figure, log_helps, mark_undefined, new_figure,
-                              plot_curves, set_log_y)
+from ..errors import NotApplicableError
+from ..methods.kinetostatics import point_kinematics
+from ..methods.planar2r import Planar2R
+from ..report.figures import (
+    MARK_LABEL,
+    Caption,
+    Curve,
+    FigureJob,
+    SkipFigure,
+    clamp_to,
+    draw_marks,
+    focus_limits,
+    layout_figure,
+    log_helps,
+    mark_undefined,
+    new_figure,
+    plot_curves,
+    set_log_y,
+)
+from ..robots import PAPER_ROBOTS, URDF_DIR
+from .case import PAPER
+from .path import ik_numeric, link_angle
 
 #: The reading of each method that the paper itself computes (its figures show these).
 PAPER_READING = {"kinetostatics": "printed", "method1": "med-midrange-inst", "method2": "omega-mean",
@@ -73,10 +92,7 @@ class PaperData:
     """The samples, point kinematics and series index a paper figure needs (built once per study)."""
 
     def __init__(self, study) -> None:
-        from ..methods.kinetostatics import point_kinematics
-        from ..methods.planar2r import Planar2R
 
-        from ..errors import NotApplicableError
 
         self.study = study
         self.marks = list(study.meta.marks)
@@ -113,8 +129,6 @@ class PaperData:
     def paper_ik(self) -> dict[str, np.ndarray]:
         """B and the angles by the paper's route: a numerical solve from (1, 1) at every k (scipy)."""
         if self._paper_ik is None:
-            from .case import PAPER
-            from .path import ik_numeric, link_angle
 
             s = self.samples(OWN)
             xc, yc = s.extra["xc"], s.extra["yc"]
@@ -846,7 +860,6 @@ def _a10(d: PaperData):
 
 def _point_dynamic(d: PaperData, point: str, name: str):
     """A11-A13: velocities/accelerations of a point with Method 1's ωᴰ, εᴰ (left) and eq. 17's (right)."""
-    from ..methods.kinetostatics import point_kinematics
 
     source = "method1"
     variant = d.variant(source)
@@ -942,7 +955,6 @@ def _right_legend(ax) -> None:
 def _fig15(d: PaperData):
     import pinocchio as pin
 
-    from ..robots import PAPER_ROBOTS, URDF_DIR
 
     label = d.study.robot.model_label if d.study.robot.model_label in PAPER_ROBOTS["paper-6r2t"] else "literal"
     path = URDF_DIR / PAPER_ROBOTS["paper-6r2t"][label]

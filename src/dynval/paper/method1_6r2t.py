@@ -31,8 +31,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import NotApplicableError, TrajectoryError
-from ..metrics import Series
 from ..methods.method1 import VARIANTS, Method1Variant, _why, method1_core
+from ..metrics import Series
+from .sixr2t import SixR2T, body_states
 
 __all__ = ["VARIANTS", "element_energy", "run_four", "run_six"]
 
@@ -46,7 +47,6 @@ def element_energy(robot, samples, *, bodies: str) -> dict[str, np.ndarray]:
     Also returns ``sliding`` (N,): mu3*dL3^2 + mu4*dL4^2 (J), the energy the four-element model omits
     (twice the relative kinetic energy of each actuator's cylinder and rod).
     """
-    from .sixr2t import SixR2T, body_states
 
     if bodies not in ELEMENT_MODELS:
         raise ValueError(f"bodies must be one of {ELEMENT_MODELS}")

@@ -18,22 +18,22 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..closures import close_trajectory
+from ..coordinates import absolute_to_relative
 from ..metrics import Series
+from ..references.batched import rnea_batch, zero_gravity
+from ..references.crba import mass_matrices, path_inertia
+from ..references.premise_method1 import PathGeometry, link_geometry, premise_solution
 from ..robots import Robot
 from ..settings import Settings
 from ..trajectories import Samples
+from .sixr2t import INDEPENDENT, SixR2T, element_angles, planar_part
 
 APPLIES_TO = ("method1-4", "method1-6")
 
 
 def geometry_6r2t(arm, planar):
     """``(c, u, branch) -> PathGeometry`` of the 6R2T arm (elements as columns), for premise_solution."""
-    from ..closures import close_trajectory
-    from ..coordinates import absolute_to_relative
-    from .sixr2t import INDEPENDENT, element_angles
-    from ..references.batched import rnea_batch, zero_gravity
-    from ..references.crba import mass_matrices, path_inertia
-    from ..references.premise_method1 import PathGeometry, link_geometry
 
     model = arm.model
 
@@ -54,8 +54,6 @@ def geometry_6r2t(arm, planar):
 
 def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
     """The premise of ``method1-4``/``method1-6``: T, omega1..4, eps1..4 (NotApplicableError on other arms)."""
-    from .sixr2t import SixR2T, planar_part
-    from ..references.premise_method1 import premise_solution
 
     arm = SixR2T.from_robot(robot)
     planar = planar_part(arm)

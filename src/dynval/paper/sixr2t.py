@@ -40,10 +40,14 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..closures import ClosedLoop, DeadPointError, check_limits, close_trajectory, v_index
-from ..errors import NotApplicableError
+from ..coordinates import absolute_to_relative
+from ..errors import NotApplicableError, SettingsError, TrajectoryError
+from ..methods.bodies import forward
+from ..methods.planar2r import Planar2R
 from ..robots import Robot
 from ..trajectories import Samples
 from .case import PAPER, PaperCase
+from .path import SAMPLINGS, exact_derivatives, ik_closed_form, link_angle, paper_path
 
 INDEPENDENT = ("joint_A", "joint_B")
 #: quantity name -> actuated (prismatic) joint.
@@ -113,7 +117,6 @@ def body_states(model: Any, q: np.ndarray, v: np.ndarray, a: np.ndarray | None =
     per-body constants ``mass`` (nb,) kg, ``izz`` (nb,) kg*m^2 about the centre of mass, ``lever``
     (nb, 3) the centre of mass in the body frame (m). All revolute axes are along z (planar arm).
     """
-    from ..methods.bodies import forward
 
     q, v = np.atleast_2d(q), np.atleast_2d(v)
     mass = np.array([float(model.inertias[j].mass) for j in range(1, model.njoints)])
@@ -184,7 +187,6 @@ def sixr2t_samples(robot: Robot, case: PaperCase = PAPER, *, sampling: str = "pa
         NotApplicableError: not the 6R2T arm. ClosureError: a loop cannot be closed at some k.
         DeadPointError: an actuator at or through a dead point. TrajectoryError: a joint outside its travel.
     """
-    from .path import paper_path
 
     arm = SixR2T.from_robot(robot)
     base = paper_path(case, sampling=sampling, ik=ik) if base is None else base
@@ -241,7 +243,6 @@ def joint_positions(robot: Robot, samples: Samples, k: Sequence[int] | int) -> d
     index = {int(kk): i for i, kk in enumerate(samples.k)}
     missing = [int(kk) for kk in ks if int(kk) not in index]
     if missing:
-        from ..errors import SettingsError
 
         raise SettingsError(f"no sample k = {missing[0]} in {samples.name!r}", k=missing[0])
     points = list(POINTS) + [("rod3_tip", "frame", "rod3_tip"), ("rod4_tip", "frame", "rod4_tip")]
@@ -290,8 +291,6 @@ class SixR2TMotion:
         self._guess: np.ndarray | None = None
 
     def state(self, t: float, segment: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        from ..coordinates import absolute_to_relative
-        from .path import exact_derivatives, ik_closed_form, link_angle
 
         case = self.case
         c, cdot = path_state(float(t), int(segment), case)
@@ -308,7 +307,6 @@ def planar_part(arm: SixR2T):
     """The 2R arm inside the 6R2T arm (links 1 and 2) as a :class:`~dynval.methods.planar2r.Planar2R`,
     read from the model: AB from joint_B's placement, BC from the frame C, masses and centroidal izz of
     the bodies of joint_A and joint_B (m, kg, kg*m^2)."""
-    from ..methods.planar2r import Planar2R
 
     model = arm.model
     ja, jb = model.getJointId(INDEPENDENT[0]), model.getJointId(INDEPENDENT[1])
@@ -328,8 +326,6 @@ def sixr2t_samplings(robot: Robot, case: PaperCase = PAPER, *, trajectory: str =
         TrajectoryError: a trajectory other than ``paper-path`` (the paper drives its 6R2T arm along the
             same path with eq. 17 kinematics; the eq. 16 speed law commands the 2R arm's motors).
     """
-    from ..errors import TrajectoryError
-    from .path import SAMPLINGS
 
     if trajectory != "paper-path":
         raise TrajectoryError(f"{trajectory} is not defined for the 6R2T arm (its inputs are the paper-path "

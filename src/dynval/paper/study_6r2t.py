@@ -20,9 +20,11 @@ import numpy as np
 
 from ..errors import SettingsError
 from ..metrics import Series
+from ..references.constraint import replay_for
 from ..robots import load_robot
 from ..study import ReportMeta, Study, StudyRequest, run_study
 from .case import PAPER, PaperCase
+from .sixr2t import SixR2T
 
 METHODS = ("method1-4", "method1-6")
 REFERENCES = ("constraint", "crba", "premise", "lagrange")
@@ -110,8 +112,6 @@ def summary_findings(study: Study, numbers: dict[str, Any], case: PaperCase = PA
 
 def findings(study: Study, case: PaperCase = PAPER) -> tuple[list[str], dict[str, Any]]:
     """The 6R2T report's sentences and their numbers, generated from the study's samples and series."""
-    from ..references.constraint import replay_for
-    from .sixr2t import SixR2T
 
     robot = study.robot
     model = robot.model

@@ -89,13 +89,17 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ..coordinates import relative_to_absolute
+from ..coordinates import forces_absolute_to_relative, relative_to_absolute
 from ..errors import NotApplicableError, SettingsError
-from ..metrics import Series
+from ..methods.bodies import rotating_joints
+from ..methods.kinetostatics import kinetostatics_arrays
+from ..methods.planar2r import Planar2R, planar_loads
+from ..metrics import TARGET_SOURCE, Series
 from ..robots import Robot, with_gravity
 from ..settings import Settings
 from ..trajectories import Samples
-from .batched import aba_batch, rnea_batch
+from .batched import aba_batch, kinetic_energy, load_model, rnea_batch
+from .rnea import joint_torques
 
 SCENARIOS = ("replay", "shooting", "paper-torques", "free-coast", "servo")
 
@@ -192,7 +196,6 @@ class Arm:
     def __init__(self, robot: Robot, *, gravity: np.ndarray, load_frame: str | None, load_force: np.ndarray):
         import pinocchio as pin
 
-        from .batched import load_model
 
         self.pin = pin
         self.model = with_gravity(robot.model, np.asarray(gravity, dtype=float))
@@ -496,9 +499,6 @@ def shooting(robot: Robot, samples: Samples, *, settings: Settings) -> tuple[Sim
 
 def paper_torques(robot: Robot, samples: Samples, settings: Settings) -> np.ndarray:
     """The paper's M1, M2 (kinetostatics ``x-component``) as joint torques (N, 2): tau = (M1 + M2, M2)."""
-    from ..coordinates import forces_absolute_to_relative
-    from ..methods.kinetostatics import kinetostatics_arrays
-    from ..methods.planar2r import Planar2R, planar_loads
 
     if samples.phi is None:
         raise NotApplicableError("aba-paper-torques: the paper's torques exist for its planar 2R arm only")
@@ -538,7 +538,6 @@ def servo_pieces(robot: Robot, arm: Arm, samples: Samples, settings: Settings) -
                                 torque, start if i == 0 else None))
         return pieces
     if ff_on:
-        from .rnea import joint_torques
 
         if not samples.a_defined.all():
             bad = int(samples.k[np.argmin(samples.a_defined)])
@@ -602,7 +601,6 @@ def _speed_columns(robot: Robot, samples: Samples) -> tuple[list[int], list[int]
     if samples.phi is not None:
         n = samples.q.shape[1]
         return list(range(n)), list(range(1, n + 1)), "absolute"
-    from ..methods.bodies import rotating_joints
 
     cols = [iv for _, iv in rotating_joints(robot.model)]
     return cols, [c + 1 for c in cols], "joint"
@@ -614,7 +612,6 @@ def kinematic_series(robot: Robot, samples: Samples, q: np.ndarray, v: np.ndarra
     """omega_i, eps_i (absolute for the paper's arms), xC, yC (frame C, paper arms) and T of states."""
     import pinocchio as pin
 
-    from .batched import kinetic_energy
 
     cols, numbers, coords = _speed_columns(robot, samples)
     if coords == "absolute":
@@ -647,7 +644,6 @@ def kinematic_series(robot: Robot, samples: Samples, q: np.ndarray, v: np.ndarra
 
 def plan_series(robot: Robot, samples: Samples) -> list[Series]:
     """The target ``plan``/``path``: the samples' own omega, eps, C and T."""
-    from ..metrics import TARGET_SOURCE
 
     ok = np.ones(samples.n, dtype=bool)
     return kinematic_series(robot, samples, samples.q, samples.v, samples.a, source=TARGET_SOURCE, variant="path",
@@ -659,7 +655,6 @@ def coast_target(robot: Robot, samples: Samples) -> Series:
     """The target ``plan``/``coast``: T (J) held at its value at k = 1 on every sample."""
     import pinocchio as pin
 
-    from ..metrics import TARGET_SOURCE
 
     q1, v1 = np.asarray(samples.q[1], dtype=float), np.asarray(samples.v[1], dtype=float)
     t1 = 0.5 * float(v1 @ np.array(pin.crba(robot.model, robot.model.createData(), q1)) @ v1)

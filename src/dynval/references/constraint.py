@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..closures import SINGULAR_RCOND, Baumgarte, ClosedLoop, v_index
+from ..closures import SINGULAR_RCOND, Baumgarte, ClosedLoop, actuated_joints, v_index
 from ..errors import NotApplicableError, SettingsError
 from ..metrics import TARGET_SOURCE, Series, sample_list
 from ..profiles import profile_of
@@ -97,7 +97,6 @@ def independent_of(robot: Robot, samples: Samples) -> tuple[str, ...]:
     names = samples.extra.get("independent") if samples.extra else None
     if names:
         return tuple(names)
-    from ..closures import actuated_joints
 
     return actuated_joints(robot.model, robot.closures)
 

@@ -34,6 +34,7 @@ from ..quantities import energy_coordinates, joint_force_units, matrix_series
 from ..robots import Robot
 from ..settings import Settings
 from ..trajectories import Samples
+from .batched import mass_times
 
 #: |omega_i| below this fraction of max|omega_i| makes 2T/omega_i^2 over 1e4 times its size at full speed.
 SMALL_SPEED_RTOL = 1e-2
@@ -57,7 +58,6 @@ def _quadratic_form(model, q: np.ndarray, x: np.ndarray, mass: np.ndarray | None
     x = np.asarray(x, dtype=float)
     if mass is not None:
         return np.einsum("ni,nij,nj->n", x, mass, x)
-    from .batched import mass_times
 
     return np.einsum("ni,ni->n", x, mass_times(model, q, x))
 

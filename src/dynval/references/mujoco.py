@@ -33,11 +33,11 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
-from ..errors import ModelError, NotApplicableError, SettingsError
+from ..errors import NotApplicableError, SettingsError
 from ..metrics import Series
 from ..quantities import bias_series, energy_coordinates, generalized_force_series, joint_force_units, matrix_series
 from ..robots import Robot, check_xml_safe, urdf_bytes

@@ -42,11 +42,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..coordinates import absolute_to_relative, relative_to_absolute
 from ..errors import SettingsError, UnreachableError
+from ..methods.planar2r import Planar2R
 from ..metrics import Series
 from ..robots import Robot
 from ..settings import Settings
 from ..trajectories import Samples
+from .batched import rnea_batch, zero_gravity
 from .crba import kinetic_energy, path_inertia
 
 #: A change of direction of the path of C by more than this (rad) is a corner.
@@ -100,8 +103,6 @@ def link_geometry(p, c: np.ndarray, u: np.ndarray, branch: np.ndarray) -> tuple[
 
 def path_geometry(robot: Robot, p, c: np.ndarray, u: np.ndarray, branch: np.ndarray) -> PathGeometry:
     """Geometry of a straight-run path at points ``c`` (N, 2) moving along unit vectors ``u`` (N, 2)."""
-    from ..coordinates import absolute_to_relative
-    from .batched import rnea_batch, zero_gravity
 
     phi, dphi, ddphi = link_geometry(p, c, u, branch)
     q, dq, ddq = absolute_to_relative(phi), absolute_to_relative(dphi), absolute_to_relative(ddphi)
@@ -154,8 +155,6 @@ def premise_solution(robot: Robot, samples: Samples, *, energy: str = "traverse-
     Raises:
         SettingsError: unknown energy level, a non-positive duration, a path of zero length.
     """
-    from ..coordinates import relative_to_absolute
-    from ..methods.planar2r import Planar2R
 
     if energy not in ENERGY_LEVELS:
         raise SettingsError(f"premise: unknown energy level {energy!r} (choose {', '.join(ENERGY_LEVELS)})",

@@ -19,6 +19,7 @@ from ..quantities import generalized_force_series, joint_force_units, world_forc
 from ..robots import Robot, with_gravity
 from ..settings import Settings
 from ..trajectories import Samples
+from .batched import load_torques, rnea_batch, torques_and_joint_forces
 
 
 def inverse_dynamics(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, settings: Settings,
@@ -71,7 +72,6 @@ def joint_torques(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, 
     tau = RNEA_g(q, v, a) + tau_load(q), tau_load = -J(q)^T F (see :mod:`dynval.references.batched`;
     ``threads`` as there). Equal to :func:`inverse_dynamics`'s torques to round-off (a test checks it).
     """
-    from .batched import load_torques, rnea_batch
 
     model = with_gravity(robot.model, settings.gravity_vector)
     if settings.load is not None and not model.existFrame(settings.load.frame):
@@ -91,7 +91,6 @@ def torques_and_base_forces(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.nd
     The same numbers as :func:`inverse_dynamics` to round-off (a test checks it); that loop is used where the
     batched form cannot write a joint's rotation.
     """
-    from .batched import torques_and_joint_forces
 
     model = with_gravity(robot.model, settings.gravity_vector)
     load = None

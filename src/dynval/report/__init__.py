@@ -5,9 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 
 from . import engine_figures  # noqa: F401  (registers the figures every report draws first)
-from .figures import figure_choice
+from .figures import figure_choice, write_figures
 from .files import dumps_json, metrics_document, series_csv, write_folder_atomically, write_text
 from .markdown import render_markdown
+from .pages import render_html
 
 
 def write_report(study, out: str | Path, *, force: bool = False, figures: str | bool = "default", html: bool = True,
@@ -34,12 +35,10 @@ def write_report(study, out: str | Path, *, force: bool = False, figures: str | 
         write_text(tmp / "series.csv", series_csv(study.series))
         drawn = None
         if which != "none":
-            from .figures import write_figures
 
             drawn = write_figures(study, tmp / "figures", workers=workers, which=which, progress=progress)
         write_text(tmp / "report.md", render_markdown(study, drawn))
         if html:
-            from .pages import render_html
 
             write_text(tmp / "report.html", render_html(study, drawn, folder=tmp))
 

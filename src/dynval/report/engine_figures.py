@@ -28,11 +28,20 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .figures import (EVERY_REPORT, PALETTE, Caption, ErrorCurve, FigureJob, SkipFigure, _fmt, error_curves,
-                      layout_figure, mark_undefined, set_log_y)
+from ..metrics import TARGET_SOURCE
+from .figures import (
+    EVERY_REPORT,
+    Caption,
+    ErrorCurve,
+    FigureJob,
+    SkipFigure,
+    _fmt,
+    error_curves,
+    layout_figure,
+    mark_undefined,
+    set_log_y,
+)
 
-#: The source of a simulation's target series (the motion it was asked to follow).
-TARGET_SOURCE = "plan"
 
 #: Display names of quantity families: the Greek letter of a joint quantity, the rest as written.
 SYMBOLS = {"tau": "τ", "omega": "ω", "eps": "ε", "h": "h", "F": "F"}

@@ -39,6 +39,8 @@ from typing import Any, Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
+from ..errors import SettingsError
+
 #: Dots per inch of every PNG.
 DPI = 90
 
@@ -106,7 +108,6 @@ def figure_choice(value: str | bool | None) -> str:
         return "none"
     text = str(value).strip().lower()
     if text not in FIGURE_CHOICES:
-        from ..errors import SettingsError
 
         raise SettingsError(f"figures must be one of {', '.join(FIGURE_CHOICES)}, got {value!r}", figures=value,
                             choices=FIGURE_CHOICES)

@@ -39,8 +39,8 @@ import stat
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
-from ..io import dumps_json, versions  # noqa: F401  (re-exported: report.files.dumps_json)
 from ..errors import OutputError
+from ..io import dumps_json, versions  # noqa: F401  (re-exported: report.files.dumps_json)
 
 SCHEMA = "dynval.metrics/1"
 #: What a report folder may hold (REPORT-SCHEMA.md); a folder with anything else is not replaced.

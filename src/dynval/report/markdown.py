@@ -3,8 +3,18 @@ conventions, settings, versions, command."""
 
 from __future__ import annotations
 
+from .figures import LEAD_SECTIONS, SECTIONS, FigureFile, SkippedFigure
 from .files import versions
-from .summary import error_budget, fmt, merged_rankings, ranking_sentences, ranking_table, summary_sentences
+from .summary import (
+    error_budget,
+    fmt,
+    headline_sentences,
+    merged_rankings,
+    ranking_sentences,
+    ranking_table,
+    summary_sentences,
+    target_sentences,
+)
 
 
 def _table(header: list[str], rows: list[list[str]]) -> list[str]:
@@ -53,7 +63,6 @@ def render_markdown(study, figures=None) -> str:
     (None: a report without figures); figures are linked as ``figures/NAME.png`` with their captions,
     skipped ones get a line saying why.
     """
-    from .summary import headline_sentences
     robot = study.robot
     samples = next(iter(study.samples.values()))
     title = study.meta.title or f"dynval report: {robot.name} on {study.trajectory}"
@@ -78,7 +87,6 @@ def render_markdown(study, figures=None) -> str:
         lines += [f"- {s}" for s in sentences]
         lines.append("")
 
-    from .summary import target_sentences
 
     drift = target_sentences(study.rows)
     if drift:
@@ -152,7 +160,6 @@ def render_markdown(study, figures=None) -> str:
 def figure_sections(figures, *, lead: bool | None = None) -> list[str]:
     """Markdown of the figures: one section per figure section, skipped figures first (one line each);
     ``lead``: only the sections shown after the summary (True) or only the others (False)."""
-    from .figures import LEAD_SECTIONS, SECTIONS, FigureFile, SkippedFigure
 
     lines: list[str] = []
     for key, heading in SECTIONS.items():

@@ -20,10 +20,22 @@ import base64
 from pathlib import Path
 from typing import Any, Sequence
 
+from . import markdown, summary
 from .figures import LEAD_SECTIONS, SECTIONS, FigureFile, SkippedFigure
+from .files import versions
 from .markdown import DETAILS_INTRO, DETAILS_TITLE, FINDINGS_TITLE
-from .summary import error_budget, rows_by_source, verdict_counts, fmt, headline_sentences, rank_variants, ranking_sentences, ranking_table, \
-    summary_sentences, target_sentences
+from .summary import (
+    error_budget,
+    fmt,
+    headline_sentences,
+    rank_variants,
+    ranking_sentences,
+    ranking_table,
+    rows_by_source,
+    summary_sentences,
+    target_sentences,
+    verdict_counts,
+)
 
 #: Column headers of the metrics table (the Markdown table uses the same).
 METRICS_COLUMNS = ("quantity", "unit", "source", "variant", "reference", "sampling", "coordinates",
@@ -68,14 +80,12 @@ def _num(x) -> str:
 
 
 def _ranking_intro() -> str:
-    from . import markdown
 
     return getattr(markdown, "RANKING_INTRO", "Every source's variants ranked by their errors.")
 
 
 def _rankings(rows) -> list[tuple[str, str, list[str], Any]]:
     """(source, reference, samplings, scores) of the variant rankings, as report.md lists them."""
-    from . import summary
 
     if hasattr(summary, "merged_rankings"):
         return [(src, ref, list(samplings), scores) for src, ref, samplings, scores, _ in summary.merged_rankings(rows)]
@@ -84,7 +94,6 @@ def _rankings(rows) -> list[tuple[str, str, list[str], Any]]:
 
 def page_content(study, figures: Sequence[FigureFile | SkippedFigure] | None = None) -> dict[str, Any]:
     """Everything the pages show, as plain data (strings, numbers, lists, dicts)."""
-    from .files import versions
 
     robot = study.robot
     samples = next(iter(study.samples.values()))

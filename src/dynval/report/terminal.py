@@ -12,6 +12,7 @@ import sys
 from contextlib import contextmanager
 from typing import Any, Callable, Iterator, Sequence
 
+from .pages import own_sampling
 from .summary import fmt, rows_by_source, verdict_counts
 
 
@@ -41,7 +42,6 @@ def print_summary(study, report_path, *, file=None) -> None:
     from rich.markup import escape
     from rich.table import Table
 
-    from .pages import own_sampling
 
     out = file or sys.stdout
     tty = bool(getattr(out, "isatty", lambda: False)())

@@ -49,12 +49,10 @@ from typing import Any, Callable, Iterator, Mapping, Sequence
 from ..errors import ClusterLostError, OutputError, SettingsError, SweepInterrupted
 from ..report.files import _sigterm_interrupts
 from ..report.terminal import stderr_is_terminal
-from .case import Case, expand
-from .folder import (SweepOutcome, check_sweep_folder, has_report, read_result, store_report, store_result,
-                     write_marker)
+from .case import Case, canonical_json, expand
+from .folder import SweepOutcome, check_sweep_folder, has_report, read_result, store_report, store_result, write_marker
 from .report import worst_case_ids, write_outputs
 from .spec import SweepSpec, load_sweep
-from .case import canonical_json
 from .task import compute_after, compute_case, prepare_case, report_files, result_doc, run_case
 
 #: Seconds without any worker after which a sweep on a cluster gives up (ClusterLostError).

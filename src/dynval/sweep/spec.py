@@ -26,7 +26,8 @@ from ..methods import METHODS
 from ..references import REFERENCES
 from ..robots import EXAMPLE_ROBOTS, PAPER_ROBOTS
 from ..settings import Servo
-from ..trajectories.spec import NAMED as PAPER_TRAJECTORIES, SPEC_SUFFIXES, parse_spec
+from ..trajectories.spec import NAMED as PAPER_TRAJECTORIES
+from ..trajectories.spec import SPEC_SUFFIXES, parse_spec
 
 SCHEMA = "dynval.sweep/2"
 TOP_FIELDS = ("name", "robots", "trajectories", "perturbations", "settings", "methods", "references",

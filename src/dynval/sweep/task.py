@@ -45,8 +45,8 @@ from ..robots import PAPER_ROBOTS, Robot, load_robot
 from ..study import Study, StudyRequest, run_study
 from ..trajectories.spec import parse_spec
 from .case import Case, closures_file, code_versions, installed
-from .spec import PAPER_KINDS
 from .perturb import perturb_urdf
+from .spec import PAPER_KINDS
 
 RESULT_SCHEMA = "dynval.sweep-case/2"
 

@@ -34,9 +34,21 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ..closures import (
+    ClosedLoop,
+    ClosureError,
+    actuated_joints,
+    check_limits,
+    close_trajectory,
+    initial_guess,
+    q_index,
+    v_index,
+)
 from ..errors import ModelError, TrajectoryError
 from ..profiles import profile_of
 from . import Samples
+from .common import JointLimitWarning
+from .joints import JointMap
 
 
 def actuated_view(robot):
@@ -47,7 +59,6 @@ def actuated_view(robot):
     """
     import pinocchio as pin
 
-    from ..closures import actuated_joints
 
     model = robot.model
     actuated = actuated_joints(model, robot.closures)
@@ -76,7 +87,6 @@ class ClosedMotion:
         self._t, self._q, self._reduce = np.asarray(t, dtype=float), q, reduce
 
     def state(self, t, segment: int = 0):
-        from ..closures import close_trajectory
 
         times = np.atleast_1d(np.asarray(t, dtype=float))
         out_q, out_v, out_a = [], [], []
@@ -112,7 +122,6 @@ def first_pose(loop, actuated: tuple[str, ...], q_first: np.ndarray, *, k: int =
     """
     import itertools
 
-    from ..closures import ClosureError, initial_guess, q_index
 
     model = loop.model
     iq = q_index(model, actuated)
@@ -166,8 +175,6 @@ def close_samplings(robot, view, actuated: tuple[str, ...], samplings: dict[str,
     one's, so the motion stays in one assembly mode. When several modes close the first sample, the
     samples' ``extra["warnings"]`` say which one was taken.
     """
-    from ..closures import ClosedLoop, check_limits, close_trajectory, q_index, v_index
-    from .joints import JointMap
 
     loop = ClosedLoop(robot.model, robot.closures)
     iq, iv = q_index(view.model, actuated), v_index(view.model, actuated)
@@ -199,7 +206,6 @@ def close_samplings(robot, view, actuated: tuple[str, ...], samplings: dict[str,
             if not allow_limits:
                 raise TrajectoryError(f"trajectory {s.name!r}: {exc} (a passive joint of the closed loop; use "
                                       "--allow-limits to run anyway)", **exc.data) from None
-            from .common import JointLimitWarning
 
             warnings.warn(str(exc), JointLimitWarning, stacklevel=3)
             messages.append(str(exc))

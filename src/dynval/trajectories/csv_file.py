@@ -26,7 +26,7 @@ import numpy as np
 
 from ..errors import SettingsError, TrajectoryError
 from . import Samples
-from .common import check_fields, load_field, check_limits, joint_samples, name_field, require
+from .common import check_fields, check_limits, joint_samples, load_field, name_field, require
 from .derivatives import SCHEMES, piecewise
 from .joints import JointMap
 

@@ -54,16 +54,22 @@ from __future__ import annotations
 import numpy as np
 
 from ...metrics import Series
-from ...quantities import (acceleration_series, bias_series, energy_coordinates, generalized_force_series,
-                           joint_force_units, matrix_series)
+from ...quantities import (
+    acceleration_series,
+    bias_series,
+    energy_coordinates,
+    generalized_force_series,
+    joint_force_units,
+    matrix_series,
+)
 from ...robots import Robot
 from ...settings import Settings
 from ...trajectories import Samples
 from ..forward import UNDEFINED, driving_torque
-from .model import Bound, LagrangeModel, bind, clear_memory_cache, closure_frames, inverse_dynamics, load_model
-from .loops import run as run_closed
-from .tree import Tree, link_of, parse_urdf
 from .codegen import generate_source
+from .loops import run as run_closed
+from .model import Bound, LagrangeModel, bind, clear_memory_cache, closure_frames, inverse_dynamics, load_model
+from .tree import Tree, link_of, parse_urdf
 
 __all__ = ["Bound", "LagrangeModel", "Tree", "bind", "clear_memory_cache", "closure_frames", "energy_coordinates",
            "generate_source", "inverse_dynamics", "link_of", "load_model", "parse_urdf", "run"]

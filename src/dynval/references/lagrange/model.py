@@ -11,10 +11,11 @@ from typing import Any
 
 import numpy as np
 
+from ...blocks import BLOCK, blocks
 from ...errors import ModelError, NotApplicableError, SettingsError
+from ...quantities import energy_coordinates  # noqa: F401  (re-exported for the loops module)
 from ...robots import Robot, urdf_bytes
 from ...settings import Settings
-from ...quantities import energy_coordinates  # noqa: F401  (re-exported for the loops module)
 from .cache import CacheUnavailable, _compile, cache_dir, cache_key, read_entry, signing_key, warn, write_entry
 from .codegen import generate_source
 from .tree import Tree, link_of, parse_urdf
@@ -52,7 +53,6 @@ class LagrangeModel:
         The generated code is per sample; long trajectories are evaluated on cache-sized blocks
         (:mod:`dynval.blocks`: its many temporaries then stay in the CPU cache).
         """
-        from ...blocks import BLOCK, blocks
 
         fn, gravity = self.namespace["dynamics"], np.asarray(gravity, dtype=float)
         if len(c) <= BLOCK:

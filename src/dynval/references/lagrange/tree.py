@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from ...errors import ModelError
+from ...robots import check_xml_safe
 
 #: Rotation-matrix and axis entries below this are exact zeros (round-off of rpy = +-pi/2).
 SNAP = 1e-14
@@ -80,7 +81,6 @@ def parse_urdf(data: bytes, *, label: str = "URDF") -> Tree:
 
     import yourdfpy
 
-    from ...robots import check_xml_safe
 
     check_xml_safe(data, label)
     logging.getLogger("yourdfpy").setLevel(logging.ERROR)
