@@ -8,6 +8,7 @@ import warnings
 from pathlib import Path
 from typing import Callable
 
+from ..arguments import Parser, csv_list, number, whole_number_option  # noqa: F401  (the commands' parsers)
 from ..errors import SettingsError
 from ..report import write_report
 from ..report.figures import FIGURE_CHOICES
@@ -17,42 +18,6 @@ from ..robots import LoadOptions
 from ..settings import Servo, parse_gravity, parse_load
 from ..study import Study
 from ..trajectories.common import JointLimitWarning
-
-
-class Parser(argparse.ArgumentParser):
-    """argparse that reports a usage error as one line (exit 2)."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        raise SettingsError(f"{self.prog}: {message}")
-
-
-def csv_list(text: str) -> list[str]:
-    """``a,b, c`` -> ``["a", "b", "c"]`` (empty items dropped)."""
-    return [t.strip() for t in text.split(",") if t.strip()]
-
-
-def number(text: str | None, name: str) -> float | None:
-    """The value of ``--name`` as a finite number (None when not given), else a SettingsError."""
-    if text is None:
-        return None
-    try:
-        value = float(text)
-    except ValueError:
-        raise SettingsError(f"--{name} must be a number, got {text!r}") from None
-    if value != value or value in (float("inf"), float("-inf")):
-        raise SettingsError(f"--{name} must be finite, got {text!r}")
-    return value
-
-
-def whole_number_option(text: str, name: str) -> int:
-    """The value of ``--name`` as a whole number >= 1, else a SettingsError (e.g. --threads, --workers)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise SettingsError(f"--{name} must be a whole number, got {text!r}") from None
-    if value < 1:
-        raise SettingsError(f"--{name} must be >= 1, got {value}")
-    return value
 
 
 def add_output_options(p: argparse.ArgumentParser) -> None:
