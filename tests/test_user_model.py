@@ -19,29 +19,15 @@ from dynval.cli import main
 from dynval.errors import MethodWarning, SettingsError
 from dynval.methods.user import ENTRY_POINT_GROUP, UserModel, load_method
 from dynval.validate import validate
+from two_link import L1, LC2, M2, terms
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 URDF = EXAMPLES / "two_link.urdf"
-#: the URDF's numbers (kg, m, kg*m^2 about the centre of mass around the joint axes, m/s^2)
-M1, M2, L1, LC1, LC2, I1, I2, G = 2.0, 1.5, 0.5, 0.25, 0.2, 0.05, 0.03, 9.81
 SPEC = {"kind": "fourier", "name": "swing", "duration": 1.0, "samples": 41, "base_frequency": 1.0,
         "offset": {"shoulder": 0.3, "elbow": 0.8}, "a": {"shoulder": [1.2, -0.4], "elbow": [-0.9, 0.6]},
         "b": {"shoulder": [0.3], "elbow": [0.5, 0.2]}}
 #: the fast references (the simulations are not what these tests are about)
 REFS = ("rnea", "crba", "nle", "aba", "lagrange")
-
-
-def terms(q, v, *, coriolis=1.0):
-    """M (N, 2, 2), h = C v + g (N, 2) of the planar 2R arm (angles from the x axis, z up, gravity -z);
-    ``coriolis`` scales the term -2 k v1 v2 of joint 1 (0: the classic mistake)."""
-    c1, c2, s2, c12 = np.cos(q[:, 0]), np.cos(q[:, 1]), np.sin(q[:, 1]), np.cos(q[:, 0] + q[:, 1])
-    m11 = M1 * LC1**2 + I1 + M2 * (L1**2 + LC2**2 + 2 * L1 * LC2 * c2) + I2
-    m12 = M2 * (LC2**2 + L1 * LC2 * c2) + I2
-    m22 = np.full_like(m11, M2 * LC2**2 + I2)
-    k = M2 * L1 * LC2 * s2
-    h1 = -k * (coriolis * 2 * v[:, 0] * v[:, 1] + v[:, 1]**2) + (M1 * LC1 + M2 * L1) * G * c1 + M2 * LC2 * G * c12
-    h2 = k * v[:, 0]**2 + M2 * LC2 * G * c12
-    return np.stack([np.stack([m11, m12], 1), np.stack([m12, m22], 1)], 1), np.stack([h1, h2], 1)
 
 
 def full_model(q, v, a, tau):

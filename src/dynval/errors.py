@@ -73,6 +73,11 @@ class MethodError(DynvalError):
     """
 
 
+class DiffError(ModelError):
+    """Two robot descriptions that ``dynval diff`` cannot put side by side: their joints' names, order or types
+    differ (carries the index or joint and both lists)."""
+
+
 class URDFError(ModelError):
     """A URDF that is well-formed XML but not a usable robot description.
 

@@ -22,10 +22,20 @@ def _panels(n: int, name: str):
     width, height = 7.2, 1.0 + 1.45 * n
 
     def build(fig):
-        fig.subplots_adjust(left=0.12, right=0.97, top=1.0 - 0.62 / height, bottom=0.45 / height, hspace=0.55)
+        fig.subplots_adjust(left=0.12, right=0.97, top=1.0 - 0.75 / height, bottom=0.45 / height, hspace=0.55)
         return np.asarray(fig.subplots(n, 1, squeeze=False, sharex=True)).ravel()
 
     return layout_figure((name, n), width, height, build)
+
+
+def _finish(fig, axes, title: str, xlabel: str) -> None:
+    """The x label under the last panel, the title top left and the legend of the first panel top right,
+    outside the data."""
+    axes[-1].set_xlabel(xlabel)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper right", fontsize=6.5, ncol=min(3, len(labels)),
+               bbox_to_anchor=(0.97, 1.0 - 0.3 / fig.get_figheight()))
+    fig.suptitle(title, fontsize=10, x=0.12, ha="left", y=1.0 - 0.08 / fig.get_figheight(), va="top")
 
 
 def log_jobs(study) -> list[FigureJob]:
@@ -72,12 +82,7 @@ def draw_log_residuals(study):
         i = int(_TAU.fullmatch(q).group(1)) - 1 if _TAU.fullmatch(q) else 0
         ax.set_title(f"{q} ({names[i]})" if i < len(names) else q, loc="left", fontsize=8.5)
         ax.set_ylabel(m.unit)
-    axes[-1].set_xlabel("t (s after the log's first sample)")
-    handles, labels = axes[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="upper right", fontsize=6.5, ncol=min(3, len(labels)),
-               bbox_to_anchor=(0.97, 1.0 - 0.3 / fig.get_figheight()))
-    fig.suptitle("The log's torque minus the exact torque on its own states", fontsize=10, x=0.12, ha="left",
-                 y=1.0 - 0.08 / fig.get_figheight(), va="top")
+    _finish(fig, axes, "The log's torque minus the exact torque on its own states", "t (s after the log's first sample)")
     see = ("Every joint's residual stays inside its dotted band." if not beyond else
            "Beyond the dotted band: " + "; ".join(beyond) + ".")
     text = ("One panel per joint with a torque column: the residual tau_log - tau_ref (the log's torque minus the "
@@ -122,10 +127,7 @@ def draw_diff_torques(study):
         i = int(_TAU.fullmatch(q).group(1)) - 1
         ax.set_title(f"{q} ({names[i]})" if i < len(names) else q, loc="left", fontsize=8.5)
         ax.set_ylabel(a.unit)
-    axes[-1].set_xlabel("t (s)")
-    axes[0].legend(loc="upper right", fontsize=6.5)
-    fig.suptitle("How much the two descriptions' torques differ along the trajectory", fontsize=10,
-                 y=1.0 - 0.1 / fig.get_figheight(), va="top")
+    _finish(fig, axes, "How much the two descriptions' torques differ along the trajectory", "t (s)")
     see = (f"The largest torque difference is {_fmt(worst[0])} in {worst[1]}; the dashed prediction from the "
            "inertial parameters lies on it where only inertial parameters differ.")
     return fig, Caption(see, "One panel per joint: the torque of description B minus that of A on the same samples "

@@ -51,7 +51,7 @@ from ..metrics import Row, Series, Tolerance
 from ..quantities import generalized_force_series, joint_force_units
 from ..references.rnea import joint_torques
 from ..report.figures import FIGURE_SETS
-from ..robots import Robot, load_robot, with_gravity
+from ..robots import LoadOptions, Robot, load_robot, with_gravity
 from ..settings import Load, Settings
 from ..study import ReportMeta, Study, StudyRequest, study_from_samples, study_settings
 from ..trajectories import Samples
@@ -405,8 +405,8 @@ class LogCheck:
 def check_log(robot: str | Path | Robot, log_path: str | Path, *, columns: ColumnMap | None = None,
               derivatives: str | None = None, tolerance: float | None = None, friction: Sequence[str] = (),
               references: Sequence[str] | None = None, gravity: Sequence[float] | str | None = None,
-              load: Load | str | None = None, allow_limits: bool = False, argv: Sequence[str] | None = None
-              ) -> LogCheck:
+              load: Load | str | None = None, allow_limits: bool = False, load_options: LoadOptions | None = None,
+              argv: Sequence[str] | None = None) -> LogCheck:
     """Check a torque log against the references on its own states (module docstring).
 
     Args:
@@ -415,7 +415,7 @@ def check_log(robot: str | Path | Robot, log_path: str | Path, *, columns: Colum
         tolerance: the residual a joint may have (N*m, or N for a prismatic joint); default the study's torque
             tolerance (:class:`~dynval.metrics.Tolerance`). A measured log needs its noise level.
         friction: terms to fit (``viscous``, ``coulomb``). references: default ``rnea``, ``lagrange``.
-        gravity, load: as ``dynval validate`` takes them. argv: the command's words for the report.
+        gravity, load, load_options: as ``dynval validate`` takes them. argv: the command's words for the report.
 
     Raises:
         DynvalError: a bad robot, log or option (one line naming it).
@@ -427,7 +427,7 @@ def check_log(robot: str | Path | Robot, log_path: str | Path, *, columns: Colum
                             friction=friction)
     if tolerance is not None and not (np.isfinite(tolerance) and tolerance >= 0):
         raise SettingsError(f"--tolerance must be a number >= 0 (N*m), got {tolerance!r}")
-    robot = robot if isinstance(robot, Robot) else load_robot(robot)
+    robot = robot if isinstance(robot, Robot) else load_robot(robot, **(load_options or LoadOptions()).kwargs())
     if robot.closures:
         raise SettingsError(f"check-log: {robot.name} has loop closures; a log of a closed-loop arm is not supported "
                             "yet (its actuator forces need the constraint reference)")

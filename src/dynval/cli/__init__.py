@@ -18,11 +18,11 @@ import warnings
 from typing import Sequence
 
 from ..errors import DynvalError, DynvalWarning
-from . import bench, check_log, compare, paper, robots, sweep, validate
+from . import bench, check_log, compare, diff, paper, robots, sweep, validate
 from .options import Parser
 
 #: The command modules, in the order ``dynval --help`` lists them.
-MODULES = (paper, robots, bench, validate, compare, check_log, sweep)
+MODULES = (paper, robots, bench, validate, compare, check_log, diff, sweep)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -11,7 +11,8 @@ import argparse
 from ..checks.log import FRICTION_TERMS, LOG_SCHEMES, ColumnMap, check_log
 from ..report.terminal import print_summary
 from ..settings import parse_gravity, parse_load
-from .options import add_output_options, csv_list, number, study_and_report
+from .options import (add_gravity_load_options, add_output_options, add_robot_options, csv_list, load_options,
+                      number, study_and_report)
 
 #: The exit code of a log that disagrees with the model.
 DISAGREE = 3
@@ -36,9 +37,9 @@ def add_subcommand(sub) -> None:
     p.add_argument("--time-scale", default=None, help="seconds per unit of the time column (1e-9 for ns)")
     p.add_argument("--references", type=csv_list, default=None, help="comma-separated reference ids (default "
                    "rnea,lagrange)")
-    p.add_argument("--gravity", default=None, help="GX,GY,GZ in m/s^2 (default 0,0,-9.81; the paper's arms: -y)")
-    p.add_argument("--load", default=None, help="FRAME:FX,FY,FZ, a force in N (world axes) at a frame's origin")
     p.add_argument("--allow-limits", action="store_true", help="warn instead of refusing a log beyond the joint limits")
+    add_gravity_load_options(p)
+    add_robot_options(p)
 
 
 def cmd_check_log(args: argparse.Namespace) -> int:
@@ -52,7 +53,7 @@ def cmd_check_log(args: argparse.Namespace) -> int:
             friction=args.friction, references=args.references,
             gravity=None if args.gravity is None else parse_gravity(args.gravity),
             load=None if args.load is None else parse_load(args.load), allow_limits=args.allow_limits,
-            argv=_words(args))
+            load_options=load_options(args), argv=_words(args))
         return holder["check"].study
 
     study, path = study_and_report(args, compute, what="the log check")
@@ -77,7 +78,7 @@ def _words(args: argparse.Namespace) -> list[str]:
         words += ["--references", ",".join(args.references)]
     if args.allow_limits:
         words.append("--allow-limits")
-    return words
+    return words + load_options(args).argv()
 
 
 COMMANDS = {"check-log": cmd_check_log}

@@ -47,9 +47,14 @@ def add_trajectory_options(p: argparse.ArgumentParser) -> None:
                    help="how a CSV's missing qd:/qdd: columns are computed (default central)")
     p.add_argument("--allow-limits", action="store_true",
                    help="warn instead of refusing a trajectory that leaves the URDF joint limits")
+    add_gravity_load_options(p)
+    add_robot_options(p)
+
+
+def add_gravity_load_options(p: argparse.ArgumentParser) -> None:
+    """--gravity, --load: the settings a study's references compute with."""
     p.add_argument("--gravity", default=None, help="GX,GY,GZ in m/s^2 (default 0,0,-9.81; the paper's arms: -y)")
     p.add_argument("--load", default=None, help="FRAME:FX,FY,FZ, a force in N (world axes) at a frame's origin")
-    add_robot_options(p)
 
 
 def add_robot_options(p: argparse.ArgumentParser) -> None:
