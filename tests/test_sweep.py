@@ -194,8 +194,13 @@ def test_a_worker_killed_mid_sweep_loses_no_case_and_duplicates_none(main_sweep,
     # the loss is said in one line naming the worker (Dask's own logs stay silent)
     assert len(events) == 1 and re.fullmatch(r"worker tcp://127\.0\.0\.1:\d+ lost \(it was running \d+ case\(s\)\); "
                                              r"Dask runs its cases on the other workers", events[0]), events
-    client.wait_for_workers(2, timeout=60)
-    after = set(client.run(os.getpid).values())
+    for attempt in range(10):  # the nanny's new worker may still be settling in (a loaded machine)
+        try:
+            client.wait_for_workers(2, timeout=60)
+            after = set(client.run(os.getpid).values())
+            break
+        except (OSError, distributed.comm.core.CommClosedError):
+            time.sleep(1.0)
     assert killed[0] not in after  # the worker did die (its nanny started a new one)
     cases = _table(tmp_path / "killed", "cases")
     assert sorted(cases.case_id) == sorted(c.id for c in outcome.cases) and cases.case_id.is_unique

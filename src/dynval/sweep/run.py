@@ -43,6 +43,7 @@ import signal
 import sys
 import threading
 import time
+import warnings
 from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping, Sequence
 
@@ -172,7 +173,10 @@ def dask_client(scheduler: Any = None, workers: int | None = None, *, verbose: b
             environ = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}), **ONE_THREAD}
             # every task is sent to a worker at once (no scheduler-side queue): no idle gap between two cases
             with dask.config.set({"distributed.scheduler.worker-saturation": float("inf"),
-                                  "distributed.nanny.pre-spawn-environ": environ}), _sigint_ignored():
+                                  "distributed.nanny.pre-spawn-environ": environ}), _sigint_ignored(), \
+                    warnings.catch_warnings():
+                if not verbose:  # e.g. "Port 8787 is already in use" when another cluster runs here
+                    warnings.simplefilter("ignore")
                 cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                                        silence_logs=logging.WARNING if verbose else logging.CRITICAL + 1)
                 client = Client(cluster)
