@@ -17,7 +17,7 @@ def random_2r_base(n: int, seed: int) -> Samples:
     eps = rng.uniform(-4.0, 4.0, (n, 2))
     return Samples(name="random", sampling="random", k=np.arange(n), t=np.arange(n) * 0.01,
                    q=absolute_to_relative(phi), v=absolute_to_relative(omega), a=absolute_to_relative(eps),
-                   a_defined=np.ones(n, bool), coordinates="relative", phi=phi, omega=omega, eps=eps, extra={})
+                   a_defined=np.ones(n, bool), coordinates="relative", phi=phi, omega=omega, eps=eps)
 
 
 #: A reach of the Panda (example-robot-data) from a bent pose, rad and m (fingers), for quintic specs.

@@ -197,8 +197,8 @@ def test_tree_coordinates_match_theclosed_form(literal, samples_literal, geometr
     # the four elements' absolute angles and the transmission angles
     np.testing.assert_allclose(s.phi[:, 3], val[:, 0], atol=1e-12)
     th3 = evaluate(geometry["theta3"], phi)[0][:, 0]
-    np.testing.assert_allclose(s.extra["mu"][:, 0], th3 - phi[:, 0], atol=1e-12)
-    np.testing.assert_allclose(s.extra["mu"][:, 1], val[:, 0] - phi[:, 1], atol=1e-12)
+    np.testing.assert_allclose(s.case["mu"][:, 0], th3 - phi[:, 0], atol=1e-12)
+    np.testing.assert_allclose(s.case["mu"][:, 1], val[:, 0] - phi[:, 1], atol=1e-12)
 
 
 def test_joint_positions_are_the_spec_points(literal, samples_literal):
@@ -215,7 +215,7 @@ def test_joint_positions_are_the_spec_points(literal, samples_literal):
     np.testing.assert_allclose(pts["D"], AD * e1, atol=1e-12)
     np.testing.assert_allclose(pts["E"], AE * e1, atol=1e-12)
     np.testing.assert_allclose(pts["F"], AB * e1 + BF * e2, atol=1e-12)
-    np.testing.assert_allclose(pts["C"], np.stack([s.extra["xc"][ks], s.extra["yc"][ks]], axis=1), atol=1e-12)
+    np.testing.assert_allclose(pts["C"], np.stack([s.case["xc"][ks], s.case["yc"][ks]], axis=1), atol=1e-12)
     np.testing.assert_allclose(pts["rod3_tip"], pts["D"], atol=1e-12)
     np.testing.assert_allclose(pts["rod4_tip"], pts["F"], atol=1e-12)
 
@@ -226,7 +226,7 @@ def _base(phi: np.ndarray) -> Samples:
     zeros = np.zeros_like(phi)
     return Samples(name="test", sampling="exact", k=np.arange(n), t=np.arange(n) * 0.02, q=absolute_to_relative(phi),
                    v=zeros, a=zeros, a_defined=np.ones(n, bool), coordinates="relative", phi=phi, omega=zeros,
-                   eps=zeros, extra={})
+                   eps=zeros)
 
 
 def test_an_actuator_passing_a_dead_point_is_a_named_error(literal):
@@ -324,7 +324,7 @@ def test_forward_replay_follows_the_path(literal, samples_literal, replay, geome
     assert replay.max_closure_drift <= 1e-6
     s = samples_literal["exact"]
     c = evaluate(geometry["C"], s.phi[:, :2])[0]  # the path of C from the closed form
-    np.testing.assert_allclose(c, np.stack([s.extra["xc"], s.extra["yc"]], axis=1), atol=1e-12)
+    np.testing.assert_allclose(c, np.stack([s.case["xc"], s.case["yc"]], axis=1), atol=1e-12)
     assert np.max(np.linalg.norm(replay.c - c, axis=1)) <= 1e-6
     assert replay.baumgarte.kp > 0 and replay.baumgarte.kd > 0
 
@@ -409,7 +409,7 @@ def test_appendix_reading_on_four_elements_uses_the_variable_own_inertia(samples
     four = method_series[("method1-4", "med-midrange-inst")]
     six = method_series[("method1-6", "med-midrange-inst")]
     s = samples_literal["paper-fd"]
-    length = s.extra["L"][0]  # L3, L4 at k = 0
+    length = s.case["L"][0]  # L3, L4 at k = 0
     for i, ln in ((2, length[0]), (3, length[1])):
         c_m, c_x, c_j = BODIES["cylinder3"]
         r_m, r_x, r_j = BODIES["rod3"]

@@ -85,7 +85,7 @@ def test_arm_forward_and_inverse_dynamics_match_the_closed_form(robot, settings)
 def test_path_motion_is_the_exact_path_at_any_time(samples):
     """At the sample times the motion is the exact sampling; C moves at (-2.5, 0) then (0, 2.5) m/s."""
     exact = samples["exact"]
-    motion = exact.extra["motion"]
+    motion = exact.motion
     assert isinstance(motion, PathMotion) and motion.segments == ((0, 50), (50, 100))
     for seg, (k0, k1) in enumerate(motion.segments):
         ks = np.arange(k0 + (seg > 0), k1 + 1)
@@ -169,7 +169,7 @@ def test_paper_torques_agree_with_closed_form_equations_integrated_by_scipy(robo
     # the paper's own torques do not keep C on the path: open loop, it drifts by centimetres or more
     out = aba.run(robot, s, settings=settings, scenario="paper-torques")
     xc = series_of(out, "xC", "aba-paper-torques").values
-    assert np.max(np.abs(xc - s.extra["xc"])) > 0.01
+    assert np.max(np.abs(xc - s.case["xc"])) > 0.01
     assert aba.run(robot, samples["exact"], settings=settings, scenario="paper-torques") == []
 
 
@@ -177,8 +177,8 @@ def _tracking(robot, s, settings, feedforward):
     st = PAPER.settings()
     st = type(st)(gravity=st.gravity, load=st.load, report=st.report, servo=Servo(feedforward=feedforward))
     out = aba.run(robot, s, settings=st, scenario="servo")
-    dc = np.hypot(series_of(out, "xC", "aba-servo").values - s.extra["xc"],
-                  series_of(out, "yC", "aba-servo").values - s.extra["yc"])
+    dc = np.hypot(series_of(out, "xC", "aba-servo").values - s.case["xc"],
+                  series_of(out, "yC", "aba-servo").values - s.case["yc"])
     dw = np.abs(np.stack([series_of(out, f"omega{i}", "aba-servo").values for i in (1, 2)], 1) - s.omega)
     return dc, dw
 

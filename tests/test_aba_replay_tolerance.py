@@ -202,7 +202,7 @@ def test_a_replay_of_another_plans_torque_fails(panda, replay):
     goal = dict(GOAL, panda_joint1=GOAL["panda_joint1"] + 0.01)
     other = build_trajectory(panda, spec(goal=goal))["exact"]
     samples = replay["samples"]
-    wrong = dataclasses.replace(samples, extra={**samples.extra, "motion": other.extra["motion"]})
+    wrong = dataclasses.replace(samples, motion=other.motion)
     out = aba.run(panda, wrong, settings=SETTINGS, scenario="replay")
     rows = {r.quantity: r for r in compare_all([s for s in out if s.source == "plan"],
                                                [s for s in out if s.source == "aba-replay"], STUDY_TOL)}

@@ -73,7 +73,7 @@ def test_shots_agree_with_dop853_shot_by_shot(ur5_shots):
     robot, samples, (own, again, steps) = ur5_shots
     model = with_gravity(robot.model, np.array([0.0, 0.0, -9.81]))
     data = model.createData()
-    motion = samples.extra["motion"]
+    motion = samples.motion
     nv = model.nv
 
     def rhs(t, y):

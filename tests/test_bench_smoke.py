@@ -94,7 +94,7 @@ def test_paper_arm_samples_are_the_series_in_both_angle_sets():
     np.testing.assert_allclose(s.q[:, 1], s.phi[:, 1] - s.phi[:, 0], atol=1e-15)
     np.testing.assert_allclose(s.v[:, 1], s.omega[:, 1] - s.omega[:, 0], atol=1e-15)
     np.testing.assert_allclose(s.a[:, 1], s.eps[:, 1] - s.eps[:, 0], atol=1e-14)
-    motion = s.extra["motion"]
+    motion = s.motion
     h = 1e-5
     for k in (0, 37, 251, 399):
         q_plus, v_plus, _ = motion.state(s.t[k] + h, 0)
@@ -121,7 +121,7 @@ def test_other_arms_stay_inside_their_joint_limits_and_repeat_the_seed():
     lo, hi = np.asarray(robot.model.lowerPositionLimit), np.asarray(robot.model.upperPositionLimit)
     assert np.all(a.q >= lo) and np.all(a.q <= hi)
     head = bench.head(a, 120)
-    assert head.n == 120 and head.extra["motion"].segments == ((0, 119),)
+    assert head.n == 120 and head.motion.segments == ((0, 119),)
     np.testing.assert_array_equal(head.q, a.q[:120])
 
 
@@ -136,7 +136,7 @@ def test_closed_loop_samples_are_one_closed_period_tiled():
 
     p = bench.period_samples()
     s = bench.synthetic_samples(robot, 2 * p + 7)
-    assert s.extra["tiled_period"] == p and s.n == 2 * p + 7
+    assert s.case["tiled_period"] == p and s.n == 2 * p + 7
     np.testing.assert_array_equal(s.q[p:2 * p], s.q[:p])
     loop = ClosedLoop(robot.model, robot.closures)
     for k in (3, p + 3, 2 * p + 6):

@@ -44,7 +44,7 @@ def motion(robot):
             "b": {"shoulder": [0.4, 0.2], "elbow": [0.3, -0.3, 0.2]}}
     s = build_trajectory(robot, resolve_trajectory(spec))["exact"]
     tau = joint_torques(robot, s.q, s.v, s.a, settings=Settings())
-    return {"t": s.t, "q": s.extra["theta"], "v": s.v, "a": s.a, "tau": tau}
+    return {"t": s.t, "q": s.theta, "v": s.v, "a": s.a, "tau": tau}
 
 
 def write_log(path: Path, t, columns: dict) -> Path:

@@ -47,7 +47,7 @@ def _column(robot, samples, joint, what="q"):
 def test_actuated_joints_follow_the_spec_and_the_loops_close(robot, samplings):
     geometry = closed_form("literal")
     s = samplings["exact"]
-    assert set(s.extra["independent"]) == {"joint_L3", "joint_L4"}
+    assert set(s.independent) == {"joint_L3", "joint_L4"}
     for joint in ("joint_L3", "joint_L4"):
         want = _quintic(s.t, SPEC["start"][joint], SPEC["goal"][joint], SPEC["duration"])
         for what, value in zip(("q", "v", "a"), want):
@@ -94,12 +94,12 @@ def test_the_shipped_hints_keep_the_paper_branch_and_without_them_the_mode_taken
     s = samplings["exact"]
     for joint in ("joint_B", "joint_E"):
         assert np.all(np.sign(_column(robot, s, joint)) == np.sign(np.median(_column(robot, paper, joint)))), joint
-    assert not any("assembly modes" in w for w in s.extra["warnings"])
+    assert not any("assembly modes" in w for w in s.warnings)
     doc = yaml.safe_load((URDF_DIR / "paper_6r2t_literal.closures.yaml").read_text())
     for c in doc["closures"]:
         c.pop("near")
     bare = dataclasses.replace(robot, closures=tuple(parse_closures(doc, robot.model)))
-    warnings = " ".join(build_trajectory(bare, SPEC)["exact"].extra["warnings"])
+    warnings = " ".join(build_trajectory(bare, SPEC)["exact"].warnings)
     assert "close in 2 assembly modes at k = 0" in warnings and "joint_B = " in warnings
 
 
@@ -107,7 +107,7 @@ def test_the_exact_motion_between_samples_is_closed(robot, samplings):
     from dynval.closures import ClosedLoop
 
     s = samplings["exact"]
-    motion = s.extra["motion"]
+    motion = s.motion
     q, v, a = motion.state(s.t[[3, 17, 30]])
     np.testing.assert_allclose(q, s.q[[3, 17, 30]], atol=1e-10)
     np.testing.assert_allclose(v, s.v[[3, 17, 30]], atol=1e-10)

@@ -67,7 +67,7 @@ def _kkt_by_hand(loop: ClosedLoop, q, v, a_ind, independent, actuated, force=Non
 
 def test_the_batch_equals_the_kkt_solved_sample_by_sample(case):
     robot, s, settings, loop = case
-    independent = tuple(s.extra["independent"])
+    independent = tuple(s.independent)
     iv = [loop.model.joints[loop.model.getJointId(j)].idx_v for j in independent]
     frame, force = settings.load.frame, settings.load_force
     sol = loop.inverse_dynamics_batch(s.q, s.v, s.a[:, iv], independent, load=(frame, force), k=s.k)
@@ -118,7 +118,7 @@ def test_the_reference_skips_undefined_samples_and_keeps_the_defined_ones(case):
         scale = np.max(np.abs(full[key]))
         assert np.max(np.abs(cut[key][~undefined] - full[key][~undefined])) <= 1e-12 * scale
     # the order of F: actuator_quantities' (F3, F4) against the loop's actuated joints (joint_L4, joint_L3)
-    independent = tuple(s.extra["independent"])
+    independent = tuple(s.independent)
     iv = [loop.model.joints[loop.model.getJointId(j)].idx_v for j in independent]
     i = 3
     kkt, rhs, _ = _kkt_by_hand(loop, s.q[i], s.v[i], s.a[i, iv], independent, loop.actuated, settings.load_force,
@@ -142,7 +142,7 @@ def _dead_pose(robot, loop):
 
 def test_a_dead_point_names_the_first_singular_sample(case):
     robot, s, settings, loop = case
-    independent = tuple(s.extra["independent"])
+    independent = tuple(s.independent)
     iv = [loop.model.joints[loop.model.getJointId(j)].idx_v for j in independent]
     dead = _dead_pose(robot, loop)
     zero = np.zeros(loop.model.nv)

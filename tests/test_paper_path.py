@@ -35,9 +35,9 @@ def test_scipy_ik_from_1_1_agrees_with_closed_form_and_lengths_hold():
 
 def test_angles_are_absolute_and_relative_q_is_their_difference():
     s = paper_path(sampling="paper-fd")
-    xb, yb = s.extra["xb"], s.extra["yb"]
+    xb, yb = s.case["xb"], s.case["yb"]
     np.testing.assert_allclose(s.phi[:, 0], np.arctan2(yb, xb), atol=1e-12)
-    np.testing.assert_allclose(s.phi[:, 1], np.arctan2(s.extra["yc"] - yb, s.extra["xc"] - xb), atol=1e-12)
+    np.testing.assert_allclose(s.phi[:, 1], np.arctan2(s.case["yc"] - yb, s.case["xc"] - xb), atol=1e-12)
     np.testing.assert_allclose(s.q[:, 0], s.phi[:, 0])
     np.testing.assert_allclose(s.q[:, 1], s.phi[:, 1] - s.phi[:, 0])
 

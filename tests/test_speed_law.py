@@ -78,7 +78,7 @@ def test_integrated_speeds_take_c_far_from_the_path(law):
     cx = 6 * np.cos(phi[:, 0]) + 5 * np.cos(phi[:, 1])
     cy = 6 * np.sin(phi[:, 0]) + 5 * np.sin(phi[:, 1])
     dev = np.hypot(cx - xc, cy - yc)
-    np.testing.assert_allclose(law["paper-fd"].extra["deviation_integrated"], dev, atol=1e-12)
+    np.testing.assert_allclose(law["paper-fd"].case["deviation_integrated"], dev, atol=1e-12)
     summary = speed_law_summary()
     assert summary["c_deviation_integrated_max_m"] == pytest.approx(dev.max(), abs=1e-12)
     assert summary["k_at_max"] == int(np.argmax(dev))

@@ -87,8 +87,8 @@ def test_exact_sampling_carries_its_continuous_motion(branch):
     spec = quintic_spec(branch, samples=11)
     out = build_trajectory(branch, spec)
     ex = out["exact"]
-    motion = ex.extra["motion"]
-    assert motion.segments == ((0, ex.n - 1),) and "motion" not in out["paper-fd"].extra
+    motion = ex.motion
+    assert motion.segments == ((0, ex.n - 1),) and out["paper-fd"].motion is None
     for k in (0, 3, 10):
         q, v, a = motion.state(float(ex.t[k]), 0)
         np.testing.assert_allclose(q, ex.q[k], atol=1e-14)
@@ -218,7 +218,7 @@ def test_csv_round_trip_central_is_exact_for_a_quadratic_on_a_nonuniform_grid(tm
     s = out["central"]
     for name, p in polys.items():
         j = v_index(branch, name)
-        np.testing.assert_allclose(s.extra["theta"][:, j], p(t), atol=1e-14)
+        np.testing.assert_allclose(s.theta[:, j], p(t), atol=1e-14)
         np.testing.assert_allclose(s.v[:, j], p.deriv(1)(t), atol=1e-9)
         np.testing.assert_allclose(s.a[:, j], p.deriv(2)(t), atol=1e-7)
     assert s.name == "run"
@@ -315,7 +315,7 @@ def test_position_limit_names_joint_and_first_k(ur5):
         warnings.simplefilter("always")
         out = build_trajectory(ur5, spec, allow_limits=True)
     assert any(issubclass(w.category, JointLimitWarning) and "elbow_joint" in str(w.message) for w in caught)
-    assert out["exact"].extra["warnings"]
+    assert out["exact"].warnings
 
 
 def test_velocity_limit(branch):

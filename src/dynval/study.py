@@ -331,16 +331,16 @@ def _conventions(robot: Robot, samples: Samples) -> tuple[str, ...]:
     """The conventions of a joint-space study (a robot without the paper's absolute angles)."""
     if samples.phi is not None:
         return ()
-    names = samples.extra.get("joint_names") or robot.joint_names
+    names = samples.joint_names or robot.joint_names
     lines = ["Coordinates `joint`: Pinocchio's joint coordinates, in its depth-first order; quantity index i "
              "(tau_i, Jred_i, omega_i, eps_i) is joint " + ", ".join(f"{i + 1} = `{n}`" for i, n in enumerate(names))
              + "."]
-    kinds = samples.extra.get("kind")
+    kinds = samples.kind
     if kinds in ("quintic", "fourier"):
         lines.append("`exact`: the trajectory's analytic derivatives; `paper-fd`: the paper's backward "
                      "differences (eq. 17) of the same positions, v_0 = a_0 = 0 - what the paper's methods are fed.")
     elif kinds == "csv":
-        lines.append(f"Velocities and accelerations: `{samples.extra.get('derivatives')}` "
+        lines.append(f"Velocities and accelerations: `{samples.derivatives}` "
                      "(given columns are used as they are).")
     return tuple(lines)
 
@@ -404,7 +404,7 @@ def run_study(request: StudyRequest) -> Study:
                                command=canonical_command(request, sampling=compare_sampling))
     first = next(iter(samples.values()))
     extra = request.meta or ReportMeta()
-    warnings = tuple(sorted({w for s in samples.values() for w in s.extra.get("warnings", ())} | set(robot.warnings)))
+    warnings = tuple(sorted({w for s in samples.values() for w in s.warnings} | set(robot.warnings)))
     if compare:
         ran_mujoco = "mujoco" not in study.notes and any(s.source == "mujoco" for s in study.series)
         conventions = COMPARE_CONVENTIONS + (COMPARE_CLOSED_LOOP_CONVENTIONS if robot.closures else ())

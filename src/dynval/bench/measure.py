@@ -318,8 +318,8 @@ def bench_robot(spec: str, sizes: Sequence[int], budget: Budget, *, threads: int
             return doc
         trajectory["build_s"][str(n)] = time.perf_counter() - t0
         for key in ("amplitude", "tiled_period"):
-            if key in samples.extra:
-                trajectory[key] = samples.extra[key]
+            if key in samples.case:
+                trajectory[key] = samples.case[key]
         trajectory["coordinates"] = samples.coordinates
         _measure_size(states, ctx, samples, budget, memory=memory, log=log)
         del samples

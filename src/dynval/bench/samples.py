@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 from typing import Callable
 
 import numpy as np
@@ -33,7 +35,7 @@ def _fourier_coefficients(rng: np.random.Generator, amplitude: np.ndarray, wf: f
 
 
 class FourierMotion:
-    """The synthetic trajectory at any time t: the continuous-motion protocol of ``Samples.extra["motion"]``
+    """The synthetic trajectory at any time t: the continuous-motion protocol of ``Samples.motion``
     (as :class:`dynval.paper.path.PathMotion`), so that the forward-dynamics references can replay it.
 
     ``segments`` = ((0, N - 1),): one smooth piece. ``state(t, 0)`` = Pinocchio's (q, v, a) at t (s), from
@@ -85,8 +87,8 @@ def _paper_2r_samples(n: int, *, seed: int, amplitude: float, name: str):
 
     return Samples(name=name, sampling="exact", k=np.arange(n), t=t, q=absolute_to_relative(phi),
                    v=absolute_to_relative(omega), a=absolute_to_relative(eps), a_defined=np.ones(n, dtype=bool),
-                   coordinates="relative", phi=phi, omega=omega, eps=eps,
-                   extra={"kind": "fourier", "amplitude": amplitude, "motion": FourierMotion(*coeffs, n, relative)})
+                   coordinates="relative", phi=phi, omega=omega, eps=eps, kind="fourier",
+                   motion=FourierMotion(*coeffs, n, relative), case={"amplitude": amplitude})
 
 
 def _tile(samples, n: int):
@@ -101,30 +103,27 @@ def _tile(samples, n: int):
         return x
 
     k = np.arange(n)
-    return Samples(name=samples.name, sampling=samples.sampling, k=k, t=k * DT, q=tile(samples.q), v=tile(samples.v),
-                   a=tile(samples.a), a_defined=tile(samples.a_defined), coordinates=samples.coordinates,
-                   phi=tile(samples.phi), omega=tile(samples.omega), eps=tile(samples.eps),
-                   extra={key: tile(value) for key, value in samples.extra.items()})
+    return dataclasses.replace(samples, k=k, t=k * DT, q=tile(samples.q), v=tile(samples.v), a=tile(samples.a),
+                               a_defined=tile(samples.a_defined), phi=tile(samples.phi), omega=tile(samples.omega),
+                               eps=tile(samples.eps), theta=tile(samples.theta),
+                               case={key: tile(value) for key, value in samples.case.items()})
 
 
 def head(samples, m: int):
-    """The first ``m`` samples (arrays of ``extra`` cut too; a continuous motion ends at sample m - 1)."""
-    import copy
-
-
+    """The first ``m`` samples (arrays of ``case`` cut too; a continuous motion ends at sample m - 1)."""
     n = samples.n
 
     def cut(x):
         return x[:m] if isinstance(x, np.ndarray) and x.ndim >= 1 and len(x) == n else x
 
-    extra = {key: cut(value) for key, value in samples.extra.items()}
-    if isinstance(extra.get("motion"), FourierMotion):
-        motion = copy.copy(extra["motion"])
+    motion = samples.motion
+    if isinstance(motion, FourierMotion):
+        motion = copy.copy(motion)
         motion.segments = ((0, m - 1),)
-        extra["motion"] = motion
-    return Samples(name=samples.name, sampling=samples.sampling, k=samples.k[:m], t=samples.t[:m], q=samples.q[:m],
-                   v=samples.v[:m], a=samples.a[:m], a_defined=samples.a_defined[:m], coordinates=samples.coordinates,
-                   phi=cut(samples.phi), omega=cut(samples.omega), eps=cut(samples.eps), extra=extra)
+    return dataclasses.replace(samples, k=samples.k[:m], t=samples.t[:m], q=samples.q[:m], v=samples.v[:m],
+                               a=samples.a[:m], a_defined=samples.a_defined[:m], phi=cut(samples.phi),
+                               omega=cut(samples.omega), eps=cut(samples.eps), theta=cut(samples.theta),
+                               motion=motion, case={key: cut(value) for key, value in samples.case.items()})
 
 
 def _joint_amplitudes(jmap) -> tuple[np.ndarray, np.ndarray]:
@@ -151,7 +150,7 @@ def synthetic_samples(robot, n: int, *, seed: int = SEED, name: str = "bench-fou
       (Newton per sample), tiled to n samples; a smaller amplitude is tried if the loop cannot follow;
     * any other arm: every joint around mid-travel (rad or m, :func:`_joint_amplitudes`), ``joint`` coordinates.
 
-    ``extra["amplitude"]`` records the amplitude used (paper arms).
+    ``case["amplitude"]`` records the amplitude used (paper arms).
     """
     if robot.name == "paper-2r":
         return _paper_2r_samples(n, seed=seed, amplitude=PAPER_AMPLITUDES[0], name=name)
@@ -160,14 +159,13 @@ def synthetic_samples(robot, n: int, *, seed: int = SEED, name: str = "bench-fou
         last: Exception | None = None
         for amplitude in PAPER_AMPLITUDES:
             base = _paper_2r_samples(period_samples(), seed=seed, amplitude=amplitude, name=name)
-            base.extra.pop("motion")  # the 2R motion is not the closed loop's
+            base = dataclasses.replace(base, motion=None)  # the 2R motion is not the closed loop's
             try:
                 one = sixr2t_samples(robot, base=base)
             except TrajectoryError as exc:  # ClosureError, DeadPointError, a joint out of its travel
                 last = exc
                 continue
-            one.extra["amplitude"] = amplitude
-            one.extra["tiled_period"] = one.n
+            one = dataclasses.replace(one, case={**one.case, "amplitude": amplitude, "tiled_period": one.n})
             return _tile(one, n)
         raise last  # type: ignore[misc]
     from ..trajectories.common import joint_samples
@@ -180,7 +178,7 @@ def synthetic_samples(robot, n: int, *, seed: int = SEED, name: str = "bench-fou
         return jmap.configuration(theta), vel, acc
 
     return joint_samples(jmap, name=name, sampling="exact", t=t, theta=q, v=v, a=a,
-                         extra={"kind": "fourier", "motion": FourierMotion(*coeffs, n, configuration)})
+                         kind="fourier", motion=FourierMotion(*coeffs, n, configuration))
 
 
 def bench_settings(robot):

@@ -57,7 +57,7 @@ def draw_log_residuals(study):
     rows = {(r.quantity, r.reference): r for r in study.rows if r.source == "log" and r.variant == judged}
     ref_series = {(s.source, s.quantity): s for s in study.series if s.variant == "" and s.source in refs}
     fig, axes = _panels(len(quantities), "log-residuals")
-    names = study.samples[next(iter(study.samples))].extra.get("joint_names", ())
+    names = study.samples[next(iter(study.samples))].joint_names
     beyond = []
     for ax, q in zip(axes, quantities):
         m = log[q]

@@ -222,7 +222,7 @@ def derivative_bound(robot: Robot, log: Log, *, settings: Settings) -> Derivativ
     if log.scheme is None:
         zero = np.zeros(nv)
         return DerivativeBound(zero, zero, zero)
-    theta = s.extra["theta"]
+    theta = s.theta
     dv, da = error_bound(s.t, theta, log.scheme, starts=log.pieces)
     for i, joint in enumerate(robot.joint_names):
         if f"qd:{joint}" in log.given:
@@ -248,9 +248,9 @@ def noise_free_check(log: Log) -> list[dict[str, Any]]:
     if log.scheme is None:
         return []
     s = log.samples
-    theta = s.extra["theta"]
+    theta = s.theta
     out = []
-    for i, joint in enumerate(s.extra["joint_names"]):
+    for i, joint in enumerate(s.joint_names):
         x = theta[:, i]
         spread = float(np.sqrt(np.mean((x - x.mean()) ** 2)))
         if spread == 0.0:

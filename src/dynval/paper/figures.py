@@ -131,7 +131,7 @@ class PaperData:
         if self._paper_ik is None:
 
             s = self.samples(OWN)
-            xc, yc = s.extra["xc"], s.extra["yc"]
+            xc, yc = s.case["xc"], s.case["yc"]
             xb, yb = ik_numeric(xc, yc, ab=self.p.ab, bc=self.p.bc, start=PAPER.ik_start, k=s.k)
             phi = np.stack([link_angle(0.0, 0.0, xb, yb, self.p.ab), link_angle(xb, yb, xc, yc, self.p.bc)], 1)
             self._paper_ik = {"xb": xb, "yb": yb, "phi": phi}
@@ -340,13 +340,13 @@ def _a1(d: PaperData):
     for i in range(s.n):
         pin.framesForwardKinematics(model, data, s.q[i])
         c_fk[i] = data.oMf[fid].translation[:2]
-    xc, yc = s.extra["xc"], s.extra["yc"]
+    xc, yc = s.case["xc"], s.case["yc"]
     fig = new_figure(7.2, 7.6)
     gs = fig.add_gridspec(2, 1, height_ratios=[3.0, 1.0], hspace=0.3, left=0.11, right=0.97, top=0.86, bottom=0.08)
     ax = fig.add_subplot(gs[0])
     axd = fig.add_subplot(gs[1])
     for k in (0, d.marks[0]["k"] if d.marks else s.n // 2, s.n - 1):
-        b = (s.extra["xb"][k], s.extra["yb"][k])
+        b = (s.case["xb"][k], s.case["yb"][k])
         ax.plot([0, b[0], xc[k]], [0, b[1], yc[k]], color="#bbbbbb", linewidth=2.5, marker="o", markersize=3.5,
                 zorder=1)
         ax.annotate(f"k = {k}", (xc[k], yc[k]), textcoords="offset points", xytext=(6, -10), fontsize=7,
@@ -398,9 +398,9 @@ def _a2(d: PaperData):
     ik = d.paper_ik()
     fig, block = _one_block(d)
     pairs = [(Curve("XB paper (scipy solve from (1, 1))", s.k, ik["xb"], style=paper_style(0)),
-              Curve("XB exact (closed form)", s.k, s.extra["xb"], style=exact_style(0))),
+              Curve("XB exact (closed form)", s.k, s.case["xb"], style=exact_style(0))),
              (Curve("YB paper (scipy solve from (1, 1))", s.k, ik["yb"], style=paper_style(1)),
-              Curve("YB exact (closed form)", s.k, s.extra["yb"], style=exact_style(1)))]
+              Curve("YB exact (closed form)", s.k, s.case["yb"], style=exact_style(1)))]
     compare_panel(block.ax, block.axd, pairs)
     finish(block.ax, block.axd, title="Scalar coordinates of the joint B", ylabel="m", dlabel="paper − exact (m)",
            marks=d.marks)
@@ -417,7 +417,7 @@ def _a2(d: PaperData):
 def _a3(d: PaperData):
     s = d.samples(OWN)
     ik = d.paper_ik()
-    xb, yb, xc, yc = s.extra["xb"], s.extra["yb"], s.extra["xc"], s.extra["yc"]
+    xb, yb, xc, yc = s.case["xb"], s.case["yb"], s.case["xc"], s.case["yc"]
     exact = np.degrees(np.stack([np.arctan2(yb, xb), np.arctan2(yc - yb, xc - xb)], 1))
     paper = np.degrees(ik["phi"])
     fig, block = _one_block(d)
@@ -1011,7 +1011,7 @@ def _fig15(d: PaperData):
     axm = fig.add_subplot(gs[1, 1])
     axr = fig.add_subplot(gs[2, 1])
     corner = d.marks[0]["k"] if d.marks else n // 2
-    ax.plot(s.extra["xc"], s.extra["yc"], color="#999999", linestyle="--", linewidth=0.9, label="path of C")
+    ax.plot(s.case["xc"], s.case["yc"], color="#999999", linestyle="--", linewidth=0.9, label="path of C")
     for k, alpha in ((0, 0.3), (corner, 1.0), (n - 1, 0.3)):
         P = {key: v[k] for key, v in pts.items()}
         ax.plot(*zip(P["A"], P["B"]), color=PAPER_COLOURS[0], linewidth=5, alpha=alpha, solid_capstyle="round",

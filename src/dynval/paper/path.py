@@ -14,13 +14,15 @@ Samplings:
   k = 50 the velocity is the left-hand limit (k = 50 belongs to the first segment, as in the
   paper's ``k <= 50``), and the acceleration there is an impulse (the velocity of C jumps from
   (-2.5, 0) to (0, 2.5) m/s): it does not exist as a number, so ``a_defined[50]`` is False and
-  every quantity that needs it is reported as undefined at k = 50. ``extra["motion"]`` holds the
+  every quantity that needs it is reported as undefined at k = 50. ``Samples.motion`` holds the
   same motion at any time t (:class:`PathMotion`).
 
 The second speed law (eq. 16), trajectory ``paper-speed-law``: :func:`speed_law_samplings`.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 
@@ -167,8 +169,8 @@ def _samples_from_absolute(name: str, sampling: str, base: dict[str, np.ndarray]
     phi = base["phi"]
     return Samples(name=name, sampling=sampling, k=base["k"], t=base["t"], q=absolute_to_relative(phi),
                    v=absolute_to_relative(omega), a=absolute_to_relative(eps), a_defined=a_defined,
-                   coordinates="relative", phi=phi, omega=omega, eps=eps,
-                   extra={"xc": base["xc"], "yc": base["yc"], "xb": base["xb"], "yb": base["yb"]})
+                   coordinates="relative", phi=phi, omega=omega, eps=eps, kind=name,
+                   case={"xc": base["xc"], "yc": base["yc"], "xb": base["xb"], "yb": base["yb"]})
 
 
 def paper_path(case: PaperCase = PAPER, *, sampling: str = "paper-fd", ik: str = "closed-form") -> Samples:
@@ -188,8 +190,8 @@ def paper_path(case: PaperCase = PAPER, *, sampling: str = "paper-fd", ik: str =
         raise SettingsError(f"unknown sampling {sampling!r}: choose one of {', '.join(SAMPLINGS)}",
                             sampling=sampling)
     samples = _samples_from_absolute("paper-path", sampling, base, omega, eps, a_defined)
-    if sampling == "exact":
-        samples.extra["motion"] = PathMotion(case)  # the same motion at any t (the ABA references use it)
+    if sampling == "exact":  # the same motion at any t (the ABA references use it)
+        samples = dataclasses.replace(samples, motion=PathMotion(case))
     return samples
 
 
@@ -228,7 +230,7 @@ def _segment_kinematics(t, start: tuple[float, float], t0: float, velocity: tupl
 
 
 class PathMotion:
-    """The exact motion along the paper's path at any time t: what ``Samples.extra["motion"]`` holds.
+    """The exact motion along the paper's path at any time t: what ``Samples.motion`` holds.
 
     This is the continuous-motion protocol the ABA references use (``aba-replay`` and the servo's
     set-points on the ``exact`` sampling): ``segments`` lists the smooth pieces as sample ranges
@@ -315,7 +317,7 @@ def speed_law_samplings(case: PaperCase = PAPER, *, ik: str = "closed-form") -> 
       (``speed_law_speeds``), and eps is eq. 17's backward difference of those speeds,
       eps_k = FV*(omega_k - omega_k-1), eps_0 = 0 (so eps is zero except where a sign flips, and the
       start-up step FV*w at k = 1). These samples are not one motion: the speeds (5 and 3 rad/s) are
-      several times the path's own (at most about 0.7 rad/s); ``extra`` carries where C would go if they
+      several times the path's own (at most about 0.7 rad/s); ``case`` carries where C would go if they
       were integrated (``xc_integrated``, ``yc_integrated``, ``deviation_integrated``, m; see
       :func:`speed_law_integrated`).
     * ``exact`` - the exact derivatives of the same positions, i.e. the motion along the path itself:
@@ -323,15 +325,13 @@ def speed_law_samplings(case: PaperCase = PAPER, *, ik: str = "closed-form") -> 
       them give the exact dynamics of the planned path, against which the methods fed the speed law
       are measured. (The speed law's own integrated motion is no counterpart: it leaves the path.)
     """
-    import dataclasses
-
     base = paper_angles(case, ik=ik)
     omega = speed_law_speeds(base["phi"], case)
     eps = _finite_difference(omega, case.fv)
     fd = _samples_from_absolute("paper-speed-law", "paper-fd", base, omega, eps, np.ones(len(base["k"]), bool))
     flown = speed_law_integrated(case, ik=ik)
-    fd.extra.update({"xc_integrated": flown["xc"], "yc_integrated": flown["yc"],
-                     "deviation_integrated": flown["deviation"]})
+    fd = dataclasses.replace(fd, case={**fd.case, "xc_integrated": flown["xc"], "yc_integrated": flown["yc"],
+                                       "deviation_integrated": flown["deviation"]})
     exact = dataclasses.replace(paper_path(case, sampling="exact", ik=ik), name="paper-speed-law")
     return {"paper-fd": fd, "exact": exact}
 

@@ -178,9 +178,9 @@ def sixr2t_samples(robot: Robot, case: PaperCase = PAPER, *, sampling: str = "pa
     Returns:
         Samples with q, v, a in Pinocchio's joint order (``coordinates`` = ``joint``; angles rad,
         lengths m), ``phi``/``omega``/``eps`` the four elements' absolute angles and rates (N, 4),
-        ``a_defined`` as the 2R samples (False at the corner of the ``exact`` sampling), and in
-        ``extra``: ``xc``, ``yc`` (the path of C, m), ``L``, ``Ldot``, ``Lddot`` (N, 2: L3, L4 in m,
-        m/s, m/s^2), ``mu`` (N, 2: transmission angles, rad), ``joint_names``, ``independent`` (the
+        ``a_defined`` as the 2R samples (False at the corner of the ``exact`` sampling), in
+        ``case``: ``xc``, ``yc`` (the path of C, m), ``L``, ``Ldot``, ``Lddot`` (N, 2: L3, L4 in m,
+        m/s, m/s^2), ``mu`` (N, 2: transmission angles, rad); ``joint_names``, ``independent`` (the
         joints the path drives) and, for the ``exact`` sampling, ``motion`` (:class:`SixR2TMotion`).
 
     Raises:
@@ -192,20 +192,18 @@ def sixr2t_samples(robot: Robot, case: PaperCase = PAPER, *, sampling: str = "pa
     base = paper_path(case, sampling=sampling, ik=ik) if base is None else base
     q, v, a = close_trajectory(arm.loop, INDEPENDENT, base.q, base.v, base.a, k=base.k)
     check_limits(robot.model, q, base.k)
-    extra = dict(base.extra)
-    extra.pop("motion", None)  # a 2R motion (if the 2R samples carry one) is not this arm's
-    if base.sampling == "exact" and base.name == "paper-path":
-        extra["motion"] = SixR2TMotion(arm, case)
-    extra.update(independent=INDEPENDENT, joint_names=robot.joint_names)
+    # a 2R motion (if the 2R samples carry one) is not this arm's
+    motion = SixR2TMotion(arm, case) if base.sampling == "exact" and base.name == "paper-path" else None
     closed = Samples(name=base.name, sampling=base.sampling, k=base.k, t=base.t, q=q, v=v, a=a,
-                     a_defined=base.a_defined, coordinates="joint", extra=extra)
+                     a_defined=base.a_defined, coordinates="joint", kind=base.kind, joint_names=robot.joint_names,
+                     independent=INDEPENDENT, warnings=base.warnings, motion=motion, case=dict(base.case))
     # the 2R samples' own angles for links 1 and 2 (the same numbers; avoids a 2*pi ambiguity)
     return element_samples(robot, closed, links=base.phi)
 
 
 def element_samples(robot: Robot, samples: Samples, *, links: np.ndarray | None = None) -> Samples:
     """Closed 6R2T samples (every tree joint) with the paper's four elements added: ``phi``, ``omega``,
-    ``eps`` (N, 4; absolute, rad, rad/s, rad/s^2) and in ``extra`` ``L``, ``Ldot``, ``Lddot`` (N, 2: the
+    ``eps`` (N, 4; absolute, rad, rad/s, rad/s^2) and in ``case`` ``L``, ``Ldot``, ``Lddot`` (N, 2: the
     actuator lengths, m, m/s, m/s^2), ``mu`` (N, 2: transmission angles, rad) and ``elements``.
 
     ``links``: the absolute angles of links 1 and 2 (N, 2) where the caller has them (the 2R path's own
@@ -223,10 +221,9 @@ def element_samples(robot: Robot, samples: Samples, *, links: np.ndarray | None 
     mu = transmission_angles(phi)
     check_dead_points(mu, samples.k)
     act = arm.actuator_v_index()
-    extra = dict(samples.extra)
-    extra.update(L=samples.q[:, act], Ldot=samples.v[:, act], Lddot=samples.a[:, act], mu=mu,
-                 elements=("link 1", "link 2", "actuator 3", "actuator 4"))
-    return dataclasses.replace(samples, phi=phi, omega=omega, eps=eps, extra=extra)
+    case = {**samples.case, "L": samples.q[:, act], "Ldot": samples.v[:, act], "Lddot": samples.a[:, act],
+            "mu": mu, "elements": ("link 1", "link 2", "actuator 3", "actuator 4")}
+    return dataclasses.replace(samples, phi=phi, omega=omega, eps=eps, case=case)
 
 
 def joint_positions(robot: Robot, samples: Samples, k: Sequence[int] | int) -> dict[str, np.ndarray]:
@@ -274,7 +271,7 @@ def path_state(t: float, segment: int, case: PaperCase = PAPER) -> tuple[np.ndar
 
 
 class SixR2TMotion:
-    """The exact planned motion of the 6R2T arm at any time t (``Samples.extra["motion"]``).
+    """The exact planned motion of the 6R2T arm at any time t (``Samples.motion``).
 
     The continuous-motion protocol of the exact sampling: ``segments`` are the smooth pieces as
     sample ranges ``(k_start, k_end)`` (the paper's path: ``(0, 50)`` and ``(50, 100)``);

@@ -137,8 +137,8 @@ def findings(study: Study, case: PaperCase = PAPER) -> tuple[list[str], dict[str
                  "from the closure Jacobians (Jc v = 0, Jc a + gamma = 0), on top of whichever phi derivatives the "
                  "sampling carries.")
     if fd is not None:
-        mu = np.degrees(fd.extra["mu"])
-        length = fd.extra["L"]
+        mu = np.degrees(fd.case["mu"])
+        length = fd.case["L"]
         lo, hi = np.asarray(model.lowerPositionLimit), np.asarray(model.upperPositionLimit)
         act = arm.actuator_v_index()
         numbers["transmission_deg"] = {"mu3": [float(mu[:, 0].min()), float(mu[:, 0].max())],
@@ -206,7 +206,7 @@ def findings(study: Study, case: PaperCase = PAPER) -> tuple[list[str], dict[str
                      + (f", and the closed loop's T within {_fmt(second['T_max_abs_J'])} J of `crba`"
                         if second.get("T_max_abs_J") is not None else "") + ".")
     # forward replay
-    if ex is not None and ex.extra.get("motion") is not None and "constraint" in _ran(study):
+    if ex is not None and ex.motion is not None and "constraint" in _ran(study):
         rep = replay_for(robot, ex, settings=study.settings)
         numbers["replay"] = {"max_closure_drift_m": rep.max_closure_drift, "max_c_drift_m": rep.max_c_drift,
                              "baumgarte": {"kp": rep.baumgarte.kp, "kd": rep.baumgarte.kd}, "rhs_evaluations": rep.nfev,

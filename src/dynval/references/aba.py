@@ -16,7 +16,7 @@ integrator never steps across a jump.
 
 What each scenario drives the arm with, and from which state (``samples`` = the sampling it is fed):
 
-* ``replay`` - the exact RNEA torque of the continuous motion ``samples.extra["motion"]`` (see
+* ``replay`` - the exact RNEA torque of the continuous motion ``samples.motion`` (see
   :class:`dynval.paper.path.PathMotion`: RNEA evaluated on the exact path at the integrator's t),
   open loop, each smooth segment from its own exact start state (on the paper's path: k 0..50, then
   k 50..100 restarted from the right-hand state at the corner). C must follow the path: a check of the
@@ -433,7 +433,7 @@ def shoot(accel: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray], t0:
 def shooting(robot: Robot, samples: Samples, *, settings: Settings) -> tuple[Simulation, Simulation, int] | None:
     """The shooting replay's states at the samples, and the same shots at half the step (its error estimate).
 
-    Every sample interval (k-1, k] of every smooth segment of ``samples.extra["motion"]`` is one shot: it
+    Every sample interval (k-1, k] of every smooth segment of ``samples.motion`` is one shot: it
     starts on the motion (its exact state at t_k-1) and integrates ABA under the motion's exact RNEA torque
     (evaluated at the integrator's t) to t_k; sample k gets the shot's end state, and eps_k = ABA there
     under the torque at t_k. The first segment's first sample is its exact start state. All shots step
@@ -441,7 +441,7 @@ def shooting(robot: Robot, samples: Samples, *, settings: Settings) -> tuple[Sim
     :data:`SHOOTING_TOL` (or :data:`SHOOTING_MAX_STEPS`). Returns (the run, the run at half its step, its
     steps per interval), or None without a continuous motion.
     """
-    motion = samples.extra.get("motion")
+    motion = samples.motion
     if motion is None:
         return None
     _check_robot(robot, "shooting")
@@ -524,7 +524,7 @@ def servo_pieces(robot: Robot, arm: Arm, samples: Samples, settings: Settings) -
     kp, kd = servo_gains(robot, samples.q[0], settings)
     ff_on = settings.servo.feedforward
     nv = samples.q.shape[1]
-    motion = samples.extra.get("motion")
+    motion = samples.motion
     start = np.concatenate([samples.q[0], samples.v[0]])
     if motion is not None:
         pieces = []
@@ -685,7 +685,7 @@ def simulate(robot: Robot, samples: Samples, *, settings: Settings, scenario: st
     arm = Arm(robot, gravity=settings.gravity_vector, load_frame=load_frame, load_force=settings.load_force)
     try:
         if scenario == "replay":
-            motion = samples.extra.get("motion")
+            motion = samples.motion
             if motion is None:
                 return None
             pieces = replay_pieces(arm, samples, motion)

@@ -5,7 +5,7 @@ the KKT system of :meth:`dynval.closures.ClosedLoop.inverse_dynamics` (``pin.crb
 ``pin.nonLinearEffects``, the constraint Jacobian of the closures; the actuated joints' generalized
 forces unknown, every other joint passive), with gravity from the settings and the load (a force,
 N, world axes, at a named frame: the paper's RT at C) as ``J^T f``. The independent accelerations
-imposed are those of the samples' ``extra["independent"]`` joints (the 6R2T arm: A and B, whose
+imposed are those of the samples' ``independent`` joints (the 6R2T arm: A and B, whose
 accelerations the paper's path gives), else the actuated joints'. For the 6R2T arm the forces are
 ``F3`` (actuator 3, L3 = |GD|) and ``F4`` (actuator 4, L4 = |EF|), N, ``joint`` coordinates (the
 generalized forces conjugate to the actuator lengths; positive = pushing); for other closed-loop
@@ -19,7 +19,7 @@ solver's, and the report says so.
 
 Also the planned end point ``xC``, ``yC`` (m, forward kinematics of the samples' closed pose).
 
-Forward (samples that carry their exact motion between samples, ``extra["motion"]``: the ``exact``
+Forward (samples that carry their exact motion between samples, ``Samples.motion``: the ``exact``
 sampling of the paper's path on the 6R2T arm): the inverse-dynamics forces of the exact motion,
 evaluated at the solver's time t (continuous, not held between samples), applied
 open-loop by ``pin.constraintDynamics`` (proximal solver; Baumgarte stabilisation
@@ -94,7 +94,7 @@ def _load(loop: ClosedLoop, q: np.ndarray, settings: Settings) -> np.ndarray:
 
 def independent_of(robot: Robot, samples: Samples) -> tuple[str, ...]:
     """The independent coordinates whose accelerations the inverse dynamics imposes."""
-    names = samples.extra.get("independent") if samples.extra else None
+    names = samples.independent
     if names:
         return tuple(names)
 
@@ -188,7 +188,7 @@ def forward_replay(robot: Robot, samples: Samples, *, settings: Settings, baumga
                    rtol: float = RTOL, atol: float = ATOL) -> ReplayResult:
     """Apply the exact motion's constraint-ID forces open-loop and integrate.
 
-    ``samples`` must carry the continuous motion (``extra["motion"]``: ``segments`` as sample ranges and
+    ``samples`` must carry the continuous motion (``Samples.motion``: ``segments`` as sample ranges and
     ``state(t, segment)`` -> tree (q, v, a); the 6R2T arm's exact sampling has it). On each smooth piece
     the integration starts from the exact planned state at the piece's start (right-hand at a corner)
     and applies F(t) = the KKT inverse dynamics at the planned state at time t; passive joints get no
@@ -200,9 +200,9 @@ def forward_replay(robot: Robot, samples: Samples, *, settings: Settings, baumga
     """
     from scipy.integrate import solve_ivp
 
-    motion = samples.extra.get("motion") if samples.extra else None
+    motion = samples.motion
     if motion is None or not hasattr(motion, "state"):
-        raise NotApplicableError("forward replay needs the exact motion between samples (extra['motion'])")
+        raise NotApplicableError("forward replay needs the exact motion between samples (Samples.motion)")
     loop = _loop(robot, settings)  # ID and forward dynamics with the study's gravity
     baumgarte = baumgarte or Baumgarte()
     model = loop.model
@@ -296,7 +296,7 @@ def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
     common = dict(source="constraint", variant="", sampling=samples.sampling, k=samples.k, t=samples.t)
     series = [Series(quantity=q, unit=u, coordinates="joint", values=sol["F"][:, i], defined=sol["defined"],
                      why_undefined=why, **common) for i, (q, u, _) in enumerate(names)]
-    if not settings.wants("other") or samples.extra.get("motion") is None or not robot.model.existFrame("C"):
+    if not settings.wants("other") or samples.motion is None or not robot.model.existFrame("C"):
         return series
     rep = replay_for(robot, samples, settings=settings)
 

@@ -3,11 +3,26 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
 from ..errors import TrajectoryError
+
+
+@runtime_checkable
+class Motion(Protocol):
+    """The exact motion between samples, what the forward-dynamics references integrate against.
+
+    ``segments``: the smooth pieces, pairs ``(k_first, k_last)`` of sample indices (a corner or an impulse
+    between two pieces); ``state(t, segment)``: Pinocchio's (q (nq,), v (nv,), a (nv,)) at time t (s) on that
+    piece, in rad, rad/s, rad/s^2 (m, m/s, m/s^2 for prismatic joints); an array of times gives stacked states.
+    """
+
+    segments: tuple[tuple[int, int], ...]
+
+    def state(self, t, segment: int = 0) -> tuple[Any, Any, Any]:  # pragma: no cover - a protocol
+        ...
 
 
 @dataclass(frozen=True, eq=False)
@@ -29,7 +44,19 @@ class Samples:
             corner in the exact sampling); values there are not to be used.
         phi, omega, eps: for the paper's arms, the paper's absolute link angles against the x-axis
             (rad), their speeds (rad/s) and accelerations (rad/s^2); None otherwise.
-        extra: anything else a trajectory knows (e.g. the target point C, m).
+        kind: the trajectory's kind (``quintic``, ``fourier``, ``csv``, a case's named trajectory), "" if unknown.
+        derivatives: how v and a were estimated from positions (a CSV's scheme), "" when they were not.
+        joint_names: the joints of the coordinates, in q's order (a closed loop: every tree joint), or ()
+            when they are the robot's own (``Robot.joint_names``).
+        theta: the positions in joint coordinates (N, nv): rad for revolute and continuous joints (the angle,
+            where q holds cos and sin), m for prismatic ones; None when not kept.
+        independent: a closed loop's coordinates whose motion is imposed (the actuated joints, or a case's
+            own choice), () for an open chain.
+        warnings: what building the samples tolerated (a joint limit left with ``allow_limits``...).
+        motion: the exact motion between samples (:class:`Motion`), or None (a sampling with differenced
+            derivatives, a CSV).
+        case: a case's own per-sample data, by name (the paper's path points ``xc``, ``yc``, ``xb``, ``yb``
+            in m; the 6R2T arm's actuator lengths ``L``, ``Ldot``, ``Lddot`` and transmission angles ``mu``).
     """
 
     name: str
@@ -44,7 +71,14 @@ class Samples:
     phi: np.ndarray | None = None
     omega: np.ndarray | None = None
     eps: np.ndarray | None = None
-    extra: dict[str, Any] = field(default_factory=dict)
+    kind: str = ""
+    derivatives: str = ""
+    joint_names: tuple[str, ...] = ()
+    theta: np.ndarray | None = None
+    independent: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
+    motion: Motion | None = None
+    case: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         n = len(self.k)

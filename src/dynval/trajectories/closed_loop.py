@@ -15,8 +15,8 @@ checked as usual), then each sampling is closed through the loops:
 * the passive joints' URDF travel (an error, or a warning with ``allow_limits``).
 
 The samples then hold every tree joint in Pinocchio's layout (``coordinates = joint``), with
-``extra["independent"]`` the actuated joints (the coordinates whose motion was imposed) and, on ``exact``,
-``extra["motion"]`` the closed motion at any time (what the forward replay of the ``constraint``
+``independent`` the actuated joints (the coordinates whose motion was imposed) and, on ``exact``,
+``motion`` the closed motion at any time (what the forward replay of the ``constraint``
 reference integrates against). On a robot whose profile completes its samples (the paper's 6R2T arm) they also carry what it adds (its four
 elements' absolute angles and rates: the paper's Method 1 on four elements
 and on six bodies then runs on the user's motion too), and an actuator through a dead point is an error.
@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import dataclasses
 import warnings
-from typing import Any, Callable
+from typing import Callable
 
 import numpy as np
 
@@ -74,7 +74,7 @@ def actuated_view(robot):
 
 
 class ClosedMotion:
-    """The closed motion at any time t: the actuated joints' exact motion (an ``extra["motion"]`` of the
+    """The closed motion at any time t: the actuated joints' exact motion (a ``motion`` of the
     reduced samples) closed through the loops by Newton (started from the nearest sample's pose).
 
     ``segments`` are the inner motion's; ``state(t, segment)`` gives the tree's (q (nq,), v (nv,), a (nv,)).
@@ -173,7 +173,7 @@ def close_samplings(robot, view, actuated: tuple[str, ...], samplings: dict[str,
 
     The first sample's pose is :func:`first_pose`'s; every later sample starts Newton from the previous
     one's, so the motion stays in one assembly mode. When several modes close the first sample, the
-    samples' ``extra["warnings"]`` say which one was taken.
+    samples' ``warnings`` say which one was taken.
     """
 
     loop = ClosedLoop(robot.model, robot.closures)
@@ -192,8 +192,7 @@ def close_samplings(robot, view, actuated: tuple[str, ...], samplings: dict[str,
             first[key] = first_pose(loop, actuated, q_ind[0], k=int(s.k[0]))
         guess, modes = first[key]
         q, v, a = close_trajectory(loop, actuated, q_ind, v_ind, a_ind, k=s.k, guess=guess)
-        extra: dict[str, Any] = dict(s.extra)
-        messages = list(extra.get("warnings", ()))
+        messages = list(s.warnings)
         if modes > 1:
             theta0 = full.coordinates(q[:1])[0]
             pose = ", ".join(f"{n} = {theta0[full[n].index]:.4g}" for n in full.names if n not in actuated)
@@ -209,12 +208,10 @@ def close_samplings(robot, view, actuated: tuple[str, ...], samplings: dict[str,
 
             warnings.warn(str(exc), JointLimitWarning, stacklevel=3)
             messages.append(str(exc))
-        extra.update(independent=tuple(actuated), joint_names=robot.joint_names, theta=full.coordinates(q),
-                     warnings=tuple(messages))
-        inner = extra.pop("motion", None)
-        if inner is not None:
-            extra["motion"] = ClosedMotion(loop, tuple(actuated), inner, s.t, q, reduce)
-        out[label] = _with_elements(robot, dataclasses.replace(s, q=q, v=v, a=a, coordinates="joint", extra=extra))
+        motion = None if s.motion is None else ClosedMotion(loop, tuple(actuated), s.motion, s.t, q, reduce)
+        out[label] = _with_elements(robot, dataclasses.replace(
+            s, q=q, v=v, a=a, coordinates="joint", independent=tuple(actuated), joint_names=tuple(robot.joint_names),
+            theta=full.coordinates(q), warnings=tuple(messages), motion=motion))
     return out
 
 

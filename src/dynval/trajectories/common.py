@@ -146,20 +146,21 @@ def check_limits(jmap: JointMap, theta: np.ndarray, v: np.ndarray | None, *, nam
 
 
 def joint_samples(jmap: JointMap, *, name: str, sampling: str, t: np.ndarray, theta: np.ndarray,
-                  v: np.ndarray, a: np.ndarray, extra: Mapping[str, Any] | None = None) -> Samples:
-    """Samples in ``joint`` coordinates from joint coordinates theta (N, nv), v, a (N, nv)."""
+                  v: np.ndarray, a: np.ndarray, **fields: Any) -> Samples:
+    """Samples in ``joint`` coordinates from joint coordinates theta (N, nv), v, a (N, nv); ``fields``: more
+    :class:`Samples` fields (kind, derivatives, warnings, motion)."""
     n = len(t)
     k = np.arange(n)
     for label, arr in (("position", theta), ("velocity", v), ("acceleration", a)):
         check_finite(arr, jmap, what=label, name=name, k=k)
     return Samples(name=name, sampling=sampling, k=k, t=np.asarray(t, dtype=float),
                    q=jmap.configuration(theta), v=np.asarray(v, dtype=float), a=np.asarray(a, dtype=float),
-                   a_defined=np.ones(n, dtype=bool), coordinates="joint",
-                   extra={"theta": np.asarray(theta, dtype=float), "joint_names": jmap.names, **dict(extra or {})})
+                   a_defined=np.ones(n, dtype=bool), coordinates="joint", theta=np.asarray(theta, dtype=float),
+                   joint_names=tuple(jmap.names), **fields)
 
 
 class AnalyticMotion:
-    """The exact motion of an analytic trajectory at any time t: what ``Samples.extra["motion"]`` holds
+    """The exact motion of an analytic trajectory at any time t: what ``Samples.motion`` holds
     on the ``exact`` sampling (the continuous-motion protocol of the ABA references, see
     :class:`dynval.paper.path.PathMotion`).
 
@@ -183,22 +184,21 @@ class AnalyticMotion:
 
 
 def analytic_samplings(jmap: JointMap, *, name: str, samplings: tuple[str, ...], t: np.ndarray,
-                       theta: np.ndarray, v: np.ndarray, a: np.ndarray, allow_limits: bool,
-                       extra: Mapping[str, Any] | None = None,
+                       theta: np.ndarray, v: np.ndarray, a: np.ndarray, allow_limits: bool, kind: str = "",
                        motion: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None,
                        ) -> dict[str, Samples]:
     """``exact`` (the given analytic v, a; with ``motion``, the function t -> (theta, v, a) that gave them,
-    kept as ``extra["motion"]``) and/or ``paper-fd`` (eq. 17 on the same positions)."""
+    kept as the samples' ``motion``) and/or ``paper-fd`` (eq. 17 on the same positions)."""
     warn = check_limits(jmap, theta, v, name=name, allow=allow_limits, sampling="exact")
     out = {}
     for s in samplings:
-        more: dict[str, Any] = {"warnings": tuple(warn)}
+        exact_motion = None
         if s == "exact":
             vv, aa = v, a
             if motion is not None:
-                more["motion"] = AnalyticMotion(jmap, len(t), motion)
+                exact_motion = AnalyticMotion(jmap, len(t), motion)
         else:
             vv, aa = paper_fd(t, theta)
-        out[s] = joint_samples(jmap, name=name, sampling=s, t=t, theta=theta, v=vv, a=aa,
-                               extra={**dict(extra or {}), **more})
+        out[s] = joint_samples(jmap, name=name, sampling=s, t=t, theta=theta, v=vv, a=aa, kind=kind,
+                               warnings=tuple(warn), motion=exact_motion)
     return out

@@ -210,10 +210,8 @@ def samples_from_table(robot, table: CsvTable, *, name: str, derivatives: str | 
     all_given = len(given["qd"]) == jmap.nv and len(given["qdd"]) == jmap.nv
     sampling = "given" if all_given else scheme
     warn = check_limits(jmap, theta, v, name=name, allow=allow_limits, sampling=sampling)
-    extra = {"kind": KIND, "derivatives": "given" if all_given else scheme, "warnings": tuple(warn),
-             "given_columns": tuple(sorted(f"{p}:{j}" for p in given for j in given[p]))}
     return {sampling: joint_samples(jmap, name=name, sampling=sampling, t=table.t, theta=theta, v=v, a=a,
-                                    extra=extra)}
+                                    kind=KIND, derivatives="given" if all_given else scheme, warnings=tuple(warn))}
 
 
 def write_csv(path: Path, t: np.ndarray, columns: Mapping[str, np.ndarray]) -> None:

@@ -113,7 +113,7 @@ class FourierSpec:
         wf = 2 * np.pi * self.base_frequency
         theta, v, acc = fourier_series(t, offset, a, b, wf)
         return analytic_samplings(jmap, name=self.name, samplings=self.samplings, t=t, theta=theta, v=v, a=acc,
-                                  allow_limits=allow_limits, extra={"kind": KIND},
+                                  allow_limits=allow_limits, kind=KIND,
                                   motion=lambda times: fourier_series(times, offset, a, b, wf))
 
 

@@ -77,7 +77,7 @@ class QuinticSpec:
         theta, v, a = quintic(t, q0, q1, self.duration)
         duration = self.duration
         return analytic_samplings(jmap, name=self.name, samplings=self.samplings, t=t, theta=theta, v=v, a=a,
-                                  allow_limits=allow_limits, extra={"kind": KIND},
+                                  allow_limits=allow_limits, kind=KIND,
                                   motion=lambda times: quintic(times, q0, q1, duration))
 
 

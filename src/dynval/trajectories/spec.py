@@ -106,7 +106,7 @@ def build_trajectory(robot, trajectory: str | os.PathLike[str] | Mapping[str, An
         derivatives: for CSV trajectories, the scheme for missing velocity/acceleration columns
             (``central``, ``spline``, ``paper-fd``); overrides the spec's. Ignored by analytic kinds.
         allow_limits: turn a URDF joint-limit violation into a warning (``JointLimitWarning``, also
-            kept in ``Samples.extra["warnings"]``) instead of an error.
+            kept in ``Samples.warnings``) instead of an error.
         case: a case's own data for its named trajectories (the paper's ``PaperCase``).
 
     A closed-loop arm (closures) takes a spec of its actuated joints and closes every sampling through

@@ -25,7 +25,7 @@ kg, N, N*m):
   (N) the closure forces: ``B_i^T lambda_i`` is the force (world axes) that closure i applies to
   ``frame1``'s body at p1, and its opposite acts on ``frame2``'s at p2.
 
-Given the independent coordinates' motion (``samples.extra["independent"]``, else the actuated joints;
+Given the independent coordinates' motion (``samples.independent``, else the actuated joints;
 the 6R2T arm: joints A and B, whose motion the paper's path gives), the other coordinates' positions
 are found by Newton on ``Phi`` starting from the samples' pose (to :data:`POSITION_TOL`), their
 velocities and accelerations from the two linear systems, and ``[S^T Phi_q^T] [F; lambda] = M qdd + C qd
@@ -242,7 +242,7 @@ def _reasons(k: np.ndarray, reasons: list[tuple[np.ndarray, str]]) -> str:
 def loop_lagrangian(robot: Robot, samples: Samples | None = None, *, bound: Bound | None = None) -> LoopLagrangian:
     """The :class:`LoopLagrangian` of a closed-loop robot (its URDF read again, its closure file's data).
 
-    ``samples`` give the independent coordinates (``extra["independent"]``); without them, or without
+    ``samples`` give the independent coordinates (``independent``); without them, or without
     that entry, the actuated joints are independent.
 
     Raises:
