@@ -178,16 +178,16 @@ def main(argv: list[str] | None = None) -> int:
     doc = {"schema": "dynval.bench.end-to-end/1", "repeat": args.repeat, "samples": SAMPLES,
            "machine": machine(),
            "load_start": os.getloadavg()[0], "python": sys.version.split()[0], "results": []}
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="dynval-e2e-") as tmp:
         for case in args.cases.split(","):
             for figures in (False,) if args.no_figures_only else (False, True):
                 result = run_case(case, figures, Path(tmp), args.repeat)
                 doc["results"].append(result)
+                doc["load_end"] = os.getloadavg()[0]
+                Path(args.out).write_text(json.dumps(doc, indent=1) + "\n")  # after every case: a partial run counts
                 print(f"{result['command']}: {result['dynval_wall_s']:.2f} s vs bare {result['bare_wall_s']:.2f} s "
                       f"({result['ratio_wall']:.1f}x wall, {result['ratio_cpu']:.1f}x CPU)", flush=True)
-    doc["load_end"] = os.getloadavg()[0]
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps(doc, indent=1) + "\n")
     print(markdown(doc))
     return 0
 

@@ -105,9 +105,9 @@ def main(argv: list[str] | None = None) -> int:
                                "baseline_cpu_per_sample_s": b, "ratio": m / b, "runs": mine, "baseline_runs": theirs})
         print(f"{item} ({robot}) N = {n}: {m * 1e6:.2f} us/sample, {base_id} {b * 1e6:.2f} us/sample, "
               f"ratio {m / b:.1f}", flush=True)
-    doc["load_end"] = os.getloadavg()[0]
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps(doc, indent=1) + "\n")
+        doc["load_end"] = os.getloadavg()[0]
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(json.dumps(doc, indent=1) + "\n")  # after every item: a partial run counts
     return 0
 
 
