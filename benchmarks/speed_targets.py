@@ -15,7 +15,7 @@ its baseline's, so that both see the same machine load; the load average is reco
 * ``constraint`` on the 6R2T arm: the constrained inverse dynamics (KKT, dead-point check), against a Python
   loop of ``pin.constraintDynamics`` on the same states (the issue's baseline).
 
-The samples are :func:`dynval.bench.synthetic_samples` (a seeded Fourier motion, 0.02 s apart) with the
+The samples are :func:`dynval.bench.samples.synthetic_samples` (a seeded Fourier motion, 0.02 s apart) with the
 benchmark's settings (gravity, and a 10 N load at the Panda's last frame). ``--skip-above ITEM=N`` leaves an
 item out above N (default: aba-shooting above 1e4, where one call takes tens of seconds).
 """
@@ -44,7 +44,12 @@ def items(sizes: list[int], skip: dict[str, int]):
     """(item id, robot, N, call, baseline id, baseline call) for every measured pair."""
     import pinocchio as pin
 
-    from dynval import bench
+    try:  # dynval.bench is a package from d015409 on (the "before" commit has the module)
+        from dynval.bench import items as bench_items
+        from dynval.bench import samples as bench_samples
+    except ImportError:
+        from dynval import bench as bench_items
+        bench_samples = bench_items
     from dynval.methods import METHODS
     from dynval.references import REFERENCES
     from dynval.robots import load_robot
@@ -54,9 +59,9 @@ def items(sizes: list[int], skip: dict[str, int]):
         for item, robot in (("method1", panda), ("lagrange", panda), ("aba-shooting", panda), ("constraint", sixr2t)):
             if n > skip.get(item, n) or (item == "aba-shooting" and "aba-shooting" not in REFERENCES):
                 continue
-            settings = bench.bench_settings(robot)
-            samples = bench.synthetic_samples(robot, n)
-            ctx = bench.Context(robot, settings, 1)
+            settings = bench_samples.bench_settings(robot)
+            samples = bench_samples.synthetic_samples(robot, n)
+            ctx = bench_items.Context(robot, settings, 1)
             if item == "method1":
                 spec = METHODS["method1"]
 
@@ -72,7 +77,7 @@ def items(sizes: list[int], skip: dict[str, int]):
                 def call(spec=spec, robot=robot, samples=samples, settings=settings):
                     return spec.run(robot, samples, settings=settings)
             if item == "constraint":
-                base_id, base = "pin.constraintDynamics loop", bench._constraint_dynamics_loop(ctx, samples)
+                base_id, base = "pin.constraintDynamics loop", bench_items._constraint_dynamics_loop(ctx, samples)
             else:
                 base_id = "pin.rneaInParallel"
                 pool = pin.ModelPool(ctx.model, 1)
