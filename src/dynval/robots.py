@@ -31,15 +31,8 @@ from typing import Any, Mapping
 import numpy as np
 
 from .errors import ModelError, NotApplicableError, SettingsError, UnknownRobotError, UnsafeFileError
-from .urdf_checks import (
-    MAX_JOINTS,
-    check_size,
-    check_urdf,
-    first_native_error,
-    native_stderr_captured,
-    parser_stack_bytes,
-    with_world_link,
-)
+from .urdf_checks import (MAX_JOINTS, check_size, check_urdf, first_native_error, native_stderr_captured,
+                          parser_stack_bytes, with_world_link)
 from .xacro_files import expand_if_xacro
 
 #: Folder of the URDF files shipped with dynval (the paper's arms).

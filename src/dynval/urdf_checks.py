@@ -71,15 +71,8 @@ from urllib.parse import unquote, urlsplit
 import numpy as np
 
 from .closures import actuated_joints
-from .errors import (
-    FloatingBaseError,
-    InertialError,
-    JointError,
-    KinematicTreeError,
-    MalformedURDFError,
-    UnsafeFileError,
-    URDFSizeError,
-)
+from .errors import (FloatingBaseError, InertialError, JointError, KinematicTreeError, MalformedURDFError,
+                     UnsafeFileError, URDFSizeError)
 
 #: Joint types of the URDF specification.
 JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")

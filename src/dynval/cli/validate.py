@@ -14,13 +14,8 @@ import argparse
 from ..methods.user import load_method
 from ..report.terminal import print_summary
 from ..validate import validate
-from .options import (
-    add_output_options,
-    add_selection_options,
-    add_trajectory_options,
-    study_and_report,
-    trajectory_options,
-)
+from .options import (add_output_options, add_selection_options, add_trajectory_options, study_and_report,
+                      trajectory_options)
 
 
 def add_subcommand(sub) -> None:

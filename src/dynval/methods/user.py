@@ -59,14 +59,8 @@ import numpy as np
 
 from ..errors import MethodError, SettingsError
 from ..metrics import Series
-from ..quantities import (
-    acceleration_series,
-    bias_series,
-    energy_coordinates,
-    generalized_force_series,
-    joint_force_units,
-    matrix_series,
-)
+from ..quantities import (acceleration_series, bias_series, energy_coordinates, generalized_force_series,
+                          joint_force_units, matrix_series)
 from ..references.forward import UNDEFINED, driving_torque
 from . import Method
 

@@ -38,22 +38,8 @@ from matplotlib.ticker import MaxNLocator
 from ..errors import NotApplicableError
 from ..methods.kinetostatics import point_kinematics
 from ..methods.planar2r import Planar2R
-from ..report.figures import (
-    MARK_LABEL,
-    Caption,
-    Curve,
-    FigureJob,
-    SkipFigure,
-    clamp_to,
-    draw_marks,
-    focus_limits,
-    layout_figure,
-    log_helps,
-    mark_undefined,
-    new_figure,
-    plot_curves,
-    set_log_y,
-)
+from ..report.figures import (MARK_LABEL, Caption, Curve, FigureJob, SkipFigure, clamp_to, draw_marks, focus_limits,
+                              layout_figure, log_helps, mark_undefined, new_figure, plot_curves, set_log_y)
 from ..robots import PAPER_ROBOTS, URDF_DIR
 from .case import PAPER
 from .path import ik_numeric, link_angle

@@ -73,6 +73,19 @@ def rnea_batch(model, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, threads: i
     (returned); default a new one. ``pool``: a ``pin.ModelPool`` of ``model`` to reuse (one thread then),
     default a new one per call.
     """
+    return _in_parallel("rneaInParallel", model, q, v, a, threads=threads, out=out, pool=pool)
+
+
+def aba_batch(model, q: np.ndarray, v: np.ndarray, tau: np.ndarray, *, threads: int | None = None,
+              pool=None) -> np.ndarray:
+    """ABA on every sample (N, nv): the joint accelerations under tau (N, nv), gravity as set in ``model``
+    (``threads``, ``pool``: as :func:`rnea_batch`)."""
+    return _in_parallel("abaInParallel", model, q, v, tau, threads=threads, out=None, pool=pool)
+
+
+def _in_parallel(call: str, model, q: np.ndarray, v: np.ndarray, x: np.ndarray, *, threads: int | None,
+                 out: np.ndarray | None, pool) -> np.ndarray:
+    """One of Pinocchio's batched calls (``rneaInParallel``, ``abaInParallel``) on (N, nq), (N, nv), (N, nv)."""
     import pinocchio as pin
 
     n = len(q)
@@ -84,23 +97,7 @@ def rnea_batch(model, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, threads: i
         return out
     t = 1 if pool is not None else batch_threads(n, threads)
     pool = pool if pool is not None else pin.ModelPool(model, t)
-    pin.rneaInParallel(t, pool, _columns(q), _columns(v), _columns(a), out.T)
-    return out
-
-
-def aba_batch(model, q: np.ndarray, v: np.ndarray, tau: np.ndarray, *, threads: int | None = None,
-              pool=None) -> np.ndarray:
-    """ABA on every sample (N, nv): the joint accelerations under tau (N, nv), gravity as set in ``model``
-    (``threads``, ``pool``: as :func:`rnea_batch`)."""
-    import pinocchio as pin
-
-    n = len(q)
-    out = np.empty((n, model.nv))
-    if n == 0:
-        return out
-    t = 1 if pool is not None else batch_threads(n, threads)
-    pool = pool if pool is not None else pin.ModelPool(model, t)
-    pin.abaInParallel(t, pool, _columns(q), _columns(v), _columns(tau), out.T)
+    getattr(pin, call)(t, pool, _columns(q), _columns(v), _columns(x), out.T)
     return out
 
 

@@ -29,18 +29,8 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..metrics import TARGET_SOURCE
-from .figures import (
-    EVERY_REPORT,
-    Caption,
-    ErrorCurve,
-    FigureJob,
-    SkipFigure,
-    _fmt,
-    error_curves,
-    layout_figure,
-    mark_undefined,
-    set_log_y,
-)
+from .figures import (EVERY_REPORT, Caption, ErrorCurve, FigureJob, SkipFigure, _fmt, error_curves, layout_figure,
+                      mark_undefined, set_log_y)
 
 
 #: Display names of quantity families: the Greek letter of a joint quantity, the rest as written.

@@ -5,16 +5,8 @@ from __future__ import annotations
 
 from .figures import LEAD_SECTIONS, SECTIONS, FigureFile, SkippedFigure
 from .files import versions
-from .summary import (
-    error_budget,
-    fmt,
-    headline_sentences,
-    merged_rankings,
-    ranking_sentences,
-    ranking_table,
-    summary_sentences,
-    target_sentences,
-)
+from .summary import (error_budget, fmt, headline_sentences, merged_rankings, ranking_sentences, ranking_table,
+                      summary_sentences, target_sentences)
 
 
 def _table(header: list[str], rows: list[list[str]]) -> list[str]:

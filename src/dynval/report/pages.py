@@ -24,18 +24,8 @@ from . import markdown, summary
 from .figures import LEAD_SECTIONS, SECTIONS, FigureFile, SkippedFigure
 from .files import versions
 from .markdown import DETAILS_INTRO, DETAILS_TITLE, FINDINGS_TITLE
-from .summary import (
-    error_budget,
-    fmt,
-    headline_sentences,
-    rank_variants,
-    ranking_sentences,
-    ranking_table,
-    rows_by_source,
-    summary_sentences,
-    target_sentences,
-    verdict_counts,
-)
+from .summary import (error_budget, fmt, headline_sentences, rank_variants, ranking_sentences, ranking_table,
+                      rows_by_source, summary_sentences, target_sentences, verdict_counts)
 
 #: Column headers of the metrics table (the Markdown table uses the same).
 METRICS_COLUMNS = ("quantity", "unit", "source", "variant", "reference", "sampling", "coordinates",

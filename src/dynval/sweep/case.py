@@ -47,18 +47,8 @@ from ..settings import Servo
 from ..trajectories.closed_loop import actuated_view
 from ..trajectories.joints import JointMap
 from .perturb import Factors, massive_links
-from .spec import (
-    AXES,
-    PAPER_KINDS,
-    PerturbationEntry,
-    RobotEntry,
-    SweepSpec,
-    TrajectoryEntry,
-    _number,
-    _random_fourier_fields,
-    _where,
-    grid_points,
-)
+from .spec import (AXES, PAPER_KINDS, PerturbationEntry, RobotEntry, SweepSpec, TrajectoryEntry, _number,
+                   _random_fourier_fields, _where, grid_points)
 
 CASE_KEY_SCHEMA = "dynval.sweep-case/2"
 #: Parameter names a trajectory's varied field may not take (they are other columns): prefixed ``trajectory_``.

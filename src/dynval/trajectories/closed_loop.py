@@ -34,16 +34,8 @@ from typing import Callable
 
 import numpy as np
 
-from ..closures import (
-    ClosedLoop,
-    ClosureError,
-    actuated_joints,
-    check_limits,
-    close_trajectory,
-    initial_guess,
-    q_index,
-    v_index,
-)
+from ..closures import (ClosedLoop, ClosureError, actuated_joints, check_limits, close_trajectory, initial_guess,
+                        q_index, v_index)
 from ..errors import ModelError, TrajectoryError
 from ..profiles import profile_of
 from . import Samples

@@ -21,17 +21,8 @@ import numpy as np
 
 from ..errors import TrajectoryError
 from . import Samples
-from .common import (
-    analytic_samplings,
-    check_fields,
-    load_field,
-    name_field,
-    positive_number,
-    require,
-    sample_count,
-    samplings_field,
-    time_grid,
-)
+from .common import (analytic_samplings, check_fields, load_field, name_field, positive_number, require, sample_count,
+                     samplings_field, time_grid)
 from .joints import JointMap
 
 KIND = "fourier"

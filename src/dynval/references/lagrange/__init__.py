@@ -54,14 +54,8 @@ from __future__ import annotations
 import numpy as np
 
 from ...metrics import Series
-from ...quantities import (
-    acceleration_series,
-    bias_series,
-    energy_coordinates,
-    generalized_force_series,
-    joint_force_units,
-    matrix_series,
-)
+from ...quantities import (acceleration_series, bias_series, energy_coordinates, generalized_force_series,
+                           joint_force_units, matrix_series)
 from ...robots import Robot
 from ...settings import Settings
 from ...trajectories import Samples
