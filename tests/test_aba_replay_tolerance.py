@@ -55,6 +55,14 @@ class Quintic:
                 d * (60 * s - 180 * s**2 + 120 * s**3) / self.T**2)
 
 
+def forward(model, data, q, v, tau):
+    """Forward dynamics of Pinocchio's model, M(q) a = tau - h(q, v) with CRBA and RNEA (the Panda's mimic
+    finger: Pinocchio's ABA does not take mimic joints)."""
+    import pinocchio as pin
+
+    return np.linalg.solve(pin.crba(model, data, q), tau - pin.rnea(model, data, q, v, np.zeros(model.nv)))
+
+
 def open_loop(robot, plan):
     """dy/dt of the arm driven by the plan's RNEA torque, y = [q, v] (bare Pinocchio, gravity -9.81 z)."""
     import pinocchio as pin
@@ -66,7 +74,7 @@ def open_loop(robot, plan):
     def rhs(t, y):
         q, v, a = plan(t)
         tau = pin.rnea(model, data, q, v, a)
-        return np.concatenate([y[nv:], pin.aba(model, data, y[:nv], y[nv:], tau)])
+        return np.concatenate([y[nv:], forward(model, data, y[:nv], y[nv:], tau)])
 
     return rhs
 
@@ -98,7 +106,7 @@ def radau(panda):
     nv = model.nv
     data = model.createData()
     q, v = sol.y[:nv].T, sol.y[nv:].T
-    a = np.array([pin.aba(model, data, q[k], v[k], pin.rnea(model, data, *plan(t[k]))) for k in range(N)])
+    a = np.array([forward(model, data, q[k], v[k], pin.rnea(model, data, *plan(t[k]))) for k in range(N)])
     exact = [plan(tk) for tk in t]
     return {"v": v, "a": a, "v_plan": np.array([e[1] for e in exact]), "a_plan": np.array([e[2] for e in exact])}
 
@@ -111,7 +119,7 @@ def columns(quantity):
 
 
 def test_abas_own_equations_are_exact_on_the_plan(panda):
-    """ABA is not what drifts: on the plan's own states ABA(RNEA(a)) gives a back to round-off, and the
+    """Forward dynamics is not what drifts: on the plan's own states FD(RNEA(a)) gives a back to round-off, and the
     mass matrix is well conditioned (cond < 1e3, so round-off stays ~1e-13)."""
     import pinocchio as pin
 
@@ -120,7 +128,7 @@ def test_abas_own_equations_are_exact_on_the_plan(panda):
     worst, cond = 0.0, 0.0
     for t in np.linspace(0.0, DURATION, N):
         q, v, a = plan(t)
-        worst = max(worst, float(np.max(np.abs(pin.aba(model, data, q, v, pin.rnea(model, data, q, v, a)) - a))))
+        worst = max(worst, float(np.max(np.abs(forward(model, data, q, v, pin.rnea(model, data, q, v, a)) - a))))
         m = pin.crba(model, data, q)
         m = np.triu(m) + np.triu(m, 1).T
         cond = max(cond, float(np.linalg.cond(m)))

@@ -122,7 +122,11 @@ def test_joint_forces_from_probe_joints_are_pinocchios_joint_forces(name):
     a = rng.uniform(-2.0, 2.0, (40, robot.nv))
     model = with_gravity(robot.model, settings.gravity_vector)
     joints = list(range(1, model.njoints))
-    tau, forces = torques_and_joint_forces(model, q, v, a, joints, load=(settings.load.frame, settings.load_force))
+    batched = torques_and_joint_forces(model, q, v, a, joints, load=(settings.load.frame, settings.load_force))
+    if robot.mimics:  # the Panda's mimic finger: the probed copy cannot hold it, the caller loops instead
+        assert batched is None
+        return
+    tau, forces = batched
     tau_loop, forces_loop = inverse_dynamics(robot, q, v, a, settings=settings)
     scale = max(1.0, float(np.abs(forces_loop).max()))
     np.testing.assert_allclose(tau, tau_loop, atol=1e-10 * scale, rtol=0)

@@ -54,7 +54,8 @@ def test_real_arms_pass_the_checks_and_load(path):
     summary = check_urdf(path.read_bytes(), path)
     root = ET.parse(path).getroot()
     assert summary.name == root.get("name")
-    movable = [j.get("name") for j in xml_joints(path) if j.get("type") in ("revolute", "continuous", "prismatic")]
+    movable = [j.get("name") for j in xml_joints(path) if j.get("type") in ("revolute", "continuous", "prismatic")
+               and j.find("mimic") is None]  # a <mimic> joint follows its leader: no coordinate of its own
     # Pinocchio's total mass leaves out the fixed base: the root link and what is fixed to it
     children = {j.find("child").get("link"): j for j in xml_joints(path)}
     root_body = {summary.root}

@@ -228,3 +228,97 @@ def test_the_symbolic_lagrangian_states_its_joint_limit(tmp_path, monkeypatch):
     lagrange.clear_memory_cache()
     with pytest.raises(NotApplicableError, match="3 moving joints, more than the 2 .* DYNVAL_LAGRANGE_MAX_JOINTS=N"):
         lagrange.bind(robot)
+
+
+# -- 3. mimic joints: one coordinate, the coupling applied by every engine ---------------------------------
+
+K, C0 = -0.5, 0.2  # mimic_pair.urdf: elbow = K * shoulder + C0
+
+
+def coupled_2r_torque(q1, qd1, qdd1):
+    """The closed-form planar 2R arm (no gravity in its plane) on the coupled motion q2 = K q1 + C0, and the
+    torque of the one coordinate by virtual work, tau = tau1 + K tau2 (tau1, tau2 the 2R torques)."""
+    m1, lc1, i1, l1, m2, lc2, i2 = 2.0, 0.5, 0.2, 1.0, 1.0, 0.4, 0.05
+    q2, qd2, qdd2 = K * q1 + C0, K * qd1, K * qdd1
+    c2, s2 = np.cos(q2), np.sin(q2)
+    m11 = i1 + i2 + m1 * lc1**2 + m2 * (l1**2 + lc2**2 + 2 * l1 * lc2 * c2)
+    m12 = i2 + m2 * (lc2**2 + l1 * lc2 * c2)
+    m22 = i2 + m2 * lc2**2
+    h = m2 * l1 * lc2 * s2
+    tau1 = m11 * qdd1 + m12 * qdd2 - h * (2 * qd1 * qd2 + qd2**2)
+    tau2 = m12 * qdd1 + m22 * qdd2 + h * qd1**2
+    return tau1 + K * tau2, m11 + 2 * K * m12 + K * K * m22
+
+
+def test_a_mimic_joint_is_no_coordinate_and_every_engine_couples_it():
+    robot = load_robot(QUIRKS / "mimic_pair.urdf")
+    assert robot.joint_names == ("shoulder",) and robot.nv == 1
+    assert [(m.follower, m.leader, m.multiplier, m.offset) for m in robot.mimics] == [("elbow", "shoulder", K, C0)]
+    q, v, a = states(seed=3)
+    tau_want, m_want = coupled_2r_torque(q[:, 0], v[:, 0], a[:, 0])
+    gravity = np.array([0.0, 0.0, -9.81])  # along the joint axes: no torque
+    tau, mass = pin_terms(robot, q, v, a, gravity)
+    assert tau[:, 0] == pytest.approx(tau_want, rel=1e-12, abs=1e-12)
+    assert mass[:, 0, 0] == pytest.approx(m_want, rel=1e-12)
+    tau_l, mass_l = lagrange_terms(robot, q, v, a, gravity)
+    assert tau_l[:, 0] == pytest.approx(tau_want, rel=1e-12, abs=1e-12) and mass_l[:, 0, 0] == pytest.approx(m_want)
+    pytest.importorskip("mujoco")
+    from dynval.references import mujoco as mj
+    from dynval.settings import Settings
+
+    out = mj.evaluate(robot, q, v, a, settings=Settings(gravity=tuple(gravity)))
+    assert out["tau"][:, 0] == pytest.approx(tau_want, rel=1e-12, abs=1e-12)
+    assert out["M"][:, 0, 0] == pytest.approx(m_want, rel=1e-12)
+
+
+def test_a_trajectory_gives_the_leader_and_a_follower_given_must_match(tmp_path):
+    from dynval.errors import TrajectoryError
+    from dynval.trajectories.spec import build_trajectory, resolve_trajectory
+
+    robot = load_robot(QUIRKS / "mimic_pair.urdf")
+    spec = {"kind": "quintic", "name": "m", "duration": 1.0, "samples": 5, "start": {"shoulder": 0.0},
+            "goal": {"shoulder": 1.0}}
+    assert build_trajectory(robot, resolve_trajectory(spec))["exact"].v.shape == (5, 1)
+    both = dict(spec, start={"shoulder": 0.0, "elbow": C0}, goal={"shoulder": 1.0, "elbow": K + C0})
+    assert build_trajectory(robot, resolve_trajectory(both))["exact"].q.shape == (5, 1)
+    wrong = dict(spec, start={"shoulder": 0.0, "elbow": 0.0})
+    with pytest.raises(TrajectoryError, match="joint 'elbow' is a mimic joint of 'shoulder'.*leave it out") as info:
+        build_trajectory(robot, resolve_trajectory(wrong))
+    assert info.value.leader == "shoulder"
+    t = [float(x) for x in np.linspace(0, 1, 6)]
+    rows = ["t,shoulder,elbow"] + [f"{ti!r},{0.3 * ti!r},{K * 0.3 * ti + C0 + (1e-3 if i == 4 else 0)!r}"
+                                   for i, ti in enumerate(t)]
+    (tmp_path / "m.csv").write_text("\n".join(rows) + "\n")
+    with pytest.raises(TrajectoryError, match="'elbow' is a mimic joint of 'shoulder'.* at k = 4") as info:
+        build_trajectory(robot, resolve_trajectory(str(tmp_path / "m.csv")))
+    assert info.value.k == 4
+
+
+def test_a_forward_dynamics_replay_follows_a_mimic_arm():
+    """Pinocchio's ABA does not take mimic joints: the replay solves M a = tau - h; it must follow the plan."""
+    from dynval.references import aba
+    from dynval.settings import Settings
+    from dynval.trajectories.spec import build_trajectory, resolve_trajectory
+
+    robot = load_robot(QUIRKS / "mimic_pair.urdf")
+    spec = {"kind": "quintic", "name": "m", "duration": 1.0, "samples": 11, "start": {"shoulder": -0.5},
+            "goal": {"shoulder": 1.0}}
+    samples = build_trajectory(robot, resolve_trajectory(spec))["exact"]
+    sim = aba.simulate(robot, samples, settings=Settings(), scenario="replay")
+    assert sim.defined.all()
+    assert sim.q == pytest.approx(samples.q, abs=1e-7) and sim.v == pytest.approx(samples.v, abs=1e-6)  # DOP853 at rtol 1e-10
+
+
+def test_compare_on_a_seven_axis_arm_with_mimic_fingers_passes_its_engine_rows():
+    """example-robot-data's Panda: 7 joints and a gripper whose second finger is a mimic of the first."""
+    from dynval.crosscheck import crosscheck
+
+    robot = load_robot("panda")
+    assert robot.nv == 8 and [m.follower for m in robot.mimics] == ["panda_finger_joint2"]
+    start = dict(zip(robot.joint_names, (0.0, -0.5, 0.0, -2.0, 0.0, 1.5, 0.7, 0.01)))
+    goal = dict(zip(robot.joint_names, (0.8, 0.2, 0.4, -1.3, 0.5, 2.0, -0.2, 0.03)))
+    study = crosscheck(robot, {"kind": "quintic", "name": "reach", "duration": 1.0, "samples": 9, "start": start,
+                               "goal": goal})
+    engines = [r for r in study.rows if r.reference == "lagrange"]
+    assert {r.source for r in engines} >= {"rnea", "crba", "nle"} and all(r.verdict == "pass" for r in engines)
+    assert not any(r.quantity == "tau9" for r in study.rows)

@@ -103,12 +103,13 @@ def test_method1_energy_and_exact_reading_pass_on_their_own_samples(report):
 def method1_gap(robot, samples) -> dict[str, float]:
     """max |J*_i - 2T/omega_i^2| for the Appendix reading med-midrange-inst, written out from eq. 1 /
     Appendix step 7: J*_i = JS_i + (2T - JS_i*omega_i^2)/med(omega_i)^2, med = (max + min)/2, with 2T from
-    pin.computeKineticEnergy and JS_i = a^T I_S a of joint i's body (a its axis)."""
+    Pinocchio's CRBA and JS_i = a^T I_S a of joint i's body (a its axis)."""
     import pinocchio as pin
 
     model = robot.model
     data = model.createData()
-    two_t = np.array([2 * pin.computeKineticEnergy(model, data, samples.q[k], samples.v[k]) for k in range(samples.n)])
+    # 2T = v^T M v with CRBA's M (pin.computeKineticEnergy does not take the Panda's mimic finger)
+    two_t = np.array([samples.v[k] @ pin.crba(model, data, samples.q[k]) @ samples.v[k] for k in range(samples.n)])
     axes = {"X": np.array([1.0, 0, 0]), "Y": np.array([0, 1.0, 0]), "Z": np.array([0, 0, 1.0])}
     out = {}
     for j in range(1, model.njoints):
@@ -283,7 +284,8 @@ def test_example_robot_table_entries_exist_and_are_fixed_base_arms():
         assert (base / rel).is_file(), name
         robot = load_robot(name)
         model = robot.model
-        assert all(model.joints[j].nv == 1 for j in range(1, model.njoints)), name  # no free/planar joint
+        assert all(model.joints[j].nv == 1 or model.joints[j].shortname() == "JointModelMimic"
+                   for j in range(1, model.njoints)), name  # no free/planar joint (a mimic joint has nv = 0)
         assert model.nv >= 2, name
 
 

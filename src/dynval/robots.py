@@ -348,7 +348,7 @@ def load_robot(robot: str | os.PathLike[str], *, model: str = "literal", closure
 
     try:
         with native_stderr_captured() as native:  # urdfdom prints C++ diagnostics on fd 2
-            pmodel = _build_model(pin, urdf.decode("utf-8"), joints=len(summary.joints), mimic=False)
+            pmodel = _build_model(pin, urdf.decode("utf-8"), joints=len(summary.joints), mimic=bool(summary.mimics))
     except Exception as exc:
         detail = first_native_error(native[0] if native else "") or " ".join(str(exc).split())
         if "mimic joint is not in the kinematic tree" in detail:

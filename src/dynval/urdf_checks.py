@@ -15,8 +15,8 @@ What is checked, in order (the first failure is raised):
 2. every ``<link>`` and ``<joint>`` has a unique, printable name (no control or line-break
    character: names end up in messages, CSV headers and reports); every joint has a known type
    (revolute, continuous, prismatic, fixed, floating, planar), a parent and a child; numbers (origin,
-   axis, limit, dynamics, mass, inertia) are finite decimal numbers, never subnormal, within the
-   ranges of :data:`MAX_MASS`, :data:`MAX_INERTIA`, :data:`MAX_LENGTH`; a movable joint's axis has a
+   axis, limit, dynamics, mass, inertia) are finite decimal numbers, masses and inertias never
+   subnormal, within the ranges of :data:`MAX_MASS`, :data:`MAX_INERTIA`, :data:`MAX_LENGTH`; a movable joint's axis has a
    norm that is neither zero nor overflows; revolute and prismatic joints have a ``<limit>`` with
    effort and velocity and ``lower <= upper``; a ``<mimic>`` names another moving joint, with a finite
    multiplier and offset, and is not itself followed;
@@ -308,8 +308,9 @@ class _Checker:
 
     # -- numbers ------------------------------------------------------------------------------------
     def number(self, text: str | None, what: str, tag: str, element: str, *, default: float | None = None,
-               limit: float | None = None, unit: str = "") -> float:
-        """A finite, non-subnormal decimal number; with ``limit``, |value| <= limit (``unit`` for the message)."""
+               limit: float | None = None, unit: str = "", normal: bool = False) -> float:
+        """A finite decimal number; with ``limit``, |value| <= limit (``unit`` for the message); ``normal``:
+        not subnormal either (masses and inertias: their products would underflow)."""
         if text is None:
             if default is None:
                 self.fail(MalformedURDFError, f"{what} is missing", tag=tag, element=element)
@@ -320,7 +321,7 @@ class _Checker:
         value = float(text)
         if not np.isfinite(value):
             self.fail(MalformedURDFError, f"{what}={text!r} is not finite", tag=tag, element=element)
-        if value != 0 and abs(value) < TINY:
+        if normal and value != 0 and abs(value) < TINY:
             self.fail(MalformedURDFError, f"{what}={text!r} is subnormal (below {TINY:.3g}): no physical value "
                       "is that small and products with it underflow; write 0 or a normal number", tag=tag,
                       element=element)
@@ -429,7 +430,7 @@ class _Checker:
         mass_el = el.find("mass")
         if mass_el is None:
             self.fail(MalformedURDFError, "<inertial> has no <mass>", tag="link", element=name)
-        mass = self.number(mass_el.get("value"), "mass value", "link", name)
+        mass = self.number(mass_el.get("value"), "mass value", "link", name, normal=True)
         if mass < 0:
             self.fail(InertialError, f"mass must be > 0 kg, got {mass:g}", tag="link", element=name)
         if mass > MAX_MASS:
@@ -438,7 +439,8 @@ class _Checker:
         inertia_el = el.find("inertia")
         if inertia_el is None:
             self.fail(MalformedURDFError, "<inertial> has no <inertia>", tag="link", element=name)
-        c = {a: self.number(inertia_el.get(a), f"inertia {a}", "link", name, limit=MAX_INERTIA, unit="kg*m^2")
+        c = {a: self.number(inertia_el.get(a), f"inertia {a}", "link", name, limit=MAX_INERTIA, unit="kg*m^2",
+                            normal=True)
              for a in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
         tensor = np.array([[c["ixx"], c["ixy"], c["ixz"]],
                            [c["ixy"], c["iyy"], c["iyz"]],
@@ -702,7 +704,7 @@ class _Checker:
             name = str(el.get("name"))
             if dyn is not None and dyn.get("armature") is not None and kinds.get(name) in MOVABLE_TYPES:
                 value = self.number(dyn.get("armature"), "dynamics armature", "joint", name, limit=MAX_INERTIA,
-                                    unit="kg*m^2")
+                                    unit="kg*m^2", normal=True)
                 if value < 0:
                     self.fail(JointError, f"dynamics armature must be >= 0, got {value:g}", tag="joint", element=name)
                 if value:
@@ -723,7 +725,7 @@ class _Checker:
                           "transmission of one moving joint", tag="transmission", element=label)
             joint = names[0]
             rotor = self.number(values["rotor_inertia"], "drake:rotor_inertia", "transmission", label,
-                                limit=MAX_INERTIA, unit="kg*m^2")
+                                limit=MAX_INERTIA, unit="kg*m^2", normal=True)
             gear = self.number(values.get("gear_ratio"), "drake:gear_ratio", "transmission", label, default=1.0,
                                limit=MAX_RATIO)
             if rotor < 0:

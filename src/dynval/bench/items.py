@@ -11,6 +11,7 @@ import numpy as np
 from ..closures import ClosedLoop
 from ..methods import METHODS
 from ..references import REFERENCES
+from ..references.aba import require_aba
 from ..references.batched import kinetic_energy
 from ..references.rnea import joint_torques
 from ..robots import with_gravity
@@ -121,6 +122,7 @@ def _torques(ctx: Context, samples) -> np.ndarray:
 def _aba_parallel(ctx: Context, samples):
     import pinocchio as pin
 
+    require_aba(ctx.model, "pin.abaInParallel")  # it crashes (SIGSEGV) on a model with mimic joints
     pool = pin.ModelPool(ctx.model, 1)
     Q, V, TAU = _columns(samples.q), _columns(samples.v), _columns(_torques(ctx, samples))
     out = np.empty((ctx.model.nv, samples.n), order="F")
@@ -141,6 +143,7 @@ def _crba_loop(ctx: Context, samples):
 def _aba_loop(ctx: Context, samples):
     import pinocchio as pin
 
+    require_aba(ctx.model, "pin.aba loop")
     model, data = ctx.model, ctx.model.createData()
     q, v, tau = samples.q, samples.v, _torques(ctx, samples)
 

@@ -179,6 +179,19 @@ REPORT_NOTES = (
 )
 
 
+def has_mimic(model) -> bool:
+    """True when a Pinocchio model holds mimic joints (which its ABA, abaInParallel and
+    computeKineticEnergy do not take: Pinocchio 4.1 raises, or crashes in abaInParallel)."""
+    return any(j.shortname() == "JointModelMimic" for j in model.joints)
+
+
+def require_aba(model, what: str) -> None:
+    """Refuse (``NotApplicableError``) to call Pinocchio's ABA on a model with mimic joints."""
+    if has_mimic(model):
+        raise NotApplicableError(f"{what}: Pinocchio's ABA does not take mimic joints (abaInParallel crashes on "
+                                 "them); dynval's forward dynamics solves M a = tau - h instead")
+
+
 class Arm:
     """A Pinocchio model with the study's gravity and load: forward and inverse dynamics of one state.
 
@@ -201,6 +214,7 @@ class Arm:
         self.model = with_gravity(robot.model, np.asarray(gravity, dtype=float))
         self.data = self.model.createData()
         self.zero = np.zeros(self.model.nv)
+        self.mimic = has_mimic(self.model)
         self.load = None
         if load_frame is not None and np.any(np.asarray(load_force) != 0):
             if not self.model.existFrame(load_frame):
@@ -215,12 +229,19 @@ class Arm:
         return self.pin.rnea(self.load, self.load_data, q, self.zero, self.zero)
 
     def accel(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """ABA: the joint accelerations (rad/s^2) under tau (N*m), gravity and the load."""
+        """ABA: the joint accelerations (rad/s^2) under tau (N*m), gravity and the load.
+
+        A model with mimic joints (which Pinocchio's ABA does not take) solves M(q) a = tau - h(q, v) with
+        CRBA's M and RNEA's h = C v + g of the coupled coordinates instead (Cholesky of the SPD M)."""
         pin = self.pin
-        if self.load is None:
+        if self.load is not None:
+            tau = tau - pin.rnea(self.load, self.load_data, q, self.zero, self.zero)
+        if not self.mimic:
             return pin.aba(self.model, self.data, q, v, tau).copy()
-        return pin.aba(self.model, self.data, q, v, tau - pin.rnea(self.load, self.load_data, q, self.zero,
-                                                                  self.zero)).copy()
+        from scipy.linalg import cho_factor, cho_solve
+
+        mass = pin.crba(self.model, self.data, q)
+        return cho_solve(cho_factor(mass), tau - pin.rnea(self.model, self.data, q, v, self.zero))
 
     def torque(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """RNEA: the joint torques (N*m) that give accelerations a (rad/s^2) under gravity and the load."""

@@ -18,9 +18,13 @@ Import quirks, handled so that MuJoCo models the machine Pinocchio and the Lagra
   can carry the load), inertias are the URDF's (never recomputed from geometry nor "balanced");
 * inertia frames: MuJoCo stores each body's inertia in its principal axes (``body_iquat``); that is
   the URDF's inertia rotated, not changed (round-off of the eigen-decomposition only);
-* joint damping and friction (``<dynamics>``), armature and springs are set to zero and MuJoCo's
-  constraints are disabled (joint limits, the equality MuJoCo makes of a ``<mimic>``, contacts):
-  Pinocchio's RNEA and the Lagrangian have none of them;
+* joint damping and friction (``<dynamics>``) and springs are set to zero and MuJoCo's constraints
+  are disabled (joint limits, contacts): Pinocchio's RNEA and the Lagrangian have none of them; the
+  armature is the robot's rotor (reflected) inertia where the URDF gives one (``Robot.rotors``), else 0;
+* a ``<mimic>`` joint: MuJoCo reads it as a joint equality q_f = a0 + a1 q_leader (its own reading of
+  the file); the follower is set from its leader and the results are projected on the independent
+  coordinates by virtual work, tau = S^T qfrc, M = S^T M_mj S, h = S^T qfrc_bias (qvel = S v), as
+  Pinocchio's mimic joints and the Lagrangian do; any other equality makes the reference not applicable;
 * gravity is the study's; continuous joints enter as the angle ``atan2(sin, cos)`` of Pinocchio's
   ``(cos, sin)``; joints are matched by name (MuJoCo's dof order is its own).
 
@@ -46,9 +50,10 @@ from ..trajectories import Samples
 
 CONVENTIONS = (
     "`mujoco`: the same URDF loaded into MuJoCo (meshes stripped; fusestatic, balanceinertia and "
-    "inertiafromgeom off; joint damping, friction, armature, springs zero and constraints - limits, mimic "
-    "equalities, contacts - disabled, as Pinocchio and the Lagrangian have none): tau from mj_inverse minus "
-    "J^T F (mj_jac), M from mj_fullM, h from qfrc_bias, T from mj_energyVel.",
+    "inertiafromgeom off; joint damping, friction, springs zero and constraints - limits, contacts - disabled, "
+    "as Pinocchio and the Lagrangian have none; armature = the URDF's rotor inertia, else zero; a mimic joint "
+    "set from its leader and the results projected on the independent coordinates, S^T qfrc, S^T M S): tau "
+    "from mj_inverse minus J^T F (mj_jac), M from mj_fullM, h from qfrc_bias, T from mj_energyVel.",
 )
 COMPILER = {"fusestatic": "false", "discardvisual": "true", "balanceinertia": "false", "inertiafromgeom": "false"}
 STRIP = ("visual", "collision")
@@ -88,7 +93,13 @@ def prepared_urdf(data: bytes, *, label: str = "URDF") -> tuple[str, dict[str, s
 
 @dataclass(frozen=True, eq=False)
 class Engine:
-    """A robot's MuJoCo model and how its coordinates map to Pinocchio's (by joint name)."""
+    """A robot's MuJoCo model and how its coordinates map to Pinocchio's (by joint name).
+
+    ``qpos``, ``dof``, ``pin_q``, ``pin_v``, ``continuous``: per independent joint (Pinocchio's). ``follow``:
+    per MuJoCo joint that an equality couples to another (a ``<mimic>``, as MuJoCo's own URDF reader
+    makes it: q_f = a0 + a1 q_leader), (qpos, dof, index of its leader in the lists above, a0, a1).
+    ``select`` (MuJoCo nv, Pinocchio nv): S with qvel = S v, so tau = S^T qfrc, M = S^T M_mj S.
+    """
 
     model: Any
     qpos: tuple[int, ...]
@@ -98,6 +109,8 @@ class Engine:
     continuous: tuple[bool, ...]
     children: dict[str, str]
     nv: int
+    follow: tuple[tuple[int, int, int, float, float], ...] = ()
+    select: Any = None
 
     def body(self, frame: str) -> int:
         """The MuJoCo body of a Pinocchio frame name (a link, or a joint: its child link).
@@ -115,7 +128,7 @@ class Engine:
         raise SettingsError(f"mujoco: no body for the load frame {frame!r}", frame=frame)
 
 
-_ENGINES: dict[tuple[str, tuple[str, ...]], Engine] = {}
+_ENGINES: dict[tuple[Any, ...], Engine] = {}
 
 
 def engine(robot: Robot) -> Engine:
@@ -130,7 +143,7 @@ def engine(robot: Robot) -> Engine:
     if robot.closures:
         raise NotApplicableError(f"{robot.name}: closed loops are not modelled in the mujoco reference",
                                  robot=robot.name)
-    key = (robot.sha256, robot.joint_names)
+    key = (robot.sha256, robot.joint_names, tuple(robot.rotors))
     if key in _ENGINES:
         return _ENGINES[key]
     import mujoco
@@ -149,10 +162,11 @@ def engine(robot: Robot) -> Engine:
     model.dof_armature[:] = 0.0
     model.jnt_stiffness[:] = 0.0
     pmodel = robot.model
+    for r in robot.rotors:  # the rotor (reflected) inertia, as MuJoCo's armature
+        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, r.joint)
+        if jid >= 0:
+            model.dof_armature[int(model.jnt_dofadr[jid])] = r.reflected
     qpos, dof, pin_q, pin_v, cont = [], [], [], [], []
-    if model.nv != pmodel.nv:
-        raise NotApplicableError(f"{robot.source}: MuJoCo made {model.nv} degrees of freedom, Pinocchio "
-                                 f"{pmodel.nv}", robot=robot.name)
     for name in robot.joint_names:
         jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
         if jid < 0:
@@ -167,9 +181,43 @@ def engine(robot: Robot) -> Engine:
         pin_q.append(int(pj.idx_q))
         pin_v.append(int(pj.idx_v))
         cont.append(int(pj.nq) == 2)
-    out = Engine(model, tuple(qpos), tuple(dof), tuple(pin_q), tuple(pin_v), tuple(cont), children, int(pmodel.nv))
+    follow = _couplings(mujoco, model, robot, dof)
+    if model.nv != pmodel.nv + len(follow):
+        raise NotApplicableError(f"{robot.source}: MuJoCo made {model.nv} degrees of freedom, Pinocchio "
+                                 f"{pmodel.nv}" + (f" and {len(follow)} coupled" if follow else ""), robot=robot.name)
+    select = np.zeros((model.nv, pmodel.nv))
+    select[dof, pin_v] = 1.0
+    for _, d, leader, _, a1 in follow:
+        select[d, pin_v[leader]] = a1
+    out = Engine(model, tuple(qpos), tuple(dof), tuple(pin_q), tuple(pin_v), tuple(cont), children, int(pmodel.nv),
+                 follow, select)
     _ENGINES[key] = out
     return out
+
+
+def _couplings(mujoco: Any, model: Any, robot: Robot, dof: list[int]) -> tuple[tuple[int, int, int, float, float], ...]:
+    """MuJoCo's joint equalities (its reading of the URDF's ``<mimic>``) as (qpos, dof, leader's index in
+    ``dof``, a0, a1); each must couple a follower that is no Pinocchio coordinate to one that is, by a
+    polynomial of degree 1, and Pinocchio must hold the same follower as a mimic joint.
+
+    Raises:
+        NotApplicableError: any other equality (this reference would have to model it).
+    """
+    names = set(robot.joint_names)
+    mimics = {m.follower for m in robot.mimics}
+    out = []
+    for i in range(model.neq):
+        follower = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, int(model.eq_obj1id[i]))
+        leader = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, int(model.eq_obj2id[i]))
+        poly = np.asarray(model.eq_data[i][:5], dtype=float)
+        if int(model.eq_type[i]) != int(mujoco.mjtEq.mjEQ_JOINT) or follower not in mimics or leader not in names \
+                or np.any(poly[2:] != 0):
+            raise NotApplicableError(f"{robot.source}: MuJoCo holds an equality ({follower} on {leader}) that is not "
+                                     "Pinocchio's mimic coupling: not modelled here", robot=robot.name)
+        jid, lid = int(model.eq_obj1id[i]), int(model.eq_obj2id[i])
+        out.append((int(model.jnt_qposadr[jid]), int(model.jnt_dofadr[jid]), dof.index(int(model.jnt_dofadr[lid])),
+                    float(poly[0]), float(poly[1])))
+    return tuple(out)
 
 
 def _full_matrix(mujoco, model, data, dst: np.ndarray) -> None:
@@ -211,17 +259,30 @@ def evaluate(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, setti
             data.qpos[qa] = np.arctan2(q[i, pq + 1], q[i, pq]) if cont else q[i, pq]
         data.qvel[dof] = v[i, pin_v]
         data.qacc[dof] = a[i, pin_v] if defined[i] else 0.0
+        for qa, d, lead, a0, a1 in eng.follow:  # q_f = a0 + a1 q_leader; its rates a1 times the leader's
+            data.qpos[qa] = a0 + a1 * data.qpos[eng.qpos[lead]]
+            data.qvel[d] = a1 * data.qvel[dof[lead]]
+            data.qacc[d] = a1 * data.qacc[dof[lead]]
         mujoco.mj_inverse(model, data)
         mujoco.mj_energyVel(model, data)
         _full_matrix(mujoco, model, data, full)
-        mass[i][np.ix_(pin_v, pin_v)] = full[np.ix_(dof, dof)]
-        bias[i, pin_v] = data.qfrc_bias[dof]
         energy[i] = data.energy[1]
+        if eng.follow:  # virtual work on the coupled coordinates: S^T (.) and S^T M S
+            S = eng.select
+            mass[i] = S.T @ full @ S
+            bias[i] = S.T @ data.qfrc_bias
+        else:
+            mass[i][np.ix_(pin_v, pin_v)] = full[np.ix_(dof, dof)]
+            bias[i, pin_v] = data.qfrc_bias[dof]
         if defined[i]:
-            tau[i, pin_v] = data.qfrc_inverse[dof]
+            generalized = np.array(data.qfrc_inverse)
             if body is not None:
                 mujoco.mj_jac(model, data, jacp, None, data.xpos[body].copy(), body)
-                tau[i, pin_v] -= (jacp.T @ force)[dof]
+                generalized = generalized - jacp.T @ force
+            if eng.follow:
+                tau[i] = eng.select.T @ generalized
+            else:
+                tau[i, pin_v] = generalized[dof]
     return {"tau": tau, "M": mass, "h": bias, "T": energy}
 
 

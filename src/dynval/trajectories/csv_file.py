@@ -193,7 +193,7 @@ def samples_from_table(robot, table: CsvTable, *, name: str, derivatives: str | 
         prefix, _, joint = col.partition(":")
         if prefix not in given:
             raise TrajectoryError(f"{source}: column {col!r}: unknown prefix {prefix!r} (qd: or qdd:)", joint=col)
-        if joint not in jmap.names:
+        if joint not in jmap.names and jmap.follower(joint) is None:
             raise TrajectoryError(f"{source}: column {col!r}: unknown joint {joint!r} (the robot "
                                   f"{robot.name!r} has {', '.join(jmap.names)})", joint=joint)
         given[prefix][joint] = values
@@ -201,12 +201,16 @@ def samples_from_table(robot, table: CsvTable, *, name: str, derivatives: str | 
     theta = np.empty((n, jmap.nv))
     for j in jmap.joints:
         theta[:, j.index] = table.columns[j.name]
+    k = np.arange(n)
+    jmap.check_coupling(theta, {c: table.columns[c] for c in positions}, what=source, k=k)
     v, a = piecewise(table.t, theta, scheme, starts=pieces)
-    for j in jmap.joints:
-        if j.name in given["qd"]:
-            v[:, j.index] = given["qd"][j.name]
-        if j.name in given["qdd"]:
-            a[:, j.index] = given["qdd"][j.name]
+    for prefix, rates in (("qd", v), ("qdd", a)):
+        for j in jmap.joints:
+            if j.name in given[prefix]:
+                rates[:, j.index] = given[prefix][j.name]
+        jmap.check_coupling(rates, given[prefix], what=f"{source}: {prefix}: columns", k=k, rate=True)
+    for prefix in given:  # a mimic joint's rates, once checked, are not samples of their own
+        given[prefix] = {j: col for j, col in given[prefix].items() if j in jmap.names}
     all_given = len(given["qd"]) == jmap.nv and len(given["qdd"]) == jmap.nv
     sampling = "given" if all_given else scheme
     warn = check_limits(jmap, theta, v, name=name, allow=allow_limits, sampling=sampling)

@@ -96,6 +96,30 @@ class FourierSpec:
             b[j.index, :len(cb)] = cb
         return offset, a, b
 
+    def check_followers(self, jmap: JointMap, t: np.ndarray, theta: np.ndarray, wf: float) -> None:
+        """A mimic joint given anyway (in offset, a or b) must follow its leader at every sample: its own
+        series (its offset required, missing harmonics zero) against the coupling of its leader's."""
+        given = jmap.given_followers([*self.offset, *self.a, *self.b])
+        if not given:
+            return
+        what = f"{KIND} trajectory {self.name!r}"
+        for f in given:
+            if f.name not in self.offset:
+                raise TrajectoryError(f"{what}: mimic joint {f.name!r} has harmonics but no offset: give it (= "
+                                      f"{f.multiplier:g} * the offset of {f.leader!r} + {f.offset:g}) or leave the joint "
+                                      "out: a mimic joint follows its leader", joint=f.name)
+        n_h = max([len(c) for c in (*self.a.values(), *self.b.values())] + [0])
+        off = np.array([jmap.follower_values(self.offset, what=f"{what}: offset")[f.name] for f in given])
+        a = np.zeros((len(given), n_h))
+        b = np.zeros((len(given), n_h))
+        for i, f in enumerate(given):
+            ca, cb = self.a.get(f.name, ()), self.b.get(f.name, ())
+            a[i, :len(ca)] = ca
+            b[i, :len(cb)] = cb
+        own, _, _ = fourier_series(t, off, a, b, wf)
+        jmap.check_coupling(theta, {f.name: own[:, i] for i, f in enumerate(given)}, what=what,
+                            k=np.arange(len(t)))
+
     def sample(self, robot, *, allow_limits: bool = False, derivatives: str | None = None) -> dict[str, Samples]:
         """Samples of this excitation on ``robot`` (``derivatives`` is ignored: they are exact)."""
         jmap = JointMap.from_model(robot.model, robot_name=robot.name)
@@ -103,6 +127,7 @@ class FourierSpec:
         t = time_grid(self.duration, self.samples)
         wf = 2 * np.pi * self.base_frequency
         theta, v, acc = fourier_series(t, offset, a, b, wf)
+        self.check_followers(jmap, t, theta, wf)
         return analytic_samplings(jmap, name=self.name, samplings=self.samplings, t=t, theta=theta, v=v, a=acc,
                                   allow_limits=allow_limits, kind=KIND,
                                   motion=lambda times: fourier_series(times, offset, a, b, wf))

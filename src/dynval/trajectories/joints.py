@@ -10,6 +10,11 @@ joint (``JointModelRUB*``, unbounded revolute) with ``nq = 2``: ``(cos theta, si
 refused. Joints with more than one degree of freedom (spherical, planar, free-flyer) have no single
 angle a spec could give and are refused with :class:`~dynval.errors.TrajectoryError`.
 
+A ``<mimic>`` joint (Pinocchio's ``JointModelMimic``: q_m = multiplier * q_leader + offset) is no
+coordinate of its own: :attr:`JointMap.followers` lists them, a trajectory gives its leader only, and a
+follower given anyway is checked against its coupling where it is given (:meth:`JointMap.check_coupling`:
+a value that differs names the leader and the sample k).
+
 Limits (URDF ``<limit lower upper velocity>`` as Pinocchio read them): a position range counts only
 when ``lower < upper`` and both are finite (example-robot-data's double pendulum declares
 ``lower = upper = 0``, i.e. none); a velocity limit only when it is positive and finite. Continuous
@@ -53,6 +58,24 @@ class JointInfo:
         return "m" if self.kind == "prismatic" else "rad"
 
 
+@dataclass(frozen=True)
+class Follower:
+    """A mimic joint: ``name`` = ``multiplier`` * ``leader`` + ``offset`` (rad or m, as the joints' units)."""
+
+    name: str
+    leader: str
+    multiplier: float
+    offset: float
+
+    def value(self, leader: np.ndarray, *, rate: bool = False) -> np.ndarray:
+        """The follower's coordinate from its leader's (``rate``: a velocity or acceleration: no offset)."""
+        return self.multiplier * np.asarray(leader, dtype=float) + (0.0 if rate else self.offset)
+
+
+#: A follower given anyway must match its coupling to this (rad or m, relative to the larger of 1 and |q|).
+COUPLING_TOL = 1e-9
+
+
 def _kind(shortname: str) -> str | None:
     if shortname.startswith("JointModelRUB"):
         return "continuous"
@@ -76,6 +99,7 @@ class JointMap:
     nq: int
     nv: int
     robot_name: str = ""
+    followers: tuple[Follower, ...] = ()
 
     @classmethod
     def from_model(cls, model, *, robot_name: str = "") -> "JointMap":
@@ -85,8 +109,15 @@ class JointMap:
             TrajectoryError: a joint with several degrees of freedom (spherical, planar, free-flyer).
         """
         joints = []
+        leaders = dict(zip((int(i) for i in model.mimicking_joints), (int(i) for i in model.mimicked_joints)))
+        followers = []
         for j in range(1, model.njoints):
             jm = model.joints[j]
+            if jm.shortname() == "JointModelMimic":
+                inner = jm.extract()
+                followers.append(Follower(str(model.names[j]), str(model.names[leaders[j]]), float(inner.scaling),
+                                          float(inner.offset)))
+                continue
             if jm.nv == 0:
                 continue
             kind = _kind(jm.shortname())
@@ -106,7 +137,8 @@ class JointMap:
             joints.append(JointInfo(name=str(model.names[j]), kind=kind, index=iv, idx_q=iq, nq=int(jm.nq),
                                     lower=lower, upper=upper, velocity=velocity))
         joints.sort(key=lambda ji: ji.index)
-        return cls(joints=tuple(joints), nq=int(model.nq), nv=int(model.nv), robot_name=robot_name or str(model.name))
+        return cls(joints=tuple(joints), nq=int(model.nq), nv=int(model.nv), robot_name=robot_name or str(model.name),
+                   followers=tuple(followers))
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -118,19 +150,54 @@ class JointMap:
                 return j
         raise KeyError(name)
 
+    def follower(self, name: str) -> Follower | None:
+        return next((f for f in self.followers if f.name == name), None)
+
+    def given_followers(self, given: Iterable[str]) -> list[Follower]:
+        """The mimic joints among ``given`` names (in ``followers`` order)."""
+        names = set(given)
+        return [f for f in self.followers if f.name in names]
+
+    def check_coupling(self, theta: np.ndarray, values: Mapping[str, np.ndarray], *, what: str,
+                       k: np.ndarray | None = None, rate: bool = False) -> None:
+        """Refuse a mimic joint's given values (name -> (N,)) that differ from its coupling to its leader,
+        whose values are ``theta`` (N, nv) (``rate``: velocities or accelerations, no offset); ``k``: the
+        sample index of each row (None: one vector that is no sample, e.g. a quintic's start).
+
+        Raises:
+            TrajectoryError: naming the follower, its leader and the first sample k where they differ.
+        """
+        theta = np.atleast_2d(np.asarray(theta, dtype=float))
+        for f in self.followers:
+            if f.name not in values:
+                continue
+            given = np.asarray(values[f.name], dtype=float).reshape(-1)
+            want = f.value(theta[:, self[f.leader].index], rate=rate)
+            bad = np.abs(given - want) > COUPLING_TOL * np.maximum(1.0, np.abs(want))
+            if np.any(bad):
+                i = int(np.argmax(bad))
+                kk = None if k is None else int(k[i])
+                coupling = f"{f.multiplier:g} * {f.leader}" + ("" if rate else f" + {f.offset:g}")
+                at = "" if kk is None else f" at k = {kk}"
+                raise TrajectoryError(f"{what}: joint {f.name!r} is a mimic joint of {f.leader!r} ({f.name} = "
+                                      f"{coupling}) but is given {given[i]:.9g}{at} where its coupling gives "
+                                      f"{want[i]:.9g}; leave it out: a mimic joint follows its leader", joint=f.name,
+                                      leader=f.leader, k=kk)
+
     def check_names(self, given: Iterable[str], *, what: str, required: bool = True) -> None:
-        """Refuse unknown names, repeated names and (if ``required``) missing ones.
+        """Refuse unknown names, repeated names and (if ``required``) missing ones; a mimic joint's name is
+        known and never required (:meth:`check_coupling` checks its values).
 
         Raises:
             TrajectoryError: with ``joint`` the first offending name.
         """
         given = list(given)
-        known = set(self.names)
+        known = set(self.names) | {f.name for f in self.followers}
         seen: set[str] = set()
         for name in given:
             if name not in known:
                 raise TrajectoryError(f"{what}: unknown joint {name!r} (the robot {self.robot_name!r} has "
-                                      f"{', '.join(self.names)})", joint=name)
+                                      f"{', '.join(self.names)}{self._follower_note()})", joint=name)
             if name in seen:
                 raise TrajectoryError(f"{what}: joint {name!r} appears twice", joint=name)
             seen.add(name)
@@ -140,12 +207,24 @@ class JointMap:
                     raise TrajectoryError(f"{what}: joint {name!r} is missing (every joint of "
                                           f"{self.robot_name!r} must be given)", joint=name)
 
+    def _follower_note(self) -> str:
+        if not self.followers:
+            return ""
+        return "; mimic joints, which follow: " + ", ".join(f"{f.name} (of {f.leader})" for f in self.followers)
+
+    def follower_values(self, values: Mapping[str, Any], *, what: str) -> dict[str, float]:
+        """The mimic joints' entries of a name -> value mapping, as finite numbers."""
+        return {f.name: finite_number(values[f.name], what=f"{what}[{f.name!r}]", joint=f.name)
+                for f in self.given_followers(values)}
+
     def vector(self, values: Mapping[str, float], *, what: str) -> np.ndarray:
-        """A (nv,) vector from a name -> value mapping (all joints required, finite numbers)."""
+        """A (nv,) vector from a name -> value mapping (all joints required, finite numbers; a mimic
+        joint's entry is checked with :meth:`check_coupling`, never part of the vector)."""
         self.check_names(values, what=what)
         out = np.empty(self.nv)
         for j in self.joints:
             out[j.index] = finite_number(values[j.name], what=f"{what}[{j.name!r}]", joint=j.name)
+        self.check_coupling(out[None, :], self.follower_values(values, what=what), what=what)
         return out
 
     def configuration(self, theta: np.ndarray) -> np.ndarray:

@@ -37,11 +37,15 @@ Coordinates and units: the generalized coordinates are the URDF's moving joints 
 continuous: rad, torques N*m; prismatic: m, forces N); results are returned in Pinocchio's joint
 order (``Robot.joint_names``, the layout of ``Samples.q``/``v``), mapped by joint name, with the
 ``(cos, sin)`` pair of a continuous joint (nq = 2, nv = 1) read where Pinocchio stores it.
-Conventions shared with Pinocchio's URDF reader (so the two model the same machine): ``<mimic>`` is
-ignored (a mimic joint is an independent coordinate); ``<dynamics>`` damping/friction and joint
+Conventions shared with Pinocchio's URDF reader (so the two model the same machine): a ``<mimic>``
+joint (q_m = multiplier * q_leader + offset, read here by yourdfpy) is a coordinate of the generated
+code but not of the robot: :class:`~dynval.references.lagrange.model.Bound` maps the robot's coordinates
+to the URDF's, q_full = S q + offset, and back by virtual work, tau = S^T tau_full, M = S^T M_full S;
+a rotor (reflected) inertia the URDF gives (``Robot.rotors``) is added to M's diagonal and to T;
+``<dynamics>`` damping/friction and joint
 limits do not enter the dynamics; massless links carry nothing, except that a link of mass 0 with a
 non-zero inertia keeps that inertia in its welded body (moved to a link of that body with mass, by
-rotation only: a massless inertia is the same about every point); no armature. Rotation entries below
+rotation only: a massless inertia is the same about every point). Rotation entries below
 1e-14 (the round-off of rpy = +-pi/2) are taken as exact zeros.
 
 Not supported (``ModelError``): floating and planar joints. Closed-loop arms (a URDF spanning tree and

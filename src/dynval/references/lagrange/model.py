@@ -190,44 +190,74 @@ def clear_memory_cache() -> None:
 class Bound:
     """A :class:`LagrangeModel` bound to a robot's sample layout (Pinocchio's q, v order).
 
-    ``idx_q[i]``, ``idx_v[i]``: where URDF coordinate i sits in q and v; a continuous joint's q holds
-    ``(cos, sin)`` at ``idx_q, idx_q + 1``.
+    ``idx_q[i]``, ``idx_v[i]``: where URDF coordinate i's source sits in q and v - the coordinate itself,
+    or for a ``<mimic>`` follower its leader; a continuous joint's q holds ``(cos, sin)`` at ``idx_q,
+    idx_q + 1``. ``factor[i]``, ``offset[i]``: the coupling q_i = factor * q_source + offset (1, 0 for an
+    independent coordinate). With S the (n, nv) matrix of the factors, the URDF's full coordinates are
+    q_full = S q + offset, qd_full = S v, and the generalized forces, mass matrix and loads of the
+    independent coordinates are tau = S^T tau_full, M = S^T M_full S (virtual work). ``armature`` (nv,):
+    the rotor (reflected) inertias added to M's diagonal (kg*m^2 or kg), zero when there are none.
     """
 
     model: LagrangeModel
     idx_q: tuple[int, ...]
     idx_v: tuple[int, ...]
     nv: int
+    factor: tuple[float, ...] = ()
+    offset: tuple[float, ...] = ()
+    armature: tuple[float, ...] = ()
+
+    @property
+    def coupled(self) -> bool:
+        """True when some URDF coordinate follows another (a ``<mimic>`` joint)."""
+        return len(set(self.idx_v)) != len(self.idx_v)
 
     def split(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Pinocchio's q (N, nq) -> (c, s, x) (N, n) in the URDF's order."""
+        """Pinocchio's q (N, nq) -> (c, s, x) (N, n) in the URDF's order (followers from their leaders)."""
         q = np.atleast_2d(np.asarray(q, dtype=float))
         n = self.model.n
         c = np.zeros((len(q), n))
         s = np.zeros((len(q), n))
         x = np.zeros((len(q), n))
-        for i, (kind, iq) in enumerate(zip(self.model.tree.kinds, self.idx_q)):
+        factor = self.factor or (1.0,) * n
+        offset = self.offset or (0.0,) * n
+        for i, (kind, iq, f, o) in enumerate(zip(self.model.tree.kinds, self.idx_q, factor, offset)):
             if kind == "continuous":
                 c[:, i], s[:, i] = q[:, iq], q[:, iq + 1]
-            elif kind == "revolute":
-                c[:, i], s[:, i] = np.cos(q[:, iq]), np.sin(q[:, iq])
+                continue
+            value = q[:, iq] if (f, o) == (1.0, 0.0) else f * q[:, iq] + o
+            if kind == "revolute":
+                c[:, i], s[:, i] = np.cos(value), np.sin(value)
             else:
-                x[:, i] = q[:, iq]
+                x[:, i] = value
         return c, s, x
 
+    def _factors(self) -> np.ndarray:
+        return np.asarray(self.factor or (1.0,) * len(self.idx_v), dtype=float)
+
     def to_urdf_v(self, v: np.ndarray) -> np.ndarray:
-        return np.atleast_2d(np.asarray(v, dtype=float))[:, list(self.idx_v)]
+        """Pinocchio's v (N, nv) -> the URDF coordinates' rates S v (N, n)."""
+        out = np.atleast_2d(np.asarray(v, dtype=float))[:, list(self.idx_v)]
+        return out * self._factors() if self.coupled else out
 
     def to_pin_v(self, w: np.ndarray) -> np.ndarray:
-        """A vector (N, n) in the URDF's order -> Pinocchio's v order (N, nv)."""
+        """A generalized force (N, n) in the URDF's order -> Pinocchio's v order, S^T w (N, nv)."""
         out = np.zeros((len(w), self.nv))
-        out[:, list(self.idx_v)] = w
+        if self.coupled:
+            np.add.at(out, (slice(None), list(self.idx_v)), np.asarray(w) * self._factors())
+        else:
+            out[:, list(self.idx_v)] = w
         return out
 
     def to_pin_matrix(self, m: np.ndarray) -> np.ndarray:
+        """A matrix (N, n, n) in the URDF's order -> S^T m S (N, nv, nv)."""
         out = np.zeros((len(m), self.nv, self.nv))
         idx = np.asarray(self.idx_v)
-        out[:, idx[:, None], idx[None, :]] = m
+        if self.coupled:
+            f = self._factors()
+            np.add.at(out, (slice(None), idx[:, None], idx[None, :]), np.asarray(m) * np.outer(f, f))
+        else:
+            out[:, idx[:, None], idx[None, :]] = m
         return out
 
     def terms(self, q: np.ndarray, v: np.ndarray, gravity: np.ndarray) -> dict[str, np.ndarray]:
@@ -236,7 +266,13 @@ class Bound:
         qd = self.to_urdf_v(v)
         M, cqd, g = self.model.dynamics(c, s, x, qd, gravity)
         energy = 0.5 * np.einsum("ni,nij,nj->n", qd, M, qd)
-        return {"M": self.to_pin_matrix(M), "Cqd": self.to_pin_v(cqd), "g": self.to_pin_v(g), "T": energy}
+        mass = self.to_pin_matrix(M)
+        if any(self.armature):  # the rotors' kinetic energy 1/2 armature v^2 and M's diagonal
+            arm = np.asarray(self.armature, dtype=float)
+            vv = np.atleast_2d(np.asarray(v, dtype=float))
+            mass[:, np.arange(self.nv), np.arange(self.nv)] += arm
+            energy = energy + 0.5 * np.einsum("ni,i,ni->n", vv, arm, vv)
+        return {"M": mass, "Cqd": self.to_pin_v(cqd), "g": self.to_pin_v(g), "T": energy}
 
     def load_torque(self, q: np.ndarray, frame: str, force: np.ndarray) -> np.ndarray:
         """J_p(q)^T F (N, nv): the generalized force of a world force F (N) at a frame's origin.
@@ -255,7 +291,7 @@ class Bound:
         return self.to_pin_v(np.einsum("nak,a->nk", J, np.asarray(force, dtype=float)))
 
 
-_BOUND: dict[tuple[str, str, tuple[str, ...]], Bound] = {}
+_BOUND: dict[tuple[Any, ...], Bound] = {}
 
 
 def closure_frames(robot: Robot) -> tuple[str, ...]:
@@ -278,26 +314,39 @@ def bind(robot: Robot, model: LagrangeModel | None = None) -> Bound:
     if model is None:
         model = load_model(urdf_bytes(robot), label=Path(robot.path).name if robot.path else robot.source,
                            points=closure_frames(robot))
-    key = (model.key, robot.sha256, robot.joint_names)
+    key = (model.key, robot.sha256, robot.joint_names, tuple(robot.rotors))
     hit = _BOUND.get(key)
     if hit is not None and hit.model is model:
         return hit
     pmodel = robot.model
+    tree = model.tree
     names = set(robot.joint_names)
-    if set(model.tree.coordinates) != names:
-        missing = sorted(names ^ set(model.tree.coordinates))
+    independent = [n for n in tree.coordinates if n not in tree.mimics]
+    if set(independent) != names:
+        missing = sorted(names ^ set(independent))
         raise ModelError(f"{robot.source}: the URDF's moving joints and the robot's differ ({', '.join(missing)})",
                          path=robot.source)
-    idx_q, idx_v = [], []
-    for name, kind in zip(model.tree.coordinates, model.tree.kinds):
-        joint = pmodel.joints[pmodel.getJointId(name)]
+    kinds = dict(zip(tree.coordinates, tree.kinds))
+    idx_q, idx_v, factor, offset = [], [], [], []
+    for name, kind in zip(tree.coordinates, tree.kinds):
+        source, f, o = tree.mimics.get(name, (name, 1.0, 0.0))
+        if source not in names or (source != name and "continuous" in (kind, kinds.get(source))):
+            raise ModelError(f"{robot.source}: joint {name!r} follows {source!r}, which is not an independent "
+                             "bounded joint of the robot's model", path=robot.source, element=name)
+        joint = pmodel.joints[pmodel.getJointId(source)]
         want = 2 if kind == "continuous" else 1
         if joint.nq != want or joint.nv != 1:
             raise ModelError(f"{robot.source}: joint {name!r} ({kind}) has nq = {joint.nq}, nv = {joint.nv} "
                              "in the robot's model", path=robot.source, element=name)
         idx_q.append(int(joint.idx_q))
         idx_v.append(int(joint.idx_v))
-    out = Bound(model, tuple(idx_q), tuple(idx_v), int(pmodel.nv))
+        factor.append(float(f))
+        offset.append(float(o))
+    armature = [0.0] * int(pmodel.nv)  # the rotors as the URDF gives them, placed by joint name
+    for r in robot.rotors:
+        armature[int(pmodel.joints[pmodel.getJointId(r.joint)].idx_v)] = float(r.reflected)
+    out = Bound(model, tuple(idx_q), tuple(idx_v), int(pmodel.nv), tuple(factor), tuple(offset),
+                tuple(armature) if robot.rotors else ())
     _BOUND[key] = out
     return out
 

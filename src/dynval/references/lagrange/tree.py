@@ -5,7 +5,7 @@ Angles rad, lengths m, masses kg, inertias kg*m^2 about the centre of mass in th
 from __future__ import annotations
 
 import io
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -52,6 +52,9 @@ class Tree:
         joints: every joint, parents before children (depth-first, children in file order).
         inertials: link name -> :class:`Inertial` (links without ``<inertial>`` are absent).
         coordinates: the moving joints' names, in ``joints`` order (the generated code's order).
+        mimics: follower joint -> (leader joint, multiplier, offset): the ``<mimic>`` couplings,
+            q_follower = multiplier * q_leader + offset (the generated code keeps every joint a coordinate;
+            :class:`~dynval.references.lagrange.model.Bound` applies the coupling).
     """
 
     name: str
@@ -59,6 +62,7 @@ class Tree:
     joints: tuple[Joint, ...]
     inertials: dict[str, Inertial]
     coordinates: tuple[str, ...]
+    mimics: dict[str, tuple[str, float, float]] = field(default_factory=dict)
 
     @property
     def kinds(self) -> tuple[str, ...]:
@@ -125,8 +129,11 @@ def parse_urdf(data: bytes, *, label: str = "URDF") -> Tree:
         rot = o[:3, :3]
         inertials[link.name] = Inertial(float(ine.mass), o[:3, 3].copy(), rot @ inertia @ rot.T)
     inertials = _fold_massless_inertias(roots[0], order, inertials)
+    mimics = {j.name: (str(j.mimic.joint), 1.0 if j.mimic.multiplier is None else float(j.mimic.multiplier),
+                       0.0 if j.mimic.offset is None else float(j.mimic.offset))
+              for j in robot.joints if j.mimic is not None and j.type in MOVING}
     return Tree(name=str(robot.name), root=roots[0], joints=tuple(order), inertials=inertials,
-                coordinates=tuple(j.name for j in order if j.kind in MOVING))
+                coordinates=tuple(j.name for j in order if j.kind in MOVING), mimics=mimics)
 
 
 def link_of(tree: Tree, frame: str) -> str | None:
