@@ -98,7 +98,7 @@ from ..metrics import TARGET_SOURCE, Series
 from ..robots import Robot, with_gravity
 from ..settings import Settings
 from ..trajectories import Samples
-from .batched import aba_batch, kinetic_energy, load_model, rnea_batch
+from .batched import aba_batch, has_mimic, kinetic_energy, load_model, rnea_batch
 from .rnea import joint_torques
 
 SCENARIOS = ("replay", "shooting", "paper-torques", "free-coast", "servo")
@@ -177,12 +177,6 @@ REPORT_NOTES = (
     "their max |error| is the drift of C from the path, the servo's speed error, the coast's energy drift "
     "(max rel error = relative drift).",
 )
-
-
-def has_mimic(model) -> bool:
-    """True when a Pinocchio model holds mimic joints (which its ABA, abaInParallel and
-    computeKineticEnergy do not take: Pinocchio 4.1 raises, or crashes in abaInParallel)."""
-    return any(j.shortname() == "JointModelMimic" for j in model.joints)
 
 
 def require_aba(model, what: str) -> None:

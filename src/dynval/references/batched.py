@@ -76,10 +76,21 @@ def rnea_batch(model, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, threads: i
     return _in_parallel("rneaInParallel", model, q, v, a, threads=threads, out=out, pool=pool)
 
 
+def has_mimic(model) -> bool:
+    """True when a Pinocchio model holds mimic joints, which Pinocchio 4.1's ABA, ``abaInParallel`` and
+    ``computeKineticEnergy`` do not take (``aba`` raises; ``abaInParallel`` crashes the process, SIGSEGV)."""
+    return any(j.shortname() == "JointModelMimic" for j in model.joints)
+
+
 def aba_batch(model, q: np.ndarray, v: np.ndarray, tau: np.ndarray, *, threads: int | None = None,
               pool=None) -> np.ndarray:
     """ABA on every sample (N, nv): the joint accelerations under tau (N, nv), gravity as set in ``model``
-    (``threads``, ``pool``: as :func:`rnea_batch`)."""
+    (``threads``, ``pool``: as :func:`rnea_batch`). A model with mimic joints solves M(q) a = tau - h(q, v)
+    instead (M column by column from RNEA, h = RNEA(q, v, 0): :func:`has_mimic`)."""
+    if has_mimic(model) and len(q):
+        bias = rnea_batch(model, q, v, np.zeros((len(q), model.nv)), threads=threads, pool=pool)
+        rhs = np.asarray(tau, dtype=float) - bias
+        return np.linalg.solve(mass_matrices(model, q, threads=threads), rhs[:, :, None])[:, :, 0]
     return _in_parallel("abaInParallel", model, q, v, tau, threads=threads, out=None, pool=pool)
 
 
@@ -227,12 +238,8 @@ def torques_and_joint_forces(model, q: np.ndarray, v: np.ndarray, a: np.ndarray,
 
     ``load``: (frame, force): a constant world force (N) at a frame's origin (tau gets -J^T F, as
     :func:`load_torques`; the forces include its share). Returns None when a joint on the way to a probed
-    joint is of a type whose rotation is not written here, or the model holds mimic joints (a mimic joint
-    refers to its leader by the model's own indices, which a probed copy shifts): the caller then loops
-    over the samples.
+    joint is of a type whose rotation is not written here (the caller then loops over the samples).
     """
-    if any(j.shortname() == "JointModelMimic" for j in model.joints):
-        return None
     rotations = [_parent_rotations(model, np.asarray(q, dtype=float), j) for j in joints]
     if any(r is None for r in rotations):
         return None
@@ -260,5 +267,5 @@ def mass_matrices(model, q: np.ndarray, *, threads: int | None = None) -> np.nda
     return out
 
 
-__all__ = ["rnea_batch", "load_torques", "kinetic_energy", "mass_matrices", "mass_times", "zero_gravity", "load_model",
+__all__ = ["has_mimic", "aba_batch", "rnea_batch", "load_torques", "kinetic_energy", "mass_matrices", "mass_times", "zero_gravity", "load_model",
            "default_threads", "batch_threads", "available_cpus", "probe_model", "torques_and_joint_forces"]
