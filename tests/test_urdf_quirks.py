@@ -311,7 +311,7 @@ def test_a_forward_dynamics_replay_follows_a_mimic_arm():
 
 def test_compare_on_a_seven_axis_arm_with_mimic_fingers_passes_its_engine_rows():
     """example-robot-data's Panda: 7 joints and a gripper whose second finger is a mimic of the first."""
-    from dynval.crosscheck import crosscheck
+    from dynval.validate import compare_engines as crosscheck
 
     robot = load_robot("panda")
     assert robot.nv == 8 and [m.follower for m in robot.mimics] == ["panda_finger_joint2"]
