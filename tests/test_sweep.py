@@ -574,10 +574,10 @@ def test_random_fourier_amplitudes_per_joint_kind_and_left_out_joints():
     doc = {"robots": ["panda"], "methods": ["method1"], "references": ["rnea"],
            "trajectories": [{**base, "amplitude": {"revolute": 0.3, "prismatic": 0.01,
                                                    "joints": {"panda_joint4": 0.1}},
-                             "exclude": ["panda_finger_joint2"]}]}
+                             "exclude": ["panda_joint7"]}]}  # (panda_finger_joint2 is a mimic joint: no coordinate)
     (case,) = expand(parse_sweep(doc))
     spec = case.trajectory.spec
-    assert "panda_finger_joint2" not in spec["a"] and "panda_finger_joint1" in spec["a"]
+    assert "panda_joint7" not in spec["a"] and "panda_finger_joint1" in spec["a"]
     assert spec["offset"]["panda_finger_joint1"] == pytest.approx(0.02)
     w = 2 * np.pi * 0.25 * np.arange(1, 3)
     rng = np.random.default_rng([3, 0])
