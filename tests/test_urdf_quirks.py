@@ -322,3 +322,78 @@ def test_compare_on_a_seven_axis_arm_with_mimic_fingers_passes_its_engine_rows()
     engines = [r for r in study.rows if r.reference == "lagrange"]
     assert {r.source for r in engines} >= {"rnea", "crba", "nle"} and all(r.verdict == "pass" for r in engines)
     assert not any(r.quantity == "tau9" for r in study.rows)
+
+
+# -- 4. continuous joints: integrated on the configuration manifold -----------------------------------------
+
+SWING = {"kind": "quintic", "name": "swing", "duration": 1.5, "samples": 16,
+         "start": {"shoulder": -0.5, "elbow": 0.3}, "goal": {"shoulder": 4.0, "elbow": -3.5}}  # past +-pi
+
+
+@pytest.fixture(scope="module")
+def continuous_and_twin(tmp_path_factory):
+    """The continuous 2R arm and its revolute twin (the same file, revolute joints with +-10 rad limits)."""
+    text = (QUIRKS / "continuous_2r.urdf").read_text()
+    twin = text.replace('type="continuous">', 'type="revolute">').replace(
+        '<axis xyz="0 0 1"/>\n  </joint>', '<axis xyz="0 0 1"/>\n    <limit lower="-10" upper="10" effort="100" '
+        'velocity="20"/>\n  </joint>')
+    path = tmp_path_factory.mktemp("twin") / "twin.urdf"
+    path.write_text(twin)
+    return load_robot(QUIRKS / "continuous_2r.urdf"), load_robot(path)
+
+
+@pytest.mark.parametrize("scenario", ["replay", "servo", "free-coast"])
+def test_continuous_joints_simulate_as_their_revolute_twin(continuous_and_twin, scenario):
+    """The same arm, its joints stored as (cos, sin) or as angles: every forward-dynamics scenario gives the
+    same motion (to the integrators' error), and the (cos, sin) pairs stay on the unit circle."""
+    from dynval.references import aba
+    from dynval.settings import Settings
+    from dynval.trajectories.spec import build_trajectory, resolve_trajectory
+
+    cont, twin = continuous_and_twin
+    assert (cont.nq, cont.nv, twin.nq) == (4, 2, 2)
+    settings = Settings(gravity=(0.0, -9.81, 0.0))
+    sims = [aba.simulate(r, build_trajectory(r, resolve_trajectory(SWING))["exact"], settings=settings,
+                         scenario=scenario) for r in (cont, twin)]
+    assert sims[0].defined.all() and sims[1].defined.all()
+    angles = np.arctan2(sims[0].q[:, 1::2], sims[0].q[:, ::2])
+    assert np.abs(np.angle(np.exp(1j * (angles - sims[1].q)))).max() < 1e-7  # compared as angles
+    assert np.abs(sims[0].q[:, ::2] ** 2 + sims[0].q[:, 1::2] ** 2 - 1).max() < 1e-14
+    assert sims[0].v == pytest.approx(sims[1].v, abs=1e-6) and sims[0].a == pytest.approx(sims[1].a, abs=1e-5)
+
+
+def test_the_shooting_replay_steps_on_the_manifold(continuous_and_twin):
+    from dynval.references import aba
+    from dynval.settings import Settings
+    from dynval.trajectories.spec import build_trajectory, resolve_trajectory
+
+    runs = [aba.shooting(r, build_trajectory(r, resolve_trajectory(SWING))["exact"],
+                         settings=Settings(gravity=(0.0, -9.81, 0.0))) for r in continuous_and_twin]
+    assert runs[0][0].v == pytest.approx(runs[1][0].v, abs=1e-12) and runs[0][2] == runs[1][2]
+
+
+def test_validate_on_continuous_joints_runs_every_reference(continuous_and_twin):
+    from dynval.validate import validate
+
+    cont, _ = continuous_and_twin
+    study = validate(cont, SWING, gravity=(0.0, -9.81, 0.0), methods=[],
+                     references=["rnea", "crba", "lagrange", "aba-replay", "aba-free-coast", "aba-servo"])
+    assert not any(k.startswith("aba") for k in study.notes), study.notes
+    engines = [r for r in study.rows if r.reference == "lagrange"]
+    assert engines and all(r.verdict == "pass" for r in engines)
+    for scenario in ("aba-replay", "aba-free-coast"):  # the plan against what the simulation did
+        rows = [r for r in study.rows if r.source == "plan" and r.reference == scenario]
+        assert rows and all(r.verdict == "pass" for r in rows), scenario
+
+
+def test_continuous_joints_print_as_continuous_and_the_paper_formulas_say_why_not(continuous_and_twin, capsys):
+    from dynval.cli import main
+    from dynval.errors import NotApplicableError
+    from dynval.methods.planar2r import Planar2R
+
+    assert main(["check-urdf", str(QUIRKS / "continuous_2r.urdf")]) == 0
+    out = capsys.readouterr().out
+    assert "shoulder: JointModelRUBZ, continuous, body mass 2 kg" in out and "1.01" not in out
+    with pytest.raises(NotApplicableError, match="a 2-degree-of-freedom arm whose joints shoulder and elbow are "
+                                                 "continuous"):
+        Planar2R.from_robot(continuous_and_twin[0])

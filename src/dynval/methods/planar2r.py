@@ -43,9 +43,15 @@ class Planar2R:
         import pinocchio as pin
 
         model = robot.model
-        if model.njoints != 3 or model.nq != 2 or model.nv != 2:
+        if model.njoints != 3 or model.nv != 2:
             raise NotApplicableError(f"{robot.name}: not a planar 2R arm ({model.nv} degrees of freedom); "
                                      "the paper's formulas apply to its 2R arm only")
+        continuous = [str(model.names[j]) for j in (1, 2) if model.joints[j].shortname().startswith("JointModelRUB")]
+        if continuous:
+            raise NotApplicableError(f"{robot.name}: a 2-degree-of-freedom arm whose joint{'s' if len(continuous) > 1 else ''} "
+                                     f"{' and '.join(continuous)} {'are' if len(continuous) > 1 else 'is'} continuous "
+                                     "(unbounded: Pinocchio stores cos and sin); the paper's formulas are written for "
+                                     "its 2R arm's revolute joints about z")
         for j in (1, 2):
             if model.joints[j].shortname() != "JointModelRZ":
                 raise NotApplicableError(f"{robot.name}: joint {model.names[j]} is not revolute about z "

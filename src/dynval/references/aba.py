@@ -8,7 +8,10 @@ scenario.
 The state is y = [q, v] in Pinocchio's relative joint coordinates (rad, rad/s); dy/dt = [v, ABA(q, v,
 tau + J(q)^T F)] with gravity from the settings (m/s^2, world) and the load F (N, world, at a frame's
 origin) as its generalized force J^T F - the same as RNEA's ``fext`` on the frame's parent joint (see
-:class:`Arm`). Integrator: scipy's ``solve_ivp`` with the method and tolerances of :data:`INTEGRATORS`
+:class:`Arm`). Continuous joints (q holds (cos, sin), nq > nv) are integrated on the configuration
+manifold: the state is the displacement from a piece's start, q = integrate(q_start, dq), and the servo's
+errors are Pinocchio's ``difference`` (:class:`Chart`). A model with ``<mimic>`` joints, which Pinocchio's
+ABA does not take, solves M a = tau - h instead. Integrator: scipy's ``solve_ivp`` with the method and tolerances of :data:`INTEGRATORS`
 (DOP853 at rtol 1e-10, atol 1e-12; the servo's smooth runs LSODA at the same tolerances, its held
 intervals DOP853 at rtol 1e-8, atol 1e-10), output at the sample times. Where a torque is discontinuous
 (a segment boundary, a held torque changing at a sample) the integration is restarted there, so the
@@ -186,6 +189,43 @@ def require_aba(model, what: str) -> None:
                                  "them); dynval's forward dynamics solves M a = tau - h instead")
 
 
+class Chart:
+    """Steps on the configuration manifold of a model whose joints have one degree of freedom each.
+
+    ``advance(q, dq)`` is the configuration reached from q (nq,) or (S, nq) by the displacement dq (nv,) or
+    (S, nv) (rad, m) and ``diff(q0, q1)`` the displacement from q0 to q1: q + dq and q1 - q0 when nq = nv,
+    Pinocchio's ``integrate``/``difference`` otherwise (a continuous joint stores (cos, sin): its
+    displacement turns the pair; a free sum of (cos, sin) would leave the unit circle). For 1-dof joints
+    the displacements add, advance(advance(q, a), b) = advance(q, a + b), so integrating the displacement
+    from a fixed configuration (:func:`integrate`) or stepping Runge-Kutta stages with it (:func:`shoot`)
+    is exact on the manifold.
+    """
+
+    def __init__(self, model) -> None:
+        import pinocchio as pin
+
+        self.pin = pin
+        self.model = model
+        self.euclidean = int(model.nq) == int(model.nv)
+
+    def advance(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        if self.euclidean:
+            return q + dq
+        q, dq = np.asarray(q, dtype=float), np.asarray(dq, dtype=float)
+        if q.ndim == 1:
+            return np.asarray(self.pin.integrate(self.model, q, dq))
+        return np.array([self.pin.integrate(self.model, a, b) for a, b in zip(q, np.broadcast_to(dq, (len(q), dq.shape[-1])))])
+
+    def diff(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        if self.euclidean:
+            return q1 - q0
+        q0, q1 = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
+        if q0.ndim == 1 and q1.ndim == 1:
+            return np.asarray(self.pin.difference(self.model, q0, q1))
+        q0, q1 = np.broadcast_arrays(np.atleast_2d(q0), np.atleast_2d(q1))
+        return np.array([self.pin.difference(self.model, a, b) for a, b in zip(q0, q1)])
+
+
 class Arm:
     """A Pinocchio model with the study's gravity and load: forward and inverse dynamics of one state.
 
@@ -209,6 +249,7 @@ class Arm:
         self.data = self.model.createData()
         self.zero = np.zeros(self.model.nv)
         self.mimic = has_mimic(self.model)
+        self.chart = Chart(self.model)
         self.load = None
         if load_frame is not None and np.any(np.asarray(load_force) != 0):
             if not self.model.existFrame(load_frame):
@@ -276,6 +317,9 @@ def integrate(arm: Arm, pieces: Sequence[Piece], t: np.ndarray, nv: int,
     """Integrate the pieces in order (``integrators[piece.kind]`` = solve_ivp's method, rtol, atol); the
     states and ABA accelerations at their samples.
 
+    The integrated state is [q, v] where nq = nv; otherwise (continuous joints) it is [dq, v], the
+    displacement from the piece's start configuration on the manifold (:class:`Chart`), so that every
+    configuration the integrator sees is Pinocchio's (unit (cos, sin) pairs).
     A piece that reports only its end sample (a held-torque interval) takes the integrator's end state
     and hands its last step size on as the next piece's first step; others use dense output at the
     sample times.
@@ -283,11 +327,13 @@ def integrate(arm: Arm, pieces: Sequence[Piece], t: np.ndarray, nv: int,
     from scipy.integrate import solve_ivp
 
     n = len(t)
-    q = np.zeros((n, nv))
+    nq = int(arm.model.nq)
+    chart = arm.chart
+    q = np.zeros((n, nq))
     v = np.zeros((n, nv))
     a = np.zeros((n, nv))
     defined = np.zeros(n, dtype=bool)
-    y = None
+    y = None  # the state [q (nq), v (nv)]
     why = ""
     step = None
     for piece in pieces:
@@ -297,9 +343,13 @@ def integrate(arm: Arm, pieces: Sequence[Piece], t: np.ndarray, nv: int,
             states = np.repeat(y[None, :], len(ks), axis=0)
         else:
             torque = piece.torque
+            base = None if chart.euclidean else y[:nq]  # the chart's origin: this piece's start
+
+            def point(local: np.ndarray, base: np.ndarray | None = base) -> np.ndarray:
+                return local if base is None else chart.advance(base, local)
 
             def rhs(time: float, state: np.ndarray) -> np.ndarray:
-                qq, vv = state[:nv], state[nv:]
+                qq, vv = point(state[:nv]), state[nv:]
                 acc = arm.accel(qq, vv, torque(time, qq, vv))
                 if not math.isfinite(acc.dot(acc)):  # scipy's step control would loop on NaN: stop here
                     raise _NotFinite(time)
@@ -310,8 +360,9 @@ def integrate(arm: Arm, pieces: Sequence[Piece], t: np.ndarray, nv: int,
             span = abs(piece.t1 - piece.t0)
             end_only = len(ks) == 1 and t[ks[0]] == piece.t1
             options = {"first_step": min(step, span)} if step else {}
+            y0 = y if base is None else np.concatenate((np.zeros(nv), y[nq:]))
             try:
-                sol = solve_ivp(rhs, (piece.t0, piece.t1), y, method=method, rtol=rtol, atol=atol,
+                sol = solve_ivp(rhs, (piece.t0, piece.t1), y0, method=method, rtol=rtol, atol=atol,
                                 t_eval=None if end_only else t[ks], **options)
             except _NotFinite as exc:
                 why = (f"the integrator ({method}) failed between t = {piece.t0:.6g} s and {piece.t1:.6g} s: "
@@ -323,11 +374,11 @@ def integrate(arm: Arm, pieces: Sequence[Piece], t: np.ndarray, nv: int,
                 why = (f"the integrator ({method}) failed between t = {piece.t0:.6g} s and {piece.t1:.6g} s "
                        f"(reached {reached:.6g} s): {' '.join(str(sol.message).split())}")
                 break
-            states = got.T
+            states = got.T if base is None else np.array([np.concatenate((point(s[:nv]), s[nv:])) for s in got.T])
             y = states[-1]
             step = float(abs(sol.t[-1] - sol.t[-2])) if end_only and len(sol.t) > 1 else None
         for k, state in zip(ks, states):
-            q[k], v[k] = state[:nv], state[nv:]
+            q[k], v[k] = state[:nq], state[nq:]
             a[k] = arm.accel(q[k], v[k], piece.torque(float(t[k]), q[k], v[k]))
             defined[k] = True
     return Simulation(q, v, a, defined, why)
@@ -410,19 +461,15 @@ class BatchArm:
         return tau if self.arm.load is None else tau + self.load_torque(q)
 
 
-def _advance(q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-    """The configuration reached from q (S, nq) by the displacement dq (S, nv): q + dq (nq = nv here, see
-    :func:`_check_robot`; a joint with nq != nv would step with ``pin.integrate``)."""
-    return q + dq
-
-
 def shoot(accel: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray], t0: np.ndarray, h: np.ndarray,
-          q0: np.ndarray, v0: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
+          q0: np.ndarray, v0: np.ndarray, steps: int, *,
+          advance: Callable[[np.ndarray, np.ndarray], np.ndarray] = np.add) -> tuple[np.ndarray, np.ndarray]:
     """Integrate independent shots together: shot i from (q0[i], v0[i]) at t0[i] over h[i] s (times in s,
     q in rad or m, v in rad/s or m/s) in ``steps`` equal steps of :data:`DOPRI5`.
 
     ``accel(t (S,), q (S, nq), v (S, nv)) -> (S, nv)`` is the joint acceleration of every shot at its own
-    time (one batched ABA per stage). Returns the end states (q (S, nq), v (S, nv)).
+    time (one batched ABA per stage). ``advance(q, dq)``: the configuration reached by a displacement
+    (:meth:`Chart.advance`; q + dq by default, nq = nv). Returns the end states (q (S, nq), v (S, nv)).
     """
     c, A, b = DOPRI5
     dt = (np.asarray(h, dtype=float) / steps)[:, None]
@@ -436,11 +483,11 @@ def shoot(accel: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray], t0:
         kq: list[np.ndarray] = []
         kv: list[np.ndarray] = []
         for cs, row in zip(c, A):
-            qs = _advance(q, dt * combine(row, kq)) if row else q
+            qs = advance(q, dt * combine(row, kq)) if row else q
             vs = v + dt * combine(row, kv) if row else v
             kq.append(vs)
             kv.append(accel(t + cs * dt[:, 0], qs, vs))
-        q = _advance(q, dt * combine(b, kq))
+        q = advance(q, dt * combine(b, kq))
         v = v + dt * combine(b, kv)
     return q, v
 
@@ -463,12 +510,13 @@ def shooting(robot: Robot, samples: Samples, *, settings: Settings) -> tuple[Sim
     load_frame = settings.load.frame if settings.load is not None else None
     batch = BatchArm(Arm(robot, gravity=settings.gravity_vector, load_frame=load_frame,
                          load_force=settings.load_force))
-    t, nv = samples.t, robot.model.nv
+    t, nq, nv = samples.t, robot.model.nq, robot.model.nv
+    advance = batch.arm.chart.advance
     start = np.concatenate([np.arange(k0, k1) for k0, k1 in motion.segments])
     segment = np.concatenate([np.full(k1 - k0, i) for i, (k0, k1) in enumerate(motion.segments)])
 
     def exact(times: np.ndarray, seg: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        out = [np.empty((len(times), nv)) for _ in range(3)]
+        out = [np.empty((len(times), n)) for n in (nq, nv, nv)]
         for i in np.unique(seg):
             mask = seg == i
             for whole, part in zip(out, motion.state(times[mask], int(i))):
@@ -481,9 +529,9 @@ def shooting(robot: Robot, samples: Samples, *, settings: Settings) -> tuple[Sim
     q0, v0, _ = exact(t[start], segment)
     rtol, atol = SHOOTING_TOL
     steps = 1
-    own = shoot(accel, t[start], t[start + 1] - t[start], q0, v0, steps)
+    own = shoot(accel, t[start], t[start + 1] - t[start], q0, v0, steps, advance=advance)
     while True:
-        again = shoot(accel, t[start], t[start + 1] - t[start], q0, v0, 2 * steps)
+        again = shoot(accel, t[start], t[start + 1] - t[start], q0, v0, 2 * steps, advance=advance)
         gap = max(float(np.max(np.abs(x - y) - (atol + rtol * np.abs(y)), initial=-1.0))
                   for x, y in zip(own, again))
         if not gap > 0 or 2 * steps >= SHOOTING_MAX_STEPS:  # NaN (a shot that blew up) ends it too
@@ -496,7 +544,7 @@ def shooting(robot: Robot, samples: Samples, *, settings: Settings) -> tuple[Sim
     q_first, v_first, _ = exact(t[[first]], np.array([0]))
     runs = []
     for q_end, v_end in (own, again):
-        q = np.zeros((samples.n, nv))
+        q = np.zeros((samples.n, nq))
         v = np.zeros((samples.n, nv))
         a = np.zeros((samples.n, nv))
         q[ks] = np.concatenate([q_first, q_end])
@@ -538,7 +586,8 @@ def servo_pieces(robot: Robot, arm: Arm, samples: Samples, settings: Settings) -
     """PD (+ RNEA feed-forward) tracking the samples; set-points as the module docstring says."""
     kp, kd = servo_gains(robot, samples.q[0], settings)
     ff_on = settings.servo.feedforward
-    nv = samples.q.shape[1]
+    nv = samples.v.shape[1]
+    chart = arm.chart
     motion = samples.motion
     start = np.concatenate([samples.q[0], samples.v[0]])
     if motion is not None:
@@ -546,7 +595,7 @@ def servo_pieces(robot: Robot, arm: Arm, samples: Samples, settings: Settings) -
         for i, (k0, k1) in enumerate(motion.segments):
             def torque(t: float, q: np.ndarray, v: np.ndarray, segment: int = i) -> np.ndarray:
                 qr, vr, ar = motion.state(t, segment)
-                pd = kp * (qr - q) + kd * (vr - v)
+                pd = kp * chart.diff(q, qr) + kd * (vr - v)
                 return pd + arm.torque(qr, vr, ar) if ff_on else pd
 
             pieces.append(Piece(float(samples.t[k0]), float(samples.t[k1]), _segment_ks(motion, k0, k1, i == 0),
@@ -563,10 +612,21 @@ def servo_pieces(robot: Robot, arm: Arm, samples: Samples, settings: Settings) -
     t = samples.t
 
     def torque_at(k: int) -> Torque:
-        # ff_k + Kp*(q_ref(t) - q) + Kd*(v_k - v) with q_ref(t) = q_k-1 + (t - t_k-1)*slope, as c0 + c1*t - ...
+        # ff_k + Kp*(q_ref(t) - q) + Kd*(v_k - v) with q_ref(t) = q_k-1 + (t - t_k-1)*slope: where nq = nv as
+        # c0 + c1*t - Kp*q (the same sum, fewer operations per call), else on the manifold (Chart)
         k_prev = max(k - 1, 0)
         span = float(t[k] - t[k_prev])
-        slope = np.zeros(nv) if span == 0 else (samples.q[k] - samples.q[k_prev]) / span
+        step = chart.diff(samples.q[k_prev], samples.q[k])
+        slope = np.zeros(nv) if span == 0 else step / span
+        if not chart.euclidean:
+            hold = ff[k] + kd * samples.v[k]
+            q_prev, t_prev = samples.q[k_prev], float(t[k_prev])
+
+            def torque(time: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+                ref = chart.advance(q_prev, (time - t_prev) * slope)
+                return hold + kp * chart.diff(q, ref) - kd * v
+
+            return torque
         q_at_zero = samples.q[k] - float(t[k]) * slope  # q_ref extrapolated to t = 0
         c0 = ff[k] + kp * q_at_zero + kd * samples.v[k]
         c1 = kp * slope
@@ -583,7 +643,7 @@ def coast_pieces(samples: Samples) -> list[Piece]:
     """No torque through the state at k = 1: backward to k = 0, forward to the last sample."""
     if samples.n < 2:
         raise NotApplicableError("aba-free-coast: needs at least two samples (it starts at k = 1)")
-    nv = samples.q.shape[1]
+    nv = samples.v.shape[1]
     start = np.concatenate([samples.q[1], samples.v[1]])
     t = samples.t
     zero = _zero_torque(nv)
@@ -606,9 +666,9 @@ def _check_robot(robot: Robot, scenario: str) -> None:
     if robot.closures:
         raise NotApplicableError(f"aba-{scenario}: {robot.name} has loop closures; the tree's ABA does not "
                                  "hold them (the `constraint` reference does)")
-    if robot.model.nq != robot.model.nv:
-        raise NotApplicableError(f"aba-{scenario}: {robot.name} has joints whose q and v differ in size "
-                                 "(continuous or free joints); the state [q, v] is integrated as dq/dt = v")
+    if any(int(j.nv) > 1 for j in robot.model.joints):
+        raise NotApplicableError(f"aba-{scenario}: {robot.name} has joints of several degrees of freedom; the "
+                                 "integration on the manifold (Chart) is written for 1-dof joints")
 
 
 def _speed_columns(robot: Robot, samples: Samples) -> tuple[list[int], list[int], str]:
