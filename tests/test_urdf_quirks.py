@@ -397,3 +397,73 @@ def test_continuous_joints_print_as_continuous_and_the_paper_formulas_say_why_no
     with pytest.raises(NotApplicableError, match="a 2-degree-of-freedom arm whose joints shoulder and elbow are "
                                                  "continuous"):
         Planar2R.from_robot(continuous_and_twin[0])
+
+
+# -- 5. xacro: expanded with the optional extra, packages found by $(find) ----------------------------------
+
+XACRO = QUIRKS / "xacro" / "my_arm_description" / "urdf" / "arm.urdf.xacro"
+TOOLS = QUIRKS / "xacro" / "elsewhere" / "my_tools"
+
+
+def test_a_xacro_file_is_expanded_with_its_includes():
+    """The rod macro by hand: link1 3 kg, 1.2 m, r 0.05 m: com 0.6 m, Ixx = m r^2/2 = 0.00375, Iyy = Izz =
+    m L^2/12 = 0.36 kg*m^2; link2 1.5 kg, 0.8 m: com 0.4 m, 0.001875 and 0.08 kg*m^2; the elbow 1.2 m out."""
+    pytest.importorskip("xacro")
+    robot = load_robot(XACRO, package_dirs={"my_tools": TOOLS})
+    assert robot.name == "xacro-arm" and robot.joint_names == ("shoulder", "elbow")
+    for j, (m, c, ixx, izz) in enumerate([(3.0, 0.6, 0.00375, 0.36), (1.5, 0.4, 0.001875, 0.08)], start=1):
+        body = robot.model.inertias[j]
+        assert body.mass == pytest.approx(m) and np.asarray(body.lever) == pytest.approx([c, 0, 0], abs=1e-15)
+        assert np.asarray(body.inertia) == pytest.approx(np.diag([ixx, izz, izz]), rel=1e-12)
+    assert np.asarray(robot.model.jointPlacements[2].translation) == pytest.approx([1.2, 0, 0])
+    tool = robot.model.frames[robot.model.getFrameId("tool")]
+    assert np.asarray(tool.placement.translation) == pytest.approx([0.8, 0, 0])
+    assert b"xacro:" not in robot.urdf and b"${" not in robot.urdf  # the engines read the expansion
+
+
+def test_xacro_packages_come_from_ros_package_path_too_and_arguments_apply(monkeypatch):
+    pytest.importorskip("xacro")
+    given = load_robot(XACRO, package_dirs={"my_tools": TOOLS})
+    monkeypatch.setenv("ROS_PACKAGE_PATH", str(TOOLS.parent))
+    assert load_robot(XACRO).sha256 == given.sha256  # the robot's hash is its expansion's
+    shorter = load_robot(XACRO, xacro_args={"upper_length": "1.0"})
+    assert np.asarray(shorter.model.jointPlacements[2].translation) == pytest.approx([1.0, 0, 0])
+    assert np.asarray(shorter.model.inertias[1].inertia)[2, 2] == pytest.approx(3.0 / 12)
+
+
+def test_xacro_failures_are_one_named_line(monkeypatch):
+    import sys
+
+    from dynval.errors import XacroError
+
+    pytest.importorskip("xacro")
+    monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
+    with pytest.raises(XacroError, match=r"package 'my_tools' \(\$\(find my_tools\)\) not found: give --package-dir"):
+        load_robot(XACRO)
+    monkeypatch.setitem(sys.modules, "xacro", None)  # the optional extra not installed
+    with pytest.raises(XacroError, match=r"arm.urdf.xacro is a xacro file: expanding it needs the optional extra "
+                                         r"xacro \(pip install -e \"\.\[xacro\]\""):
+        load_robot(XACRO)
+
+
+def test_a_urdf_that_only_declares_the_xacro_namespace_is_read_as_it_is(tmp_path):
+    from dynval.xacro_files import is_xacro
+
+    text = (QUIRKS / "mimic_pair.urdf").read_text().replace('<robot name="mimic-pair">',
+                                                             '<robot name="mimic-pair" xmlns:xacro="http://www.ros.org/wiki/xacro">')
+    (tmp_path / "m.urdf").write_text(text)
+    assert not is_xacro(text.encode()) and is_xacro(XACRO.read_bytes())
+    assert load_robot(tmp_path / "m.urdf").urdf == text.encode()
+
+
+def test_validate_records_the_xacro_options_in_its_command(tmp_path):
+    pytest.importorskip("xacro")
+    from dynval.robots import LoadOptions
+    from dynval.validate import validate
+
+    options = LoadOptions(package_dirs=(("my_tools", str(TOOLS)),), xacro_args=(("upper_length", "1.0"),))
+    spec = {"kind": "quintic", "name": "x", "duration": 1.0, "samples": 5, "start": {"shoulder": 0.0, "elbow": 0.0},
+            "goal": {"shoulder": 0.5, "elbow": 0.5}}
+    study = validate(XACRO, spec, methods=[], references=["rnea", "lagrange"], load_options=options)
+    assert "--package-dir my_tools=" in study.command and "--xacro-arg upper_length:=1.0" in study.command
+    assert all(r.verdict == "pass" for r in study.rows if r.reference == "lagrange")

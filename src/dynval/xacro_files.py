@@ -71,17 +71,27 @@ def expand_if_xacro(data: bytes, path: Path, *, package_dirs: Mapping[str, str |
                          path=str(path)) from None
     dirs = {str(k): Path(v) for k, v in (package_dirs or {}).items()}
 
+    missing: list[XacroError] = []
+
     def find(package: str) -> str:
-        return str(find_package(package, dirs, path))
+        try:
+            return str(find_package(package, dirs, path))
+        except XacroError as exc:  # xacro wraps what its substitutions raise: keep ours to raise as it is
+            missing.append(exc)
+            raise
 
     captured = io.StringIO()
     try:
         with _find_resolver(subst, find), contextlib.redirect_stderr(captured), contextlib.redirect_stdout(captured):
             doc = xacro.process_file(str(path), mappings=dict(xacro_args or {}))
+            for node in list(doc.childNodes):  # xacro's banner names the path as given: not part of the robot
+                if node.nodeType == node.COMMENT_NODE:
+                    doc.removeChild(node)
             text = doc.toprettyxml(indent="  ")
-    except XacroError:
-        raise
     except Exception as exc:  # xacro.XacroException, expat errors, a failed $(find), a bad expression
+        if missing:
+            raise XacroError(f"{path.name}: {missing[0]}", path=str(path), package=missing[0].data.get("package")) \
+                from None
         detail = " ".join(str(exc).split()) or type(exc).__name__
         first = next((line.strip() for line in captured.getvalue().splitlines() if line.strip()), "")
         if first and first not in detail:
