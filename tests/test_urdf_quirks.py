@@ -467,3 +467,43 @@ def test_validate_records_the_xacro_options_in_its_command(tmp_path):
     study = validate(XACRO, spec, methods=[], references=["rnea", "lagrange"], load_options=options)
     assert "--package-dir my_tools=" in study.command and "--xacro-arg upper_length:=1.0" in study.command
     assert all(r.verdict == "pass" for r in study.rows if r.reference == "lagrange")
+
+
+# -- 7. rotor (reflected) inertia --------------------------------------------------------------------------
+
+def planar_2r(q, qd, qdd):
+    """The closed-form planar 2R arm of rotor_inertia.urdf (no gravity in its plane): tau (N, 2), M (N, 2, 2)."""
+    m1, lc1, i1, l1, m2, lc2, i2 = 2.0, 0.5, 0.2, 1.0, 1.0, 0.4, 0.05
+    c2, s2 = np.cos(q[:, 1]), np.sin(q[:, 1])
+    m11 = i1 + i2 + m1 * lc1**2 + m2 * (l1**2 + lc2**2 + 2 * l1 * lc2 * c2)
+    m12 = i2 + m2 * (lc2**2 + l1 * lc2 * c2)
+    m22 = np.full_like(c2, i2 + m2 * lc2**2)
+    mass = np.stack([np.stack([m11, m12], -1), np.stack([m12, m22], -1)], -2)
+    h = m2 * l1 * lc2 * s2
+    bias = np.stack([-h * (2 * qd[:, 0] * qd[:, 1] + qd[:, 1]**2), h * qd[:, 0]**2], -1)
+    return np.einsum("nij,nj->ni", mass, qdd) + bias, mass
+
+
+def test_rotor_inertia_adds_rotor_times_gear_squared_to_the_diagonal():
+    robot = load_robot(QUIRKS / "rotor_inertia.urdf")
+    assert [(r.joint, r.reflected) for r in robot.rotors] == [("shoulder", pytest.approx(2.0)),
+                                                              ("elbow", pytest.approx(0.32))]
+    q, v, a = states(n=6, nv=2, seed=4)
+    bare_tau, bare_mass = planar_2r(q, v, a)
+    rotor = np.diag([2.0, 0.32])
+    want_tau = bare_tau + a @ rotor  # tau = (M + diag(rotor * gear^2)) qdd + h
+    gravity = np.array([0.0, 0.0, -9.81])
+    tau, mass = pin_terms(robot, q, v, a, gravity)
+    assert tau == pytest.approx(want_tau, rel=1e-12, abs=1e-12) and mass == pytest.approx(bare_mass + rotor, rel=1e-12)
+    tau_l, mass_l = lagrange_terms(robot, q, v, a, gravity)
+    assert tau_l == pytest.approx(want_tau, rel=1e-12, abs=1e-12) and mass_l == pytest.approx(bare_mass + rotor)
+    pytest.importorskip("mujoco")
+    from dynval.references import mujoco as mj
+    from dynval.settings import Settings
+
+    out = mj.evaluate(robot, q, v, a, settings=Settings(gravity=tuple(gravity)))
+    assert out["tau"] == pytest.approx(want_tau, rel=1e-12, abs=1e-12)
+    bare = load_robot(QUIRKS / "rotor_inertia.urdf", rotor_inertia=False)  # --no-rotor-inertia
+    assert bare.rotors == () and pin_terms(bare, q, v, a, gravity)[0] == pytest.approx(bare_tau, rel=1e-12, abs=1e-12)
+    assert any("rotor: shoulder carries a reflected inertia of 2" in n for n in robot.description_notes())
+    assert any("left out (--no-rotor-inertia)" in n for n in bare.description_notes())
