@@ -48,7 +48,7 @@ def main(argv: list[str] | None = None) -> int:
     from dynval.report.pages import render_html
 
     t0 = time.perf_counter()
-    study = paper_study(robot=args.robot) if args.robot != "2r" else paper_study()
+    study = paper_study(robot={"2r": "paper-2r", "6r2t": "paper-6r2t"}.get(args.robot, args.robot))
     print(f"study ({args.robot}): {time.perf_counter() - t0:.2f} s, {len(study.rows)} rows, {len(study.series)} series")
     t_study = time.perf_counter() - t0
     workers = F.default_workers() if args.workers is None else args.workers

@@ -31,7 +31,7 @@ def study():
     """The paper's 6R2T study (literal model), computed once: its robot, samples and replay are shared."""
     from dynval.paper.study import paper_study
 
-    return paper_study(robot="6r2t")
+    return paper_study(robot="paper-6r2t")
 
 
 @pytest.fixture(scope="module")

@@ -251,7 +251,7 @@ EXAMPLE_ROBOTS: dict[str, str] = {
 def resolve_robot(name_or_path: str | os.PathLike[str], *, model: str = "literal") -> tuple[Path, str]:
     """Turn a robot argument into (file, model label).
 
-    Accepts a paper name (``paper-2r``, ``2r``, ``paper-6r2t``, ``6r2t``) with ``model``
+    Accepts a paper name (``paper-2r``, ``paper-6r2t``) with ``model``
     ``literal``/``uniform``, an example-robot-data name (``ur5``, ``panda``...), or a URDF path.
 
     Raises:
@@ -260,7 +260,7 @@ def resolve_robot(name_or_path: str | os.PathLike[str], *, model: str = "literal
     """
 
     text = os.fspath(name_or_path)
-    key = {"2r": "paper-2r", "6r2t": "paper-6r2t"}.get(text, text)
+    key = text
     if key in PAPER_ROBOTS:
         files = PAPER_ROBOTS[key]
         if model not in files:

@@ -11,6 +11,10 @@ from ..report.terminal import print_summary
 from .options import add_output_options, add_selection_options, add_servo_options, number, servo, study_and_report
 
 
+#: ``--robot``'s values -> the robots' ids (the CLI's short names; everywhere else a robot has one id)
+ROBOTS = {"2r": "paper-2r", "6r2t": "paper-6r2t"}
+
+
 def add_subcommand(sub) -> None:
     p = sub.add_parser("paper", help="the paper's 2R arm on the paper's path: every method against every reference")
     add_output_options(p)
@@ -33,7 +37,7 @@ def cmd_paper(args: argparse.Namespace) -> int:
     drives = servo(args)
     study, path = study_and_report(args, lambda: paper_study(
         model=args.model, cg=int(args.cg), rt=rt, trajectory=args.trajectory, methods=args.methods,
-        references=args.references, urdf=args.urdf, servo=drives, robot=args.robot))
+        references=args.references, urdf=args.urdf, servo=drives, robot=ROBOTS.get(args.robot, args.robot)))
     print_summary(study, path)
     return 0
 

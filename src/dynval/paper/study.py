@@ -51,7 +51,7 @@ def command_words(*, model: str, cg: int, rt: float, trajectory: str, urdf: str 
 def paper_study(*, model: str = "literal", cg: int = 1, rt: float | None = None, trajectory: str = "paper-path",
                 methods: Sequence[str] | None = None, references: Sequence[str] | None = None,
                 case: PaperCase = PAPER, urdf: str | None = None, servo: Servo | None = None,
-                robot: str = "2r") -> Study:
+                robot: str = "paper-2r") -> Study:
     """The paper's 2R study: both samplings of the paper's path, every method and reference.
 
     ``robot``: ``2r`` (default) or ``6r2t``, the paper's section-4 arm driven by two linear actuators
@@ -66,7 +66,7 @@ def paper_study(*, model: str = "literal", cg: int = 1, rt: float | None = None,
         SettingsError: unknown model, cg not 0/1, unknown trajectory.
         ModelError: the URDF does not exist, is unsafe or does not parse.
     """
-    if robot in ("6r2t", "paper-6r2t"):
+    if robot == "paper-6r2t":
         if urdf is not None:
             raise SettingsError("--urdf replaces the 2R arm's file; it does not apply to --robot 6r2t", urdf=urdf)
         return sixr2t_study(model=model, cg=cg, rt=rt, trajectory=trajectory, methods=methods,
@@ -78,15 +78,15 @@ def paper_study(*, model: str = "literal", cg: int = 1, rt: float | None = None,
 def paper_request(*, model: str = "literal", cg: int = 1, rt: float | None = None, trajectory: str = "paper-path",
                   methods: Sequence[str] | None = None, references: Sequence[str] | None = None,
                   case: PaperCase = PAPER, urdf: str | None = None, servo: Servo | None = None,
-                  robot: str = "2r") -> StudyRequest:
+                  robot: str = "paper-2r") -> StudyRequest:
     """The :class:`~dynval.study.StudyRequest` of :func:`paper_study` on the 2R arm (the same arguments), for a
     caller that adjusts it before :func:`~dynval.study.run_study` (a sweep case: its gravity, its command).
 
     Raises:
         SettingsError, ModelError: as :func:`paper_study`.
     """
-    if robot not in ("2r", "paper-2r"):
-        raise SettingsError(f"unknown paper robot {robot!r}: choose 2r or 6r2t", robot=robot)
+    if robot != "paper-2r":
+        raise SettingsError(f"unknown paper robot {robot!r}: choose paper-2r or paper-6r2t", robot=robot)
     if model not in MODELS:
         raise SettingsError(f"unknown model {model!r}: choose literal or uniform", model=model)
     if cg not in (0, 1):

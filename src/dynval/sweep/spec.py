@@ -369,7 +369,7 @@ def _robot_entry(value: Any, i: int, base: Path) -> RobotEntry:
     model = value.get("model", "literal")
     if model not in ("literal", "uniform"):
         raise SettingsError(f"{where}: model must be literal or uniform, got {model!r}", field="robots")
-    known = set(PAPER_ROBOTS) | set(EXAMPLE_ROBOTS) | {"2r", "6r2t"}
+    known = set(PAPER_ROBOTS) | set(EXAMPLE_ROBOTS)
     arg = label
     if label not in known:
         path = (base / label) if not Path(label).is_absolute() else Path(label)

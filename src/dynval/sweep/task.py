@@ -88,7 +88,7 @@ def study_request(case: Case, robot: Robot) -> StudyRequest:
     kind = traj.spec.get("kind")
     paper = PAPER if traj.fv is None else dataclasses.replace(PAPER, fv=float(traj.fv))
     if robot.name == "paper-2r" and kind in PAPER_KINDS:
-        shipped = case.robot.arg in ("paper-2r", "2r") and case.perturbation is None
+        shipped = case.robot.arg == "paper-2r" and case.perturbation is None
         request = paper_request(model=robot.model_label or "literal", cg=case.cg, rt=case.rt, trajectory=kind,
                                 methods=case.methods, references=case.references, case=paper,
                                 urdf=None if shipped else str(robot.path), servo=case.servo)
