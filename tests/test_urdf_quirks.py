@@ -507,3 +507,13 @@ def test_rotor_inertia_adds_rotor_times_gear_squared_to_the_diagonal():
     assert bare.rotors == () and pin_terms(bare, q, v, a, gravity)[0] == pytest.approx(bare_tau, rel=1e-12, abs=1e-12)
     assert any("rotor: shoulder carries a reflected inertia of 2" in n for n in robot.description_notes())
     assert any("left out (--no-rotor-inertia)" in n for n in bare.description_notes())
+
+
+def test_the_robots_list_says_why_a_name_does_not_load(monkeypatch, tmp_path):
+    from dynval import robots
+
+    (tmp_path / "arm.urdf").write_text((QUIRKS / "kinematics_only.urdf").read_text())
+    monkeypatch.setitem(robots.EXAMPLE_ROBOTS, "kinematics_only", str(tmp_path / "arm.urdf"))
+    monkeypatch.setattr(robots, "example_robot_data_dir", lambda: Path("/"))
+    assert robots.load_status("kinematics_only").startswith("refused: arm.urdf: link 'link_1': moves with joint")
+    assert robots.load_status("paper-2r") == "loads (2 joints)"

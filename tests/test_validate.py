@@ -293,8 +293,9 @@ def test_robots_command_lists_names_and_availability():
     proc = subprocess.run([sys.executable, "-m", "dynval", "robots"], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     lines = {line.split()[0]: line for line in proc.stdout.splitlines()}
-    for name in ("paper-2r", "ur5", "panda", *EXAMPLE_ROBOTS):
-        assert name in lines and "available" in lines[name]
+    for name in ("paper-2r", "ur5", "panda", *EXAMPLE_ROBOTS):  # each is loaded: it says whether it loads
+        assert name in lines and "loads (" in lines[name], lines.get(name)
+    assert "loads (8 joints, 1 mimic)" in lines["panda"]
 
 
 def test_dataframes(tmp_path):

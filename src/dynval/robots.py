@@ -30,7 +30,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .errors import ModelError, NotApplicableError, SettingsError, UnknownRobotError, UnsafeFileError
+from .errors import DynvalError, ModelError, NotApplicableError, SettingsError, UnknownRobotError, UnsafeFileError
 from .urdf_checks import (MAX_JOINTS, check_size, check_urdf, first_native_error, native_stderr_captured,
                           parser_stack_bytes, with_world_link)
 from .xacro_files import expand_if_xacro
@@ -228,10 +228,10 @@ def example_robot_data_dir() -> Path | None:
     return None
 
 
-#: example-robot-data names -> URDF path inside its robots/ folder. Fixed-base arms only, every entry
-#: checked against example-robot-data 6.0.0 (``so101`` and ``talos_left_arm`` ship there too but are
-#: refused by the inertia checks of :mod:`dynval.urdf_checks`: each declares a link with a mass and an
-#: all-zero inertia; legged robots, hands and humanoids are not arms).
+#: example-robot-data names -> URDF path inside its robots/ folder: its fixed-base arms, every entry
+#: checked against example-robot-data 6.0.0 (so101 and talos_left_arm load since links that are no rigid
+#: body on their own are judged in their merged body; legged robots, hands, humanoids, mobile bases and
+#: flying arms are not fixed-base arms). ``dynval robots`` loads each and says whether it loads, and why not.
 EXAMPLE_ROBOTS: dict[str, str] = {
     "asr_twodof": "asr_twodof_description/urdf/TwoDofs.urdf",
     "double_pendulum": "double_pendulum_description/urdf/double_pendulum.urdf",
@@ -240,6 +240,12 @@ EXAMPLE_ROBOTS: dict[str, str] = {
     "kinova": "kinova_description/robots/kinova.urdf",
     "panda": "panda_description/urdf/panda.urdf",
     "so_arm100": "so_arm_description/urdf/so100.urdf",
+    "so101": "so_arm_description/urdf/so101.urdf",
+    "talos_left_arm": "talos_data/robots/talos_left_arm.urdf",
+    "finger_edu": "finger_edu_description/robots/finger_edu.urdf",
+    "baxter": "baxter_description/urdf/baxter.urdf",
+    "ur3_gripper": "ur_description/urdf/ur3_gripper.urdf",
+    "ur5_gripper": "ur_description/urdf/ur5_gripper.urdf",
     "ur3": "ur_description/urdf/ur3_robot.urdf",
     "ur5": "ur_description/urdf/ur5_robot.urdf",
     "ur10": "ur_description/urdf/ur10_robot.urdf",
@@ -451,6 +457,16 @@ class KnownRobot:
     kind: str
     available: bool
     file: str
+
+
+def load_status(name: str) -> str:
+    """Whether a known name loads here: ``loads (N joints)``, or the one-line reason it does not."""
+    try:
+        robot = load_robot(name)
+    except DynvalError as exc:
+        return f"refused: {exc}"
+    return f"loads ({robot.nv} joints" + (f", {len(robot.mimics)} mimic" if robot.mimics else "") + \
+        (f", {len(robot.warnings)} warnings" if robot.warnings else "") + ")"
 
 
 def known_robots() -> list[KnownRobot]:
