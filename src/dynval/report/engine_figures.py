@@ -118,6 +118,11 @@ def _positive_log(ax, ys: Sequence[np.ndarray]) -> bool:
     return False
 
 
+def _top_band(n_keys: int) -> float:
+    """Inches above the first row of panels: the suptitle, the legend's rows (four keys a row), two title lines."""
+    return 0.42 + 0.19 * -(-n_keys // 4) + 0.42
+
+
 def _top_legend(fig, handles: Sequence[Any], *, top_in: float, height: float) -> None:
     """One legend for the figure, in a band under the suptitle (outside every panel)."""
     fig.legend(handles=list(handles), loc="upper center", bbox_to_anchor=(0.5, 1.0 - top_in / height),
@@ -199,7 +204,8 @@ def draw_forces(study, rows: Sequence[Any], *, colours: dict[tuple[str, str], st
     samplings = sorted({r.sampling for r in rows})
     names = list(getattr(study.robot, "joint_names", ()))
     nrows, ncols = _grid(len(quantities))
-    width, top_in, bottom_in = 3.6 * ncols + 0.6, 0.95, 0.5
+    n_keys = len(pairs) + (len(coords) if len(coords) > 1 else 0) + 1
+    width, top_in, bottom_in = 3.6 * ncols + 0.6, _top_band(n_keys), 0.5
     height = top_in + bottom_in + 2.0 * nrows
     fig, axes = _panels("engines-forces", nrows, ncols, width=width, height=height, top_in=top_in,
                         bottom_in=bottom_in, hspace=0.85)
@@ -433,7 +439,7 @@ def draw_simulations(study, rows: Sequence[Any]):
     nrows = len(order)
     samplings = sorted({c.row.sampling for c in curves}, key=lambda s: (s != "exact", s))
     dash = {s: ("-", "-.", ":")[i % 3] for i, s in enumerate(samplings)}  # not dashed: that is the tolerance
-    width, top_in, bottom_in = 3.5 * ncols + 0.7, 0.95, 0.5
+    width, top_in, bottom_in = 3.5 * ncols + 0.7, _top_band(len(samplings) + 1), 0.5
     height = top_in + bottom_in + 2.0 * nrows
     fig, axes = _panels("simulations", nrows, ncols, width=width, height=height, top_in=top_in, bottom_in=bottom_in,
                         hspace=0.8)

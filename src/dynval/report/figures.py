@@ -939,7 +939,7 @@ def focus_limits(ax, curves: Sequence[Curve], *, max_out: int | None = None) -> 
 def clamp_to(ax, anchor: Sequence[Curve], others: Sequence[Curve], *, factor: float = 1.5) -> list[Curve]:
     """Keep the y range within ``factor`` spans of the ``anchor`` curves' range (e.g. the method under test),
     so that a diverging curve among ``others`` does not flatten the rest; returns the curves that leave
-    the range, and names them in a note at the bottom of the axes."""
+    the range, and names them in a note in the upper-right corner (the bottom edge holds the undefined marks)."""
     vals = [c.plotted() for c in anchor]
     vals = [v[np.isfinite(v)] for v in vals]
     vals = [v for v in vals if len(v)]
@@ -960,7 +960,7 @@ def clamp_to(ax, anchor: Sequence[Curve], others: Sequence[Curve], *, factor: fl
     if out:
         ax.set_ylim(*new)
         names = ", ".join(sorted({c.label.split(" (")[0] for c in out}))
-        ax.text(0.99, 0.03, f"partly off scale: {names}", transform=ax.transAxes, ha="right", va="bottom",
+        ax.text(0.99, 0.97, f"partly off scale: {names}", transform=ax.transAxes, ha="right", va="top",
                 fontsize=6.5, color="#8b0000", bbox={"boxstyle": "round,pad=0.2", "facecolor": "white",
                                                       "edgecolor": "#dddddd", "alpha": 0.85})
     return out
