@@ -183,3 +183,6 @@ def test_the_engine_figures_come_right_after_the_summary(replay_study, tmp_path)
     assert html.count("<img") == len(list((out / "figures").glob("*.png"))) == 2
     for name in ("engines-forces", "simulations"):
         assert f"](figures/{name}.png)" in (out / "report.md").read_text()
+    again = write_report(replay_study, tmp_path / "again", workers=1)  # one process instead of two lanes
+    for name in ("report.md", "report.html", "figures/engines-forces.png", "figures/simulations.png"):
+        assert (again / name).read_bytes() == (out / name).read_bytes(), name
