@@ -17,15 +17,16 @@ from matplotlib.colors import to_rgba
 from dynval.paper.study import paper_study
 from dynval.report import figures as F
 
-#: The paper's figures that had 5-8 curves per panel, legends over the data or two curves in the same style,
-#: and the two composites.
-NAMES = ("A4", "A6", "A9", "A10", "A13", "fig05", "fig07", "fig13", "fig15", "engines-forces", "simulations")
+#: The paper's figures that had 5-8 curves per panel, legends over the data or two curves in the same style, the
+#: composites, and two error plots (--figures all) of 12 readings and of 4 readings on two samplings.
+NAMES = ("A4", "A6", "A9", "A10", "A13", "fig05", "fig07", "fig13", "fig15", "engines-forces", "simulations",
+         "error-omega1-method1", "error-M1-kinetostatics")
 
 
 @pytest.fixture(scope="module")
 def drawn():
     study = paper_study()
-    jobs = {j.name: j for j in F.figure_jobs(study)}
+    jobs = {j.name: j for j in F.figure_jobs(study, which="all")}
     out = {}
     with F.figure_style():
         for name in NAMES:

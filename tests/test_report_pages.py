@@ -243,7 +243,7 @@ def test_the_marked_sample_comes_from_the_study(tmp_path):
     job = next(j for j in error_jobs(moved) if j.name == "error-M1-kinetostatics")
     with figure_style():
         fig, caption = job.make()
-    assert "a test mark (k = 30)" in caption and "k = 50" not in caption
+    assert "a test mark (k = 30)" in caption.text and "k = 50" not in caption.text + caption.see
     lines = [ln for ax in fig.axes for ln in ax.get_lines() if list(ln.get_xdata()) == [30, 30]]
     assert lines, "no vertical line at the marked sample"
 

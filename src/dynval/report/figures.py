@@ -520,13 +520,26 @@ def _error_maker(quantity: str, source: str, curves: list[ErrorCurve], marks) ->
     return make
 
 
-def draw_error_figure(quantity: str, source: str, curves: Sequence[ErrorCurve],
-                      marks: Sequence[Mapping[str, Any]]) -> tuple[Any, str]:
-    """|error| against k, one line per (variant, coordinates).
+def _key_label(key: tuple[str, str], coords: Sequence[str]) -> str:
+    return (key[0] or "(reference)") + (f" [{key[1]}]" if len(coords) > 1 else "")
 
-    With at most four such lines, one panel per reference holds every sampling (solid: the reference fed
-    the method's own samples; dashed: fed the others); with more, one panel per (reference, sampling).
+
+def _worst_max(curves: Sequence[ErrorCurve]) -> float:
+    return max((c.max_abs for c in curves if c.max_abs is not None), default=-1.0)
+
+
+def draw_error_figure(quantity: str, source: str, curves: Sequence[ErrorCurve],
+                      marks: Sequence[Mapping[str, Any]]) -> tuple[Any, Caption]:
+    """|error| against k, at most four curves a panel.
+
+    One line per (variant, coordinates) - with more than four of them, the best, the median and the worst (by
+    their largest |error|) and a grey band spanning the others. With at most four lines in all, one panel per
+    reference holds every sampling (solid: the reference fed the method's own samples; dashed: the others);
+    otherwise one panel per (reference, sampling). One legend, on the right of the panels.
     """
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
     missing = [c for c in curves if not c.reproduced]
     curves = [c for c in curves if c.reproduced]
     if not curves:
@@ -535,9 +548,13 @@ def draw_error_figure(quantity: str, source: str, curves: Sequence[ErrorCurve],
     own = {c.method_sampling for c in curves}
     samplings = sorted({c.row.sampling for c in curves}, key=lambda s: (s not in own, s))  # own samples first
     line_keys = sorted({(c.row.variant, c.row.coordinates) for c in curves})
-    colours = {key: PALETTE[i % len(PALETTE)] for i, key in enumerate(line_keys)}
     coords = sorted({c for _, c in line_keys})
-    merged = len(line_keys) <= 4 and len(samplings) > 1
+    by_key = {key: [c for c in curves if (c.row.variant, c.row.coordinates) == key] for key in line_keys}
+    ranked = sorted(line_keys, key=lambda key: (_worst_max(by_key[key]), key))
+    shown = ranked if len(ranked) <= 4 else sorted({ranked[0], ranked[len(ranked) // 2], ranked[-1]})
+    banded = [key for key in line_keys if key not in shown]
+    colours = {key: PALETTE[i % len(PALETTE)] for i, key in enumerate(shown)}
+    merged = len(samplings) > 1 and len(line_keys) * len(samplings) <= 4
     dash = {s: ("-", "--", "-.", ":")[i % 4] for i, s in enumerate(samplings)}
     coord_dash = {c: ("-", "--", "-.", ":")[i % 4] for i, c in enumerate(coords)}
     if merged:
@@ -548,10 +565,9 @@ def draw_error_figure(quantity: str, source: str, curves: Sequence[ErrorCurve],
                   for ref in references for s in samplings]
         ncols = len(samplings)
     nrows = -(-len(panels) // ncols)
-    many = len(line_keys) * (len(samplings) if merged else 1) > 6
-    width = 5.2 * ncols + (2.6 if many else 0.0)
+    width = 5.2 * ncols + 2.6
     height = 0.9 + 2.45 * nrows
-    right = 1.0 - (2.7 / width if many else 0.02)
+    right = 1.0 - 2.7 / width
     adjust = {"left": 0.75 / width, "right": right, "bottom": 0.5 / height, "top": 1.0 - 0.85 / height,
               "hspace": 0.5, "wspace": 0.25}
 
@@ -564,6 +580,7 @@ def draw_error_figure(quantity: str, source: str, curves: Sequence[ErrorCurve],
     k_lo, k_hi = float(k_all.min()), float(k_all.max())
     k_pad = 0.03 * max(k_hi - k_lo, 1.0)
     unit = curves[0].row.unit
+    ks = np.unique(k_all)
     for n, ((ref, sampling), group) in enumerate(panels):
         ax = axes[n]
         if not group:
@@ -574,25 +591,32 @@ def draw_error_figure(quantity: str, source: str, curves: Sequence[ErrorCurve],
         positive = values[values > 0]
         use_log = log_helps(values) or (len(positive) > 0 and positive.max() < 1e-6)
         undefined: set[int] = set()
+        band = [c for c in group if (c.row.variant, c.row.coordinates) in banded]
+        if band:  # the variants not drawn as lines: their range at each k
+            stack = np.full((len(band), len(ks)), np.nan)
+            for i, c in enumerate(band):
+                stack[i, np.searchsorted(ks, c.k)] = c.abs_error
+            ok = np.isfinite(stack).any(axis=0)
+            lo, hi = np.nanmin(stack[:, ok], axis=0), np.nanmax(stack[:, ok], axis=0)
+            if use_log:
+                lo = np.where(lo > 0, lo, np.nan)
+            ax.fill_between(ks[ok], lo, hi, color="#9a9a9a", alpha=0.35, linewidth=0.0, zorder=1)
         for c in group:
             key = (c.row.variant, c.row.coordinates)
+            undefined |= set(c.undefined_k)
+            if key in banded:
+                continue
             y = c.abs_error.astype(float).copy()
             if use_log:
                 y[y <= 0] = np.nan  # exact zeros have no place on a log axis
-            label = (c.row.variant or "(reference)") + (f" [{c.row.coordinates}]" if len(coords) > 1 else "")
-            if merged:
-                label += f", '{c.row.sampling}'"
-            if not many:  # per-panel legends carry each line's maximum; a shared legend cannot
-                label += f": max {_fmt(c.max_abs)}" + (f" at k={c.row.k_at_max}" if c.row.k_at_max is not None else "")
             style = dash[c.row.sampling] if merged else coord_dash[key[1]]
-            ax.plot(c.k, y, color=colours[key], linestyle=style, linewidth=1.1, label=label,
-                    marker="." if len(c.k) < 30 else None)
-            undefined |= set(c.undefined_k)
+            ax.plot(c.k, y, color=colours[key], linestyle=style, linewidth=1.2, marker="." if len(c.k) < 30 else None,
+                    zorder=3)
         tol = group[0].row.tolerance
         if use_log:
             set_log_y(ax)
         if tol and (not use_log or (len(positive) and positive.min() <= tol * 1e3)):
-            ax.axhline(tol, color="#222222", linestyle="--", linewidth=0.8, label=f"tolerance {_fmt(tol)}")
+            ax.axhline(tol, color="#222222", linestyle=(0, (6, 3)), linewidth=0.8)
         draw_marks(ax, marks, label=(n < ncols))
         mark_undefined(ax, sorted(undefined))
         verdicts = "/".join(sorted({c.row.verdict for c in group}))
@@ -606,23 +630,21 @@ def draw_error_figure(quantity: str, source: str, curves: Sequence[ErrorCurve],
         ax.set_ylabel(f"|error| ({unit})")
         if n >= len(panels) - ncols:
             ax.set_xlabel("sample k")
-        if not many:
-            ax.legend(loc="best", fontsize=6.5)
     for ax in axes[len(panels):]:
         ax.set_axis_off()
-    if many:  # one legend for the figure: every line style once, in a column on the right
-        from matplotlib.lines import Line2D
-
-        handles = []
-        for s_i, smp in enumerate(samplings if merged else [None]):
-            for key in line_keys:
-                label = (key[0] or "(reference)") + (f" [{key[1]}]" if len(coords) > 1 else "")
-                label += f", '{smp}'" if smp else ""
-                handles.append(Line2D([], [], color=colours[key], linewidth=1.1,
-                                      linestyle=dash[smp] if smp else coord_dash[key[1]], label=label))
-        handles.append(Line2D([], [], color="#222222", linestyle="--", linewidth=0.8, label="tolerance"))
-        fig.legend(handles=handles, loc="upper left", bbox_to_anchor=(right + 0.01, 1.0 - 0.85 / height),
-                   fontsize=6.5, borderaxespad=0.0)
+    handles: list[Any] = []
+    for smp in (samplings if merged else [None]):
+        for key in shown:
+            label = _key_label(key, coords) + (f", '{smp}'" if smp else "")
+            if banded:
+                label += {ranked[0]: " (best)", ranked[-1]: " (worst)"}.get(key, " (median)")
+            handles.append(Line2D([], [], color=colours[key], linewidth=1.2,
+                                  linestyle=dash[smp] if smp else coord_dash[key[1]], label=label))
+    if banded:
+        handles.append(Patch(color="#9a9a9a", alpha=0.35, label=f"the other {len(banded)} variants (their range)"))
+    handles.append(Line2D([], [], color="#222222", linestyle=(0, (6, 3)), linewidth=0.8, label="tolerance"))
+    fig.legend(handles=handles, loc="upper left", bbox_to_anchor=(right + 0.01, 1.0 - 0.85 / height),
+               fontsize=6.5, borderaxespad=0.0, frameon=False)
     fig.suptitle(f"|error| of {quantity} ({unit}) computed by {source}, against each reference", fontsize=10,
                  y=1.0 - 0.12 / height, va="top")
     kinds = ", ".join(f"'{s}'" for s in samplings)
@@ -633,17 +655,28 @@ def draw_error_figure(quantity: str, source: str, curves: Sequence[ErrorCurve],
               if merged else
               f"One panel per reference (rows: {', '.join(references)}) and per samples the reference was fed "
               f"(columns: {kinds}, the method's own first)")
-    legend_text = ("the legend on the right (each row's numbers are in the metrics table)" if many else
-                   "the legend giving each line's max |error| and where")
-    caption = (f"Absolute error |{source} - reference| of {quantity} in {unit}, against the sample index k, in "
-               f"{'/'.join(coords)} coordinates. {layout}; one colour per "
-               f"{'variant' if len(coords) == 1 else 'variant and coordinate set'} ({len(line_keys)}), {legend_text}. "
-               f"Dashed horizontal line: the tolerance of a 'pass'. "
-               + (f"{mark_text}. " if mark_text else "")
-               + "x on the bottom edge: samples where the comparison does not exist (undefined). On log axes, exact "
-               "zeros are not drawn."
-               + (f" {len(missing)} rows are not drawn: their series are not all in the study." if missing else ""))
-    return fig, caption
+    lines_text = (f"one colour per {'variant' if len(coords) == 1 else 'variant and coordinate set'}"
+                  if not banded else
+                  f"of the {len(line_keys)} variants, the best, the median and the worst by their largest |error| as "
+                  f"lines and the other {len(banded)} as a grey band spanning them")
+    text = (f"Absolute error |{source} - reference| of {quantity} in {unit}, against the sample index k, in "
+            f"{'/'.join(coords)} coordinates. {layout}; {lines_text}; every row's numbers are in the metrics table. "
+            f"Dashed horizontal line: the tolerance of a 'pass'. "
+            + (f"{mark_text}. " if mark_text else "")
+            + "x on the bottom edge: samples where the comparison does not exist (undefined). On log axes, exact "
+            "zeros are not drawn."
+            + (f" {len(missing)} rows are not drawn: their series are not all in the study." if missing else ""))
+    rows = [c for c in curves if c.max_abs is not None]
+    if rows:
+        worst = max(rows, key=lambda c: c.max_abs)
+        best = min(rows, key=lambda c: c.max_abs)
+        w_name, b_name = (_key_label((c.row.variant, c.row.coordinates), coords) for c in (worst, best))
+        see = (f"The largest |error| is {_fmt(worst.max_abs)} {unit} ({w_name} vs {worst.row.reference}, "
+               f"'{worst.row.sampling}' samples, k = {worst.row.k_at_max}: {worst.row.verdict}); the smallest "
+               f"{_fmt(best.max_abs)} ({b_name} vs {best.row.reference}, '{best.row.sampling}').")
+    else:
+        see = f"No sample has both the {source} value and a reference: every row is undefined."
+    return fig, Caption(see, text)
 
 
 # --- running the jobs -----------------------------------------------------------------------------
