@@ -25,7 +25,7 @@ def drawn_report(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("drawn")
     (root / "q.yaml").write_text(SPEC, encoding="utf-8")
     study = validate("paper-2r", str(root / "q.yaml"), methods=["method1"], references=["rnea", "crba"])
-    out = write_report(study, root / "report", figures=True, workers=1)
+    out = write_report(study, root / "report", figures="all", workers=1)  # the error plots: default draws none here
     assert sorted(p.name for p in (out / "figures").iterdir())  # figures were drawn
     return out
 
