@@ -162,6 +162,10 @@ def test_unequal_steps_and_gaps_are_handled_duplicates_refused(robot, motion, tm
     short = np.r_[0:150, 190:193, 240:401]  # a piece of three samples between two gaps
     with pytest.raises(TrajectoryError, match="too few to estimate"):
         check_log(robot, native(tmp_path / "short.csv", motion, motion["tau"], rows=short), references=("rnea",))
+    lone = np.r_[0:150, 190, 240:401]  # given rates: a one-sample piece is fine
+    given = check_log(robot, native(tmp_path / "lone.csv", motion, motion["tau"], rows=lone, given=True),
+                      references=("rnea",))
+    assert given.log.pieces == (150, 151) and given.passed and given.log.scheme is None
     text = (tmp_path / "gap.csv").read_text().splitlines()
     (tmp_path / "dup.csv").write_text("\n".join(text[:11] + [text[10]] + text[11:]) + "\n")
     code = main(["check-log", str(URDF), str(tmp_path / "dup.csv"), "--no-figures", "--out", str(tmp_path / "d")])

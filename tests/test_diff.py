@@ -88,6 +88,25 @@ def test_each_change_alone_is_its_own_rnea_difference(name, tmp_path):
     assert rms == sorted(rms, reverse=True)
 
 
+@pytest.mark.filterwarnings("ignore::dynval.trajectories.common.JointLimitWarning")
+def test_a_mimic_follower_body_is_explained_through_its_leader(tmp_path):
+    """The Panda's right finger follows the left one (<mimic>): Pinocchio's regressor refuses mimic joints, so
+    the follower's body enters through its leader's coordinate (virtual work). The prediction must equal the
+    difference of Pinocchio's own RNEA of the two mimic models, a second algorithm."""
+    data = urdf_bytes(load_robot("panda"))
+    a, b = tmp_path / "a.urdf", tmp_path / "b.urdf"
+    a.write_text(perturb_urdf(data, Factors()))
+    b.write_text(perturb_urdf(data, Factors(mass={"panda_rightfinger": 1.5}, com={"panda_link5": (0.01, 0, 0)})))
+    names = load_robot(str(a)).joint_names
+    spec = {"kind": "fourier", "name": "wave", "duration": 1.0, "samples": 11, "base_frequency": 1.0,
+            "offset": {j: 0.02 for j in names}, "a": {j: [0.01, -0.01] for j in names}}
+    d = diff_urdfs(str(a), str(b), spec, allow_limits=True)
+    assert np.abs(d.measured[:, 7]).max() > 1e-3  # the finger joint feels the heavier follower finger
+    assert np.abs(d.predicted - d.measured).max() < 1e-11
+    assert {(c.link, c.group, c.joint) for c in d.ranking} == {("panda_rightfinger", "mass", "panda_finger_joint2"),
+                                                              ("panda_link5", "com", "panda_joint5")}
+
+
 def test_joints_must_match_and_kinematics_are_said(tmp_path):
     renamed = tmp_path / "renamed.urdf"
     renamed.write_text(URDF.read_text().replace('name="elbow"', 'name="knee"'))

@@ -90,6 +90,8 @@ def test_right_model_passes_every_reference_to_round_off(study):
     samples = study.samples["exact"]
     assert np.allclose(ddq["ddq1"].values, samples.a[:, 0], atol=1e-10)
     assert set(study.samples) == {"exact"}  # a user's model runs on the exact samples only
+    fed = [c for c in study.meta.conventions if c.startswith("`full_model`")]
+    assert len(fed) == 1 and "is fed the `exact` samples" in fed[0]  # the report says what the function was fed
 
 
 def test_one_wrong_term_fails_exactly_on_the_joint_it_touches(study):

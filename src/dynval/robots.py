@@ -431,6 +431,19 @@ def urdf_bytes(robot: Robot) -> bytes:
     return data
 
 
+def tree_model(robot: Robot) -> Any:
+    """Pinocchio's model of the robot's URDF with every ``<mimic>`` follower a coordinate of its own (built
+    with ``mimic=False``: the same joints in the same order, the same bodies; no armature), for the algorithms
+    Pinocchio 4.1 does not run on mimic joints (``computeJointTorqueRegressor``). ``robot.model`` itself when
+    it has no mimic joint."""
+    if not robot.mimics:
+        return robot.model
+    import pinocchio as pin  # start-up time: as in load_robot
+
+    text = urdf_bytes(robot).decode("utf-8")
+    return _build_model(pin, text, joints=len(robot.summary.joints), mimic=False)
+
+
 def _default_closures(path: Path) -> Path | None:
     for suffix in (".closures.yaml", ".closures.json"):
         candidate = path.with_name(path.stem + suffix)

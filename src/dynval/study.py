@@ -361,6 +361,20 @@ def _choose_samplings(request: StudyRequest, samples: dict[str, Samples]) -> tup
     return chosen, (wanted[0] if request.command == "compare" else None)
 
 
+def _fed(request: StudyRequest, samples: Mapping[str, Samples]) -> tuple[str, ...]:
+    """A line per method that is not fed the paper's backward differences (a user's model): what it was fed."""
+    lines = []
+    for m in [resolve_method(x) for x in request.methods or ()]:
+        if m.sampling == "paper-fd":
+            continue
+        fed = m.sampling if m.sampling in samples else next(iter(samples))
+        why = (" (the trajectory's analytic derivatives: every difference in its rows is its own, none a finite "
+               "difference's)" if fed == "exact" else "")
+        lines.append(f"`{m.id}` ({m.title}) is fed the `{fed}` samples{why}; its rows compare it with the references "
+                     "fed the same samples.")
+    return tuple(lines)
+
+
 def _own_samplings(request: StudyRequest, samples: dict[str, Samples]) -> dict[str, Samples]:
     """A request whose methods all take a sampling other than the paper's backward differences (a user's model
     takes ``exact``) runs on those samplings only, when the trajectory has them and the request names none:
@@ -421,6 +435,7 @@ def run_study(request: StudyRequest) -> Study:
         conventions = _conventions(robot, first)
         if conventions:
             conventions += GENERAL_ARM_CONVENTIONS
+        conventions += _fed(request, samples)
         meta = dataclasses.replace(extra, title=extra.title or f"dynval: {robot.name} on {first.name}",
                                    conventions=tuple(extra.conventions) + conventions, warnings=warnings)
     return dataclasses.replace(study, meta=meta)

@@ -34,14 +34,14 @@ from typing import Any, Sequence
 import numpy as np
 import pinocchio as pin
 
-from ..errors import DiffError
+from ..errors import DiffError, NotApplicableError
 from ..metrics import Row, Series, Tolerance, compare_all
 from ..quantities import generalized_force_series, joint_force_units, matrix_series
 from ..references.crba import mass_matrices
 from ..references.lagrange import parse_urdf
 from ..references.rnea import joint_torques
 from ..report.figures import FIGURE_SETS
-from ..robots import LoadOptions, Robot, load_robot, urdf_bytes, with_gravity
+from ..robots import LoadOptions, Robot, load_robot, tree_model, urdf_bytes, with_gravity
 from ..settings import Load
 from ..study import ReportMeta, Study, StudyRequest, study_settings
 from ..trajectories import Samples
@@ -165,10 +165,54 @@ def _body_parameters(robot: Robot) -> np.ndarray:
     return np.concatenate([np.asarray(m.inertias[j].toDynamicParameters(), dtype=float) for j in range(1, m.njoints)])
 
 
-def _regressors(model, samples: Samples) -> np.ndarray:
-    data = model.createData()
-    return np.stack([pin.computeJointTorqueRegressor(model, data, q, v, a).copy()
-                     for q, v, a in zip(samples.q, samples.v, samples.a)])
+def _regressors(robot: Robot, gravity: np.ndarray, samples: Samples) -> np.ndarray:
+    """Y (N, nv, 10 (njoints - 1)) with tau = Y pi on every sample (pi: :func:`_body_parameters`, N*m or N).
+
+    Pinocchio's regressor does not take mimic joints: on an arm with some it is the regressor of the same tree
+    with every follower a coordinate (:func:`~dynval.robots.tree_model`), at q_f = multiplier q_l + offset,
+    v_f = multiplier v_l, a_f = multiplier a_l, projected by virtual work, Y = S^T Y_tree (S = d v_tree / d v).
+    """
+    tree = with_gravity(tree_model(robot), gravity)
+    data = tree.createData()
+    q, v, a = samples.q, samples.v, samples.a
+    if robot.mimics:
+        q, v, a, select = _tree_coordinates(robot, tree, q, v, a)
+    else:
+        select = None
+    y = np.stack([pin.computeJointTorqueRegressor(tree, data, qk, vk, ak).copy() for qk, vk, ak in zip(q, v, a)])
+    return y if select is None else np.einsum("ji,njc->nic", select, y)
+
+
+def _tree_coordinates(robot: Robot, tree, q: np.ndarray, v: np.ndarray, a: np.ndarray):
+    """The samples (N, nq) and (N, nv) of ``robot.model`` as coordinates of its tree model (every mimic
+    follower a coordinate), and S (tree nv, nv) with v_tree = S v."""
+    model = robot.model
+    if list(tree.names) != list(model.names):
+        raise NotApplicableError(f"{robot.name}: the model without mimic couplings has other joints "
+                                 f"({', '.join(tree.names[1:])})", robot=robot.name)
+    couplings = {m.follower: m for m in robot.mimics}
+    n = len(q)
+    qt, vt, at = np.zeros((n, tree.nq)), np.zeros((n, tree.nv)), np.zeros((n, tree.nv))
+    select = np.zeros((tree.nv, model.nv))
+    for j in range(1, model.njoints):
+        jt, jm = tree.joints[j], model.joints[j]
+        name = str(model.names[j])
+        if name in couplings:
+            c = couplings[name]
+            lead = model.joints[model.getJointId(c.leader)]
+            if jt.nq != 1 or jt.nv != 1:
+                raise NotApplicableError(f"{robot.name}: mimic joint {name!r} has {jt.nq} coordinates (1 taken)",
+                                         joint=name)
+            qt[:, jt.idx_q] = c.multiplier * q[:, lead.idx_q] + c.offset
+            for out, src in ((vt, v), (at, a)):
+                out[:, jt.idx_v] = c.multiplier * src[:, lead.idx_v]
+            select[jt.idx_v, lead.idx_v] = c.multiplier
+            continue
+        qt[:, jt.idx_q: jt.idx_q + jt.nq] = q[:, jm.idx_q: jm.idx_q + jm.nq]
+        for out, src in ((vt, v), (at, a)):
+            out[:, jt.idx_v: jt.idx_v + jt.nv] = src[:, jm.idx_v: jm.idx_v + jm.nv]
+        select[jt.idx_v: jt.idx_v + jt.nv, jm.idx_v: jm.idx_v + jm.nv] = np.eye(jt.nv)
+    return qt, vt, at, select
 
 
 def diff_urdfs(a: str | Path | Robot, b: str | Path | Robot, trajectory: Any, *, model: str | None = None,
@@ -205,13 +249,12 @@ def diff_urdfs(a: str | Path | Robot, b: str | Path | Robot, trajectory: Any, *,
     tau_b = joint_torques(rb, samples.q, samples.v, acc, settings=settings)
     mass_a, mass_b = mass_matrices(ra.model, samples.q), mass_matrices(rb.model, samples.q)
     # the regressor: exact for A's kinematics; what B's kinematics change is the remainder
-    model_a = with_gravity(ra.model, settings.gravity_vector)
-    model_b = with_gravity(rb.model, settings.gravity_vector)
-    ya = _regressors(model_a, dataclasses.replace(samples, a=acc))
+    moving = dataclasses.replace(samples, a=acc)
+    ya = _regressors(ra, settings.gravity_vector, moving)
     pia, pib = _body_parameters(ra), _body_parameters(rb)
     darm = np.asarray(rb.model.armature, float) - np.asarray(ra.model.armature, float)
     predicted = np.einsum("nij,j->ni", ya, pib - pia) + acc * darm
-    kin = np.einsum("nij,j->ni", _regressors(model_b, dataclasses.replace(samples, a=acc)) - ya, pib)
+    kin = np.einsum("nij,j->ni", _regressors(rb, settings.gravity_vector, moving) - ya, pib)
     measured = tau_b - tau_a
     links, ranking, interaction, consistent = _explain(ra, rb, ya, measured, acc, darm)
     units = joint_force_units(ra.model)
@@ -315,7 +358,8 @@ def _explain(ra: Robot, rb: Robot, ya: np.ndarray, measured: np.ndarray, acc: np
         if x != 0.0:
             col = np.zeros_like(measured)
             col[:, i] = acc[:, i] * x
-            torques.append((names[i + 1], "rotor inertia", names[i + 1], col))
+            joint = ra.joint_names[i]
+            torques.append((joint, "rotor inertia", joint, col))
     total = float(np.sum(measured**2))
     ranking = []
     for link, group, joint, tq in torques:

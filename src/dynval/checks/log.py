@@ -186,8 +186,9 @@ def read_log(robot: Robot, path: str | Path, *, columns: ColumnMap | None = None
                                       f"over {GAP_FACTOR:g} x the median {median:.6g} s) are too few to estimate "
                                       "velocities and accelerations (5 needed): cut them, or give qd:/qdd: columns",
                                       k=k0, path=str(path))
+    # rates the log gives have no pieces to differentiate (a one-sample piece between gaps is fine then)
     samples = samples_from_table(robot, kinematic, name=path.stem, derivatives=scheme, allow_limits=allow_limits,
-                                 source=path.name, pieces=gaps)
+                                 source=path.name, pieces=gaps if needs else ())
     s = next(iter(samples.values()))
     tau = np.zeros((len(t), robot.nv))
     has = []

@@ -131,7 +131,7 @@ class UserModel:
         if not self.spec:
             object.__setattr__(self, "spec", _importable_spec(self.function))
         if not self.title:
-            object.__setattr__(self, "title", f"the user's model {name}" + (f" ({self.spec})" if self.spec else ""))
+            object.__setattr__(self, "title", "a user's model" + (f": {self.spec}" if self.spec else ""))
         object.__setattr__(self, "keywords", _keywords(self.function))
 
     def run(self, robot, samples, *, variant: str, settings) -> list[Series]:
