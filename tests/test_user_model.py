@@ -7,6 +7,7 @@ lagrange to round-off; with one term wrong it must fail on exactly the joints th
 
 from __future__ import annotations
 
+import inspect
 import json
 import sys
 import textwrap
@@ -17,7 +18,7 @@ import pytest
 
 from dynval.cli import main
 from dynval.errors import MethodWarning, SettingsError
-from dynval.methods.user import ENTRY_POINT_GROUP, UserModel, load_method
+from dynval.methods.user import ENTRY_POINT_GROUP, MAX_MESSAGE, UserModel, _one_line, load_method
 from dynval.validate import validate
 from two_link import L1, LC2, M2, terms
 
@@ -109,8 +110,10 @@ def test_one_wrong_term_fails_exactly_on_the_joint_it_touches(study):
 
 def test_failures_are_one_line_each_and_the_rest_runs(study):
     notes = study.notes
-    assert notes["raises"].startswith("error: method raises (") and \
-        notes["raises"].endswith(":raises) raised ZeroDivisionError: my bug")
+    line = inspect.getsourcelines(raises)[1] + 1  # the raise statement's line in this file
+    assert notes["raises"].startswith("error: method raises (") and notes["raises"].endswith(
+        f":raises) raised ZeroDivisionError: my bug (test_user_model.py, line {line}, in raises; called with "
+        "q (41, 2): nq = 2, nv = 2)")
     assert not _rows(study, "raises")
     shape = notes["wrong_shape"]
     assert "tau has shape (41, 3), expected (N, nv) = (41, 2)" in shape
@@ -122,6 +125,12 @@ def test_failures_are_one_line_each_and_the_rest_runs(study):
     for line in CAUGHT:
         assert "\n" not in line
     assert len(CAUGHT) == 3
+    # a long message (a C++ library's: file, signature, then the cause) keeps its start and its cause
+    long = "From file: rnea.hxx\nin function: " + "Eigen::Ref<const Eigen::Matrix<double, -1, 1> >, " * 8 \
+        + "\nmessage:\nwrong argument size: expected 9, got 8"
+    short = _one_line(long)
+    assert len(short) <= MAX_MESSAGE and short.startswith("From file: rnea.hxx in function:")
+    assert short.endswith("message: wrong argument size: expected 9, got 8")
 
 
 def test_the_command_line_names_the_file_and_reruns(tmp_path, capsys):

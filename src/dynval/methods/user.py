@@ -51,6 +51,7 @@ import importlib.util
 import inspect
 import re
 import sys
+import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping
@@ -78,8 +79,24 @@ _ID = re.compile(r"[A-Za-z_][A-Za-z0-9_.\-]*")
 
 
 def _one_line(text: str) -> str:
+    """The text on one line, at most :data:`MAX_MESSAGE` characters: a longer one keeps its start and its end
+    (where Python's and C++ libraries' messages give the cause: Pinocchio's 'wrong argument size: expected 9,
+    got 8' comes after its file and function signature)."""
     text = " ".join(str(text).split())
-    return text if len(text) <= MAX_MESSAGE else text[: MAX_MESSAGE - 3] + "..."
+    if len(text) <= MAX_MESSAGE:
+        return text
+    head = MAX_MESSAGE // 4
+    return text[:head] + " ... " + text[len(text) - (MAX_MESSAGE - head - 5):]
+
+
+def _raised_where(exc: BaseException) -> str:
+    """'FILE, line L, in NAME' of the innermost Python frame that raised (a C++ library's error: the Python
+    line that called it), or ""."""
+    frames = traceback.extract_tb(exc.__traceback__)
+    if not frames:
+        return ""
+    f = frames[-1]
+    return f"{Path(f.filename).name}, line {f.lineno}, in {f.name}"
 
 
 def _keywords(function: Callable) -> frozenset[str]:
@@ -152,7 +169,13 @@ class UserModel:
         try:
             out = self.function(**kwargs)
         except (Exception, SystemExit) as exc:  # the user's code: any failure is a line, never a crash
-            line = f"{who} raised {type(exc).__name__}: {_one_line(str(exc)) or '(no message)'}"
+            given_shapes = ", ".join(f"{k} {kwargs[k].shape}" for k in kwargs)
+            where = _raised_where(exc)
+            couplings = "".join(f"; {m.follower} follows {m.leader} (a <mimic> joint: no coordinate of its own)"
+                                for m in robot.mimics)
+            line = (f"{who} raised {type(exc).__name__}: {_one_line(str(exc)) or '(no message)'} ("
+                    + (f"{where}; " if where else "") + f"called with {given_shapes or 'no arguments'}: "
+                    f"nq = {nq}, nv = {nv}{couplings})")
             raise MethodError(line, method=self.id, problems=[line], series=[]) from None
         if not isinstance(out, Mapping):
             line = (f"{who} returned a {type(out).__name__}, not a mapping of quantities "
