@@ -177,29 +177,41 @@ def test_unequal_steps_and_gaps_are_handled_duplicates_refused(robot, motion, tm
 
 
 def test_a_ros_joint_states_export(robot, motion, tmp_path):
-    """``rostopic echo -p /joint_states``: %time in ns since 1970, text columns, joints by index."""
+    """``rostopic echo -p /joint_states``: %time in ns since 1970, text columns, the publisher's own joint order
+    (elbow first) with a joint the URDF does not have, read by the name columns."""
     t_ns = 1_718_000_000_123_456_789 + np.round(motion["t"] * 1e9).astype(np.int64)
-    head = ["%time", "field.header.seq", "field.header.stamp", "field.header.frame_id", "field.name0", "field.name1",
-            "field.position0", "field.position1", "field.velocity0", "field.velocity1", "field.effort0",
-            "field.effort1"]
+    n = 3  # the file's order: elbow, gripper, shoulder
+    head = ["%time", "field.header.seq", "field.header.stamp", "field.header.frame_id",
+            *(f"field.{f}{i}" for f in ("name", "position", "velocity", "effort") for i in range(n))]
     tau = with_friction(motion)
-    lines = [",".join(head)]
-    for k in range(len(t_ns)):
-        lines.append(",".join([str(t_ns[k]), str(k), str(t_ns[k]), "", "shoulder", "elbow",
-                               *(repr(float(x)) for x in (*motion["q"][k], *motion["v"][k], *tau[k]))]))
+
+    def row(k, names=("elbow", "gripper", "shoulder")):
+        q, v, e = motion["q"][k], motion["v"][k], tau[k]
+        return ",".join([str(t_ns[k]), str(k), str(t_ns[k]), "", *names, *(repr(float(x)) for x in (
+            q[1], 0.01, q[0], v[1], 0.0, v[0], e[1], 0.5, e[0]))])
+
     path = tmp_path / "joint_states.csv"
-    path.write_text("\n".join(lines) + "\n")
-    cmap = ColumnMap.parse("t=%time,q=field.position{i},qd=field.velocity{i},tau=field.effort{i}", time_scale=1e-9)
+    path.write_text("\n".join([",".join(head), *(row(k) for k in range(len(t_ns)))]) + "\n")
+    cmap = ColumnMap.parse("t=%time,name=field.name{i},q=field.position{i},qd=field.velocity{i},tau=field.effort{i}",
+                           time_scale=1e-9)
     ros = check_log(robot, path, columns=cmap, friction=("viscous", "coulomb"), tolerance=5 * NOISE,
                     references=("rnea",))
     mine = check_log(robot, native(tmp_path / "same.csv", motion, tau), friction=("viscous", "coulomb"),
                      tolerance=5 * NOISE, references=("rnea",))
     assert np.array_equal(ros.log.samples.t, np.round(motion["t"] * 1e9) * 1e-9)  # ns resolution kept
-    assert ros.log.given == ("qd:elbow", "qd:shoulder")
+    assert ros.log.given == ("qd:elbow", "qd:shoulder") and ros.log.file_joints == ("elbow", "gripper", "shoulder")
+    assert np.array_equal(ros.log.tau, tau)  # each joint's effort found by its name
     for a, b in zip(ros.fits, mine.fits):
         assert np.allclose(a.coefficients, b.coefficients, atol=3 * max(b.standard_errors))
-    with pytest.raises(TrajectoryError, match="no '%time' column"):
+    with pytest.raises(TrajectoryError, match="no column 'field.name0'"):
         check_log(robot, native(tmp_path / "plain.csv", motion, tau), columns=cmap)
+    lines = path.read_text().splitlines()
+    lines[8] = row(7, names=("shoulder", "gripper", "elbow"))
+    (tmp_path / "swapped.csv").write_text("\n".join(lines) + "\n")
+    with pytest.raises(TrajectoryError, match="'field.name0' names 'elbow' at k = 0 and 'shoulder' at k = 7"):
+        check_log(robot, tmp_path / "swapped.csv", columns=cmap)
+    with pytest.raises(SettingsError, match="put {i} in it"):
+        ColumnMap.parse("name=field.name")
 
 
 def test_a_mujoco_simulation_log(robot, tmp_path):

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dynval.checks.log import ColumnMap
 from dynval.cli import build_parser, main
 from two_link import L1, LC2, M2
 
@@ -86,3 +87,5 @@ def test_the_other_commands_of_the_section_parse():
         assert words[0] == "dynval"
         args = build_parser().parse_args(words[1:])
         assert args.command in ("check-log", "diff")
+        if args.command == "check-log" and args.columns:
+            ColumnMap.parse(args.columns)  # the column map as written is one dynval reads

@@ -38,6 +38,7 @@ findings say which joint, by how much, where); bad input -> 2.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -55,7 +56,7 @@ from ..robots import LoadOptions, Robot, load_robot, with_gravity
 from ..settings import Load, Settings
 from ..study import ReportMeta, Study, StudyRequest, study_from_samples, study_settings
 from ..trajectories import Samples
-from ..trajectories.csv_file import CsvTable, csv_header, parse_csv, read_csv_file, samples_from_table
+from ..trajectories.csv_file import CsvTable, csv_header, parse_csv, read_csv_file, samples_from_table, text_columns
 from ..trajectories.derivatives import error_bound, piecewise
 
 #: The schemes a log's missing velocities and accelerations may be estimated with (``paper-fd``'s v_0 = 0 is
@@ -80,6 +81,11 @@ class ColumnMap:
     Each pattern names a column of joint ``{joint}`` (its URDF name) or of index ``{i}`` (0-based, in the
     robot's joint order: ``Robot.joint_names``, as the report's conventions list them); ``time_scale``
     turns the time column into seconds (1e-9 for nanoseconds). The default is dynval's own format.
+
+    ``name``: the pattern (with ``{i}``) of columns that name the file's joints, in the file's own order (a ROS
+    ``JointState``'s ``field.name{i}``: a publisher lists its joints in its own order, often not the URDF's,
+    and may list other joints). With it, ``{i}`` in the other patterns is the file's index of the joint of
+    that name (read from the first row; every row must name the same joints in the same order).
     """
 
     t: str = "t"
@@ -87,6 +93,7 @@ class ColumnMap:
     qd: str = "qd:{joint}"
     qdd: str = "qdd:{joint}"
     tau: str = "tau:{joint}"
+    name: str = ""
     time_scale: float = 1.0
 
     @classmethod
@@ -95,16 +102,20 @@ class ColumnMap:
         keep dynval's names).
 
         Raises:
-            SettingsError: a key other than t, q, qd, qdd, tau, or a joint pattern without {joint} or {i}.
+            SettingsError: a key other than t, q, qd, qdd, tau, name, a joint pattern without {joint} or {i},
+                a name pattern without {i}.
         """
         values: dict[str, Any] = {}
         for item in [x.strip() for x in (text or "").split(",") if x.strip()]:
             key, sep, pattern = item.partition("=")
             key, pattern = key.strip(), pattern.strip()
-            if not sep or key not in ("t", "q", "qd", "qdd", "tau") or not pattern:
-                raise SettingsError(f"--columns: {item!r} is not KEY=COLUMN with KEY one of t, q, qd, qdd, tau",
-                                    columns=text)
-            if key != "t" and "{joint}" not in pattern and "{i}" not in pattern:
+            if not sep or key not in ("t", "q", "qd", "qdd", "tau", "name") or not pattern:
+                raise SettingsError(f"--columns: {item!r} is not KEY=COLUMN with KEY one of t, q, qd, qdd, tau, "
+                                    "name", columns=text)
+            if key == "name" and ("{i}" not in pattern or "{joint}" in pattern):
+                raise SettingsError(f"--columns: name={pattern!r} names the file's joints by their index: put {{i}} "
+                                    "in it (e.g. name=field.name{i})", columns=text)
+            if key not in ("t", "name") and "{joint}" not in pattern and "{i}" not in pattern:
                 raise SettingsError(f"--columns: {key}={pattern!r} names one column for every joint: put {{joint}} "
                                     "(the joint's name) or {i} (its index) in it", columns=text)
             values[key] = pattern
@@ -116,6 +127,39 @@ class ColumnMap:
 
     def column(self, key: str, joint: str, index: int) -> str:
         return getattr(self, key).replace("{joint}", joint).replace("{i}", str(index))
+
+    def file_order(self, text: str, header: Sequence[str], robot: Robot, *, source: str) -> tuple[str, ...]:
+        """The joints the file names (``name``), in the file's order; () without a ``name`` pattern.
+
+        Raises:
+            TrajectoryError: no name column, a joint named twice, names that change from one row to another,
+                a joint of the robot the file does not name.
+        """
+        if not self.name:
+            return ()
+        cols = list(itertools.takewhile(lambda c: c in header, (self.name.replace("{i}", str(n))
+                                                                 for n in itertools.count())))
+        if not cols:
+            raise TrajectoryError(f"{source}: no column {self.name.replace('{i}', '0')!r} (--columns name=...)",
+                                  joint=self.name)
+        cells = text_columns(text, cols)
+        first = tuple(cells[c][0] if cells[c] else "" for c in cols)
+        for c, name in zip(cols, first):
+            changed = [k for k, x in enumerate(cells[c]) if x != name]
+            if changed:
+                k = changed[0]
+                raise TrajectoryError(f"{source}: column {c!r} names {name!r} at k = 0 and {cells[c][k]!r} at "
+                                      f"k = {k}: the file's joint order changes (dynval reads one order)",
+                                      joint=c, k=k)
+        twice = sorted({n for n in first if first.count(n) > 1})
+        if twice:
+            raise TrajectoryError(f"{source}: the name columns name {twice[0]!r} twice ({', '.join(first)})",
+                                  joint=twice[0])
+        missing = [j for j in robot.joint_names if j not in first]
+        if missing:
+            raise TrajectoryError(f"{source}: {robot.name}'s joint {missing[0]!r} is not among the joints the file "
+                                  f"names ({', '.join(first)})", joint=missing[0])
+        return first
 
     def describe(self) -> dict[str, Any]:
         return {k: v for k, v in dataclasses.asdict(self).items()}
@@ -135,6 +179,7 @@ class Log:
     scheme: str | None
     pieces: tuple[int, ...]
     steps: Mapping[str, float]
+    file_joints: tuple[str, ...] = ()
 
 
 def read_log(robot: Robot, path: str | Path, *, columns: ColumnMap | None = None, derivatives: str | None = None,
@@ -155,11 +200,13 @@ def read_log(robot: Robot, path: str | Path, *, columns: ColumnMap | None = None
     text = read_csv_file(path)
     header = set(csv_header(text))
     names = robot.joint_names
+    order = cmap.file_order(text, list(header), robot, source=path.name)
+    index = {joint: order.index(joint) if order else i for i, joint in enumerate(names)}  # {i} in the patterns
     wanted: dict[str, str] = {}  # dynval's column name -> the file's
-    for i, joint in enumerate(names):
-        wanted[joint] = cmap.column("q", joint, i)
+    for joint in names:
+        wanted[joint] = cmap.column("q", joint, index[joint])
         for key, prefix in (("qd", "qd:"), ("qdd", "qdd:"), ("tau", "tau:")):
-            col = cmap.column(key, joint, i)
+            col = cmap.column(key, joint, index[joint])
             if col in header:
                 wanted[prefix + joint] = col
     file_cols = list(dict.fromkeys(wanted.values()))
@@ -170,7 +217,7 @@ def read_log(robot: Robot, path: str | Path, *, columns: ColumnMap | None = None
     t = table.t * cmap.time_scale
     if not any(k.startswith("tau:") for k in by_name):
         raise TrajectoryError(f"{path.name}: no torque column (tau:<joint>, or --columns tau=PATTERN; e.g. "
-                              f"{cmap.column('tau', names[0], 0)!r})", path=str(path))
+                              f"{cmap.column('tau', names[0], index[names[0]])!r})", path=str(path))
     steps = np.diff(t)
     median = float(np.median(steps))
     gaps = [int(k) + 1 for k in np.nonzero(steps > GAP_FACTOR * median)[0]]
@@ -198,7 +245,7 @@ def read_log(robot: Robot, path: str | Path, *, columns: ColumnMap | None = None
             tau[:, i] = taus[joint]
     return Log(name=path.stem, source=path.name, samples=s, tau=tau, has_tau=tuple(has), given=given,
                scheme=scheme if needs else None, pieces=tuple(gaps),
-               steps={"min": float(steps.min()), "median": median, "max": float(steps.max())})
+               steps={"min": float(steps.min()), "median": median, "max": float(steps.max())}, file_joints=order)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -499,6 +546,7 @@ def _meta(robot: Robot, log: Log, bound: DerivativeBound, fits: tuple[FrictionFi
         "file": log.source, "columns": columns.describe(), "joints_with_torque":
             [n for n, has in zip(names, log.has_tau) if has],
         "given": list(log.given), "time_steps": dict(log.steps), "gaps_after_k": [k - 1 for k in log.pieces],
+        **({"file_joint_order": list(log.file_joints)} if log.file_joints else {}),
         "derivatives": {"scheme": log.scheme or "given", "bound": [
             {"joint": n, "qd": float(bound.velocity[i]), "qdd": float(bound.acceleration[i]),
              "torque": float(bound.torque[i]), "torque_unit": units[i]} for i, n in enumerate(names)],
@@ -520,6 +568,7 @@ def _meta(robot: Robot, log: Log, bound: DerivativeBound, fits: tuple[FrictionFi
               if log.pieces else "")
            + "; a joint's error bar is the torque their error bound can make (Richardson's rule, the log "
              "block's derivatives.bound), and a row passes within the larger of the tolerance and its bar."),
-    )
+    ) + ((f"The file names its joints in its own order ({', '.join(log.file_joints)}): each joint's columns are "
+          "read by its name there.",) if log.file_joints else ())
     return ReportMeta(title=f"dynval check-log: {robot.name}, {log.source}", conventions=conventions,
                       figure_set="check-log", findings=tuple(findings), blocks={"log": block})

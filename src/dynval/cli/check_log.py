@@ -32,8 +32,9 @@ def add_subcommand(sub) -> None:
                    help="how missing qd:/qdd: columns are estimated (default spline)")
     p.add_argument("--columns", default=None, metavar="MAP",
                    help="another tool's column names: t=COL,q=PATTERN,qd=PATTERN,qdd=PATTERN,tau=PATTERN with "
-                        "{joint} (the joint's name) or {i} (its 0-based index in the robot's joint order), e.g. "
-                        "'t=%%time,q=field.position{i},qd=field.velocity{i},tau=field.effort{i}'")
+                        "{joint} (the joint's name) or {i} (its 0-based index in the robot's joint order; with "
+                        "name=PATTERN, in the order the file's name columns give), e.g. a ROS export: "
+                        "'t=%%time,name=field.name{i},q=field.position{i},qd=field.velocity{i},tau=field.effort{i}'")
     p.add_argument("--time-scale", default=None, help="seconds per unit of the time column (1e-9 for ns)")
     p.add_argument("--references", type=csv_list, default=None, help="comma-separated reference ids (default "
                    "rnea,lagrange)")

@@ -123,6 +123,19 @@ def parse_csv(text: str, *, source: str, time: str = "t", columns: Collection[st
     return CsvTable(t=t, columns=table)
 
 
+def text_columns(text: str, columns: Sequence[str]) -> dict[str, list[str]]:
+    """The cells of the named columns as text (stripped), data row by data row: an export's name columns
+    (a ROS ``JointState``'s ``field.name0`` ...). Columns the header lacks are left out; a short row gives ""."""
+    rows = _rows(text)
+    header = [c.strip() for c in next(rows, [])]
+    index = {c: header.index(c) for c in columns if c in header}
+    out: dict[str, list[str]] = {c: [] for c in index}
+    for row in rows:
+        for c, i in index.items():
+            out[c].append(row[i].strip() if i < len(row) else "")
+    return out
+
+
 def read_csv_file(path: Path) -> str:
     """The text of a CSV file (size-limited, UTF-8)."""
     try:
