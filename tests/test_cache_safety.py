@@ -66,7 +66,7 @@ def test_a_planted_entry_never_runs(urdf, places, tmp_path):
     marker = tmp_path / "marker"
     key, body = _payload(urdf, marker)
     entry = places / cache.entry_name(key)
-    places.mkdir(mode=0o700)
+    places.mkdir(mode=0o700, exist_ok=True)  # the URDF reading (parse_urdf) may have made it
     # 1. the old format: a header with the right key and the right sha256 of the body (what used to be run)
     digest = hashlib.sha256(body.encode()).hexdigest()
     entry.write_text(f"# dynval-lagrange-cache key={key} body-sha256={digest}\n" + body)
@@ -121,7 +121,7 @@ def test_the_key_is_private_and_a_loose_key_is_not_used(urdf, places, tmp_path):
 
 def test_a_fifo_entry_does_not_block(urdf, places):
     key = cache.cache_key(hashlib.sha256(urdf).hexdigest())
-    places.mkdir(mode=0o700)
+    places.mkdir(mode=0o700, exist_ok=True)  # the URDF reading (parse_urdf) may have made it
     fifo = places / cache.entry_name(key)
     os.mkfifo(fifo, 0o600)
     done = []

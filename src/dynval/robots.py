@@ -7,7 +7,8 @@ A URDF is read three times, in this order, and refused at the first failure:
    inertias judged body by body, mesh paths: one named error per problem, since Pinocchio accepts
    many broken files; what it tolerates is a warning, ``Robot.warnings``);
 2. by *yourdfpy* (meshes are never loaded: dynamics does not need them), which validates the
-   tree structure independently of Pinocchio;
+   tree structure independently of Pinocchio (its reading of the same bytes is kept on disk as data,
+   :mod:`dynval.urdf_reading`: a second run does not import yourdfpy);
 3. by Pinocchio (``pin.buildModelFromXML``, with ``mimic=True`` when the file has ``<mimic>`` joints),
    which gives the model the references run on; a transmission's rotor inertia goes into
    ``model.armature`` (see :func:`load_robot`).
@@ -33,6 +34,7 @@ import numpy as np
 from .errors import DynvalError, ModelError, NotApplicableError, SettingsError, UnknownRobotError, UnsafeFileError
 from .urdf_checks import (MAX_JOINTS, check_size, check_urdf, first_native_error, native_stderr_captured,
                           parser_stack_bytes, with_world_link)
+from .urdf_reading import read_urdf
 from .xacro_files import expand_if_xacro
 
 #: Folder of the URDF files shipped with dynval (the paper's arms).
@@ -288,19 +290,8 @@ def resolve_robot(name_or_path: str | os.PathLike[str], *, model: str = "literal
 
 
 def _check_with_yourdfpy(path: Path, data: bytes) -> None:
-    import io
-    import logging
-
-    import yourdfpy
-
-    logging.getLogger("yourdfpy").setLevel(logging.CRITICAL)  # its log lines would break one-line errors
-    try:  # the bytes already checked, not the file again (it could have changed since)
-        urdf = yourdfpy.URDF.load(io.BytesIO(data), build_scene_graph=False, load_meshes=False,
-                                  load_collision_meshes=False)
-    except Exception as exc:
-        raise ModelError(f"{path.name}: yourdfpy cannot read it: {' '.join(str(exc).split())}",
-                         path=str(path)) from None
-    if not urdf.robot.joints and len(urdf.robot.links) > 1:
+    reading = read_urdf(data, label=path.name, path=str(path))  # yourdfpy's, or its stored reading of these bytes
+    if not reading.joints and len(reading.links) > 1:
         raise ModelError(f"{path.name}: links but no joints", path=str(path))
 
 

@@ -1,17 +1,17 @@
-"""The URDF read again with yourdfpy (never Pinocchio's model): the kinematic tree the Lagrangian is derived from.
+"""The URDF read again with yourdfpy (never Pinocchio's model): the kinematic tree the Lagrangian is derived from
+(yourdfpy's reading comes from :func:`dynval.urdf_reading.read_urdf`, kept on disk as data after a first run).
 
 Angles rad, lengths m, masses kg, inertias kg*m^2 about the centre of mass in the link's axes."""
 
 from __future__ import annotations
 
-import io
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
 from ...errors import ModelError
 from ...robots import check_xml_safe
+from ...urdf_reading import JointReading, read_urdf
 
 #: Rotation-matrix and axis entries below this are exact zeros (round-off of rpy = +-pi/2).
 SNAP = 1e-14
@@ -19,7 +19,7 @@ MOVING = ("revolute", "continuous", "prismatic")
 SUPPORTED = (*MOVING, "fixed")
 
 # --------------------------------------------------------------------------------------------------
-# The URDF, parsed with yourdfpy
+# The URDF, as yourdfpy read it
 # --------------------------------------------------------------------------------------------------
 
 @dataclass(frozen=True, eq=False)
@@ -75,26 +75,15 @@ class Tree:
 
 
 def parse_urdf(data: bytes, *, label: str = "URDF") -> Tree:
-    """The URDF bytes -> :class:`Tree`, read by yourdfpy (meshes never loaded).
+    """The URDF bytes -> :class:`Tree`, read by yourdfpy (meshes never loaded; :func:`~dynval.urdf_reading.read_urdf`).
 
     Raises:
         ModelError: unreadable XML, a joint type other than revolute/continuous/prismatic/fixed,
             a zero joint axis, or not a single tree.
     """
-    import logging
-
-    import yourdfpy
-
-
     check_xml_safe(data, label)
-    logging.getLogger("yourdfpy").setLevel(logging.ERROR)
-    try:
-        urdf = yourdfpy.URDF.load(io.BytesIO(data), build_scene_graph=False, load_meshes=False,
-                                  load_collision_meshes=False)
-    except Exception as exc:
-        raise ModelError(f"{label}: yourdfpy cannot read it: {' '.join(str(exc).split())}", path=label) from None
-    robot = urdf.robot
-    by_child: dict[str, Any] = {}
+    robot = read_urdf(data, label=label)
+    by_child: dict[str, JointReading] = {}
     for j in robot.joints:
         if j.type not in SUPPORTED:
             raise ModelError(f"{label}: joint {j.name!r} is {j.type!r}; the lagrange reference supports "
@@ -129,8 +118,7 @@ def parse_urdf(data: bytes, *, label: str = "URDF") -> Tree:
         rot = o[:3, :3]
         inertials[link.name] = Inertial(float(ine.mass), o[:3, 3].copy(), rot @ inertia @ rot.T)
     inertials = _fold_massless_inertias(roots[0], order, inertials)
-    mimics = {j.name: (str(j.mimic.joint), 1.0 if j.mimic.multiplier is None else float(j.mimic.multiplier),
-                       0.0 if j.mimic.offset is None else float(j.mimic.offset))
+    mimics = {j.name: (j.mimic[0], 1.0 if j.mimic[1] is None else j.mimic[1], 0.0 if j.mimic[2] is None else j.mimic[2])
               for j in robot.joints if j.mimic is not None and j.type in MOVING}
     return Tree(name=str(robot.name), root=roots[0], joints=tuple(order), inertials=inertials,
                 coordinates=tuple(j.name for j in order if j.kind in MOVING), mimics=mimics)
