@@ -243,3 +243,37 @@ def test_a_mujoco_simulation_log(robot, tmp_path):
     only_q = ColumnMap.parse("t=time,q=qpos[{i}],tau=qfrc_applied[{i}]")
     est = check_log(robot, path, columns=only_q, references=("rnea",))
     assert est.passed and all(r.max_abs_error > 1e-9 for r in est.judged)
+
+
+@pytest.mark.filterwarnings("ignore::dynval.trajectories.common.JointLimitWarning")
+def test_a_panda_log_whose_finger_is_a_mimic_joint(tmp_path):
+    """Pinocchio's RNEA derivatives refuse mimic joints (check-log on the Panda was an internal error): the
+    error bar goes through the tree model. Second algorithm: pin.crba on the mimic model and dtau/dqd by central
+    differences of its RNEA (exact to round-off: RNEA is quadratic in qd)."""
+    import pinocchio as pin
+
+    panda = load_robot("panda")
+    names = panda.joint_names
+    spec = {"kind": "fourier", "name": "p", "duration": 1.0, "samples": 41, "base_frequency": 1.0,
+            "offset": dict(zip(names, [0, -0.5, 0, -2.0, 0, 1.5, 0.8, 0.02])),
+            "a": {n: [0.01] if "finger" in n else [0.3, -0.1] for n in names}}
+    s = build_trajectory(panda, resolve_trajectory(spec), allow_limits=True)["exact"]
+    tau = joint_torques(panda, s.q, s.v, s.a, settings=Settings())
+    path = write_log(tmp_path / "panda.csv", s.t, {**{n: s.q[:, i] for i, n in enumerate(names)},
+                                                     **{f"tau:{n}": tau[:, i] for i, n in enumerate(names)}})
+    check = check_log(panda, path, references=("rnea",), allow_limits=True)
+    assert check.passed
+    model = panda.model.copy()
+    model.gravity.linear = np.array([0.0, 0.0, -9.81])
+    data = model.createData()
+    ls = check.log.samples
+    want = np.zeros(panda.nv)
+    for k in range(ls.n):
+        mass = pin.crba(model, data, ls.q[k])
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        h = 1e-3
+        dtau_dv = np.column_stack([(pin.rnea(model, data, ls.q[k], ls.v[k] + h * e, ls.a[k])
+                                    - pin.rnea(model, data, ls.q[k], ls.v[k] - h * e, ls.a[k])) / (2 * h)
+                                   for e in np.eye(panda.nv)])
+        want = np.maximum(want, np.abs(mass) @ check.bound.acceleration + np.abs(dtau_dv) @ check.bound.velocity)
+    assert np.allclose(check.bound.torque, want, rtol=1e-7, atol=0)

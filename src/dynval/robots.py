@@ -435,6 +435,47 @@ def tree_model(robot: Robot) -> Any:
     return _build_model(pin, text, joints=len(robot.summary.joints), mimic=False)
 
 
+def tree_coordinates(robot: Robot, tree: Any, q: np.ndarray, v: np.ndarray, a: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The samples q (N, nq), v and a (N, nv) of ``robot.model`` as coordinates of its :func:`tree_model`
+    (every mimic follower a coordinate: q_f = multiplier q_l + offset, v_f = multiplier v_l, a_f likewise),
+    and S (tree nv, nv) with v_tree = S v: a torque is S^T tau_tree, a mass matrix S^T M_tree S (virtual work).
+    ``tree`` is ``robot.model`` (no mimic joint): the samples as they are and S = I.
+
+    Raises:
+        NotApplicableError: the tree model's joints are not the robot's, or a mimic joint of several coordinates.
+    """
+    model = robot.model
+    if tree is model:
+        return q, v, a, np.eye(model.nv)
+    if list(tree.names) != list(model.names):
+        raise NotApplicableError(f"{robot.name}: the model without mimic couplings has other joints "
+                                 f"({', '.join(tree.names[1:])})", robot=robot.name)
+    couplings = {m.follower: m for m in robot.mimics}
+    n = len(q)
+    qt, vt, at = np.zeros((n, tree.nq)), np.zeros((n, tree.nv)), np.zeros((n, tree.nv))
+    select = np.zeros((tree.nv, model.nv))
+    for j in range(1, model.njoints):
+        jt, jm = tree.joints[j], model.joints[j]
+        name = str(model.names[j])
+        if name in couplings:
+            c = couplings[name]
+            lead = model.joints[model.getJointId(c.leader)]
+            if jt.nq != 1 or jt.nv != 1:
+                raise NotApplicableError(f"{robot.name}: mimic joint {name!r} has {jt.nq} coordinates (1 taken)",
+                                         joint=name)
+            qt[:, jt.idx_q] = c.multiplier * q[:, lead.idx_q] + c.offset
+            for out, src in ((vt, v), (at, a)):
+                out[:, jt.idx_v] = c.multiplier * src[:, lead.idx_v]
+            select[jt.idx_v, lead.idx_v] = c.multiplier
+            continue
+        qt[:, jt.idx_q: jt.idx_q + jt.nq] = q[:, jm.idx_q: jm.idx_q + jm.nq]
+        for out, src in ((vt, v), (at, a)):
+            out[:, jt.idx_v: jt.idx_v + jt.nv] = src[:, jm.idx_v: jm.idx_v + jm.nv]
+        select[jt.idx_v: jt.idx_v + jt.nv, jm.idx_v: jm.idx_v + jm.nv] = np.eye(jt.nv)
+    return qt, vt, at, select
+
+
 def _default_closures(path: Path) -> Path | None:
     for suffix in (".closures.yaml", ".closures.json"):
         candidate = path.with_name(path.stem + suffix)

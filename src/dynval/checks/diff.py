@@ -34,14 +34,14 @@ from typing import Any, Sequence
 import numpy as np
 import pinocchio as pin
 
-from ..errors import DiffError, NotApplicableError
+from ..errors import DiffError
 from ..metrics import Row, Series, Tolerance, compare_all
 from ..quantities import generalized_force_series, joint_force_units, matrix_series
 from ..references.crba import mass_matrices
 from ..references.lagrange import parse_urdf
 from ..references.rnea import joint_torques
 from ..report.figures import FIGURE_SETS
-from ..robots import LoadOptions, Robot, load_robot, tree_model, urdf_bytes, with_gravity
+from ..robots import LoadOptions, Robot, load_robot, tree_coordinates, tree_model, urdf_bytes, with_gravity
 from ..settings import Load
 from ..study import ReportMeta, Study, StudyRequest, study_settings
 from ..trajectories import Samples
@@ -172,47 +172,12 @@ def _regressors(robot: Robot, gravity: np.ndarray, samples: Samples) -> np.ndarr
     with every follower a coordinate (:func:`~dynval.robots.tree_model`), at q_f = multiplier q_l + offset,
     v_f = multiplier v_l, a_f = multiplier a_l, projected by virtual work, Y = S^T Y_tree (S = d v_tree / d v).
     """
-    tree = with_gravity(tree_model(robot), gravity)
+    tree = tree_model(robot)
+    q, v, a, select = tree_coordinates(robot, tree, samples.q, samples.v, samples.a)
+    tree = with_gravity(tree, gravity)
     data = tree.createData()
-    q, v, a = samples.q, samples.v, samples.a
-    if robot.mimics:
-        q, v, a, select = _tree_coordinates(robot, tree, q, v, a)
-    else:
-        select = None
     y = np.stack([pin.computeJointTorqueRegressor(tree, data, qk, vk, ak).copy() for qk, vk, ak in zip(q, v, a)])
-    return y if select is None else np.einsum("ji,njc->nic", select, y)
-
-
-def _tree_coordinates(robot: Robot, tree, q: np.ndarray, v: np.ndarray, a: np.ndarray):
-    """The samples (N, nq) and (N, nv) of ``robot.model`` as coordinates of its tree model (every mimic
-    follower a coordinate), and S (tree nv, nv) with v_tree = S v."""
-    model = robot.model
-    if list(tree.names) != list(model.names):
-        raise NotApplicableError(f"{robot.name}: the model without mimic couplings has other joints "
-                                 f"({', '.join(tree.names[1:])})", robot=robot.name)
-    couplings = {m.follower: m for m in robot.mimics}
-    n = len(q)
-    qt, vt, at = np.zeros((n, tree.nq)), np.zeros((n, tree.nv)), np.zeros((n, tree.nv))
-    select = np.zeros((tree.nv, model.nv))
-    for j in range(1, model.njoints):
-        jt, jm = tree.joints[j], model.joints[j]
-        name = str(model.names[j])
-        if name in couplings:
-            c = couplings[name]
-            lead = model.joints[model.getJointId(c.leader)]
-            if jt.nq != 1 or jt.nv != 1:
-                raise NotApplicableError(f"{robot.name}: mimic joint {name!r} has {jt.nq} coordinates (1 taken)",
-                                         joint=name)
-            qt[:, jt.idx_q] = c.multiplier * q[:, lead.idx_q] + c.offset
-            for out, src in ((vt, v), (at, a)):
-                out[:, jt.idx_v] = c.multiplier * src[:, lead.idx_v]
-            select[jt.idx_v, lead.idx_v] = c.multiplier
-            continue
-        qt[:, jt.idx_q: jt.idx_q + jt.nq] = q[:, jm.idx_q: jm.idx_q + jm.nq]
-        for out, src in ((vt, v), (at, a)):
-            out[:, jt.idx_v: jt.idx_v + jt.nv] = src[:, jm.idx_v: jm.idx_v + jm.nv]
-        select[jt.idx_v: jt.idx_v + jt.nv, jm.idx_v: jm.idx_v + jm.nv] = np.eye(jt.nv)
-    return qt, vt, at, select
+    return y if not robot.mimics else np.einsum("ji,njc->nic", select, y)
 
 
 def diff_urdfs(a: str | Path | Robot, b: str | Path | Robot, trajectory: Any, *, model: str | None = None,

@@ -52,7 +52,7 @@ from ..metrics import Row, Series, Tolerance
 from ..quantities import generalized_force_series, joint_force_units
 from ..references.rnea import joint_torques
 from ..report.figures import FIGURE_SETS
-from ..robots import LoadOptions, Robot, load_robot, with_gravity
+from ..robots import LoadOptions, Robot, load_robot, tree_coordinates, tree_model, with_gravity
 from ..settings import Load, Settings
 from ..study import ReportMeta, Study, StudyRequest, study_from_samples, study_settings
 from ..trajectories import Samples
@@ -277,13 +277,18 @@ def derivative_bound(robot: Robot, log: Log, *, settings: Settings) -> Derivativ
             dv[i] = 0.0
         if f"qdd:{joint}" in log.given:
             da[i] = 0.0
-    model = with_gravity(robot.model, settings.gravity_vector)
+    tree = tree_model(robot)  # Pinocchio's RNEA derivatives do not take mimic joints: through the tree, S^T (.) S
+    q, v, a, select = tree_coordinates(robot, tree, s.q, s.v, s.a)
+    model = with_gravity(tree, settings.gravity_vector)
     data = model.createData()
+    rotor = np.diag(np.asarray(robot.model.armature, dtype=float)) if robot.mimics else 0.0
     bound = np.zeros(nv)
     for k in range(s.n):
-        pin.computeRNEADerivatives(model, data, s.q[k], s.v[k], s.a[k])
+        pin.computeRNEADerivatives(model, data, q[k], v[k], a[k])
         mass = np.triu(data.M) + np.triu(data.M, 1).T
-        bound = np.maximum(bound, np.abs(mass) @ da + np.abs(data.dtau_dv) @ dv)
+        mass, dtau_dv = (mass, data.dtau_dv) if not robot.mimics else \
+            (select.T @ mass @ select + rotor, select.T @ data.dtau_dv @ select)
+        bound = np.maximum(bound, np.abs(mass) @ da + np.abs(dtau_dv) @ dv)
     return DerivativeBound(dv, da, bound)
 
 
