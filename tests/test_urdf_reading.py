@@ -1,5 +1,5 @@
 """yourdfpy's reading kept on disk (dynval.urdf_reading): the same numbers as yourdfpy's own objects, read back to
-the bit; an entry this user's dynval did not sign is not used."""
+the bit; an entry this user's dynval did not sign is not used (and replaced)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 from dynval import urdf_reading
-from dynval.errors import CacheWarning
 from dynval.robots import example_robot_data_dir, resolve_robot
 from dynval.store import _header, _mac, signing_key
 
@@ -55,11 +54,10 @@ def test_an_entry_not_signed_by_this_user_is_not_used(places):
     doc["links"][1][1][0] = 1000.0  # a planted mass
     body = json.dumps(doc)
     entry.write_bytes(_header(urdf_reading.TAG, key, _mac(b"\0" * 32, key, body.encode())) + body.encode())
-    with pytest.warns(CacheWarning, match="not signed with this user's key"):
-        assert urdf_reading.read_urdf(data) == truth
+    assert urdf_reading.read_urdf(data) == truth
     urdf_reading.clear_memory_cache()
     # signed by this user but not a reading: ignored as well
     body = '{"name": 1}'
     entry.write_bytes(_header(urdf_reading.TAG, key, _mac(signing_key(), key, body.encode())) + body.encode())
-    with pytest.warns(CacheWarning, match="does not hold a URDF reading"):
-        assert urdf_reading.read_urdf(data) == truth
+    assert urdf_reading.read_urdf(data) == truth
+    assert urdf_reading._decode(entry.read_text().partition("\n")[2]) == truth  # the entry replaced

@@ -10,8 +10,10 @@ sha256, both versions and this module's source. A second run on the same file ne
 
 The entry is data, never code: it is read back by ``json.loads`` into the dataclasses below. It is signed and
 owned like every entry of the store (a planted entry could change what the reference computes), and one that
-is refused or does not hold a reading is ignored (a :class:`~dynval.errors.CacheWarning` says why) and the
-file is read again by yourdfpy. Floats are written as the shortest repr that reads back to the same float64
+is refused or does not hold a reading is ignored: the file is read again by yourdfpy and the entry replaced.
+Nothing is said then (a refused entry costs only the import; a warning here would reach every command that
+loads a robot, ``python -W error`` runs included); the lagrange cache, whose entries are executed, says why it
+refuses one. Floats are written as the shortest repr that reads back to the same float64
 bits, so a cached reading and a fresh one are equal to the bit: the reports do not depend on which was used.
 
 Units as the URDF gives them: lengths m, angles rad (already turned into 4x4 matrices by yourdfpy: an origin
@@ -25,13 +27,12 @@ import hashlib
 import io
 import json
 import logging
-import warnings
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from .errors import CacheWarning, ModelError
+from .errors import ModelError
 from .store import CacheUnavailable, Lookup, cache_dir, read_signed, signing_key, write_signed
 
 #: The signed first line's tag of a reading's entry, and the entries' format (part of every key).
@@ -108,10 +109,7 @@ def read_urdf(data: bytes, *, label: str = "URDF", path: str | None = None) -> R
     except CacheUnavailable:  # computed without the store (the lagrange reference says why when it runs)
         folder, found = None, Lookup(None)
     reading = _decode(found.body) if found.body is not None else None
-    if found.refused or (found.body is not None and reading is None):
-        why = found.refused or f"cache entry {entry_name(key)} does not hold a URDF reading"
-        warnings.warn(f"urdf reading cache: {why}: not used, read again", CacheWarning, stacklevel=2)
-    if reading is None:
+    if reading is None:  # a miss, a refused entry (found.refused says why) or one that holds no reading
         reading = _read_with_yourdfpy(data, label=label, path=label if path is None else path)
         if folder is not None:
             write_signed(folder, entry_name(key), key, _encode(reading), secret=secret, tag=TAG,
