@@ -21,7 +21,8 @@ from dynval.errors import SettingsError, TrajectoryError
 from dynval.references.rnea import joint_torques
 from dynval.robots import load_robot, urdf_bytes
 from dynval.settings import Settings
-from dynval.trajectories.derivatives import derivatives, error_bound
+from dynval.trajectories.csv_file import decimal_resolution
+from dynval.trajectories.derivatives import derivatives, error_bound, noise_gain
 from dynval.trajectories.spec import build_trajectory, resolve_trajectory
 
 URDF = Path(__file__).resolve().parents[1] / "examples" / "two_link.urdf"
@@ -47,21 +48,21 @@ def motion(robot):
     return {"t": s.t, "q": s.theta, "v": s.v, "a": s.a, "tau": tau}
 
 
-def write_log(path: Path, t, columns: dict) -> Path:
+def write_log(path: Path, t, columns: dict, fmt: str = "%r") -> Path:
     names = ["t", *columns]
-    lines = [",".join(names)] + [",".join(repr(float(x)) for x in [t[k], *(columns[c][k] for c in columns)])
+    lines = [",".join(names)] + [",".join(fmt % float(x) for x in [t[k], *(columns[c][k] for c in columns)])
                                  for k in range(len(t))]
     path.write_text("\n".join(lines) + "\n")
     return path
 
 
-def native(path: Path, m, tau, *, rows=slice(None), given=False) -> Path:
+def native(path: Path, m, tau, *, rows=slice(None), given=False, fmt: str = "%r") -> Path:
     cols = {j: m["q"][rows, i] for i, j in enumerate(JOINTS)}
     if given:
         cols.update({f"qd:{j}": m["v"][rows, i] for i, j in enumerate(JOINTS)})
         cols.update({f"qdd:{j}": m["a"][rows, i] for i, j in enumerate(JOINTS)})
     cols.update({f"tau:{j}": tau[rows, i] for i, j in enumerate(JOINTS)})
-    return write_log(path, m["t"][rows], cols)
+    return write_log(path, m["t"][rows], cols, fmt)
 
 
 def with_friction(m, seed=1):
@@ -107,6 +108,37 @@ def test_noise_free_log_residual_is_at_the_derivative_bound(robot, motion, tmp_p
     # given exact derivatives: no bar, the residual is round-off
     exact = check_log(robot, native(tmp_path / "given.csv", motion, motion["tau"], given=True), references=("rnea",))
     assert exact.passed and all(r.max_abs_error < 1e-12 and r.tolerance == 1e-6 for r in exact.judged)
+
+
+def test_noise_gain_and_the_files_rounding():
+    """The schemes' noise gain (the infinity norm of each linear operator) against the closed form of central
+    differences on uniform steps - its one-sided ends: v0 = (-3x0 + 4x1 - x2)/2h -> 4/h, a0 = (5x0 - 11x1 +
+    7x2 - x3)/4h^2 -> 6/h^2 - and against the dense operator of the spline on jittered steps; the rounding
+    of written decimals."""
+    h = 0.01
+    assert np.allclose(noise_gain(np.arange(50) * h, "central"), (4 / h, 6 / h**2), rtol=1e-12)
+    t = np.cumsum(np.random.default_rng(3).uniform(0.8e-3, 1.2e-3, 700))
+    v, a = derivatives(t, np.eye(len(t)), "spline")
+    dense = (np.abs(v).sum(axis=1).max(), np.abs(a).sum(axis=1).max())
+    assert np.allclose(noise_gain(t, "spline"), dense, rtol=1e-9)
+    x = np.sin(np.arange(200) * 0.05) * 3.0
+    assert decimal_resolution(["%.6f" % v for v in x]) == pytest.approx(5e-7)
+    assert decimal_resolution(["%.9g" % v for v in x]) == pytest.approx(5e-9)  # 9 digits of values up to 3
+    assert decimal_resolution(["1.5"] * 5) == 0.0  # a joint at rest, as written
+    times = ["%.9g" % (k * 0.01) for k in range(100)]
+    assert decimal_resolution(times, grid=True) == 0.0 and decimal_resolution(times) == pytest.approx(5e-3)
+
+
+def test_a_log_written_with_six_decimals_is_judged_with_its_rounding(robot, motion, tmp_path):
+    """Exact states and RNEA torques written with 6 decimals: the acceleration estimate magnifies the rounding
+    (5e-7 rad) far beyond the scheme's own error, so the residual is beyond the bar of the same log written
+    in full; the bar with the file's rounding covers it (the model and the log agree: exit 0)."""
+    full = check_log(robot, native(tmp_path / "full.csv", motion, motion["tau"]), references=("rnea",))
+    six = check_log(robot, native(tmp_path / "six.csv", motion, motion["tau"], fmt="%.6f"), references=("rnea",))
+    assert six.passed and np.allclose(six.bound.resolution, 5e-7)
+    for r, r_full in zip(six.judged, full.judged):
+        i = int(r.quantity[3:]) - 1
+        assert full.bound.torque[i] < r.max_abs_error <= six.bound.torque[i] <= 5 * r.max_abs_error
 
 
 def test_friction_is_recovered_within_its_standard_errors(robot, motion, tmp_path):

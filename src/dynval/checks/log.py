@@ -56,8 +56,9 @@ from ..robots import LoadOptions, Robot, load_robot, tree_coordinates, tree_mode
 from ..settings import Load, Settings
 from ..study import ReportMeta, Study, StudyRequest, study_from_samples, study_settings
 from ..trajectories import Samples
-from ..trajectories.csv_file import CsvTable, csv_header, parse_csv, read_csv_file, samples_from_table, text_columns
-from ..trajectories.derivatives import error_bound, piecewise
+from ..trajectories.csv_file import (CsvTable, csv_header, decimal_resolution, parse_csv, read_csv_file,
+                                     samples_from_table, text_columns)
+from ..trajectories.derivatives import error_bound, noise_gain, piecewise
 
 #: The schemes a log's missing velocities and accelerations may be estimated with (``paper-fd``'s v_0 = 0 is
 #: no estimate of a log's first velocity).
@@ -180,6 +181,7 @@ class Log:
     pieces: tuple[int, ...]
     steps: Mapping[str, float]
     file_joints: tuple[str, ...] = ()
+    resolution: Mapping[str, float] = field(default_factory=dict)
 
 
 def read_log(robot: Robot, path: str | Path, *, columns: ColumnMap | None = None, derivatives: str | None = None,
@@ -214,6 +216,9 @@ def read_log(robot: Robot, path: str | Path, *, columns: ColumnMap | None = None
         raise TrajectoryError(f"{path.name}: --columns maps two quantities to one column", path=str(path))
     table = parse_csv(text, source=path.name, time=cmap.t, columns=file_cols, relative_time=True)
     by_name = {mine: table.columns[theirs] for mine, theirs in wanted.items()}
+    cells = text_columns(text, [cmap.t, *file_cols])
+    resolution = {mine: decimal_resolution(cells[theirs]) for mine, theirs in wanted.items()}
+    resolution["t"] = decimal_resolution(cells[cmap.t], grid=True) * cmap.time_scale
     t = table.t * cmap.time_scale
     if not any(k.startswith("tau:") for k in by_name):
         raise TrajectoryError(f"{path.name}: no torque column (tau:<joint>, or --columns tau=PATTERN; e.g. "
@@ -245,7 +250,8 @@ def read_log(robot: Robot, path: str | Path, *, columns: ColumnMap | None = None
             tau[:, i] = taus[joint]
     return Log(name=path.stem, source=path.name, samples=s, tau=tau, has_tau=tuple(has), given=given,
                scheme=scheme if needs else None, pieces=tuple(gaps),
-               steps={"min": float(steps.min()), "median": median, "max": float(steps.max())}, file_joints=order)
+               steps={"min": float(steps.min()), "median": median, "max": float(steps.max())}, file_joints=order,
+               resolution=resolution)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -254,29 +260,50 @@ def read_log(robot: Robot, path: str | Path, *, columns: ColumnMap | None = None
 
 @dataclass(frozen=True)
 class DerivativeBound:
-    """The error bound of the estimated velocities (rad/s or m/s) and accelerations per joint (0 where the
-    log gives them), and the torque bound they give per joint (N*m or N)."""
+    """The error bound of the velocities (rad/s or m/s) and accelerations per joint - estimated: the scheme's
+    own error plus the file's rounding of the positions passed on by the scheme; given: the column's rounding -
+    and the torque bound they give per joint (N*m or N), with the positions' and the torques' own rounding.
+
+    Attributes:
+        resolution: per joint, the rounding of its position column as written (rad or m,
+            :func:`~dynval.trajectories.csv_file.decimal_resolution`). gain: the scheme's noise gain
+            (:func:`~dynval.trajectories.derivatives.noise_gain`; 1/s, 1/s^2), (0, 0) when nothing is estimated.
+    """
 
     velocity: np.ndarray
     acceleration: np.ndarray
     torque: np.ndarray
+    resolution: np.ndarray
+    gain: tuple[float, float] = (0.0, 0.0)
 
 
 def derivative_bound(robot: Robot, log: Log, *, settings: Settings) -> DerivativeBound:
-    """The bound of the log's estimated derivatives (Richardson, :func:`error_bound`) and, through the RNEA
-    derivatives at every sample, the torque error it can make: max_k sum_j |M_ij| da_j + |dtau_i/dqd_j| dv_j."""
+    """The bound of the log's derivatives and, through the RNEA derivatives at every sample, the torque error
+    they can make: max_k sum_j |M_ij| da_j + |dtau_i/dqd_j| dv_j + |dtau_i/dq_j| dq_j, plus the torque column's
+    own rounding. da, dv: where estimated, Richardson's bound (:func:`error_bound`) plus the noise gain times
+    the position column's rounding dq and the time column's rounding times max |qd|; where given, that
+    column's rounding."""
     nv = robot.nv
     s = log.samples
-    if log.scheme is None:
-        zero = np.zeros(nv)
-        return DerivativeBound(zero, zero, zero)
-    theta = s.theta
-    dv, da = error_bound(s.t, theta, log.scheme, starts=log.pieces)
-    for i, joint in enumerate(robot.joint_names):
+    names = robot.joint_names
+    res = log.resolution
+    dq = np.array([res.get(j, 0.0) for j in names])
+    dtau = np.array([res.get(f"tau:{j}", 0.0) for j in names])
+    dv, da = np.zeros(nv), np.zeros(nv)
+    gain = (0.0, 0.0)
+    if log.scheme is not None:
+        dv, da = error_bound(s.t, s.theta, log.scheme, starts=log.pieces)
+        gain = noise_gain(s.t, log.scheme, starts=log.pieces)
+        # a time stamp off by dt puts its position off the curve by qd dt: a position error like the rounding's
+        moved = dq + res.get("t", 0.0) * np.abs(s.v).max(axis=0)
+        dv, da = dv + gain[0] * moved, da + gain[1] * moved
+    for i, joint in enumerate(names):
         if f"qd:{joint}" in log.given:
-            dv[i] = 0.0
+            dv[i] = res.get(f"qd:{joint}", 0.0)
         if f"qdd:{joint}" in log.given:
-            da[i] = 0.0
+            da[i] = res.get(f"qdd:{joint}", 0.0)
+    if not (dv.any() or da.any() or dq.any()):
+        return DerivativeBound(dv, da, dtau, dq, gain)
     tree = tree_model(robot)  # Pinocchio's RNEA derivatives do not take mimic joints: through the tree, S^T (.) S
     q, v, a, select = tree_coordinates(robot, tree, s.q, s.v, s.a)
     model = with_gravity(tree, settings.gravity_vector)
@@ -286,10 +313,10 @@ def derivative_bound(robot: Robot, log: Log, *, settings: Settings) -> Derivativ
     for k in range(s.n):
         pin.computeRNEADerivatives(model, data, q[k], v[k], a[k])
         mass = np.triu(data.M) + np.triu(data.M, 1).T
-        mass, dtau_dv = (mass, data.dtau_dv) if not robot.mimics else \
-            (select.T @ mass @ select + rotor, select.T @ data.dtau_dv @ select)
-        bound = np.maximum(bound, np.abs(mass) @ da + np.abs(dtau_dv) @ dv)
-    return DerivativeBound(dv, da, bound)
+        mass, dtau_dv, dtau_dq = (mass, data.dtau_dv, data.dtau_dq) if not robot.mimics else \
+            (select.T @ mass @ select + rotor, select.T @ data.dtau_dv @ select, select.T @ data.dtau_dq @ select)
+        bound = np.maximum(bound, np.abs(mass) @ da + np.abs(dtau_dv) @ dv + np.abs(dtau_dq) @ dq)
+    return DerivativeBound(dv, da, bound + dtau, dq, gain)
 
 
 def noise_free_check(log: Log) -> list[dict[str, Any]]:
@@ -554,7 +581,10 @@ def _meta(robot: Robot, log: Log, bound: DerivativeBound, fits: tuple[FrictionFi
         **({"file_joint_order": list(log.file_joints)} if log.file_joints else {}),
         "derivatives": {"scheme": log.scheme or "given", "bound": [
             {"joint": n, "qd": float(bound.velocity[i]), "qdd": float(bound.acceleration[i]),
-             "torque": float(bound.torque[i]), "torque_unit": units[i]} for i, n in enumerate(names)],
+             "torque": float(bound.torque[i]), "torque_unit": units[i], "q_resolution": float(bound.resolution[i]),
+             "tau_resolution": float(log.resolution.get(f"tau:{n}", 0.0))} for i, n in enumerate(names)],
+            "noise_gain": {"qd": bound.gain[0], "qdd": bound.gain[1]},
+            "t_resolution": float(log.resolution.get("t", 0.0)),
             "test_signal": noise_free_check(log)},
         "tolerance": {"torque": tol.torque, "force": tol.force},
         "judged": "friction-removed" if friction else "measured",
@@ -562,6 +592,8 @@ def _meta(robot: Robot, log: Log, bound: DerivativeBound, fits: tuple[FrictionFi
     }
     if friction:
         block["friction"] = [f.describe(units[i]) for i, f in enumerate(fits) if f is not None]
+    q_res = [log.resolution.get(n, 0.0) for n in names]
+    tau_res = [log.resolution.get(f"tau:{n}", 0.0) for n in names]
     conventions = (
         "Residual = the log's torque - the reference's torque on the log's own states (q, qd, qdd), with the "
         "settings' gravity and load; `log` `measured`: the log as written"
@@ -571,8 +603,12 @@ def _meta(robot: Robot, log: Log, bound: DerivativeBound, fits: tuple[FrictionFi
            f"`{log.scheme}` (dynval.trajectories.derivatives) where the log gives none"
            + (f", piece by piece between the gaps after k = {', '.join(str(k - 1) for k in log.pieces)}"
               if log.pieces else "")
-           + "; a joint's error bar is the torque their error bound can make (Richardson's rule, the log "
-             "block's derivatives.bound), and a row passes within the larger of the tolerance and its bar."),
+           + "; a joint's error bar is the torque their error bound can make (Richardson's rule, plus the "
+             "file's rounding of the positions as the scheme magnifies it; the log block's derivatives.bound), and "
+             "a row passes within the larger of the tolerance and its bar.")
+        + (f" The file's rounding (half a unit in the last digit written) enters each joint's error bar: positions "
+           f"up to {max(q_res):.3g} rad or m, times {log.resolution.get('t', 0.0):.3g} s, torques up to "
+           f"{max(tau_res):.3g} N*m or N." if max(q_res + tau_res) > 0 else ""),
     ) + ((f"The file names its joints in its own order ({', '.join(log.file_joints)}): each joint's columns are "
           "read by its name there.",) if log.file_joints else ())
     return ReportMeta(title=f"dynval check-log: {robot.name}, {log.source}", conventions=conventions,

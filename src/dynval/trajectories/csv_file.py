@@ -136,6 +136,32 @@ def text_columns(text: str, columns: Sequence[str]) -> dict[str, list[str]]:
     return out
 
 
+def decimal_resolution(cells: Sequence[str], *, grid: bool = False) -> float:
+    """The largest rounding error of a column's values as written: half a unit in the last digit its writer
+    kept. A column whose cells are all the same (a joint at rest) is taken as exact (0), as is, with ``grid``,
+    one of exactly equal decimal steps (sample times t0 + k dt). Otherwise a writer keeps either a fixed
+    number of decimals d (every cell with as many, e.g. ``%.6f``): 0.5 * 10^-d; or a number of significant
+    digits s (``%.9g``, ``%e``, Python's repr; trailing zeros may be dropped): 0.5 * 10^(e - s + 1) for a value
+    of decimal exponent e, with s the most digits any cell has and an exact zero exact; the largest over the
+    column. A cell that is no decimal number is left out (the column's reader names it).
+    """
+    values = []
+    for cell in cells:
+        try:
+            d = Decimal(cell.strip())
+        except InvalidOperation:
+            continue
+        if d.is_finite():
+            values.append(d)
+    if len(set(values)) <= 1 or (grid and len({b - a for a, b in zip(values, values[1:])}) == 1):
+        return 0.0
+    if len({d.as_tuple().exponent for d in values}) == 1:
+        return 0.5 * 10.0 ** int(values[0].as_tuple().exponent)
+    nonzero = [d for d in values if d != 0]
+    digits = max(len(d.as_tuple().digits) for d in nonzero)
+    return 0.5 * 10.0 ** (max(d.adjusted() for d in nonzero) - digits + 1)
+
+
 def read_csv_file(path: Path) -> str:
     """The text of a CSV file (size-limited, UTF-8)."""
     try:

@@ -133,3 +133,35 @@ def error_bound(t: np.ndarray, x: np.ndarray, scheme: str = "central", *, starts
         ea = np.maximum(ea, np.abs(a[::2] - a2).max(axis=0) / (2**pa - 1))
     return BOUND_FACTOR * ev, BOUND_FACTOR * ea
 
+
+
+#: The noise gain's rows come from windows of this many samples...
+GAIN_CHUNK = 100
+#: ...each with this many more on either side: a spline's dependence on a sample falls by at least a half per
+#: knot (its tridiagonal system is diagonally dominant by a factor 2; by 0.27 on uniform steps), so the rows
+#: kept are those of the whole piece to 2^-30 (1e-9) relative at worst; the central scheme's reach two samples.
+GAIN_MARGIN = 30
+
+
+def noise_gain(t: np.ndarray, scheme: str = "central", *, starts: Sequence[int] = ()) -> tuple[float, float]:
+    """How much the scheme magnifies a position error: max_k sum_j |dv_k/dx_j| (1/s) and max_k sum_j
+    |da_k/dx_j| (1/s^2) on these times, piece by piece (every scheme is linear in x: the infinity norms of its
+    two operators, computed by applying it to the identity on windows of :data:`GAIN_CHUNK` rows). A position
+    error of at most eps at every sample (a file's rounding) moves v by at most gain_v eps and a by gain_a eps.
+    ``central`` on uniform steps h: 4/h and 6/h^2 (its one-sided ends); ``spline``: about 8.6/h and 17.9/h^2
+    (its not-a-knot ends). About 2 s of CPU per 1e5 samples for the spline.
+    """
+    t = np.asarray(t, dtype=float)
+    bounds = [0, *sorted(int(k) for k in starts if 0 < int(k) < len(t)), len(t)]
+    gv = ga = 0.0
+    for k0, k1 in zip(bounds[:-1], bounds[1:]):
+        for c0 in range(k0, k1, GAIN_CHUNK):
+            c1 = min(c0 + GAIN_CHUNK, k1)
+            w0, w1 = max(k0, c0 - GAIN_MARGIN), min(k1, c1 + GAIN_MARGIN)
+            if w1 - w0 < 3:
+                continue
+            v, a = derivatives(t[w0:w1], np.eye(w1 - w0), scheme)
+            rows = slice(c0 - w0, c1 - w0)
+            gv = max(gv, float(np.abs(v[rows]).sum(axis=1).max()))
+            ga = max(ga, float(np.abs(a[rows]).sum(axis=1).max()))
+    return gv, ga
