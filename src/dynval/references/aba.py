@@ -249,6 +249,10 @@ class Arm:
         self.data = self.model.createData()
         self.zero = np.zeros(self.model.nv)
         self.mimic = has_mimic(self.model)
+        if self.mimic:  # LAPACK's Cholesky factor and solve, as scipy's cho_factor/cho_solve call them
+            from scipy.linalg.lapack import dpotrf, dpotrs  # scipy.linalg: only models with mimic joints
+
+            self._potrf, self._potrs = dpotrf, dpotrs
         self.chart = Chart(self.model)
         self.load = None
         if load_frame is not None and np.any(np.asarray(load_force) != 0):
@@ -267,16 +271,20 @@ class Arm:
         """ABA: the joint accelerations (rad/s^2) under tau (N*m), gravity and the load.
 
         A model with mimic joints (which Pinocchio's ABA does not take) solves M(q) a = tau - h(q, v) with
-        CRBA's M and RNEA's h = C v + g of the coupled coordinates instead (Cholesky of the SPD M)."""
+        CRBA's M and RNEA's h = C v + g of the coupled coordinates instead (Cholesky of the SPD M, from its
+        upper triangle: LAPACK's potrf and potrs called as scipy's cho_factor and cho_solve call them, without
+        their per-call checks; a non-finite result is the caller's to refuse)."""
         pin = self.pin
         if self.load is not None:
             tau = tau - pin.rnea(self.load, self.load_data, q, self.zero, self.zero)
         if not self.mimic:
             return pin.aba(self.model, self.data, q, v, tau).copy()
-        from scipy.linalg import cho_factor, cho_solve
-
         mass = pin.crba(self.model, self.data, q)
-        return cho_solve(cho_factor(mass), tau - pin.rnea(self.model, self.data, q, v, self.zero))
+        factor, info = self._potrf(mass, lower=0, clean=0, overwrite_a=0)
+        if info > 0:
+            raise np.linalg.LinAlgError(f"{info}-th leading minor of the mass matrix is not positive definite")
+        rhs = tau - pin.rnea(self.model, self.data, q, v, self.zero)
+        return self._potrs(factor, rhs, lower=0, overwrite_b=0)[0]
 
     def torque(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """RNEA: the joint torques (N*m) that give accelerations a (rad/s^2) under gravity and the load."""

@@ -166,7 +166,8 @@ class AnalyticMotion:
 
     ``segments`` = ``((0, N - 1),)`` (one smooth piece over all samples); ``state(t, segment)`` gives
     Pinocchio's (q (nq,), v (nv,), a (nv,)) at time t (s), in rad, rad/s, rad/s^2 (m... for prismatic
-    joints); a float t gives one state, an array of times stacked states.
+    joints); a float t gives one state, an array of times stacked states. ``fn`` maps times (S,) to
+    (theta, v, a), each (S, nv); it may have ``at(t)`` giving the same numbers for one float t, (nv,) each.
     """
 
     def __init__(self, jmap: JointMap, n: int, fn: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]):
@@ -175,6 +176,10 @@ class AnalyticMotion:
         self._fn = fn
 
     def state(self, t, segment: int = 0):
+        at = getattr(self._fn, "at", None)
+        if at is not None and np.ndim(t) == 0:  # one time (an integrator's right-hand side): the same numbers
+            theta, v, a = at(float(t))
+            return self._jmap.configuration_at(theta), v, a
         times = np.atleast_1d(np.asarray(t, dtype=float))
         theta, v, a = self._fn(times)
         q = self._jmap.configuration(theta)

@@ -23,6 +23,7 @@ joints have no position limit.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any, Iterable, Mapping
 
@@ -240,6 +241,24 @@ class JointMap:
                 q[:, j.idx_q + 1] = np.sin(theta[:, j.index])
             else:
                 q[:, j.idx_q] = theta[:, j.index]
+        return q
+
+    @functools.cached_property
+    def _layout(self) -> tuple[np.ndarray, np.ndarray, tuple[JointInfo, ...]]:
+        """(q indices, theta indices) of the joints stored as themselves, and the continuous joints."""
+        plain = [j for j in self.joints if j.kind != "continuous"]
+        return (np.array([j.idx_q for j in plain], dtype=int), np.array([j.index for j in plain], dtype=int),
+                tuple(j for j in self.joints if j.kind == "continuous"))
+
+    def configuration_at(self, theta: np.ndarray) -> np.ndarray:
+        """One configuration q (nq,) from one theta (nv,): :meth:`configuration`'s values, with one indexing
+        instead of a loop over the joints (the integrators ask for one state per right-hand side)."""
+        iq, ix, continuous = self._layout
+        q = np.zeros(self.nq)
+        q[iq] = theta[ix]
+        for j in continuous:
+            q[j.idx_q] = np.cos(theta[[j.index]])[0]
+            q[j.idx_q + 1] = np.sin(theta[[j.index]])[0]
         return q
 
     def coordinates(self, q: np.ndarray) -> np.ndarray:

@@ -66,10 +66,32 @@ class QuinticSpec:
         q1 = jmap.vector(self.goal, what=f"{KIND} trajectory {self.name!r}: goal")
         t = time_grid(self.duration, self.samples)
         theta, v, a = quintic(t, q0, q1, self.duration)
-        duration = self.duration
         return analytic_samplings(jmap, name=self.name, samplings=self.samplings, t=t, theta=theta, v=v, a=a,
-                                  allow_limits=allow_limits, kind=KIND,
-                                  motion=lambda times: quintic(times, q0, q1, duration))
+                                  allow_limits=allow_limits, kind=KIND, motion=QuinticMotion(q0, q1, self.duration))
+
+
+class QuinticMotion:
+    """One quintic as a function of time: times (S,) -> :func:`quintic`'s (theta, v, a), each (S, n), and
+    :meth:`at` one float time -> the same numbers, (n,) each (the same floating-point operations in the same
+    order on floats instead of 1-element arrays: an integrator's right-hand side asks for one time)."""
+
+    def __init__(self, q0: np.ndarray, q1: np.ndarray, duration: float) -> None:
+        self.q0 = np.asarray(q0, dtype=float)
+        self.d = np.asarray(q1, dtype=float) - self.q0
+        self.q1 = np.asarray(q1, dtype=float)
+        self.duration = duration
+
+    def __call__(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return quintic(times, self.q0, self.q1, self.duration)
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        duration, d = self.duration, self.d
+        s = float(t) / duration
+        s2 = s * s  # numpy's s**2 is a square (s * s); s**3 .. s**5 are pow(), as Python's
+        pos = self.q0 + d * (10 * s**3 - 15 * s**4 + 6 * s**5)
+        vel = d * (30 * s2 - 60 * s**3 + 30 * s**4) / duration
+        acc = d * (60 * s - 180 * s2 + 120 * s**3) / duration**2
+        return pos, vel, acc
 
 
 def quintic(t: np.ndarray, q0: np.ndarray, q1: np.ndarray, duration: float) -> tuple[np.ndarray, np.ndarray,
