@@ -155,6 +155,27 @@ def test_the_command_line_names_the_file_and_reruns(tmp_path, capsys):
     assert doc["notes"]["bad"].startswith("error: method bad")
 
 
+def test_continuous_joints_take_theta(tmp_path):
+    """With continuous joints q holds (cos, sin) per joint (nq = 4, nv = 2): the textbook model takes theta,
+    the joint angles, and passes to round-off; the same formulas on q read cos(q1), sin(q1) as angles and fail."""
+    urdf = tmp_path / "two_link_continuous.urdf"
+    urdf.write_text(URDF.read_text().replace('type="revolute"', 'type="continuous"'))
+
+    def on_theta(theta, v, a):
+        M, h = terms(theta, v)
+        return {"tau": np.einsum("nij,nj->ni", M, a) + h, "M": M}
+
+    def on_q(q, v, a):
+        return on_theta(q, v, a)
+
+    study = validate(str(urdf), SPEC, methods=[on_theta, on_q], references=("rnea", "crba"))
+    assert study.robot.nq == 4
+    rows = _rows(study, "on_theta")
+    assert {r.quantity for r in rows} == {"tau1", "tau2", "M_1_1", "M_1_2", "M_2_2"}
+    assert all(r.verdict == "pass" and r.max_abs_error < 1e-12 for r in rows)
+    assert {r.quantity for r in _rows(study, "on_q") if r.verdict == "fail"} >= {"tau1", "tau2", "M_1_1"}
+
+
 def test_named_errors_when_loading():
     with pytest.raises(SettingsError, match="no file"):
         load_method("nowhere/missing.py:f")

@@ -5,6 +5,8 @@ robot's joint order (``Robot.joint_names``: Pinocchio's depth-first order, the o
 conventions list), SI units:
 
 * ``q`` (N, nq): joint positions, rad or m (a continuous joint as the pair (cos, sin), as Pinocchio stores it);
+* ``theta`` (N, nv): the same positions one coordinate per joint (a continuous joint as its angle, rad): what a
+  hand-derived model takes on an arm with continuous joints (the Kinova's three: nq = 9, nv = 6);
 * ``v`` (N, nv): velocities, rad/s or m/s; ``a`` (N, nv): accelerations, rad/s^2 or m/s^2;
 * ``t`` (N,): times, s;
 * ``tau`` (N, nv): the torque that drives the samples' motion (Pinocchio's RNEA with the study's gravity and
@@ -70,7 +72,7 @@ ENTRY_POINT_GROUP = "dynval.methods"
 #: What a user's function may return, in the order the problems are listed.
 QUANTITIES = ("tau", "M", "h", "ddq", "T")
 #: The keywords a user's function may take.
-KEYWORDS = ("q", "v", "a", "t", "tau")
+KEYWORDS = ("q", "theta", "v", "a", "t", "tau")
 #: The variant of every series a user's function gives.
 VARIANT = "function"
 #: The longest exception message a problem line quotes (characters).
@@ -160,11 +162,15 @@ class UserModel:
         """
         n, nv, nq = samples.n, robot.nv, robot.nq
         ok = np.asarray(samples.a_defined, dtype=bool)
+        theta = samples.theta if samples.theta is not None else (samples.q if nq == nv else None)
         given = {"q": np.array(samples.q, dtype=float), "v": np.array(samples.v, dtype=float),
                  "a": np.where(ok[:, None], samples.a, 0.0), "t": np.array(samples.t, dtype=float)}
+        if theta is not None:
+            given["theta"] = np.array(theta, dtype=float)
         if "tau" in self.keywords:
             given["tau"] = driving_torque(robot, samples, settings=settings)[0]
-        kwargs = {k: given[k] for k in KEYWORDS if k in self.keywords}  # copies: the function may change them
+        # copies: the function may change them; theta only where the samples keep it (else a named TypeError)
+        kwargs = {k: given[k] for k in KEYWORDS if k in self.keywords and k in given}
         who = f"method {self.id}" + (f" ({self.spec})" if self.spec else "")
         try:
             out = self.function(**kwargs)
