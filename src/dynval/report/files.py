@@ -39,6 +39,8 @@ import stat
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
+import numpy as np
+
 from ..errors import OutputError
 from ..io import dumps_json, versions  # noqa: F401  (re-exported: report.files.dumps_json)
 
@@ -76,11 +78,14 @@ def series_csv(series) -> str:
     """The tidy series.csv text, rows sorted by (quantity, source, variant, sampling, coordinates, k)."""
     lines = [",".join(CSV_COLUMNS)]
     for s in sorted(series, key=lambda s: s.key):
-        order = sorted(range(len(s.k)), key=lambda i: int(s.k[i]))
+        order = np.argsort(np.asarray(s.k, dtype=np.int64), kind="stable")  # by k, ties in sample order
         head = f"{s.quantity},{s.unit},{s.source},{s.variant},{s.sampling},{s.coordinates}"
-        for i in order:
-            value = repr(float(s.values[i])) if s.defined[i] else "undefined"
-            lines.append(f"{int(s.k[i])},{float(s.t[i])!r},{head},{value}")
+        ks = np.asarray(s.k, dtype=np.int64)[order].tolist()
+        ts = np.asarray(s.t, dtype=float)[order].tolist()  # Python floats: repr is the shortest round trip
+        values = np.asarray(s.values, dtype=float)[order].tolist()
+        defined = np.asarray(s.defined, dtype=bool)[order].tolist()
+        lines += [f"{k},{t!r},{head},{v!r}" if ok else f"{k},{t!r},{head},undefined"
+                  for k, t, v, ok in zip(ks, ts, values, defined)]
     return "\n".join(lines) + "\n"
 
 

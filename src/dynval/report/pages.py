@@ -58,11 +58,41 @@ def metric_groups(rows: Sequence[Any]) -> list[dict[str, Any]]:
     for source, rs in rows_by_source(rows):
         counts = verdict_counts(rs)
         out.append({"source": source, "counts": counts, "n": len(rs),
-                    "rows": [{"cells": metric_cells(r), "verdict": r.verdict,
-                              "sort": [r.quantity, r.unit, r.source, r.variant, r.reference, r.sampling,
-                                       r.coordinates, _num(r.max_abs_error), _num(r.k_at_max), _num(r.rms_error),
-                                       _num(r.max_rel_error), _num(r.tolerance), r.verdict]} for r in rs]})
+                    "rows": [_metric_row(metric_cells(r), r.verdict,
+                                         [r.quantity, r.unit, r.source, r.variant, r.reference, r.sampling,
+                                          r.coordinates, _num(r.max_abs_error), _num(r.k_at_max), _num(r.rms_error),
+                                          _num(r.max_rel_error), _num(r.tolerance), r.verdict]) for r in rs]})
     return out
+
+
+#: The metrics table's numeric columns (their cells get class="num").
+_NUMERIC = range(7, 12)
+#: markupsafe's escaping (the template's autoescape) as one translation table.
+_HTML = str.maketrans({"&": "&amp;", "<": "&lt;", ">": "&gt;", "'": "&#39;", '"': "&#34;"})
+
+
+def _escape(value: Any) -> str:
+    """``markupsafe.escape(value)`` as a str, what the page's template writes for ``{{ value }}``."""
+    if type(value) is not str and hasattr(value, "__html__"):
+        return value.__html__()
+    return str(value).translate(_HTML)
+
+
+def _metric_row(cells: list[Any], verdict: str, sort: list[Any]) -> dict[str, Any]:
+    """A metrics-table row: its cells, verdict and sort keys, and ``html``, the row's ``<tr>`` (escaped as the
+    page's template escapes; written here, not by a template loop: a report has thousands of rows)."""
+    from markupsafe import Markup  # jinja2's safe-string type; only the HTML page needs it
+
+    last = len(cells) - 1
+    v = _escape(verdict)
+    tds = []
+    for i, (c, key) in enumerate(zip(cells, sort)):
+        if i == last:
+            tds.append(f'<td class="verdict {v}" data-sort="{_escape(key)}"><span class="badge">{_escape(c)}</span></td>')
+        else:
+            numeric = ' class="num"' if i in _NUMERIC else ""
+            tds.append(f'<td{numeric} data-sort="{_escape(key)}">{_escape(c)}</td>')
+    return {"cells": cells, "verdict": verdict, "sort": sort, "html": Markup(f'<tr class="metric {v}">{"".join(tds)}</tr>')}
 
 
 def _num(x) -> str:
