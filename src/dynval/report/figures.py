@@ -186,8 +186,9 @@ def figure_style() -> Iterator[None]:
     """The fixed rc context of every figure (Agg backend, DejaVu Sans)."""
     import matplotlib
 
-    if matplotlib.get_backend().lower() != "agg":
-        matplotlib.use("Agg", force=True)
+    # not get_backend(): without MPLBACKEND it resolves the default backend by importing pyplot (~1 s); use()
+    # does nothing when Agg is set, sets the rcParam when pyplot is not imported, else switches pyplot to Agg
+    matplotlib.use("Agg", force=True)
     from cycler import cycler
 
     with matplotlib.rc_context({**STYLE, "axes.prop_cycle": cycler(color=list(PALETTE))}):
