@@ -13,7 +13,8 @@ import pytest
 import yaml
 import yourdfpy
 
-from dynval.closures import ClosedLoop, ClosureError, DeadPointError, UnknownFrameError, parse_closures
+from dynval.closures import ClosureError, DeadPointError, UnknownFrameError, parse_closures
+from dynval.loop_dynamics import ClosedLoop
 from dynval.coordinates import absolute_to_relative
 from dynval.errors import ModelError, TrajectoryError
 from dynval.paper.case import PAPER

@@ -132,7 +132,7 @@ def test_closed_loop_samples_are_one_closed_period_tiled():
         robot = load_robot("paper-6r2t")
     except Exception as exc:  # the 6R2T arm is built by another module; without it there is nothing to check
         pytest.skip(f"paper-6r2t does not load: {exc}")
-    from dynval.closures import ClosedLoop
+    from dynval.loop_dynamics import ClosedLoop
 
     p = bench.period_samples()
     s = bench.synthetic_samples(robot, 2 * p + 7)

@@ -104,7 +104,7 @@ def test_the_shipped_hints_keep_the_paper_branch_and_without_them_the_mode_taken
 
 
 def test_the_exact_motion_between_samples_is_closed(robot, samplings):
-    from dynval.closures import ClosedLoop
+    from dynval.loop_dynamics import ClosedLoop
 
     s = samplings["exact"]
     motion = s.motion

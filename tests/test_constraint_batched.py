@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 from inputs import random_2r_base
 
-from dynval.closures import ClosedLoop, DeadPointError
+from dynval.closures import DeadPointError
+from dynval.loop_dynamics import ClosedLoop
 from dynval.paper.case import PAPER
 from dynval.robots import with_gravity
 

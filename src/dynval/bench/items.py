@@ -8,7 +8,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..closures import ClosedLoop
+from ..loop_dynamics import ClosedLoop
 from ..methods import METHODS
 from ..references import REFERENCES
 from ..references.aba import require_aba
@@ -154,7 +154,7 @@ def _aba_loop(ctx: Context, samples):
 
 
 #: The proximal settings of the constraintDynamics baseline (absolute and relative accuracy, iterations),
-#: as :meth:`dynval.closures.ClosedLoop.forward_dynamics` uses them.
+#: as :meth:`dynval.loop_dynamics.ClosedLoop.forward_dynamics` uses them.
 PROX = (1e-12, 1e-8, 20)
 
 

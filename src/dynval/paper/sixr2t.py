@@ -39,7 +39,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..closures import ClosedLoop, DeadPointError, check_limits, close_trajectory, v_index
+from ..closures import DeadPointError, check_limits, close_trajectory, v_index
+from ..loop_dynamics import ClosedLoop
 from ..coordinates import absolute_to_relative
 from ..errors import NotApplicableError, SettingsError, TrajectoryError
 from ..methods.bodies import forward

@@ -1,7 +1,7 @@
 """Constrained rigid-body dynamics of a closed-loop arm (the ``constraint`` reference; the 6R2T arm).
 
 Inverse (every sampling): the actuator forces that make the closed loop follow the samples, from
-the KKT system of :meth:`dynval.closures.ClosedLoop.inverse_dynamics` (``pin.crba``,
+the KKT system of :meth:`dynval.loop_dynamics.ClosedLoop.inverse_dynamics` (``pin.crba``,
 ``pin.nonLinearEffects``, the constraint Jacobian of the closures; the actuated joints' generalized
 forces unknown, every other joint passive), with gravity from the settings and the load (a force,
 N, world axes, at a named frame: the paper's RT at C) as ``J^T f``. The independent accelerations
@@ -36,7 +36,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..closures import SINGULAR_RCOND, Baumgarte, ClosedLoop, actuated_joints, v_index
+from ..closures import SINGULAR_RCOND, actuated_joints, v_index
+from ..loop_dynamics import Baumgarte, ClosedLoop
 from ..errors import NotApplicableError, SettingsError
 from ..metrics import TARGET_SOURCE, Series, sample_list
 from ..profiles import profile_of
@@ -104,7 +105,7 @@ def independent_of(robot: Robot, samples: Samples) -> tuple[str, ...]:
 def inverse_dynamics(robot: Robot, samples: Samples, *, settings: Settings,
                      independent: tuple[str, ...] | None = None) -> dict[str, np.ndarray]:
     """Actuator forces along the samples (the KKT systems of the defined samples, batched:
-    :meth:`~dynval.closures.ClosedLoop.inverse_dynamics_batch`).
+    :meth:`~dynval.loop_dynamics.ClosedLoop.inverse_dynamics_batch`).
 
     Returns ``F`` (N, n_act) in the order of :func:`actuator_quantities`, ``lam`` (N, nc) the closure forces
     (Pinocchio's convention), ``qdd`` (N, nv) the accelerations the KKT system solved for (equal to

@@ -34,7 +34,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..closures import (ClosedLoop, ClosureError, actuated_joints, check_limits, close_trajectory, initial_guess,
+from ..closures import (LoopKinematics, ClosureError, actuated_joints, check_limits, close_trajectory, initial_guess,
                         q_index, v_index)
 from ..errors import ModelError, TrajectoryError
 from ..profiles import profile_of
@@ -168,7 +168,7 @@ def close_samplings(robot, view, actuated: tuple[str, ...], samplings: dict[str,
     samples' ``warnings`` say which one was taken.
     """
 
-    loop = ClosedLoop(robot.model, robot.closures)
+    loop = LoopKinematics(robot.model, robot.closures)
     iq, iv = q_index(view.model, actuated), v_index(view.model, actuated)
 
     def reduce(q, v, a):
