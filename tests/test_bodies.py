@@ -11,10 +11,11 @@ import pinocchio as pin
 import pytest
 
 from dynval.methods import bodies
+from dynval.references.batched import has_mimic
 from dynval.robots import load_robot
 
-#: arms whose joints cover the array families: RZ/RY/RX, unaligned prismatic and PY (panda), continuous
-#: (RUBZ: kinova; RUBX: the continuous double pendulum)
+#: arms whose joints cover the array families: RZ/RY/RX (ur5, kinova), continuous
+#: (RUBZ: kinova; RUBX: the continuous double pendulum); the panda (a mimic finger) takes the loop
 ARMS = ("panda", "ur5", "kinova", "double_pendulum_continuous")
 
 
@@ -46,14 +47,16 @@ def random_states(model, n, seed=3):
 @pytest.mark.parametrize("name", ARMS)
 def test_forward_on_arrays_is_pinocchio_forward_kinematics(name):
     model = load_robot(name).model
-    assert bodies._families(model) is not None  # the array path, not the loop
+    # the array path, not the loop, except with mimic joints (the Panda's finger), which take the loop
+    assert (bodies._families(model) is None) == has_mimic(model)
     q, v, a = random_states(model, 40)
     want = pinocchio_states(model, q, v, a)
     got = bodies.forward(model, q, v, a)
     for field, value in want.items():
         np.testing.assert_allclose(getattr(got, field), value, rtol=0, atol=1e-13, err_msg=f"{name}: {field}")
     without = bodies.forward(model, q, v, world=False)
-    assert without.rotation is None and without.acc_linear is None
+    if bodies._families(model) is not None:  # the loop has the placements anyway and keeps them
+        assert without.rotation is None and without.acc_linear is None
     np.testing.assert_array_equal(without.linear, got.linear)
 
 

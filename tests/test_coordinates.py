@@ -33,7 +33,8 @@ def test_2r_force_map_by_hand():
 
 
 def test_generalized_force_units_follow_the_joint_type():
-    # Panda: seven revolute arm joints and two prismatic fingers (URDF joint types read with yourdfpy)
+    # Panda: seven revolute arm joints and two prismatic fingers (URDF joint types read with yourdfpy); the
+    # second finger mimics the first, so it has no velocity coordinate (and no generalized force) of its own
     import yourdfpy
 
     from dynval.quantities import joint_force_units
@@ -44,4 +45,4 @@ def test_generalized_force_units_follow_the_joint_type():
     kinds = {j.name: j.type for j in urdf.robot.joints}
     expected = tuple("N" if kinds[name] == "prismatic" else "N*m" for name in robot.joint_names)
     assert joint_force_units(robot.model) == expected
-    assert expected.count("N") == 2
+    assert expected.count("N") == 1 and len(expected) == robot.nv == 8

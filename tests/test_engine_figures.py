@@ -7,6 +7,7 @@ largest |M_ij| of the reference), not against the drawing code's own helpers.
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 import warnings
 
 import numpy as np
@@ -111,7 +112,9 @@ def test_forces_panels_hold_the_engines_differences(compare_study):
         line = drawn[(title[0], colours[(r.source, r.reference)])]
         assert np.array_equal(line.get_xdata(), k[d > 0]) and np.array_equal(line.get_ydata(), d[d > 0])
         checked += 1
-    assert checked == len([r for r in rows if r.sampling == sampling]) >= 5
+    # rnea tau1, tau2 and crba T; mujoco's tau1, tau2 and T too where the optional engine is installed
+    engines = 6 if importlib.util.find_spec("mujoco") else 3
+    assert checked == len([r for r in rows if r.sampling == sampling]) == engines
     assert caption.see.startswith("Every engine pair agrees")
 
 

@@ -74,12 +74,10 @@ def test_exact_references_agree_with_the_lagrangian(report):
 
 def test_aba_replay_gives_the_plan_back(report):
     """The RNEA torques of the exact quintic, replayed open loop through ABA, must give the plan back
-    (a check of the pipeline and the integrator); an arm ABA cannot integrate says so in a note."""
+    (a check of the pipeline and the integrator); the branch arm's continuous joint (nq != nv) is integrated
+    on its manifold (cos, sin), as every other."""
     doc, robot = report["doc"], report["robot"]
     replay = rows(doc, source="plan", reference="aba-replay", sampling="exact")
-    if robot.nq != robot.nv:  # the branch arm's continuous joint
-        assert doc["notes"]["aba-replay"].startswith("not applicable:")
-        return
     names = {r["quantity"] for r in replay}
     model = robot.model
     revolute = {f"omega{model.joints[j].idx_v + 1}" for j in range(1, model.njoints)

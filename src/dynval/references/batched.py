@@ -238,8 +238,12 @@ def torques_and_joint_forces(model, q: np.ndarray, v: np.ndarray, a: np.ndarray,
 
     ``load``: (frame, force): a constant world force (N) at a frame's origin (tau gets -J^T F, as
     :func:`load_torques`; the forces include its share). Returns None when a joint on the way to a probed
-    joint is of a type whose rotation is not written here (the caller then loops over the samples).
+    joint is of a type whose rotation is not written here, or when the model has mimic joints (the probed
+    copy does not carry the coupling: the Panda's finger gave torques off by 0.27 N*m); the caller then
+    loops over the samples.
     """
+    if has_mimic(model):
+        return None
     rotations = [_parent_rotations(model, np.asarray(q, dtype=float), j) for j in joints]
     if any(r is None for r in rotations):
         return None
