@@ -162,7 +162,7 @@ def test_closure_file_from_json(tmp_path):
     robot = load_robot(urdf)
     assert [c.name for c in robot.closures] == ["pin_D", "pin_F"]
     (tmp_path / "arm.closures.json").write_text("{not json")
-    with pytest.raises(ModelError, match="does not parse"):
+    with pytest.raises(ModelError, match="not valid JSON"):
         load_robot(urdf)
 
 

@@ -41,13 +41,13 @@ position); generalized forces conjugate to ``v`` (N*m for revolute joints, N for
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 import numpy as np
 
+from .documents import read_document
 from .errors import ModelError, TrajectoryError
 
 
@@ -140,24 +140,6 @@ def _rows_for(kind: str, axis: np.ndarray) -> np.ndarray:
         e1 /= np.linalg.norm(e1)
     e2 = np.cross(axis, e1)
     return np.stack([e1, e2])
-
-
-def _read_document(path: Path) -> Any:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ModelError(f"{path.name}: cannot read the closure file: {exc.strerror}", path=str(path)) from None
-    except UnicodeDecodeError:
-        raise ModelError(f"{path.name}: the closure file is not UTF-8 text", path=str(path)) from None
-    try:
-        if path.suffix.lower() == ".json":
-            return json.loads(text)
-        import yaml
-
-        return yaml.safe_load(text)
-    except Exception as exc:  # yaml.YAMLError, json.JSONDecodeError
-        raise ModelError(f"{path.name}: the closure file does not parse: {' '.join(str(exc).split())}",
-                         path=str(path)) from None
 
 
 def parse_closures(doc: Any, model: Any, *, source: str = "closure file") -> list[Closure]:
@@ -256,11 +238,14 @@ def parse_closures(doc: Any, model: Any, *, source: str = "closure file") -> lis
 def load_closures(path: str | Path, model: Any) -> list[Closure]:
     """Read a closure file (YAML or JSON) and validate it against the Pinocchio ``model``.
 
+    The file is read by :func:`dynval.documents.read_document`, with the guards every document has (a
+    regular file, 4 MB at most, no YAML alias bomb, no nesting beyond the recursion limit).
+
     Raises:
         ModelError: unreadable or malformed file; UnknownFrameError: a frame the model does not have.
     """
     path = Path(path)
-    return parse_closures(_read_document(path), model, source=path.name)
+    return parse_closures(read_document(path, error=ModelError, what="a closure file"), model, source=path.name)
 
 
 def actuated_joints(model: Any, closures: Iterable[Closure]) -> tuple[str, ...]:

@@ -1,6 +1,7 @@
 """Reading the JSON/YAML documents users give (trajectory specs, sweep specs), with the guards they need.
 
-One reader for every such file: a size cap, UTF-8, JSON without NaN/Infinity constants, YAML by
+One reader for every such file: a regular file only (opened without blocking, so a FIFO, a device such as
+/dev/zero or a socket is refused at once, never read), a size cap checked on the open file, UTF-8, JSON without NaN/Infinity constants, YAML by
 ``safe_load`` (no tags that build Python objects), and refusal of what is small on disk but huge or
 endless in memory: a YAML alias that refers to itself, a "billion laughs" of aliases, nesting deep
 enough to exhaust the recursion limit. Each refusal is the caller's ``DynvalError`` subclass, one line.
@@ -9,6 +10,8 @@ enough to exhaust the recursion limit. Each refusal is the caller's ``DynvalErro
 from __future__ import annotations
 
 import json
+import os
+import stat
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -49,6 +52,55 @@ def check_expanded_size(doc: Any, path: Path, *, error: type[DynvalError]) -> No
                     f"(at most {MAX_DOCUMENT_VALUES})", path=str(path))
 
 
+def read_at_most(fd: int, size: int) -> bytes:
+    """Up to ``size`` bytes from the open file ``fd`` (fewer at its end), read in chunks of at most 1 MB."""
+    chunks, total = [], 0
+    while total < size:
+        chunk = os.read(fd, min(1 << 20, size - total))
+        if not chunk:
+            break
+        chunks.append(chunk)
+        total += len(chunk)
+    return b"".join(chunks)
+
+
+def read_regular_file(path: str | Path, *, limit: int, error: type[DynvalError]) -> bytes:
+    """The bytes of ``path`` if it is a regular file of at most ``limit`` bytes.
+
+    Opened with ``O_NONBLOCK`` and checked by ``fstat`` on the open file (no race between a check and the
+    read): a FIFO, a device (/dev/zero), a socket or a folder is refused without waiting or reading, and at
+    most ``limit + 1`` bytes are ever read (a file that grows while it is read is refused too).
+
+    Raises:
+        ``error``: missing, not a regular file, larger than ``limit``, unreadable (each said by name).
+    """
+    path = Path(path)
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
+    except FileNotFoundError:
+        raise error(f"{path}: no such file", path=str(path)) from None
+    except IsADirectoryError:
+        raise error(f"{path}: is a folder, not a file", path=str(path)) from None
+    except OSError as exc:
+        raise error(f"{path}: cannot read: {exc.strerror}", path=str(path)) from None
+    try:
+        st = os.fstat(fd)
+        if stat.S_ISDIR(st.st_mode):
+            raise error(f"{path}: is a folder, not a file", path=str(path))
+        if not stat.S_ISREG(st.st_mode):
+            raise error(f"{path}: not a regular file (a FIFO, device or socket is not read)", path=str(path))
+        if st.st_size > limit:
+            raise error(f"{path.name}: larger than {limit} bytes", path=str(path), limit=limit)
+        data = read_at_most(fd, limit + 1)
+        if len(data) > limit:
+            raise error(f"{path.name}: larger than {limit} bytes", path=str(path), limit=limit)
+        return data
+    except OSError as exc:
+        raise error(f"{path}: cannot read: {exc.strerror}", path=str(path)) from None
+    finally:
+        os.close(fd)
+
+
 def read_document(path: str | Path, *, error: type[DynvalError], what: str) -> Any:
     """The parsed content of a ``.json``/``.yaml``/``.yml`` file ``path``.
 
@@ -64,11 +116,7 @@ def read_document(path: str | Path, *, error: type[DynvalError], what: str) -> A
     if path.suffix.lower() not in SUFFIXES:
         raise error(f"{path.name}: {what} is a .json, .yaml or .yml file", path=str(path))
     try:
-        if path.stat().st_size > MAX_DOCUMENT_BYTES:
-            raise error(f"{path.name}: larger than {MAX_DOCUMENT_BYTES} bytes", path=str(path))
-        text = path.read_text(encoding="utf-8-sig")
-    except OSError as exc:
-        raise error(f"{path}: cannot read: {exc.strerror}", path=str(path)) from None
+        text = read_regular_file(path, limit=MAX_DOCUMENT_BYTES, error=error).decode("utf-8-sig")
     except UnicodeDecodeError:
         raise error(f"{path.name}: not UTF-8 text", path=str(path)) from None
 

@@ -7,7 +7,11 @@ can print it as one line (exit code 2). Anything else that escapes is a bug in d
 
 from __future__ import annotations
 
+import re
 from typing import Any
+
+#: ``np.float64(0.02)`` (numpy >= 2's repr of a scalar) -> ``0.02`` in a message.
+_NUMPY_REPR = re.compile(r"\bnp\.(?:float|int|uint|bool|complex|str)_?\d*\(([^()]*)\)")
 
 
 class DynvalError(Exception):
@@ -23,8 +27,8 @@ class DynvalError(Exception):
         for key, value in data.items():
             setattr(self, key, value)
 
-    def __str__(self) -> str:  # one line, always
-        return " ".join(self.message.split())
+    def __str__(self) -> str:  # one line, always; a numpy scalar's repr said as its number
+        return _NUMPY_REPR.sub(r"\1", " ".join(self.message.split()))
 
 
 class ModelError(DynvalError):

@@ -11,6 +11,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from .errors import SettingsError
+from .limits import MAX_FORCE, MAX_GRAVITY, MAX_SERVO_RATE, check_magnitude
 from .metrics import Tolerance
 
 
@@ -25,6 +26,9 @@ class Load:
 
     frame: str
     force: tuple[float, float, float]
+
+    def __post_init__(self) -> None:
+        check_magnitude(self.force, limit=MAX_FORCE, what=f"load force at {self.frame!r}", unit="N")
 
 
 @dataclass(frozen=True)
@@ -52,6 +56,11 @@ class Servo:
                                 omega_n=self.omega_n)
         if not (np.isfinite(self.zeta) and self.zeta >= 0):
             raise SettingsError(f"servo damping ratio must be a number >= 0, got {self.zeta!r}", zeta=self.zeta)
+        rate = float(self.omega_n) * max(1.0, float(self.zeta))
+        if rate > MAX_SERVO_RATE:
+            raise SettingsError(f"servo loop rate omega_n * max(1, zeta) = {rate:.6g} rad/s is beyond the "
+                                f"{MAX_SERVO_RATE:g} rad/s dynval accepts (a stiffer loop makes the aba-servo "
+                                "integration impractically long)", omega_n=self.omega_n, zeta=self.zeta)
 
     def describe(self) -> dict[str, Any]:
         """The servo's entries of the metrics.json ``settings`` block."""
@@ -87,6 +96,9 @@ class Settings:
         asks for no particular families)."""
         return default if self.quantities is None else family in self.quantities
 
+    def __post_init__(self) -> None:
+        check_magnitude(self.gravity, limit=MAX_GRAVITY, what="gravity", unit="m/s^2")
+
     @property
     def gravity_vector(self) -> np.ndarray:
         return np.asarray(self.gravity, dtype=float)
@@ -107,7 +119,7 @@ def parse_load(text: str) -> Load:
     parts = [p.strip() for p in rest.split(",")]
     if not sep or not frame.strip() or len(parts) != 3:
         raise SettingsError(f"--load must be FRAME:FX,FY,FZ (N, world axes), got {text!r}", load=text)
-    return Load(frame.strip(), _vector(parts, what="--load"))
+    return Load(frame.strip(), _vector(parts, what="--load"))  # Load checks the force's size
 
 
 def parse_gravity(value: str | Sequence[Any]) -> tuple[float, float, float]:
@@ -119,7 +131,9 @@ def parse_gravity(value: str | Sequence[Any]) -> tuple[float, float, float]:
     parts = [p.strip() for p in value.split(",")] if isinstance(value, str) else list(value)
     if len(parts) != 3:
         raise SettingsError(f"--gravity must be GX,GY,GZ (m/s^2), got {value!r}", gravity=str(value))
-    return _vector(parts, what="--gravity")
+    gravity = _vector(parts, what="--gravity")
+    check_magnitude(gravity, limit=MAX_GRAVITY, what="gravity", unit="m/s^2")  # as Settings does, before any work
+    return gravity
 
 
 def _vector(parts: Sequence[Any], *, what: str) -> tuple[float, float, float]:

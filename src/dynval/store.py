@@ -37,6 +37,8 @@ import stat
 from dataclasses import dataclass
 from pathlib import Path
 
+from .documents import read_at_most
+
 #: Largest entry read or written (bytes); a larger one is kept in memory only.
 MAX_ENTRY_BYTES = 64 * 1024 * 1024
 #: Size of the per-user signing key (bytes; stored as hex).
@@ -199,16 +201,10 @@ def _read_regular(name: str, *, dir_fd: int, what: str, limit: int, private: boo
             raise ValueError(why)
         if st.st_size > limit:
             raise ValueError(f"{what} is larger than {limit} bytes")
-        chunks, total = [], 0
-        while total <= limit:
-            chunk = os.read(fd, min(1 << 20, limit + 1 - total))
-            if not chunk:
-                break
-            chunks.append(chunk)
-            total += len(chunk)
-        if total > limit:
+        data = read_at_most(fd, limit + 1)
+        if len(data) > limit:
             raise ValueError(f"{what} is larger than {limit} bytes")
-        return b"".join(chunks)
+        return data
     except OSError as exc:
         raise ValueError(f"{what} cannot be read: {exc.strerror or exc}") from None
     finally:

@@ -13,10 +13,12 @@ cluster (partial tables and summary written).
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 import warnings
 from typing import Sequence
 
+from .. import limits
 from ..errors import DynvalError, DynvalWarning
 from . import bench, check_log, compare, diff, paper, robots, sweep, validate
 from .options import Parser
@@ -52,18 +54,40 @@ def main(argv: Sequence[str] | None = None) -> int:
         else:
             previous(message, category, filename, lineno, file, line)
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("always", DynvalWarning)  # said, never raised (also under -W error)
-        warnings.showwarning = show
-        return _main(argv)
+    saved = limits.snapshot()  # --max-samples etc. hold for this run only
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("always", DynvalWarning)  # said, never raised (also under -W error)
+            warnings.showwarning = show
+            return _main(argv)
+    finally:
+        limits.restore(saved)
+
+
+#: An option's value that starts with a minus sign and a digit or point (``--rt -1e3``, ``--gravity -9.81,0,0``):
+#: argparse takes only plain negative numbers (-500, -.5) for values and anything else for an option.
+_NEGATIVE_VALUE = re.compile(r"-\.?[0-9]")
+
+
+def _join_negative_values(argv: list[str]) -> list[str]:
+    """``--opt -1e3`` -> ``--opt=-1e3`` (no dynval option starts with a minus and a digit, so such a word is
+    always a value; given to an option without a value, argparse still refuses it, in one line)."""
+    out: list[str] = []
+    for word in argv:
+        if out and out[-1].startswith("--") and "=" not in out[-1] and _NEGATIVE_VALUE.match(word):
+            out[-1] = f"{out[-1]}={word}"
+        else:
+            out.append(word)
+    return out
 
 
 def _main(argv: Sequence[str] | None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
+    argv = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
     debug = "--debug" in argv
     try:
         args = build_parser().parse_args(argv)
         debug = debug or bool(getattr(args, "debug", False))  # also an abbreviation such as --deb
+        limits.apply_options(args)
         if args.command is None:
             build_parser().print_help()
             return 2

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 
+from .. import limits
 from ..checks.log import FRICTION_TERMS, LOG_SCHEMES, ColumnMap, check_log
 from ..report.terminal import print_summary
 from ..settings import parse_gravity, parse_load
@@ -41,6 +42,7 @@ def add_subcommand(sub) -> None:
     p.add_argument("--allow-limits", action="store_true", help="warn instead of refusing a log beyond the joint limits")
     add_gravity_load_options(p)
     add_robot_options(p)
+    limits.add_options(p, limits.SAMPLES)
 
 
 def cmd_check_log(args: argparse.Namespace) -> int:

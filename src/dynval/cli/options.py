@@ -8,6 +8,7 @@ import warnings
 from pathlib import Path
 from typing import Callable
 
+from .. import limits
 from ..arguments import Parser, csv_list, number, whole_number_option  # noqa: F401  (the commands' parsers)
 from ..errors import SettingsError
 from ..report import write_report
@@ -49,6 +50,7 @@ def add_trajectory_options(p: argparse.ArgumentParser) -> None:
                    help="warn instead of refusing a trajectory that leaves the URDF joint limits")
     add_gravity_load_options(p)
     add_robot_options(p)
+    limits.add_options(p, limits.SAMPLES, limits.HARMONICS)
 
 
 def add_gravity_load_options(p: argparse.ArgumentParser) -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 
+from .. import limits
 from ..errors import SettingsError
 from ..paper.study import paper_study
 from ..report.terminal import print_summary
@@ -34,6 +35,8 @@ def cmd_paper(args: argparse.Namespace) -> int:
     if args.cg not in ("0", "1"):
         raise SettingsError(f"--cg must be 0 or 1, got {args.cg!r}")
     rt = number(args.rt, "rt")
+    if rt is not None:
+        limits.check_magnitude([rt], limit=limits.MAX_FORCE, what="--rt (the resistance at C)", unit="N")
     drives = servo(args)
     study, path = study_and_report(args, lambda: paper_study(
         model=args.model, cg=int(args.cg), rt=rt, trajectory=args.trajectory, methods=args.methods,

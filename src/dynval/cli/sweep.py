@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from .. import limits
 from ..errors import ClusterLostError, SettingsError, SweepInterrupted
 from .options import whole_number_option
 
@@ -46,6 +47,7 @@ def add_subcommand(sub) -> None:
     s.add_argument("--case", default=None, help="run this one case (its key in sweep.json) alone, without Dask")
     s.add_argument("--force", action="store_true", help="with --case: replace an existing report in --out")
     s.add_argument("--verbose", action="store_true", help="let Dask's logs and tracebacks through")
+    limits.add_options(s, limits.SWEEP_CASES, limits.SAMPLES, limits.HARMONICS)
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:

@@ -58,13 +58,4 @@ def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
     arm = SixR2T.from_robot(robot)
     planar = planar_part(arm)
     sol = premise_solution(robot, samples, planar=planar, geometry=geometry_6r2t(arm, planar))
-    common = dict(source="premise", variant="", sampling=samples.sampling, coordinates="absolute", k=samples.k,
-                  t=samples.t, applies_to=APPLIES_TO)
-    ks = ", ".join(str(int(k)) for k in samples.k[sol.corner])
-    why = f"the path of C turns a corner at k = {ks}: the direction of motion jumps, eps is an impulse" if ks else ""
-    series = [Series(quantity="T", unit="J", values=np.full(samples.n, sol.T), **common)]
-    for i in range(sol.omega.shape[1]):
-        series.append(Series(quantity=f"omega{i + 1}", unit="rad/s", values=sol.omega[:, i], **common))
-        series.append(Series(quantity=f"eps{i + 1}", unit="rad/s^2", values=sol.eps[:, i], defined=~sol.corner,
-                             why_undefined=why, **common))
-    return series
+    return sol.series(samples, applies_to=APPLIES_TO)

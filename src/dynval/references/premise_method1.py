@@ -45,7 +45,7 @@ import numpy as np
 from ..coordinates import absolute_to_relative, relative_to_absolute
 from ..errors import SettingsError, UnreachableError
 from ..methods.planar2r import Planar2R
-from ..metrics import Series
+from ..metrics import Series, sample_list
 from ..robots import Robot
 from ..settings import Settings
 from ..trajectories import Samples
@@ -54,6 +54,8 @@ from .crba import kinetic_energy, path_inertia
 
 #: A change of direction of the path of C by more than this (rad) is a corner.
 CORNER_TOL = 1e-9
+#: |sin(phi2 - phi1)| at or below this is a stretched or folded arm (a singular Jacobian).
+SINGULAR_SIN = 1e-12
 #: Gauss-Legendre nodes per sample interval for the traverse-time integral.
 GAUSS_NODES = 8
 ENERGY_LEVELS = ("traverse-time", "midrange")
@@ -94,11 +96,22 @@ def link_geometry(p, c: np.ndarray, u: np.ndarray, branch: np.ndarray) -> tuple[
     jac = np.empty((len(c), 2, 2))
     jac[:, 0, 0], jac[:, 0, 1] = -p.ab * s1, -p.bc * s2
     jac[:, 1, 0], jac[:, 1, 1] = p.ab * c1, p.bc * c2
+    singular = singular_poses(phi)
+    jac[singular] = np.eye(2)  # placeholders: no phi' exists there (zeros below), the caller marks them
     dphi = np.linalg.solve(jac, u[..., None])[..., 0]
+    dphi[singular] = 0.0
     w1, w2 = dphi[:, 0], dphi[:, 1]
     jdot = np.stack([-p.ab * c1 * w1**2 - p.bc * c2 * w2**2, -p.ab * s1 * w1**2 - p.bc * s2 * w2**2], axis=1)
     ddphi = np.linalg.solve(jac, -jdot[..., None])[..., 0]
+    ddphi[singular] = 0.0
     return phi, dphi, ddphi
+
+
+def singular_poses(phi: np.ndarray) -> np.ndarray:
+    """True (N,) where the 2R arm is stretched or folded (absolute angles phi1 = phi2 modulo pi): its Jacobian
+    dC/dphi, of determinant AB*BC*sin(phi2 - phi1), is singular and C can move only across the arm, so no
+    phi' = J^-1 u exists for a path direction u (below :data:`SINGULAR_SIN`)."""
+    return np.abs(np.sin(phi[:, 1] - phi[:, 0])) <= SINGULAR_SIN
 
 
 def path_geometry(robot: Robot, p, c: np.ndarray, u: np.ndarray, branch: np.ndarray) -> PathGeometry:
@@ -135,6 +148,26 @@ class PremiseSolution:
     eps: np.ndarray
     m: np.ndarray
     dm: np.ndarray
+    singular: np.ndarray | None = None
+
+    def series(self, samples: Samples, *, applies_to: tuple[str, ...]) -> list[Series]:
+        """T (J, constant), omega_i (rad/s) and eps_i (rad/s^2) as the ``premise`` reference's series; omega
+        and eps undefined at a singular pose (stretched or folded arm), eps also at a corner (an impulse)."""
+        common = dict(source="premise", variant="", sampling=samples.sampling, coordinates="absolute", k=samples.k,
+                      t=samples.t, applies_to=applies_to)
+        singular = np.zeros(samples.n, dtype=bool) if self.singular is None else self.singular
+        ks = sample_list(samples.k[singular])
+        stretched = f"the arm is stretched or folded at k = {ks}: C cannot move along the path there" if ks else ""
+        ks = sample_list(samples.k[self.corner & ~singular])
+        turn = f"the path of C turns a corner at k = {ks}: the direction of motion jumps, eps is an impulse" if ks else ""
+        series = [Series(quantity="T", unit="J", values=np.full(samples.n, self.T), **common)]
+        for i in range(self.omega.shape[1]):
+            series.append(Series(quantity=f"omega{i + 1}", unit="rad/s", values=self.omega[:, i], defined=~singular,
+                                 why_undefined=stretched, **common))
+            series.append(Series(quantity=f"eps{i + 1}", unit="rad/s^2", values=self.eps[:, i],
+                                 defined=~(self.corner | singular), why_undefined="; ".join(filter(None, (stretched, turn))),
+                                 **common))
+        return series
 
 
 def premise_solution(robot: Robot, samples: Samples, *, energy: str = "traverse-time",
@@ -206,24 +239,17 @@ def premise_solution(robot: Robot, samples: Samples, *, energy: str = "traverse-
         if not level > 0:
             raise SettingsError("premise: the planned kinetic energy's midrange is zero")
     time = np.concatenate([[0.0], np.cumsum(pieces)]) / np.sqrt(2.0 * level)
-    sdot = np.sqrt(2.0 * level / at.m)
-    sddot = -level * at.dm / at.m**2
+    singular = singular_poses(at.phi[:, :2])  # no speed along the path exists there (m is 0 or meaningless)
+    m = np.where(singular, 1.0, at.m)
+    sdot = np.sqrt(2.0 * level / m)
+    sddot = -level * at.dm / m**2
     omega = at.dphi * sdot[:, None]
     eps = at.ddphi * (sdot**2)[:, None] + at.dphi * sddot[:, None]
+    omega[singular], eps[singular] = 0.0, 0.0
     return PremiseSolution(s=s, corner=corner, T=float(level), energy=energy, traverse_time=float(time[-1]),
-                           time=time, omega=omega, eps=eps, m=at.m, dm=at.dm)
+                           time=time, omega=omega, eps=eps, m=at.m, dm=at.dm, singular=singular)
 
 
 def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
     """The ``premise`` reference of ``method1``: T (constant), omega1, omega2, eps1, eps2 (absolute)."""
-    sol = premise_solution(robot, samples)
-    common = dict(source="premise", variant="", sampling=samples.sampling, coordinates="absolute", k=samples.k,
-                  t=samples.t, applies_to=("method1",))
-    ks = ", ".join(str(int(k)) for k in samples.k[sol.corner])
-    why = f"the path of C turns a corner at k = {ks}: the direction of motion jumps, eps is an impulse" if ks else ""
-    series = [Series(quantity="T", unit="J", values=np.full(samples.n, sol.T), **common)]
-    for i in range(2):
-        series.append(Series(quantity=f"omega{i + 1}", unit="rad/s", values=sol.omega[:, i], **common))
-        series.append(Series(quantity=f"eps{i + 1}", unit="rad/s^2", values=sol.eps[:, i], defined=~sol.corner,
-                             why_undefined=why, **common))
-    return series
+    return premise_solution(robot, samples).series(samples, applies_to=("method1",))

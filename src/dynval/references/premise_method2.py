@@ -120,7 +120,7 @@ def _leg(rhs, event, y0: np.ndarray, t0: float, t_eval: np.ndarray):
         return np.empty((0, 4)), None, None, ""
     sol = solve_ivp(rhs, (t0, float(t_eval[-1])), y0, method=METHOD, t_eval=t_eval, rtol=RTOL, atol=ATOL,
                     events=event)
-    y = sol.y.T
+    y = np.asarray(sol.y, dtype=float).reshape(len(y0), -1).T  # scipy gives [] when no t_eval was reached
     if sol.status == 1:
         return y, float(sol.t_events[0][0]), np.asarray(sol.y_events[0][0]), SINGULAR
     if sol.status != 0:

@@ -31,6 +31,7 @@ from __future__ import annotations
 import importlib
 import os
 import re
+import signal
 from collections import defaultdict
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -737,16 +738,49 @@ def _prepare_fork() -> None:
         _canvas_class()
 
 
-def _lane(lane: int, folder: str, bounds, lock, conn) -> None:
+#: The signals that stop a run: a drawing process leaves them to its parent (:func:`_lane`).
+_STOP_SIGNALS = tuple(name for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name))
+
+
+def _die_with(parent: int) -> None:
+    """End this process when ``parent`` (the pid it was forked from) dies, however it dies: Linux's
+    ``PR_SET_PDEATHSIG`` (SIGKILL when the parent thread ends), else a thread that polls the parent's pid.
+    If the parent is already gone, end now."""
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        armed = libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) == 0
+    except (OSError, AttributeError):
+        armed = False
+    if os.getppid() != parent:  # died before the death signal was armed
+        os._exit(1)
+    if not armed:
+        import threading
+        import time
+
+        def watch() -> None:
+            while os.getppid() == parent:
+                time.sleep(0.2)
+            os._exit(1)
+
+        threading.Thread(target=watch, daemon=True).start()
+
+
+_PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
+
+
+def _lane(lane: int, folder: str, bounds, lock, conn, parent: int) -> None:
     """A drawing process: the jobs of its own lane in order, then one at a time from the far end of the
     lane with the most jobs left; sends ``(index, result)`` per figure, then ``(None, None)``."""
-    import signal
-
     global _REUSE
-    # Ctrl-C reaches the whole process group: the parent stops the drawing (and ends this process),
-    # so this process ignores it (started with SIGINT blocked, see _draw_in_lanes: none is lost)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    _die_with(parent)
+    # Ctrl-C, a closed terminal (SIGHUP) or a kill of the process group reach this process too: the parent
+    # stops the drawing (and ends this process), so this process ignores them (started with them blocked,
+    # see _draw_in_lanes: none is lost); if the parent dies in any way, SIGKILL included, so does this one
+    for name in _STOP_SIGNALS:
+        signal.signal(getattr(signal, name), signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {getattr(signal, name) for name in _STOP_SIGNALS})
     _REUSE = {}  # each layout's figure is reused for the life of the process
     lanes = len(bounds) // 2
     try:
@@ -780,7 +814,6 @@ def _draw_in_lanes(folder: str, workers: int) -> Iterator[tuple[int, FigureFile 
     whose lane is done takes jobs from the end of the longest lane left.
     """
     import multiprocessing
-    import signal
     from multiprocessing.connection import wait
 
     ctx = multiprocessing.get_context("fork")
@@ -793,10 +826,10 @@ def _draw_in_lanes(folder: str, workers: int) -> Iterator[tuple[int, FigureFile 
     try:
         for w in range(workers):
             reader, writer = ctx.Pipe(duplex=False)
-            proc = ctx.Process(target=_lane, args=(w, folder, bounds, lock, writer), daemon=True)
-            # forked with SIGINT blocked, so that a Ctrl-C before the child ignores it cannot end the
-            # child with a traceback; here it is delivered (as KeyboardInterrupt) once unblocked
-            blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+            proc = ctx.Process(target=_lane, args=(w, folder, bounds, lock, writer, os.getpid()), daemon=True)
+            # forked with the stop signals blocked, so that one before the child ignores them cannot end
+            # the child with a traceback; here it is delivered (e.g. as KeyboardInterrupt) once unblocked
+            blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {getattr(signal, name) for name in _STOP_SIGNALS})
             try:
                 proc.start()
             finally:
@@ -821,7 +854,7 @@ def _draw_in_lanes(folder: str, workers: int) -> Iterator[tuple[int, FigureFile 
     finally:
         for proc in procs:
             if proc.is_alive():
-                proc.terminate()
+                proc.kill()  # they ignore the stop signals (see _lane)
             proc.join()
 
 

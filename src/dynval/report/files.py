@@ -11,7 +11,7 @@ of :data:`REPORT_ENTRIES`, and in ``figures/`` only the PNGs its report.md shows
 first such name, before any work and again before the swap; an existing report is replaced only with
 ``force``. A report is recognised by a bounded look (:func:`is_report_folder`: the first bytes of a
 regular metrics.json of bounded size carry ``"schema": "dynval.``), never by parsing what is there. The folder
-is filled as a hidden temporary sibling and renamed into place; SIGINT (KeyboardInterrupt) or SIGTERM
+is filled as a hidden temporary sibling and renamed into place; SIGINT (KeyboardInterrupt), SIGTERM or SIGHUP
 while filling leaves the previous folder as it was and removes the temporary one, and those signals
 are held back during the two renames and the clean-up so that they cannot split them.
 
@@ -41,6 +41,7 @@ from typing import Any, Callable, Iterator
 
 import numpy as np
 
+from ..documents import read_at_most
 from ..errors import OutputError
 from ..io import dumps_json, versions  # noqa: F401  (re-exported: report.files.dumps_json)
 
@@ -119,14 +120,7 @@ def _head(path: Path, size: int) -> bytes | None:
         st = os.fstat(fd)
         if not stat.S_ISREG(st.st_mode) or st.st_size > MAX_REPORT_FILE_BYTES:
             return None
-        chunks, total = [], 0
-        while total < size:
-            chunk = os.read(fd, min(1 << 20, size - total))
-            if not chunk:
-                break
-            chunks.append(chunk)
-            total += len(chunk)
-        return b"".join(chunks)
+        return read_at_most(fd, size)
     except OSError:
         return None
     finally:
@@ -255,6 +249,22 @@ def _test_pause() -> None:
         time.sleep(seconds)
 
 
+def _handle(names: tuple[str, ...], handler) -> dict:
+    """Install ``handler`` for the signals of these names that exist here; their previous handlers by number."""
+    import signal
+
+    previous = {}
+    for name in names:
+        signum = getattr(signal, name, None)
+        if signum is None:
+            continue
+        try:
+            previous[signum] = signal.signal(signum, handler)
+        except (ValueError, OSError):
+            continue
+    return previous
+
+
 @contextlib.contextmanager
 def _signals_held() -> Iterator[None]:
     """Hold SIGINT, SIGTERM and SIGHUP back while the block runs; deliver them after it (main thread only).
@@ -275,15 +285,7 @@ def _signals_held() -> Iterator[None]:
     def hold(signum, frame):  # noqa: ARG001
         pending.append(signum)
 
-    previous = {}
-    for name in ("SIGINT", "SIGTERM", "SIGHUP"):
-        signum = getattr(signal, name, None)
-        if signum is None:
-            continue
-        try:
-            previous[signum] = signal.signal(signum, hold)
-        except (ValueError, OSError):
-            continue
+    previous = _handle(("SIGINT", "SIGTERM", "SIGHUP"), hold)
     try:
         yield
     finally:
@@ -300,7 +302,8 @@ def _signals_held() -> Iterator[None]:
 
 @contextlib.contextmanager
 def _sigterm_interrupts() -> Iterator[None]:
-    """While the block runs, SIGTERM raises KeyboardInterrupt (so the clean-up runs) instead of killing."""
+    """While the block runs, SIGTERM and SIGHUP (a closed terminal or ssh session) raise KeyboardInterrupt
+    (so the clean-up runs) instead of killing."""
     import signal
     import threading
 
@@ -311,15 +314,12 @@ def _sigterm_interrupts() -> Iterator[None]:
     def interrupt(signum, frame):  # noqa: ARG001
         raise KeyboardInterrupt(f"signal {signum}")
 
-    try:
-        previous = signal.signal(signal.SIGTERM, interrupt)
-    except (ValueError, OSError):
-        yield
-        return
+    previous = _handle(("SIGTERM", "SIGHUP"), interrupt)
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
 
 
 def _pid_alive(pid: int) -> bool:

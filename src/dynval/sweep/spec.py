@@ -22,6 +22,7 @@ import numpy as np
 
 from ..documents import read_document
 from ..errors import DynvalError, SettingsError
+from ..limits import HARMONICS, MAX_FORCE, MAX_TIME, SAMPLES, SWEEP_CASES, check_magnitude, grid_size
 from ..methods import METHODS
 from ..references import REFERENCES
 from ..robots import EXAMPLE_ROBOTS, PAPER_ROBOTS
@@ -39,6 +40,8 @@ PAPER_KINDS = ("paper-path", "paper-speed-law")
 RANDOM_FOURIER_FIELDS = ("kind", "name", "seed", "count", "harmonics", "amplitude", "base_frequency", "duration",
                          "samples", "offset", "exclude", "samplings", "load")
 AMPLITUDE_FIELDS = ("revolute", "prismatic", "joints")
+#: Largest velocity factor FV of the paper's path (1/s): samples at least a microsecond apart.
+MAX_FV = 1e6
 DISTRIBUTIONS = {"uniform": ("low", "high"), "normal": ("mean", "std"), "lognormal": ("median", "sigma")}
 
 
@@ -102,10 +105,13 @@ def values_field(value: Any, *, where: str) -> tuple[Any, ...]:
                 raise SettingsError(f"{where}: a range needs from, to and num (missing {key!r})", field=where)
         lo = _number(value["from"], where=f"{where}.from")
         hi = _number(value["to"], where=f"{where}.to")
-        num = _count(value["num"], where=f"{where}.num")
+        num = SWEEP_CASES.check(_count(value["num"], where=f"{where}.num"), what=f"{where}.num", field=where)
         if num == 1:
             return (lo,)
-        return tuple(lo + (hi - lo) * i / (num - 1) for i in range(num))
+        if math.isfinite(hi - lo):
+            return tuple(lo + (hi - lo) * i / (num - 1) for i in range(num))
+        # from and to more than the largest float apart: the same points, without the overflowing difference
+        return tuple(lo * (1 - i / (num - 1)) + hi * (i / (num - 1)) for i in range(num))
     out = _list(value, where=where, allow_scalar=True)
     if len({json.dumps(v, sort_keys=True) for v in out}) != len(out):
         raise SettingsError(f"{where} lists a value twice", field=where)
@@ -256,6 +262,9 @@ def parse_sweep(doc: Any, *, base_dir: str | os.PathLike[str] | None = None, def
     rt: tuple[float | None, ...] = (None,) if rt_values is None else tuple(
         _number(v, where=_where("settings", "rt", i)) for i, v in
         enumerate(values_field(rt_values, where=_where("settings", "rt"))))
+    for i, value in enumerate(rt):
+        if value is not None:
+            check_magnitude([value], limit=MAX_FORCE, what=_where("settings", "rt", i), unit="N", field="settings.rt")
     gravity, g = _gravity(settings)
     servo = _servo(settings.get("servo"))
     methods = _ids(doc.get("methods"), "methods")
@@ -272,6 +281,9 @@ def parse_sweep(doc: Any, *, base_dir: str | os.PathLike[str] | None = None, def
     figures = _flag(reports.get("figures", False), where=_where("reports", "figures"), field="reports.figures")
     max_figures = _count(reports.get("max_figures", 16), where=_where("reports", "max_figures"), least=0,
                          field="reports.max_figures")
+    settings_grid = len(cg) * len(gravity or g or (None,)) * len(servo or (None,))
+    SWEEP_CASES.check(case_count(robots, trajectories, perturbations, settings=settings_grid, rt=rt,
+                                 derivatives=len(derivatives)), what="sweep spec", field="trajectories")
     return SweepSpec(name=name.strip(), robots=robots, trajectories=trajectories, perturbations=perturbations,
                      cg=cg, rt=rt, gravity=gravity, g=g, servo=servo, methods=methods, references=references,
                      derivatives=tuple(derivatives),
@@ -327,6 +339,7 @@ def _servo(value: Any) -> tuple[Servo, ...] | None:
     omega = values_field(value.get("omega_n", base.omega_n), where=f"{where}.omega_n")
     zeta = values_field(value.get("zeta", base.zeta), where=f"{where}.zeta")
     ff = values_field(value.get("feedforward", base.feedforward), where=f"{where}.feedforward")
+    SWEEP_CASES.check(grid_size((len(omega), len(zeta), len(ff))), what=f"{where}: its grid", field="settings.servo")
     out = []
     for w, z, f in itertools.product(omega, zeta, ff):
         _flag(f, where=f"{where}.feedforward", field="settings.servo")
@@ -336,6 +349,36 @@ def _servo(value: Any) -> tuple[Servo, ...] | None:
         except SettingsError as exc:
             raise SettingsError(f"{where}: {exc}", field="settings.servo") from None
     return tuple(out)
+
+
+def case_count(robots: Sequence[RobotEntry], trajectories: Sequence[TrajectoryEntry],
+               perturbations: Sequence[PerturbationEntry], *, settings: int, rt: Sequence[float | None],
+               derivatives: int) -> int:
+    """How many cases a sweep has, counted from its parts without building any (before any work): per
+    robot, its trajectories (grid points times random draws, times the derivative schemes for a CSV) x
+    perturbations (scale grids, random draws) x the settings grid (``settings``: cg x gravity x servo) x rt
+    (the paper's arms only, known here by name)."""
+    def trajectories_of(entry: TrajectoryEntry) -> int:
+        count = 1
+        if entry.template.get("kind") == "random-fourier":
+            counts = dict(entry.vary).get("count", (entry.template.get("count", 1),))
+            count = max([int(c) for c in counts if isinstance(c, int) and not isinstance(c, bool)] or [1])
+        elif entry.template.get("kind") == "csv":
+            count = derivatives
+        return grid_size(len(v) for _, v in entry.vary) * count
+
+    def perturbations_of(p: PerturbationEntry) -> int:
+        if p.kind == "scale":
+            return len(p.mass) * (1 if p.inertia == "mass" else len(p.inertia))
+        return p.count if p.kind == "random" else 1
+
+    per_robot = sum(perturbations_of(p) for p in perturbations) * settings
+    paper = set(PAPER_ROBOTS) | {"2r", "6r2t"}
+    total = 0
+    for robot in robots:
+        n = sum(trajectories_of(e) for e in trajectories if e.robots is None or robot.label in e.robots)
+        total += n * per_robot * (len(rt) if robot.label in paper else 1)
+    return total
 
 
 def _cg(value: Any, i: int) -> int:
@@ -424,6 +467,7 @@ def _trajectory_entry(value: Any, i: int, base: Path, robot_labels: Sequence[str
         vary.append((str(key), values_field(vary_doc[key], where=f"{where}.vary.{key}")))
     entry = TrajectoryEntry(index=i, template=template, base_dir=str(entry_base), vary=tuple(vary), robots=robots,
                             label=label or str(template.get("name", kind)))
+    SWEEP_CASES.check(grid_size(len(v) for _, v in entry.vary), what=f"{where}.vary: its grid", field="trajectories")
     for point in grid_points(entry):  # every point of the grid must be a valid spec (robot-free checks)
         check_template(point, kind=kind, where=where, base_dir=entry_base)
     return entry
@@ -454,7 +498,10 @@ def check_template(point: Mapping[str, Any], *, kind: Any, where: str, base_dir:
     spec = dict(point)
     if kind in PAPER_KINDS:
         if "fv" in spec:
-            _number(spec.pop("fv"), where=f"{where}.fv", positive=True)
+            fv = _number(spec.pop("fv"), where=f"{where}.fv", positive=True)
+            if fv > MAX_FV:
+                raise SettingsError(f"{where}.fv: {fv:g} 1/s is beyond the {MAX_FV:g} 1/s dynval accepts "
+                                    "(samples at least 1 microsecond apart)", field="trajectories")
     elif kind == "random-fourier":
         _random_fourier_fields(spec, where=where)
         return
@@ -471,15 +518,21 @@ def _random_fourier_fields(spec: Mapping[str, Any], *, where: str) -> dict[str, 
         if key not in spec:
             raise SettingsError(f"{where}: random-fourier needs {key!r}", field="trajectories")
     out["seed"] = _count(spec["seed"], where=f"{where}.seed", least=0, field="trajectories")
-    out["count"] = _count(spec["count"], where=f"{where}.count")
-    out["harmonics"] = _count(spec["harmonics"], where=f"{where}.harmonics")
+    out["count"] = SWEEP_CASES.check(_count(spec["count"], where=f"{where}.count"), what=f"{where}.count",
+                                     field="trajectories")
+    out["harmonics"] = HARMONICS.check(_count(spec["harmonics"], where=f"{where}.harmonics"),
+                                       what=f"{where}.harmonics", field="trajectories")
     out["amplitude"] = _amplitude(spec["amplitude"], where=f"{where}.amplitude")
     exclude = spec.get("exclude", [])
     out["exclude"] = tuple(str(x) for x in (_list(exclude, where=f"{where}.exclude", allow_scalar=True)
                                            if exclude != [] else []))
     for key in ("base_frequency", "duration"):
         out[key] = _number(spec[key], where=f"{where}.{key}", positive=True)
-    out["samples"] = _count(spec["samples"], where=f"{where}.samples", least=3, field="trajectories")
+    if out["duration"] > MAX_TIME:
+        raise SettingsError(f"{where}.duration: {out['duration']:g} s is beyond the {MAX_TIME:g} s dynval accepts",
+                            field="trajectories")
+    out["samples"] = SAMPLES.check(_count(spec["samples"], where=f"{where}.samples", least=3, field="trajectories"),
+                                   what=f"{where}.samples", field="trajectories")
     offset = spec.get("offset")
     if offset is not None and not isinstance(offset, Mapping):
         raise SettingsError(f"{where}.offset must map joint names to numbers (rad or m)", field="trajectories")
@@ -549,7 +602,8 @@ def _perturbation_entry(value: Any, i: int) -> PerturbationEntry:
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise SettingsError(f"{where}.seed must be a whole number >= 0 (random draws need a seed), got {seed!r}",
                                 field="perturbations")
-        count = _count(value.get("count"), where=f"{where}.count")
+        count = SWEEP_CASES.check(_count(value.get("count"), where=f"{where}.count"), what=f"{where}.count",
+                                  field="perturbations")
         mass = _distribution(value.get("mass"), where=f"{where}.mass")
         inertia_doc = value.get("inertia")
         inertia = "mass" if inertia_doc == "mass" else _distribution(inertia_doc, where=f"{where}.inertia")

@@ -16,6 +16,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from ..errors import TrajectoryError
+from ..limits import MAX_ACCELERATION, MAX_COORDINATE, MAX_SPEED, MAX_TIME, SAMPLES
 from ..settings import load_from_spec
 from . import Samples
 from .derivatives import paper_fd
@@ -51,11 +52,19 @@ def name_field(spec: Mapping[str, Any], *, kind: str, default: str) -> str:
     return name.strip()
 
 
-def positive_number(value: Any, *, what: str) -> float:
+def positive_number(value: Any, *, what: str, limit: float | None = None, unit: str = "") -> float:
+    """``value`` as a float in (0, ``limit``] (a TrajectoryError naming ``what`` otherwise)."""
     x = finite_number(value, what=what, field=what)
     if x <= 0:
         raise TrajectoryError(f"{what} must be positive, got {value!r}", field=what)
+    if limit is not None and x > limit:
+        raise TrajectoryError(f"{what}: {x:g} {unit} is beyond the {limit:g} {unit} dynval accepts", field=what)
     return x
+
+
+def duration_field(value: Any) -> float:
+    """A trajectory's ``duration`` (s): positive, at most :data:`~dynval.limits.MAX_TIME`."""
+    return positive_number(value, what="duration", limit=MAX_TIME, unit="s")
 
 
 def sample_count(value: Any, *, kind: str) -> int:
@@ -65,7 +74,7 @@ def sample_count(value: Any, *, kind: str) -> int:
     n = int(value)
     if n < 3:
         raise TrajectoryError(f"{kind} trajectory: needs at least three samples, got {n}", field="samples")
-    return n
+    return SAMPLES.check(n, what=f"{kind} trajectory", error=TrajectoryError, field="samples")
 
 
 def samplings_field(spec: Mapping[str, Any], *, kind: str) -> tuple[str, ...]:
@@ -145,14 +154,33 @@ def check_limits(jmap: JointMap, theta: np.ndarray, v: np.ndarray | None, *, nam
     return [text for _, _, text in messages]
 
 
+def check_range(x: np.ndarray, jmap: JointMap, *, what: str, limit: float, unit: str, name: str) -> None:
+    """Refuse values beyond ``limit`` in an (N, nv) array (``unit`` per joint: rad or m, then ``unit``),
+    naming the joint and the sample k: beyond it the dynamics' products overflow float64."""
+    big = np.abs(x) > limit
+    if np.any(big):
+        i, j = (int(c) for c in np.argwhere(big)[0])
+        joint = jmap.joints[j]
+        raise TrajectoryError(f"trajectory {name!r}: {what} of joint {joint.name!r} at k = {i} is "
+                              f"{float(x[i, j]):.6g} {joint.unit}{unit}, beyond the {limit:g} dynval accepts",
+                              joint=joint.name, k=i)
+
+
 def joint_samples(jmap: JointMap, *, name: str, sampling: str, t: np.ndarray, theta: np.ndarray,
                   v: np.ndarray, a: np.ndarray, **fields: Any) -> Samples:
     """Samples in ``joint`` coordinates from joint coordinates theta (N, nv), v, a (N, nv); ``fields``: more
-    :class:`Samples` fields (kind, derivatives, warnings, motion)."""
+    :class:`Samples` fields (kind, derivatives, warnings, motion).
+
+    Raises:
+        TrajectoryError: a value that is not finite, or beyond :data:`~dynval.limits.MAX_COORDINATE`,
+            :data:`~dynval.limits.MAX_SPEED` or :data:`~dynval.limits.MAX_ACCELERATION`.
+    """
     n = len(t)
     k = np.arange(n)
-    for label, arr in (("position", theta), ("velocity", v), ("acceleration", a)):
+    for label, arr, limit, unit in (("position", theta, MAX_COORDINATE, ""), ("velocity", v, MAX_SPEED, "/s"),
+                                    ("acceleration", a, MAX_ACCELERATION, "/s^2")):
         check_finite(arr, jmap, what=label, name=name, k=k)
+        check_range(np.asarray(arr, dtype=float), jmap, what=label, limit=limit, unit=unit, name=name)
     return Samples(name=name, sampling=sampling, k=k, t=np.asarray(t, dtype=float),
                    q=jmap.configuration(theta), v=np.asarray(v, dtype=float), a=np.asarray(a, dtype=float),
                    a_defined=np.ones(n, dtype=bool), coordinates="joint", theta=np.asarray(theta, dtype=float),

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import csv
 import io
+import re
 from dataclasses import dataclass
 from decimal import Decimal, InvalidOperation
 from pathlib import Path
@@ -24,7 +25,9 @@ from typing import Any, Collection, Iterator, Mapping, Sequence
 
 import numpy as np
 
+from ..documents import read_regular_file
 from ..errors import SettingsError, TrajectoryError
+from ..limits import MAX_TIME, SAMPLES
 from . import Samples
 from .common import check_fields, check_limits, joint_samples, load_field, name_field, require
 from .derivatives import SCHEMES, piecewise
@@ -50,6 +53,38 @@ def _rows(text: str) -> Iterator[list[str]]:
             if r and any(c.strip() for c in r) and not r[0].lstrip().startswith("#"))
 
 
+_NAME_LIKE = re.compile(r"[A-Za-z_][A-Za-z0-9_.:/-]{0,63}")
+
+
+def column_label(header: Sequence[str], c: int) -> str:
+    """How an error names column ``c``: its header name quoted when it looks like a name, else its number.
+
+    A CSV may be a file a spec points at, not one the user wrote: its cells are never echoed in an error,
+    and a header cell only when it is a short name (a joint, ``t``, ``qd:...``), not arbitrary text.
+    """
+    name = header[c]
+    return repr(name) if _NAME_LIKE.fullmatch(name) else f"{c + 1} (its header is not a name)"
+
+
+def _check_row_count(text: str, *, source: str) -> None:
+    """Refuse more data lines than :data:`~dynval.limits.SAMPLES` allows, counted before any is parsed (line by
+    line without copying the text, stopping past the limit)."""
+    limit = SAMPLES.value()
+    if text.count("\n") <= limit + 1:
+        return
+    lines, start = 0, 0
+    while start < len(text):
+        end = text.find("\n", start)
+        end = len(text) if end < 0 else end
+        line = text[start:end].strip()
+        start = end + 1
+        if line and not line.startswith("#"):
+            lines += 1
+            if lines > limit + 1:
+                raise TrajectoryError(f"{source}: more than {limit:,} rows, the limit of samples ({SAMPLES.how()})",
+                                      limit=limit)
+
+
 def csv_header(text: str) -> list[str]:
     """The column names of a CSV text (its first row that is not blank or a comment; [] when empty)."""
     return [c.strip() for c in next(_rows(text), [])]
@@ -57,8 +92,9 @@ def csv_header(text: str) -> list[str]:
 
 def parse_csv(text: str, *, source: str, time: str = "t", columns: Collection[str] | None = None,
               relative_time: bool = False) -> CsvTable:
-    """Parse the CSV text; checks the shape (the time column present, numbers, >= 3 rows, times strictly
-    increasing: a repeated time is named a duplicated sample).
+    """Parse the CSV text; checks the shape (the time column present, numbers, >= 3 rows and at most
+    :data:`~dynval.limits.SAMPLES`, times strictly increasing (a repeated time is named a duplicated sample)
+    and within :data:`~dynval.limits.MAX_TIME`). No cell's content is repeated in an error (:func:`column_label`).
 
     Args:
         time: the time column's name (s; ``t`` in dynval's own files).
@@ -70,24 +106,25 @@ def parse_csv(text: str, *, source: str, time: str = "t", columns: Collection[st
     Raises:
         TrajectoryError: naming the column (``joint``) and/or the data row ``k``.
     """
+    _check_row_count(text, source=source)
     rows = list(_rows(text))
     if not rows:
         raise TrajectoryError(f"{source}: the CSV is empty")
     header = [c.strip() for c in rows[0]]
     seen: set[str] = set()
-    for name in header:
+    for c, name in enumerate(header):
         if not name:
-            raise TrajectoryError(f"{source}: the header has an empty column name")
+            raise TrajectoryError(f"{source}: the header has an empty column name (column {c + 1})")
         if name in seen:
-            raise TrajectoryError(f"{source}: column {name!r} appears twice", joint=name)
+            raise TrajectoryError(f"{source}: column {column_label(header, c)} appears twice", joint=name, column=c)
         seen.add(name)
     if time not in header:
         raise TrajectoryError(f"{source}: no {time!r} column (time in s)")
     wanted = list(header) if columns is None else [time] + [c for c in columns if c != time]
     missing = [c for c in wanted if c not in seen]
     if missing:
-        raise TrajectoryError(f"{source}: no column {missing[0]!r} (the header has {', '.join(header)})",
-                              joint=missing[0])
+        shown = ", ".join(column_label(header, c) for c in range(len(header)))
+        raise TrajectoryError(f"{source}: no column {missing[0]!r} (the header has {shown})", joint=missing[0])
     index = [header.index(c) for c in wanted]
     data = rows[1:]
     if len(data) < 3:
@@ -107,19 +144,24 @@ def parse_csv(text: str, *, source: str, time: str = "t", columns: Collection[st
                 else:
                     values[k, c] = float(cell)
             except (ValueError, InvalidOperation):
-                raise TrajectoryError(f"{source}: column {wanted[c]!r} at k = {k}: {cell!r} is not a "
-                                      "number", joint=wanted[c], k=k) from None
+                raise TrajectoryError(f"{source}: column {column_label(header, h)} at k = {k} is not a number",
+                                      joint=wanted[c], column=h, k=k) from None
             if not np.isfinite(values[k, c]):
-                raise TrajectoryError(f"{source}: column {wanted[c]!r} is not finite at k = {k} "
-                                      f"({cell!r})", joint=wanted[c], k=k)
+                raise TrajectoryError(f"{source}: column {column_label(header, h)} is not finite at k = {k}",
+                                      joint=wanted[c], column=h, k=k)
     table = {name: values[:, c] for c, name in enumerate(wanted)}
     t = table.pop(time)
+    late = np.abs(t) > MAX_TIME
+    if np.any(late):
+        k = int(np.argmax(late))
+        raise TrajectoryError(f"{source}: t = {float(t[k]):.6g} s at k = {k} is beyond the {MAX_TIME:g} s dynval "
+                              "accepts", k=k)
     steps = np.diff(t)
     if np.any(steps <= 0):
         k = int(np.argmax(steps <= 0)) + 1
         what = "a duplicated sample" if t[k] == t[k - 1] else "time goes back"
-        raise TrajectoryError(f"{source}: t is not strictly increasing at k = {k} (t = {t[k - 1]!r} then "
-                              f"{t[k]!r}: {what})", k=k)
+        raise TrajectoryError(f"{source}: t is not strictly increasing at k = {k} (t = {float(t[k - 1])!r} then "
+                              f"{float(t[k])!r}: {what})", k=k)
     return CsvTable(t=t, columns=table)
 
 
@@ -163,15 +205,9 @@ def decimal_resolution(cells: Sequence[str], *, grid: bool = False) -> float:
 
 
 def read_csv_file(path: Path) -> str:
-    """The text of a CSV file (size-limited, UTF-8)."""
+    """The text of a CSV file (a regular file of at most :data:`MAX_BYTES`, UTF-8)."""
     try:
-        size = path.stat().st_size
-        if size > MAX_BYTES:
-            raise TrajectoryError(f"{path.name}: {size} bytes is larger than the {MAX_BYTES}-byte limit",
-                                  path=str(path))
-        return path.read_text(encoding="utf-8-sig")
-    except OSError as exc:
-        raise TrajectoryError(f"{path}: cannot read: {exc.strerror}", path=str(path)) from None
+        return read_regular_file(path, limit=MAX_BYTES, error=TrajectoryError).decode("utf-8-sig")
     except UnicodeDecodeError:
         raise TrajectoryError(f"{path.name}: not UTF-8 text", path=str(path)) from None
 
@@ -196,6 +232,8 @@ class CsvSpec:
         path = Path(raw)
         if not path.is_absolute() and base_dir is not None:
             path = base_dir / path
+        if not path.name or raw.rstrip().endswith(("/", "\\")) or path.name in (".", ".."):
+            raise TrajectoryError(f"{KIND} trajectory: path {raw!r} names a folder, not a CSV file", field="path")
         scheme = spec.get("derivatives")
         if scheme is not None and scheme not in SCHEMES:
             raise TrajectoryError(f"{KIND} trajectory: unknown derivatives {scheme!r} (choose {', '.join(SCHEMES)})",
@@ -223,7 +261,15 @@ def samples_from_table(robot, table: CsvTable, *, name: str, derivatives: str | 
     if scheme not in SCHEMES:
         raise SettingsError(f"unknown derivatives scheme {scheme!r}: choose {', '.join(SCHEMES)}", scheme=scheme)
     jmap = JointMap.from_model(robot.model, robot_name=robot.name)
-    positions = [c for c in table.columns if ":" not in c]
+    header = list(table.columns)
+    for c, col in enumerate(header):
+        joint = col.partition(":")[2] if ":" in col else col
+        if joint not in jmap.names and jmap.follower(joint) is None and (
+                ":" not in col or col.partition(":")[0] in ("qd", "qdd")):
+            shown = repr(joint) if _NAME_LIKE.fullmatch(joint) else f"in column {column_label(header, c)}"
+            raise TrajectoryError(f"{source}: unknown joint {shown} (the robot {robot.name!r} has "
+                                  f"{', '.join(jmap.names)})", joint=joint, column=c)
+    positions = [c for c in header if ":" not in c]
     jmap.check_names(positions, what=f"{source}: position columns")
     given: dict[str, dict[str, np.ndarray]] = {"qd": {}, "qdd": {}}
     for col, values in table.columns.items():
@@ -231,10 +277,8 @@ def samples_from_table(robot, table: CsvTable, *, name: str, derivatives: str | 
             continue
         prefix, _, joint = col.partition(":")
         if prefix not in given:
-            raise TrajectoryError(f"{source}: column {col!r}: unknown prefix {prefix!r} (qd: or qdd:)", joint=col)
-        if joint not in jmap.names and jmap.follower(joint) is None:
-            raise TrajectoryError(f"{source}: column {col!r}: unknown joint {joint!r} (the robot "
-                                  f"{robot.name!r} has {', '.join(jmap.names)})", joint=joint)
+            raise TrajectoryError(f"{source}: column {column_label(header, header.index(col))}: unknown prefix "
+                                  "(qd: or qdd:)", joint=col, column=header.index(col))
         given[prefix][joint] = values
     n = len(table.t)
     theta = np.empty((n, jmap.nv))

@@ -20,12 +20,15 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..errors import TrajectoryError
+from ..limits import HARMONICS
 from . import Samples
-from .common import (analytic_samplings, check_fields, load_field, name_field, positive_number, require, sample_count,
-                     samplings_field, time_grid)
+from .common import (analytic_samplings, check_fields, duration_field, load_field, name_field, positive_number,
+                     require, sample_count, samplings_field, time_grid)
 from .joints import JointMap
 
 KIND = "fourier"
+#: Sines (and as many cosines) evaluated at once: rows of samples x harmonics, ~8 MB each.
+_BLOCK_VALUES = 1 << 20
 FIELDS = ("kind", "name", "duration", "samples", "base_frequency", "offset", "a", "b", "samplings", "load")
 
 
@@ -40,6 +43,8 @@ def _coefficients(value: Any, *, what: str) -> dict[str, tuple[float, ...]]:
             coeffs = [coeffs]
         if not isinstance(coeffs, (list, tuple)):
             raise TrajectoryError(f"{KIND} trajectory: {what}[{joint!r}] must be a list of numbers", joint=str(joint))
+        HARMONICS.check(len(coeffs), what=f"{KIND} trajectory: {what}[{joint!r}]", error=TrajectoryError,
+                        joint=str(joint))
         row = []
         for c in coeffs:
             if isinstance(c, bool) or not isinstance(c, (int, float)) or not np.isfinite(c):
@@ -73,7 +78,7 @@ class FourierSpec:
         if not isinstance(offset, Mapping):
             raise TrajectoryError(f"{KIND} trajectory: offset must map joint names to numbers", field="offset")
         return cls(name=name_field(spec, kind=KIND, default="fourier"),
-                   duration=positive_number(require(spec, "duration", kind=KIND), what="duration"),
+                   duration=duration_field(require(spec, "duration", kind=KIND)),
                    samples=sample_count(require(spec, "samples", kind=KIND), kind=KIND),
                    base_frequency=positive_number(require(spec, "base_frequency", kind=KIND),
                                                   what="base_frequency"),
@@ -142,9 +147,14 @@ def fourier_series(t: np.ndarray, offset: np.ndarray, a: np.ndarray, b: np.ndarr
         zeros = np.zeros((len(t), len(offset)))
         return np.broadcast_to(offset, zeros.shape).copy(), zeros, zeros.copy()
     w = wf * np.arange(1, n_h + 1)  # (L,)
-    s = np.sin(np.outer(t, w))  # (N, L)
-    c = np.cos(np.outer(t, w))
-    pos = offset[None, :] + s @ (a / w).T - c @ (b / w).T
-    vel = c @ a.T + s @ b.T
-    acc = -s @ (a * w).T + c @ (b * w).T
+    pos = np.empty((len(t), len(offset)))
+    vel, acc = np.empty_like(pos), np.empty_like(pos)
+    rows = max(1, _BLOCK_VALUES // n_h)  # (rows, L) sines and cosines at a time: bounded memory
+    for start in range(0, len(t), rows):
+        sl = slice(start, start + rows)
+        s = np.sin(np.outer(t[sl], w))  # (rows, L)
+        c = np.cos(np.outer(t[sl], w))
+        pos[sl] = offset[None, :] + s @ (a / w).T - c @ (b / w).T
+        vel[sl] = c @ a.T + s @ b.T
+        acc[sl] = -s @ (a * w).T + c @ (b * w).T
     return pos, vel, acc

@@ -21,8 +21,8 @@ import numpy as np
 
 from ..errors import TrajectoryError
 from . import Samples
-from .common import (analytic_samplings, check_fields, load_field, name_field, positive_number, require, sample_count,
-                     samplings_field, time_grid)
+from .common import (analytic_samplings, check_fields, duration_field, load_field, name_field, require,
+                     sample_count, samplings_field, time_grid)
 from .joints import JointMap
 
 KIND = "quintic"
@@ -53,7 +53,7 @@ class QuinticSpec:
     def from_dict(cls, spec: Mapping[str, Any], *, base_dir: Path | None = None) -> "QuinticSpec":
         check_fields(spec, FIELDS, kind=KIND)
         return cls(name=name_field(spec, kind=KIND, default="quintic"),
-                   duration=positive_number(require(spec, "duration", kind=KIND), what="duration"),
+                   duration=duration_field(require(spec, "duration", kind=KIND)),
                    samples=sample_count(require(spec, "samples", kind=KIND), kind=KIND),
                    start=_joint_dict(require(spec, "start", kind=KIND), what="start"),
                    goal=_joint_dict(require(spec, "goal", kind=KIND), what="goal"),

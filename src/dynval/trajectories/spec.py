@@ -19,6 +19,8 @@ import os
 from pathlib import Path
 from typing import Any, Mapping
 
+import numpy as np
+
 from ..documents import SUFFIXES, read_document
 from ..errors import TrajectoryError
 from . import Samples
@@ -90,6 +92,9 @@ def resolve_trajectory(trajectory: str | os.PathLike[str] | Mapping[str, Any] | 
     path = Path(text)
     if path.is_file():
         return load_spec(path)
+    if path.exists():  # a FIFO, a device or a folder: not read (it could block or never end)
+        kind = "a folder" if path.is_dir() else "not a regular file"
+        raise TrajectoryError(f"trajectory {text!r} is {kind}: give a .csv, .json or .yaml file", path=text)
     if path.suffix.lower() in (".csv", *SPEC_SUFFIXES):
         raise TrajectoryError(f"trajectory file {text!r} does not exist", path=text)
     raise TrajectoryError(f"trajectory {text!r} is neither a name ({', '.join(NAMED)}) nor a "
@@ -122,6 +127,15 @@ def build_trajectory(robot, trajectory: str | os.PathLike[str] | Mapping[str, An
         from .closed_loop import actuated_view, close_samplings
 
         view, actuated = actuated_view(robot)
-        samplings = spec.sample(view, allow_limits=allow_limits, derivatives=derivatives)
+        with _overflow_checked():
+            samplings = spec.sample(view, allow_limits=allow_limits, derivatives=derivatives)
         return close_samplings(robot, view, actuated, samplings, allow_limits=allow_limits)
-    return spec.sample(robot, allow_limits=allow_limits, derivatives=derivatives)
+    with _overflow_checked():
+        return spec.sample(robot, allow_limits=allow_limits, derivatives=derivatives)
+
+
+def _overflow_checked():
+    """numpy's floating-point warnings off while a spec is sampled: a user's numbers may overflow there
+    (a tiny duration, a huge amplitude), and every sample is then checked and refused by name instead
+    (:func:`dynval.trajectories.common.joint_samples`: finite and within range)."""
+    return np.errstate(over="ignore", invalid="ignore", divide="ignore")

@@ -24,6 +24,12 @@ from .tree import Tree, link_of, parse_urdf
 # The model: generated functions for one URDF
 # --------------------------------------------------------------------------------------------------
 
+#: The generated code on bounded inputs (finite URDF numbers, samples within dynval.limits) cannot overflow or
+#: divide by zero: if it does, that is a defect, raised (FloatingPointError) rather than a numpy warning and a
+#: non-finite torque (underflow to zero is harmless and stays quiet).
+_DEFECT_IF_NOT_FINITE = np.errstate(over="raise", invalid="raise", divide="raise", under="ignore")
+
+
 @dataclass(frozen=True, eq=False)
 class LagrangeModel:
     """The generated dynamics of one URDF, in the URDF's own coordinate order (``tree.coordinates``).
@@ -46,6 +52,7 @@ class LagrangeModel:
     def n(self) -> int:
         return len(self.tree.coordinates)
 
+    @_DEFECT_IF_NOT_FINITE
     def dynamics(self, c: np.ndarray, s: np.ndarray, x: np.ndarray, qd: np.ndarray,
                  gravity: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """M (N, n, n), C(q, qd) qd (N, n) and g(q) (N, n) (SI; the URDF's coordinate order).
@@ -66,6 +73,7 @@ class LagrangeModel:
                 whole[sl] = p
         return out
 
+    @_DEFECT_IF_NOT_FINITE
     def frame(self, link: str, c: np.ndarray, s: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World origin (N, 3) of ``link`` (m) and its Jacobian d p / d q (N, 3, n).
 
@@ -82,6 +90,7 @@ class LagrangeModel:
                 J[:, :, k] = np.cross(Z[:, k], p - O[:, k])
         return p, J
 
+    @_DEFECT_IF_NOT_FINITE
     def points(self, c: np.ndarray, s: np.ndarray, x: np.ndarray, qd: np.ndarray
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The point links' origins (``namespace["POINTS"]`` order; see :func:`generate_source`):

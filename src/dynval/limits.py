@@ -1,0 +1,143 @@
+"""The stated limits of what dynval takes from a user, checked before any work starts.
+
+Two kinds:
+
+* **Sizes** (:data:`SAMPLES`, :data:`HARMONICS`, :data:`SWEEP_CASES`): how much work one input may ask
+  for. Each has a default that a laptop runs in minutes, and can be raised where raising is sane, by a
+  command-line option or an environment variable of the same name (the option sets the variable for the
+  run, so that a sweep's worker processes see it too). A refusal says the limit and how to raise it.
+* **Ranges** of physical numbers given outside the URDF (:data:`MAX_GRAVITY`, :data:`MAX_FORCE`,
+  :data:`MAX_TIME`, :data:`MAX_SERVO_RATE`): finite is not enough, since products of such numbers overflow
+  float64 (``--gravity 1e308,0,0`` times a mass) or make an integration endless (a servo loop at 1e8 rad/s).
+  The bounds are far beyond any machine dynval is for, and below where float64 arithmetic on them fails.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from typing import Any, Iterable
+
+from .errors import DynvalError, SettingsError
+
+#: Largest gravity magnitude, m/s^2 (1000 g: centrifuge tests; the paper's arm uses 9.81).
+MAX_GRAVITY = 1e4
+#: Largest force magnitude given as a load or the paper's RT, N.
+MAX_FORCE = 1e12
+#: Longest duration or latest time of a trajectory, s (~32 years).
+MAX_TIME = 1e9
+#: Largest joint coordinate (rad or m), speed (per s) and acceleration (per s^2) of a trajectory's samples:
+#: far beyond any arm, and small enough that the dynamics' products of them stay finite in float64.
+MAX_COORDINATE = 1e9
+MAX_SPEED = 1e6
+MAX_ACCELERATION = 1e12
+#: Largest servo loop rate omega_n * max(1, zeta), rad/s: beyond it the PD loop is stiffer than the
+#: aba-servo integration finishes in reasonable time (measured on the paper's arm: 20 rad/s 14 s,
+#: 1e4 rad/s 41 s, 1e5 rad/s > 300 s).
+MAX_SERVO_RATE = 1e4
+
+
+@dataclass(frozen=True)
+class SizeLimit:
+    """A size limit: ``default``, raised by ``option`` (CLI) or ``env`` (environment), ``unit`` as said."""
+
+    name: str
+    default: int
+    option: str
+    env: str
+    unit: str
+
+    def value(self) -> int:
+        """The limit in force: ``$env`` when it holds a whole number >= 1, else the default."""
+        text = os.environ.get(self.env, "")
+        try:
+            value = int(text)
+        except ValueError:
+            return self.default
+        return value if value >= 1 else self.default
+
+    def check(self, count: int, *, what: str, error: type[DynvalError] = SettingsError, **data: Any) -> int:
+        """``count`` if it is within the limit, else ``error`` saying the limit and how to raise it."""
+        limit = self.value()
+        if count > limit:
+            raise error(f"{what}: {count:,} {self.unit} is more than the limit of {limit:,} (raise it with "
+                        f"{self.option} N or ${self.env})", limit=limit, count=count, **data)
+        return count
+
+    def raise_to(self, value: int) -> None:
+        """Set the limit for this process and the processes it starts (what ``option`` does)."""
+        os.environ[self.env] = str(int(value))
+
+
+#: Samples of one trajectory (a spec's ``samples``, a CSV's rows): every reference and method holds a few
+#: arrays of this length per quantity, and series.csv one line per sample and series.
+SAMPLES = SizeLimit("samples", 1_000_000, "--max-samples", "DYNVAL_MAX_SAMPLES", "samples")
+#: Fourier harmonics of one joint (a spec's ``a``/``b`` lists, a random-fourier ``harmonics``): the series
+#: is evaluated as (samples x harmonics) arrays.
+HARMONICS = SizeLimit("harmonics", 1_000, "--max-harmonics", "DYNVAL_MAX_HARMONICS", "harmonics")
+#: Cases of one sweep (the product of its grids and draws), counted before any case is built.
+SWEEP_CASES = SizeLimit("sweep cases", 100_000, "--max-cases", "DYNVAL_MAX_CASES", "cases")
+
+SIZE_LIMITS = (SAMPLES, HARMONICS, SWEEP_CASES)
+
+
+def grid_size(lengths: Iterable[int]) -> int:
+    """The number of points of a grid with these axis lengths (exact integer product, no allocation)."""
+    return math.prod(int(n) for n in lengths)
+
+
+def check_magnitude(values: Iterable[float], *, limit: float, what: str, unit: str,
+                    error: type[DynvalError] = SettingsError, **data: Any) -> None:
+    """Refuse a vector (or a number) whose size exceeds ``limit`` (``unit``), computed without overflow."""
+    values = [float(v) for v in values]
+    if not all(math.isfinite(v) for v in values):
+        raise error(f"{what} must be finite numbers, got {', '.join(repr(v) for v in values)}", **data)
+    size = math.hypot(*values)  # exact scaling: no overflow for any finite components
+    if size > limit:
+        raise error(f"{what}: {size:.6g} {unit} is beyond the {limit:g} {unit} dynval accepts", **data)
+
+
+def add_options(parser, *limits: SizeLimit) -> None:
+    """Add ``--max-samples N`` (etc.) for ``limits`` to an argparse parser (applied by :func:`apply_options`)."""
+    for limit in limits:
+        parser.add_argument(limit.option, default=None, metavar="N", dest=_dest(limit),
+                            help=f"the most {limit.unit} one input may ask for (default {limit.default:,}; "
+                                 f"also ${limit.env})")
+
+
+def snapshot() -> dict[str, str | None]:
+    """The limits' environment entries as they are now (for :func:`restore`)."""
+    return {limit.env: os.environ.get(limit.env) for limit in SIZE_LIMITS}
+
+
+def apply_options(args) -> None:
+    """Raise the limits the parsed ``args`` give (:func:`add_options`).
+
+    Raises:
+        SettingsError: a value that is not a whole number >= 1.
+    """
+    for limit in SIZE_LIMITS:
+        text = getattr(args, _dest(limit), None)
+        if text is None:
+            continue
+        try:
+            value = int(str(text).replace("_", ""))
+        except ValueError:
+            value = 0
+        if value < 1:
+            raise SettingsError(f"{limit.option} must be a whole number >= 1, got {text!r}", option=limit.option)
+        limit.raise_to(value)
+
+
+def restore(before: dict[str, str | None]) -> None:
+    """Put the limits' environment entries back as :func:`snapshot` found them."""
+    for env, value in before.items():
+        if value is None:
+            os.environ.pop(env, None)
+        else:
+            os.environ[env] = value
+
+
+def _dest(limit: SizeLimit) -> str:
+    return limit.option.lstrip("-").replace("-", "_")
