@@ -20,7 +20,7 @@ import yaml
 
 CORPUS = Path(__file__).parent / "bad_inputs"
 MANIFEST = yaml.safe_load((CORPUS / "manifest.yaml").read_text(encoding="utf-8"))
-NOT_CASES = {"manifest.yaml", "README.md"}
+NOT_CASES = {"manifest.yaml", "README.md", "round2"}  # round2/: tests/test_bad_inputs_round2.py
 for _entry in MANIFEST:  # a test id per case: the file name, or the case's words
     _entry["_id"] = _entry.get("file") or re.sub(r"\W+", "_", _entry["case"]).strip("_")
 
