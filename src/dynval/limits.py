@@ -61,9 +61,13 @@ class SizeLimit:
         """``count`` if it is within the limit, else ``error`` saying the limit and how to raise it."""
         limit = self.value()
         if count > limit:
-            raise error(f"{what}: {count:,} {self.unit} is more than the limit of {limit:,} (raise it with "
-                        f"{self.option} N or ${self.env})", limit=limit, count=count, **data)
+            raise error(f"{what}: {count:,} {self.unit} is more than the limit of {limit:,} ({self.how()})",
+                        limit=limit, count=count, **data)
         return count
+
+    def how(self) -> str:
+        """How to raise the limit, for a message."""
+        return f"raise it with {self.option} N or ${self.env}"
 
     def raise_to(self, value: int) -> None:
         """Set the limit for this process and the processes it starts (what ``option`` does)."""

@@ -105,7 +105,7 @@
   class: 4
   setup: csv-5000-rows
   command: validate paper-2r --trajectory rows.csv --out {new} --references rnea --max-samples 1000
-  words: [rows.csv, "limit of 1,000", --max-samples]
+  words: [rows.csv, "more than 1,000 rows", --max-samples]
 - file: sweep_grid_1e8.yaml
   case: a sweep grid of 1e8 points
   class: 4
