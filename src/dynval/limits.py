@@ -25,8 +25,9 @@ from .errors import DynvalError, SettingsError
 MAX_GRAVITY = 1e4
 #: Largest force magnitude given as a load or the paper's RT, N.
 MAX_FORCE = 1e12
-#: Longest duration or latest time of a trajectory, s (~32 years).
-MAX_TIME = 1e9
+#: Longest duration or latest time of a trajectory, s (~317 years: a log's Unix timestamps, 1.7e9 s in
+#: 2024, fit; their float64 resolution there is 2.4e-7 s).
+MAX_TIME = 1e10
 #: Largest joint coordinate (rad or m), speed (per s) and acceleration (per s^2) of a trajectory's samples:
 #: far beyond any arm, and small enough that the dynamics' products of them stay finite in float64.
 MAX_COORDINATE = 1e9

@@ -165,7 +165,7 @@
   case: a repeated CSV time (printed np.float64(0.02))
   class: 8
   command: validate paper-2r --trajectory {file} --out {new} --references rnea
-  words: [not strictly increasing at k = 2, "(t = 0.02 then 0.02)"]
+  words: [not strictly increasing at k = 2, "t = 0.02 then 0.02"]
 - case: a CSV cell holding a secret (echoed in the error before)
   class: 8
   setup: secret-cell
