@@ -108,7 +108,8 @@ def test_huge_but_finite_values_never_give_an_inf_in_a_row():
     assert row.max_abs_error == pytest.approx(2e285, rel=1e-15) and row.k_at_max == 1
     assert row.rms_error == pytest.approx(2e285 / np.sqrt(3), rel=1e-12)
     assert row.rms_error == pytest.approx(float(np.sqrt(np.mean((errors / 1e285) ** 2))) * 1e285, rel=1e-12)
-    assert row.max_rel_error == pytest.approx(2e285 / 1e285)
+    # relative to the reference's largest |value| over the trajectory (k = 2 included: it exists there)
+    assert row.scale == 1e308 and row.max_rel_error == pytest.approx(2e285 / 1e308)
     dumps_json(row.to_dict())  # allow_nan=False: would raise on inf
 
 

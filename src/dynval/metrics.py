@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Literal, Sequence
+from typing import Any, Callable, Iterable, Literal, Sequence
 
 import numpy as np
 
@@ -28,6 +28,9 @@ Coordinates = Literal["absolute", "relative", "joint"]
 #: ``source`` of a reference's target series: the motion a simulation was asked to follow (``plan``); a
 #: target is compared with that reference's own series only (rows of kind ``target``).
 TARGET_SOURCE = "plan"
+#: ``variant`` of a target that is the samples' own motion (their speeds, accelerations, C and T): the
+#: trajectory a simulation was asked to follow (:mod:`dynval.scales` measures every simulated motion on it).
+PLAN_PATH = "path"
 
 #: Units as REPORT-SCHEMA.md spells them.
 UNITS = {"torque": "N*m", "force": "N", "inertia": "kg*m^2", "speed": "rad/s", "acceleration": "rad/s^2",
@@ -51,6 +54,10 @@ class Series:
             larger of the study's tolerance and this (a forward-dynamics target whose integration error
             is estimated, see :mod:`dynval.references.aba`); ``row_note`` says where the bar comes from.
         row_note: a note for every row that compares this series ("" for none).
+        informational: for a simulation's target, why its rows inform rather than judge ("" for rows that
+            judge): e.g. an open-loop replay over a whole motion, whose drift measures the arm's own
+            stability as much as the engine. A row comparing an informational series carries the reason
+            (``Row.informational``) and is left out of the ``simulations`` verdict (:mod:`dynval.verdicts`).
     """
 
     quantity: str
@@ -67,6 +74,7 @@ class Series:
     why_undefined: str = ""
     tolerance: float | None = None
     row_note: str = ""
+    informational: str = ""
 
     def __post_init__(self) -> None:
         values = np.asarray(self.values, dtype=float)
@@ -90,16 +98,21 @@ class Series:
 
 @dataclass(frozen=True)
 class Tolerance:
-    """Absolute tolerances for a ``pass`` verdict, by unit (SI).
+    """The tolerances of a ``pass`` verdict: absolute ones by unit (SI) and one relative tolerance.
 
-    The defaults say "agrees with the exact answer up to round-off of a double-precision pipeline";
-    a method that models the dynamics approximately is expected to ``fail`` them, and its row says
-    by how much.
+    A row passes when its largest error is within both: max |error| <= the absolute tolerance of its
+    unit, and max |error| / scale <= ``relative``, the scale being that of the quantity's family over
+    the trajectory (:mod:`dynval.scales`). A series' own error bar (``Series.tolerance``, an integrator's
+    estimated error) widens both (:func:`compare`). The defaults say "agrees with the exact answer up to
+    round-off of a double-precision pipeline", in the quantity's unit and relative to its size, so that
+    an arm of grams and one of tonnes are judged alike; a method that models the dynamics approximately
+    is expected to ``fail`` them, and its row says by how much.
 
     Attributes:
         torque: N*m (default 1e-6). force: N (1e-6). inertia: kg*m^2 (1e-6).
         speed: rad/s (1e-6). acceleration: rad/s^2 (1e-6). length: m (1e-6). energy: J (1e-6).
         other: for any other unit (1e-6).
+        relative: the largest max |error| / scale of a passing row (default 1e-6), for every unit.
     """
 
     torque: float = 1e-6
@@ -110,6 +123,7 @@ class Tolerance:
     length: float = 1e-6
     energy: float = 1e-6
     other: float = 1e-6
+    relative: float = 1e-6
 
     def for_unit(self, unit: str) -> float:
         for name, u in UNITS.items():
@@ -120,7 +134,12 @@ class Tolerance:
 
 @dataclass(frozen=True)
 class Row:
-    """One comparison of a method (or reference) series with a reference series: a metrics.json row."""
+    """One comparison of a method (or reference) series with a reference series: a metrics.json row.
+
+    ``scale`` is what ``max_rel_error`` is relative to (:mod:`dynval.scales`; None: no relative error),
+    ``tolerance`` the absolute and ``rel_tolerance`` the relative tolerance the verdict used (see
+    :func:`compare`), ``informational`` why the row informs rather than judges ("" when it judges).
+    """
 
     quantity: str
     unit: str
@@ -141,6 +160,9 @@ class Row:
     note: str = ""
     extra: dict[str, Any] = field(default_factory=dict)
     kind: RowKind = "method"
+    scale: float | None = None
+    rel_tolerance: float | None = None
+    informational: str = ""
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {
@@ -148,9 +170,11 @@ class Row:
             "reference": self.reference, "sampling": self.sampling, "coordinates": self.coordinates,
             "kind": self.kind,
             "max_abs_error": self.max_abs_error, "k_at_max": self.k_at_max, "rms_error": self.rms_error,
-            "max_rel_error": self.max_rel_error, "tolerance": self.tolerance, "verdict": self.verdict,
-            "samples_compared": self.samples_compared,
+            "max_rel_error": self.max_rel_error, "scale": self.scale, "tolerance": self.tolerance,
+            "rel_tolerance": self.rel_tolerance, "verdict": self.verdict, "samples_compared": self.samples_compared,
         }
+        if self.informational:
+            out["informational"] = self.informational
         if self.verdict == "undefined":
             out["undefined_at"] = list(self.undefined_at)
             out["verdict_where_defined"] = self.verdict_where_defined
@@ -172,15 +196,31 @@ def sample_list(ks: Iterable[int], limit: int = 10) -> str:
 
 
 def compare(method: Series, reference: Series, tolerance: Tolerance | None = None, *, note: str = "",
-            kind: RowKind = "method") -> Row:
+            kind: RowKind = "method", scale: float | None | Literal["reference"] = "reference") -> Row:
     """Compare two series of the same quantity on the samples k they share.
 
-    error = method - reference. ``max_rel_error`` = max|error| / max|reference| over the compared
-    samples (None when the reference is identically zero, or the ratio overflows a double). Samples
-    where either side is undefined are listed in ``undefined_at`` and make the verdict ``undefined``;
-    so are samples where both sides exist but their difference overflows a double (|values| near
-    1e308): a row never carries an inf. The RMS is computed scaled by the largest error, so that it
-    does not overflow where the errors themselves are finite.
+    error = method - reference. ``scale`` is what the relative error is relative to, in the quantity's
+    unit: the family scale of :mod:`dynval.scales` as the study gives it, None for none (a quantity
+    that is zero everywhere), or ``"reference"``: the reference's largest |value| where it is defined
+    (a comparison outside a study). ``max_rel_error`` = max|error| / scale (None without a scale, or
+    when the ratio overflows a double).
+
+    The verdict (on the samples where both sides exist): ``pass`` when
+
+        max|error| <= tolerance      and      max|error| / scale <= rel_tolerance,
+
+    ``tolerance`` being the study's absolute tolerance of the unit (:meth:`Tolerance.for_unit`) and
+    ``rel_tolerance`` its relative one (:attr:`Tolerance.relative`), each widened by the series' own
+    error bar b (``Series.tolerance``) if it has one: tolerance = max(tolerance, b), rel_tolerance =
+    max(rel_tolerance, b / scale). A row without a scale is judged on the first condition alone. So a
+    passing row never shows a relative error above its ``rel_tolerance``, nor an absolute one above its
+    ``tolerance``. Otherwise ``fail``.
+
+    Samples where either side is undefined are listed in ``undefined_at`` and make the verdict
+    ``undefined`` (``verdict_where_defined`` keeps the verdict above); so are samples where both sides
+    exist but their difference overflows a double (|values| near 1e308): a row never carries an inf. The
+    RMS is computed scaled by the largest error, so that it does not overflow where the errors themselves
+    are finite. ``informational`` is the reason either series carries (``Series.informational``).
     """
     tolerance = tolerance or Tolerance()
     if method.quantity != reference.quantity or method.coordinates != reference.coordinates:
@@ -196,9 +236,15 @@ def compare(method: Series, reference: Series, tolerance: Tolerance | None = Non
         diff = method.values[im] - reference.values[ir]
     overflow = both & ~np.isfinite(diff)
     both = both & ~overflow
-    tol = tolerance.for_unit(method.unit)
+    if isinstance(scale, str):
+        values = reference.values[reference.defined]
+        scale = float(np.max(np.abs(values))) if len(values) else None
+    if scale is not None and not (np.isfinite(scale) and scale > 0):
+        scale = None
     own = [float(s.tolerance) for s in (method, reference) if s.tolerance is not None]
-    tol = max([tol, *own])  # a series' own error bar (Series.tolerance) never tightens the study's
+    tol = max([tolerance.for_unit(method.unit), *own])  # a series' own error bar never tightens the study's
+    rel_tol = None if scale is None else max([float(tolerance.relative), *(b / scale for b in own)])
+    informational = "; ".join(dict.fromkeys(s.informational for s in (method, reference) if s.informational))
     undefined = tuple(int(k) for k in common[~both])
     notes = [note] if note else []
     notes += [s.row_note for s in (method, reference) if s.row_note]
@@ -207,33 +253,40 @@ def compare(method: Series, reference: Series, tolerance: Tolerance | None = Non
         notes.append(why)
     if np.any(overflow):
         notes.append("the difference overflows a double at k = " + ", ".join(str(int(k)) for k in common[overflow]))
+    judged = dict(kind=kind, scale=scale, rel_tolerance=rel_tol, informational=informational)
     if not np.any(both):
         return Row(method.quantity, method.unit, method.source, method.variant, reference.source,
                    reference.sampling, method.coordinates, None, None, None, None, tol, "undefined", 0,
-                   undefined, None, "; ".join(notes), kind=kind)
+                   undefined, None, "; ".join(notes), **judged)
     err = diff[both]
     ks = common[both]
     abs_err = np.abs(err)
     i = int(np.argmax(abs_err))
-    ref_scale = float(np.max(np.abs(reference.values[ir][both])))
     max_abs = float(abs_err[i])
-    rel = max_abs / ref_scale if ref_scale > 0 else None
+    rel = max_abs / scale if scale is not None else None
     if rel is not None and not np.isfinite(rel):
         rel = None
     rms = max_abs * float(np.sqrt(np.mean((abs_err / max_abs) ** 2))) if max_abs > 0 else 0.0
-    verdict_defined = "pass" if max_abs <= tol else "fail"
+    within = max_abs <= tol and (scale is None or (rel is not None and rel <= rel_tol))
+    verdict_defined = "pass" if within else "fail"
     verdict = "undefined" if undefined else verdict_defined
     return Row(method.quantity, method.unit, method.source, method.variant, reference.source,
                reference.sampling, method.coordinates, max_abs, int(ks[i]), rms,
-               rel, tol, verdict, int(len(ks)), undefined, verdict_defined, "; ".join(notes), kind=kind)
+               rel, tol, verdict, int(len(ks)), undefined, verdict_defined, "; ".join(notes), **judged)
+
+
+#: How a study picks the scale of a row: (method-side series, reference series) -> scale, or None for none.
+ScaleOf = Callable[[Series, Series], "float | None"]
 
 
 def compare_all(method_series: Iterable[Series], reference_series: Iterable[Series],
-                tolerance: Tolerance | None = None, *, kind: RowKind = "method") -> list[Row]:
+                tolerance: Tolerance | None = None, *, kind: RowKind = "method",
+                scale_of: ScaleOf | None = None) -> list[Row]:
     """Every (method series, reference series) pair with the same quantity and coordinates.
 
     A reference series with ``applies_to`` is only paired with those sources. A series is never
-    compared with itself (same source). Rows come back sorted by their schema key.
+    compared with itself (same source). Rows come back sorted by their schema key. ``scale_of``: each
+    row's scale (:func:`compare`; default: the reference's largest |value|).
     """
     refs = list(reference_series)
     rows = []
@@ -243,12 +296,13 @@ def compare_all(method_series: Iterable[Series], reference_series: Iterable[Seri
                 continue
             if r.applies_to is not None and m.source not in r.applies_to:
                 continue
-            rows.append(compare(m, r, tolerance, kind=kind))
+            rows.append(compare(m, r, tolerance, kind=kind,
+                                scale="reference" if scale_of is None else scale_of(m, r)))
     return sorted(rows, key=lambda row: row.sort_key)
 
 
 def cross_rows(series: Sequence[Series], pairs: Sequence[tuple[str, str]],
-               tolerance: Tolerance | None = None) -> list[Row]:
+               tolerance: Tolerance | None = None, *, scale_of: ScaleOf | None = None) -> list[Row]:
     """Engine rows: for each pair ``(a, b)`` of reference ids, every series of source ``a`` against the
     series of source ``b`` with the same quantity, coordinates and sampling (``source = a``,
     ``reference = b``, kind ``engine``; a ``b`` series with ``applies_to`` is used only if it applies to ``a``)."""
@@ -258,7 +312,9 @@ def cross_rows(series: Sequence[Series], pairs: Sequence[tuple[str, str]],
                  and (s.applies_to is None or a in s.applies_to)}
         for s in series:
             if s.source == a and (s.quantity, s.coordinates, s.sampling) in right:
-                out.append(compare(s, right[(s.quantity, s.coordinates, s.sampling)], tolerance, kind="engine"))
+                r = right[(s.quantity, s.coordinates, s.sampling)]
+                out.append(compare(s, r, tolerance, kind="engine",
+                                   scale="reference" if scale_of is None else scale_of(s, r)))
     return sorted(out, key=lambda r: r.sort_key)
 
 

@@ -29,13 +29,18 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal, Mapping, Sequence
 
+import numpy as np
+
 from .errors import MethodError, MethodWarning, NotApplicableError, SettingsError
 from .methods import METHODS, Method, resolve_method
-from .metrics import ENGINE_FAMILIES, TARGET_SOURCE, Row, Series, Tolerance, agreement, compare_all, cross_rows, family
+from .metrics import (ENGINE_FAMILIES, PLAN_PATH, TARGET_SOURCE, Row, Series, Tolerance, agreement, compare_all,
+                      ScaleOf, cross_rows, family)
 from .profiles import profile_of
+from .quantities import joint_force_units
 from .references import REFERENCES, default_references, on_request
 from .references.mujoco import CONVENTIONS as MUJOCO_CONVENTIONS
 from .robots import LoadOptions, Robot, description_settings, load_robot
+from .scales import family_scales, gravity_torque_scale
 from .settings import Load, Servo, Settings, load_from_spec, parse_gravity, parse_load  # noqa: F401
 from .trajectories import Samples
 from .trajectories.spec import build_trajectory, resolve_trajectory
@@ -489,6 +494,7 @@ def study_from_samples(robot: Robot, samples: Mapping[str, Samples], *, settings
     names = {s.name for s in samples.values()}
     if len(names) != 1:
         raise SettingsError(f"a study runs one trajectory, got {sorted(names)}")
+    gravity = _gravity_torque(robot, samples, settings)
     notes: dict[str, str] = {}
     method_series: list[Series] = []
     given: set[str] = set()  # the quantity families the methods gave (within what each says it may give)
@@ -516,6 +522,7 @@ def study_from_samples(robot: Robot, samples: Mapping[str, Samples], *, settings
     reference_series: list[Series] = []
     targets: dict[tuple, Series] = {}
     target_rows: list[Row] = []
+    simulated: set[str] = set()  # the references that simulate a motion (they return targets)
     for rid in reference_ids:
         spec = REFERENCES[rid]
         try:
@@ -524,16 +531,34 @@ def study_from_samples(robot: Robot, samples: Mapping[str, Samples], *, settings
                 own = _stamped([s for s in out if s.source != TARGET_SOURCE], rid)
                 mine = [s for s in out if s.source == TARGET_SOURCE]
                 reference_series += own
-                target_rows += compare_all(mine, own, tolerance, kind="target")
+                planned = family_scales(mine, gravity=gravity)  # a simulation is measured against its plan
+                target_rows += compare_all(mine, own, tolerance, kind="target",
+                                           scale_of=lambda target, _, scales=planned: scales.get(target.key))
                 for s in mine:
                     targets.setdefault(s.key, s)
+                if mine:
+                    simulated.add(rid)
         except NotApplicableError as exc:
             notes[rid] = f"not applicable: {exc}"
     if cross is None:
         ran = {s.source for s in reference_series}
         cross = [p for p in ENGINE_PAIRS if set(p) <= ran]
-    rows = _method_rows(method_series, reference_series, tolerance) + target_rows
-    rows += cross_rows(reference_series, cross, tolerance)
+    exact = family_scales(reference_series, gravity=gravity)
+    # a simulated motion is measured on the trajectory's own (the samples' speeds, accelerations, C, T), never
+    # on itself: a free coast from a standstill barely moves, and relative to its own accelerations any
+    # comparison would look enormous
+    motion = family_scales([s for s in targets.values() if s.variant == PLAN_PATH], gravity=gravity)
+
+    def scale_of(_: Series, reference: Series) -> float | None:
+        if reference.source in simulated:
+            planned = motion.get((reference.quantity, TARGET_SOURCE, PLAN_PATH, reference.sampling,
+                                  reference.coordinates))
+            if planned is not None:
+                return planned
+        return exact.get(reference.key)
+
+    rows = _method_rows(method_series, reference_series, tolerance, scale_of) + target_rows
+    rows += cross_rows(reference_series, cross, tolerance, scale_of=scale_of)
     rows.sort(key=lambda r: r.sort_key)
     all_series = sorted(method_series + reference_series + list(targets.values()), key=lambda s: s.key)
     return Study(robot=robot, trajectory=next(iter(names)), samples=dict(samples), settings=settings,
@@ -541,16 +566,27 @@ def study_from_samples(robot: Robot, samples: Mapping[str, Samples], *, settings
                  meta=meta or ReportMeta())
 
 
-def _method_rows(method_series: Sequence[Series], reference_series: Sequence[Series], tolerance: Tolerance
-                 ) -> list[Row]:
+def _method_rows(method_series: Sequence[Series], reference_series: Sequence[Series], tolerance: Tolerance,
+                 scale_of: ScaleOf | None = None) -> list[Row]:
     """Each method series against the reference series fed the same samples (the formula's error) and those
     fed the exact ones (formula plus differencing), never against a reference fed other approximate samples
     (a method on ``exact`` samples has nothing to learn from a reference on ``paper-fd`` ones)."""
     rows: list[Row] = []
     for sampling in sorted({s.sampling for s in method_series}):
         mine = [s for s in method_series if s.sampling == sampling]
-        rows += compare_all(mine, [r for r in reference_series if r.sampling in (sampling, "exact")], tolerance)
+        rows += compare_all(mine, [r for r in reference_series if r.sampling in (sampling, "exact")], tolerance,
+                            scale_of=scale_of)
     return rows
+
+
+def _gravity_torque(robot: Robot, samples: Mapping[str, Samples], settings: Settings) -> dict[str, float]:
+    """The arm's gravity torque per unit over every sampling's configurations (:func:`~dynval.scales.
+    gravity_torque_scale`; it floors the scales of generalized forces)."""
+    q = [s.q for s in samples.values() if s.q.ndim == 2 and s.q.shape[1] == robot.model.nq]
+    if not q:
+        return {}
+    return gravity_torque_scale(robot.model, np.concatenate(q), settings.gravity_vector,
+                                joint_force_units(robot.model))
 
 
 def _stamped(series: list[Series], source: str) -> list[Series]:

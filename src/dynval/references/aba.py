@@ -66,7 +66,11 @@ Targets (:data:`dynval.metrics.TARGET_SOURCE`, ``plan``): each scenario also ret
 should equal: variant ``path`` - the samples' own omega, eps, C and T (replay, paper-torques, servo);
 variant ``coast`` - T held at its value at k = 1 (free-coast). The study compares each with the
 reference's own series: those rows are the drift of C from the path, the servo's speed error, the
-coast's energy drift (``max_rel_error`` is then the relative drift).
+coast's energy drift (``max_rel_error`` is then the relative drift). Targets whose rows inform rather
+than judge the engine carry the reason in ``Series.informational`` (:func:`informational`: the open-loop
+replay, the paper's torques, the servo on held set-points or across a velocity jump); the study's
+``simulations`` verdict is made of the others (the shooting replay, the free coast, the servo on a smooth
+exact motion).
 
 The replay's targets carry their own error bar (``Series.tolerance``, with a ``row_note``): the replay
 is open loop, and an arm without its drives may amplify every step's integration error enormously
@@ -819,15 +823,46 @@ def run(robot: Robot, samples: Samples, *, settings: Settings, scenario: str) ->
     series = kinematic_series(robot, samples, sim.q, sim.v, sim.a, source=source, variant="", defined=sim.defined,
                               a_defined=a_ok, why=sim.why_undefined, why_a=why_a)
     if scenario == "free-coast":
-        series.append(coast_target(robot, samples))
-    elif scenario == "replay":
+        return series + [coast_target(robot, samples)]
+    if scenario == "replay":
         check = simulate(robot, samples, settings=settings, scenario=scenario, integrators=REPLAY_CHECK)
         again = kinematic_series(robot, samples, check.q, check.v, check.a, source=source, variant="",
                                  defined=check.defined, a_defined=a_ok, why=check.why_undefined)
-        series += replay_targets(plan_series(robot, samples), series, again)
+        targets = replay_targets(plan_series(robot, samples), series, again)
     else:
-        series += plan_series(robot, samples)
-    return series
+        targets = plan_series(robot, samples)
+    why = informational(scenario, samples)
+    return series + [dataclasses.replace(s, informational=why) for s in targets] if why else series + targets
+
+
+def informational(scenario: str, samples: Samples) -> str:
+    """Why a scenario's target rows inform rather than judge the engine ("" when they judge it):
+
+    * ``replay``: open loop over the whole motion, its drift grows with the arm's own instability (an
+      arm without its drives falls, whatever the engine does); ``aba-shooting`` judges the same torques
+      one sample interval at a time;
+    * ``paper-torques``: the paper's torques, not the exact ones: the drift is the paper's error carried
+      through the motion, a finding about the paper, not a check of the engine;
+    * ``servo`` on samples without a continuous motion (set-points held between samples), or on a motion
+      whose velocity jumps (the paper path's corner: a drive cannot follow a jump): the tracking error is
+      the drives' response to what they were given. On a smooth exact motion the servo starts on the
+      plan with the exact feed-forward and must follow it to the integrator's accuracy: it judges.
+    """
+    if scenario == "replay":
+        return ("open loop over the whole motion: its drift grows with the arm's own instability, whatever the "
+                "engine does (`aba-shooting` judges the same torques one sample interval at a time)")
+    if scenario == "paper-torques":
+        return "the paper's torques, not the exact ones: their drift is the paper's error carried through the motion"
+    if scenario == "servo":
+        motion = samples.motion
+        if motion is None:
+            return ("the drives track set-points held between samples (no continuous motion on these samples): "
+                    "their error is the drives' response, not the engine's")
+        if len(motion.segments) > 1:
+            jumps = ", ".join(str(int(samples.k[k1])) for _, k1 in motion.segments[:-1])
+            return (f"the plan's velocity jumps at k = {jumps}: a drive cannot follow a jump, so its error from "
+                    "there on is the drives' response, not the engine's")
+    return ""
 
 
 def replay_error_bar(own: Series, again: Series, plan: Series, *, how: str | None = None,
