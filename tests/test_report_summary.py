@@ -31,12 +31,15 @@ def sig3(x: float) -> str:
 def read_report(out: Path) -> dict:
     text = (out / "report.md").read_text()
     page = (out / "report.html").read_text()
-    top = text.split("## Summary\n", 1)[1].split("\n## ", 1)[0]
+    summary = text.split("## Summary\n", 1)[1].split("\n## ", 1)[0]
+    # the summary opens with the verdict block (tests/test_verdicts.py), closed by the exit-code line
+    verdict_block, top = summary.split("\nExit code ", 1)
+    top = top.split("\n", 1)[1]
     html_top = page.split('<h2 id="summary">', 1)[1].split("<h2", 1)[0]
     plain = htmllib.unescape(re.sub(r"<[^>]+>", "", html_top))
     with (out / "series.csv").open() as f:
         series = list(csv.DictReader(f))
-    return {"doc": json.loads((out / "metrics.json").read_text()), "text": text, "top": top,
+    return {"doc": json.loads((out / "metrics.json").read_text()), "text": text, "top": top, "verdicts": verdict_block,
             "html_top": plain, "series": series}
 
 
@@ -45,6 +48,29 @@ def values(series: list[dict], *, quantity: str, source: str, sampling: str, var
     return {int(r["k"]): float(r["value"]) for r in series
             if (r["quantity"], r["source"], r["variant"], r["sampling"]) == (quantity, source, variant, sampling)
             and r["value"] != "undefined"}
+
+
+def documented_scale(series: list[dict], row: dict) -> float:
+    """A method row's scale as docs/report-schema.md states it, from its reference's series in series.csv (written
+    here from the document, not from dynval.scales): a mass-matrix entry the largest |M_ij| of the matrix; a
+    reduced inertia, point or energy its own largest |value|; a speed, acceleration or generalized force its own,
+    floored at 1e-3 of the largest of its group (the arm's gravity torque floor is not needed where it does not bind:
+    the assertion against the row's scale says if it did)."""
+    mine = [r for r in series if (r["source"], r["variant"], r["sampling"], r["coordinates"], r["unit"])
+            == (row["reference"], "", row["sampling"], row["coordinates"], row["unit"]) and r["value"] != "undefined"]
+
+    def peak(quantity: str) -> float:
+        return max((abs(float(r["value"])) for r in mine if r["quantity"] == quantity), default=0.0)
+
+    names = {r["quantity"] for r in mine}
+    q = row["quantity"]
+    if re.fullmatch(r"M_\d+_\d+", q):
+        return max(peak(n) for n in names if re.fullmatch(r"M_\d+_\d+", n))
+    group = re.fullmatch(r"(tau|M|h|F|omega|eps)(\d+)", q)
+    if group is None:
+        return peak(q)
+    members = [n for n in names if re.fullmatch(group.group(1) + r"\d+", n)]
+    return max(peak(q), 1e-3 * max(peak(n) for n in members))
 
 
 def bullets(top: str) -> list[str]:
@@ -105,16 +131,14 @@ def test_worst_method_error_is_ranked_by_relative_error_and_says_why(paper):
     worst = max((r for rs in disagreeing for r in rs if r["max_rel_error"] is not None),
                 key=lambda r: r["max_rel_error"])
     (line,) = [b for b in bullets(paper["top"]) if b.startswith("Worst method error")]
-    assert "ranked by |error| / max |reference|" in line
+    assert "ranked by |error| / scale" in line
     assert f"{sig3(worst['max_abs_error'])} {worst['unit']} in {worst['quantity']} ({worst['coordinates']}), " \
            f"k = {worst['k_at_max']}" in line
     assert f"{sig3(100 * worst['max_rel_error'])} %" in line
-    # why: the reference's scale, read from series.csv (its largest |value| where the method is defined too)
-    ref = values(paper["series"], quantity=worst["quantity"], source=worst["reference"], sampling="paper-fd")
-    own = values(paper["series"], quantity=worst["quantity"], source=worst["source"], variant=worst["variant"],
-                 sampling="paper-fd")
-    scale = max(abs(v) for k, v in ref.items() if k in own)
-    assert f"the reference's largest |value| is {sig3(scale)} {worst['unit']}" in line
+    # why: the scale of the quantity's family, read from series.csv by the rule docs/report-schema.md states
+    scale = documented_scale(paper["series"], worst)
+    assert worst["scale"] == pytest.approx(scale, rel=1e-12)
+    assert f"its scale (the largest |value| of its family over the trajectory) is {sig3(scale)} {worst['unit']}" in line
     spike = worst["rms_error"] < 0.2 * worst["max_abs_error"]
     assert ("a spike: RMS" if spike else "spread over the motion") in line
 

@@ -75,12 +75,6 @@ COMPARE_CLOSED_LOOP_CONVENTIONS = (
     "forces (N, conjugate to the actuator lengths; the independent coordinates' motion is imposed on both); `M_i_j` "
     "and `h_i` are the spanning tree's (every URDF joint, Pinocchio's joint order) at the samples' closed states.",
 )
-GENERAL_ARM_CONVENTIONS = (
-    "Method 1 on a general arm: element i is joint i's own body, rotating at joint i's speed; 2T is summed body "
-    "by body (m*|v_S|^2 + omega^T*I_S*omega) from Pinocchio's forward velocities; JS_i is that body's inertia "
-    "about the joint axis through its centre of mass. Prismatic joints are not elements.",
-)
-
 
 @dataclass(frozen=True)
 class ReportMeta:
@@ -137,6 +131,7 @@ class Study:
         notes: method/reference ids -> why they did not run (not applicable...).
         command: the canonical command line that reproduces the study.
         meta: what the report says besides rows (:class:`ReportMeta`).
+        methods: the methods the study was asked to run (those that did not apply too: ``notes`` says why).
     """
 
     robot: Robot
@@ -149,6 +144,7 @@ class Study:
     notes: Mapping[str, str] = field(default_factory=dict)
     command: str = ""
     meta: ReportMeta = field(default_factory=ReportMeta)
+    methods: tuple[Method, ...] = ()
 
     def dataframe(self):  # pragma: no cover - needs pandas, an optional dependency
         """The rows as a pandas DataFrame (pandas is imported only here)."""
@@ -438,8 +434,11 @@ def run_study(request: StudyRequest) -> Study:
                                    agreement=tuple(agreement(study.series, pairs)))
     else:
         conventions = _conventions(robot, first)
-        if conventions:
-            conventions += GENERAL_ARM_CONVENTIONS
+        if conventions:  # what a method written for other arms computes on this one
+            conventions += tuple(dict.fromkeys(
+                m.generalization.computes for m in study.methods
+                if getattr(m, "generalization", None) is not None and m.generalization.applies(robot)
+                and m.id not in study.notes))
         conventions += _fed(request, samples)
         meta = dataclasses.replace(extra, title=extra.title or f"dynval: {robot.name} on {first.name}",
                                    conventions=tuple(extra.conventions) + conventions, warnings=warnings)
@@ -563,7 +562,7 @@ def study_from_samples(robot: Robot, samples: Mapping[str, Samples], *, settings
     all_series = sorted(method_series + reference_series + list(targets.values()), key=lambda s: s.key)
     return Study(robot=robot, trajectory=next(iter(names)), samples=dict(samples), settings=settings,
                  tolerance=tolerance, series=tuple(all_series), rows=tuple(rows), notes=notes, command=command,
-                 meta=meta or ReportMeta())
+                 meta=meta or ReportMeta(), methods=tuple(method_list))
 
 
 def _method_rows(method_series: Sequence[Series], reference_series: Sequence[Series], tolerance: Tolerance,

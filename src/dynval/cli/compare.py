@@ -1,20 +1,18 @@
 """``dynval compare ROBOT --trajectory SPEC --out DIR [--sampling LABEL] [--mujoco auto|on|off] ...``: the
 engines against the independent Lagrangian (:func:`dynval.validate.compare_engines`).
 
-Exit code 3 when the report was written but some row fails: two exact engines disagree, which means the
-URDF is read differently by them or one of them is wrong (the failing rows are printed).
+Exit code 3 when the report was written but the engines disagree (:mod:`dynval.report.verdicts`): two exact
+engines fed the same samples differ, which means the URDF is read differently by them or one of them is
+wrong (the failing rows are printed on stderr).
 """
 
 from __future__ import annotations
 
 import argparse
-import sys
 
+from ..report.terminal import print_failures, verdict_block
 from ..validate import compare_engines
 from .options import add_output_options, add_trajectory_options, study_and_report, trajectory_options
-
-#: Exit code of a written report with failing rows.
-EXIT_DISAGREE = 3
 
 
 def add_subcommand(sub) -> None:
@@ -33,6 +31,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     mujoco = {"auto": None, "on": True, "off": False}[args.mujoco]
     study, path = study_and_report(args, lambda: compare_engines(
         args.robot, args.trajectory, sampling=args.sampling, mujoco=mujoco, **options), what="the comparison")
+    for line in verdict_block(study):
+        print(line)
     counts = {v: sum(r.verdict == v for r in study.rows) for v in ("pass", "fail", "undefined")}
     print(f"{len(study.rows)} rows: {counts['pass']} pass, {counts['fail']} fail, {counts['undefined']} undefined")
     for a in study.meta.agreement:
@@ -42,16 +42,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     for key in sorted(study.notes):
         print(f"{key}: {study.notes[key]}")
     print(f"report: {path / 'report.md'}")
-    failing = [r for r in study.rows if (r.verdict_where_defined or r.verdict) == "fail"]
-    if failing:
-        for r in failing[:20]:
-            print(f"dynval: FAIL: {r.quantity} ({r.coordinates}, {r.sampling}): {r.source} vs {r.reference} differ by "
-                  f"{r.max_abs_error:.3g} {r.unit} at k = {r.k_at_max} (relative {r.max_rel_error or 0:.3g}, "
-                  f"tolerance {r.tolerance:g})", file=sys.stderr)
-        if len(failing) > 20:
-            print(f"dynval: FAIL: ... and {len(failing) - 20} more rows", file=sys.stderr)
-        return EXIT_DISAGREE
-    return 0
+    return print_failures(study)  # 3 when the engines disagree
 
 
 COMMANDS = {"compare": cmd_compare}

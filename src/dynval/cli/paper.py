@@ -8,7 +8,7 @@ import argparse
 from .. import limits
 from ..errors import SettingsError
 from ..paper.study import paper_study
-from ..report.terminal import print_summary
+from ..report.terminal import print_failures, print_summary
 from .options import add_output_options, add_selection_options, add_servo_options, number, servo, study_and_report
 
 
@@ -42,7 +42,7 @@ def cmd_paper(args: argparse.Namespace) -> int:
         model=args.model, cg=int(args.cg), rt=rt, trajectory=args.trajectory, methods=args.methods,
         references=args.references, urdf=args.urdf, servo=drives, robot=ROBOTS.get(args.robot, args.robot)))
     print_summary(study, path)
-    return 0
+    return print_failures(study)  # 3 when the engines disagree or a simulation drifts
 
 
 COMMANDS = {"paper": cmd_paper}

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 
 from ..methods.user import load_method
-from ..report.terminal import print_summary
+from ..report.terminal import print_failures, print_summary
 from ..validate import validate
 from .options import (add_output_options, add_selection_options, add_trajectory_options, study_and_report,
                       trajectory_options)
@@ -39,7 +39,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
         args.robot, args.trajectory, closures=args.closures, methods=methods, references=args.references,
         **options))
     print_summary(study, path)
-    return 0
+    return print_failures(study)  # 3 when the engines disagree or a simulation drifts
 
 
 COMMANDS = {"validate": cmd_validate}

@@ -21,9 +21,32 @@ from ..errors import SettingsError
 from . import kinetostatics, method1, method2
 
 
+@dataclass(frozen=True)
+class Generalization:
+    """What a method written for particular arms is on another one (a method's optional ``generalization``).
+
+    Attributes:
+        name: the method as a reader knows it, e.g. ``the paper's Method 1``.
+        native: the robot names (``Robot.name``) it was written for; on those it is the method as printed.
+        computes: what it computes on any other arm, in a sentence or two (how its terms are read there).
+        origin: what it is on its own arms (e.g. ``the paper's planar method for its 2R arm``).
+    """
+
+    name: str
+    native: tuple[str, ...]
+    computes: str
+    origin: str = ""
+
+    def applies(self, robot) -> bool:
+        """Whether ``robot`` is another arm than the ones the method was written for."""
+        return getattr(robot, "name", None) not in self.native
+
+
 @runtime_checkable
 class Method(Protocol):
-    """What a study needs of a method (module docstring)."""
+    """What a study needs of a method (module docstring). A method may also carry ``generalization``
+    (:class:`Generalization`, or None): what it is on arms it was not written for (the report then gives it
+    a section of its own)."""
 
     id: str
     variants: tuple[str, ...]
@@ -38,7 +61,8 @@ class Method(Protocol):
 @dataclass(frozen=True)
 class MethodSpec:
     """A registered method: id (the ``source`` of its series), variants, entry point, input sampling,
-    title, and the quantity families it gives (``other``: nothing a reference gives by request only)."""
+    title, the quantity families it gives (``other``: nothing a reference gives by request only), and
+    what it is on arms it was not written for (``generalization``, or None)."""
 
     id: str
     variants: tuple[str, ...]
@@ -46,6 +70,7 @@ class MethodSpec:
     sampling: str = "paper-fd"
     title: str = ""
     outputs: frozenset[str] = frozenset({"tau", "T", "other"})
+    generalization: Generalization | None = None
 
     def run(self, robot, samples, *, variant: str, settings) -> list:
         return self.entry(robot, samples, variant=variant, settings=settings)
@@ -86,6 +111,10 @@ register_method(MethodSpec("kinetostatics", kinetostatics.VARIANTS, kinetostatic
                            title="Kinetostatics (Appendix A step 6): motor moments M1, M2 and joint forces"))
 register_method(MethodSpec("method1", method1.VARIANTS, method1.run,
                            title="Method 1, classical improved (section 2.1, eq. 1, Appendix step 7): J*, omega^D, "
-                                 "eps^D"))
+                                 "eps^D",
+                           generalization=Generalization(
+                               "the paper's Method 1", ("paper-2r",), method1.GENERALIZATION_COMPUTES,
+                               origin="the paper's planar method for its 2R arm (section 2.1 and Appendix A: elements "
+                                      "are the two links, speeds their absolute angular speeds)")))
 register_method(MethodSpec("method2", method2.VARIANTS, method2.run,
                            title="Method 2, finite differences (section 2.2, eqs. 2-5): omega^D, eps^D, and its RA = 0"))

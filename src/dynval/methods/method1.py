@@ -65,6 +65,13 @@ DENS = ("med", "inst")
 AVGS = ("midrange", "midrange-no-k0", "mean")
 NUMS = ("inst", "mean")
 
+#: What Method 1 is on an arm other than the paper's (the report's section on it; its words are the
+#: conventions' "Method 1 on a general arm").
+GENERALIZATION_COMPUTES = (
+    "Method 1 on a general arm: element i is joint i's own body, rotating at joint i's speed; 2T is summed body "
+    "by body (m*|v_S|^2 + omega^T*I_S*omega) from Pinocchio's forward velocities; JS_i is that body's inertia "
+    "about the joint axis through its centre of mass. Prismatic joints are not elements.")
+
 #: A speed with |omega| <= ZERO_SPEED_RTOL * max|omega| (of that element over the run) counts as zero.
 ZERO_SPEED_RTOL = 1e-12
 

@@ -44,6 +44,7 @@ import numpy as np
 from ..documents import read_at_most
 from ..errors import OutputError
 from ..io import dumps_json, versions  # noqa: F401  (re-exported: report.files.dumps_json)
+from .verdicts import study_verdicts
 
 SCHEMA = "dynval.metrics/1"
 #: What a report folder may hold (REPORT-SCHEMA.md); a folder with anything else is not replaced.
@@ -64,6 +65,7 @@ def metrics_document(study) -> dict[str, Any]:
         "settings": dict(study.settings.report),
         "versions": versions(),
         "command": study.command,
+        "verdicts": study_verdicts(study).to_dict(),
         "tolerance": {k: v for k, v in vars(study.tolerance).items()},
         "rows": [r.to_dict() for r in study.rows],
     }

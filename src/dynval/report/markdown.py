@@ -7,12 +7,32 @@ from .figures import LEAD_SECTIONS, SECTIONS, FigureFile, SkippedFigure
 from .files import versions
 from .summary import (error_budget, fmt, headline_sentences, merged_rankings, ranking_sentences, ranking_table,
                       summary_sentences, target_sentences)
+from .verdicts import generalized_sections, study_verdicts
 
 
 def _table(header: list[str], rows: list[list[str]]) -> list[str]:
     lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
     return lines
+
+
+#: How a row's numbers relate (the Metrics section; report.html's conventions say the same).
+METRICS_RULE = ("error = method - reference; max rel error = max |error| / scale, the scale being the largest |value| "
+                "of the quantity's family over the trajectory (the mass matrix: its largest entry; a joint's torque: "
+                "its largest, floored at 1e-3 of the family's largest and of the arm's gravity torque); verdict `pass` "
+                "when max |error| <= tolerance and max rel error <= rel tolerance (each widened by a simulation's "
+                "estimated integration error), `undefined` when the quantity does not exist at some samples (listed).")
+
+#: What the exit code says, under the verdicts.
+EXIT_TEXT = ("Exit code {code}: 0 when the engines agree (or did not run) and the simulations hold (or did not run), "
+             "whatever the methods do (a method that fails is the finding, not an error); 3 when the engines disagree "
+             "or a simulation drifts; 2 for bad input.")
+
+
+def verdict_lines(verdicts) -> list[str]:
+    """The verdict block of report.md: one bullet per verdict, the verdict in bold, then the exit code."""
+    out = [f"- **{head}**: {text}" for head, text in verdicts.statements()]
+    return out + ["", EXIT_TEXT.format(code=verdicts.exit_code)]
 
 
 def metrics_table_rows(study) -> list[list[str]]:
@@ -35,12 +55,13 @@ FINDINGS_TITLE = "This study's findings (the longer explanations are under Conve
 DETAILS_TITLE = "Details: every source against every reference"
 DETAILS_INTRO = ("One statement per source, reading and reference. An absolute error is compared only with errors of "
                  "the same unit (max |error| per unit); where one row is picked among several units, it is the one "
-                 "with the largest relative error (|error| / max |reference|) and the sentence says so.")
+                 "with the largest relative error (|error| / the scale of its quantity's family over the trajectory) and the "
+                 "sentence says so.")
 
 #: What the ranking section measures (report.md and report.html say the same).
 RANKING_INTRO = ("For every source with several variants (readings of an ambiguous formula), against each "
                  "reference and sampling: each quantity's RMS and largest error relative to the reference's "
-                 "range (|error| / max |reference|, %); the score is the geometric mean of the RMS ones over the "
+                 "scale (|error| / scale, %); the score is the geometric mean of the RMS ones over the "
                  "quantities in which the variants differ (RMS, so that one start-up or corner sample does not "
                  "decide alone).")
 
@@ -63,13 +84,20 @@ def render_markdown(study, figures=None) -> str:
               + f" from `{robot.source}`; trajectory `{study.trajectory}`, {samples.n} samples; "
               f"samplings {', '.join(f'`{s}`' for s in sorted(study.samples))}.", ""]
     lines += ["## Summary", ""]
+    verdicts = study_verdicts(study)
+    lines += verdict_lines(verdicts) + [""]
     own = "paper-fd" if "paper-fd" in study.samples else sorted(study.samples)[0]  # the methods' input
     head = headline_sentences(study.rows, own_sampling=own, marks=study.meta.marks)
     lines += [head[0], ""]
     lines += [f"- {s}" for s in head[1:]]
-    lines += [f"- **`{k}` did not run**: {study.notes[k]}." for k in sorted(study.notes)]
+    lines += [f"- **`{k}` did not run**: {study.notes[k]}." for k in sorted(study.notes)
+              if k not in verdicts.not_applicable]  # a method that does not apply: one line, in the verdicts
     lines += [f"- **Warning**: {w}." for w in study.meta.warnings]
     lines.append("")
+    for section in generalized_sections(verdicts, study.rows):
+        lines += [f"## {section.title}", ""]
+        lines += [p + "\n" for p in section.paragraphs]
+        lines += _table(list(section.header), [list(r) for r in section.table]) + [""]
     found = list(study.meta.findings)
     if found:
         lines += [f"**{FINDINGS_TITLE}**", ""] + [f"- {f}" for f in found] + [""]
@@ -121,8 +149,7 @@ def render_markdown(study, figures=None) -> str:
         lines.append("")
 
     lines += ["## Metrics", "",
-              "error = method - reference; max rel error = max |error| / max |reference|; verdict `pass` when "
-              "max |error| <= tolerance.", ""]
+              f"{METRICS_RULE}", ""]
     lines += _table(METRICS_HEADER, metrics_table_rows(study))
     lines.append("")
     if figures is not None:

@@ -23,9 +23,10 @@ from typing import Any, Sequence
 from . import markdown, summary
 from .figures import LEAD_SECTIONS, SECTIONS, FigureFile, SkippedFigure
 from .files import versions
-from .markdown import DETAILS_INTRO, DETAILS_TITLE, FINDINGS_TITLE
+from .markdown import DETAILS_INTRO, DETAILS_TITLE, EXIT_TEXT, FINDINGS_TITLE, METRICS_RULE
 from .summary import (error_budget, fmt, headline_sentences, rank_variants, ranking_sentences, ranking_table,
                       rows_by_source, summary_sentences, target_sentences, verdict_counts)
+from .verdicts import generalized_sections, study_verdicts
 
 #: Column headers of the metrics table (the Markdown table uses the same).
 METRICS_COLUMNS = ("quantity", "unit", "source", "variant", "reference", "sampling", "coordinates",
@@ -139,7 +140,12 @@ def page_content(study, figures: Sequence[FigureFile | SkippedFigure] | None = N
             sections.append({"key": key, "heading": heading, "lead": key in LEAD_SECTIONS,
                              "figures": [_figure_dict(f) for f in items if isinstance(f, FigureFile)],
                              "skipped": [_figure_dict(f) for f in items if isinstance(f, SkippedFigure)]})
+    verdicts = study_verdicts(study)
     return {
+        "verdicts": [{"head": head, "text": text, "state": _state(head)} for head, text in verdicts.statements()],
+        "exit_text": EXIT_TEXT.format(code=verdicts.exit_code),
+        "generalized": [{"title": g.title, "paragraphs": list(g.paragraphs), "header": list(g.header),
+                         "rows": [list(r) for r in g.table]} for g in generalized_sections(verdicts, rows)],
         "title": study.meta.title or f"dynval report: {robot.name} on {study.trajectory}",
         "intro": (f"Robot `{robot.name}`" + (f" (model `{robot.model_label}`)" if robot.model_label else "")
                   + f" from `{robot.source}`; trajectory `{study.trajectory}`, {samples.n} samples; samplings "
@@ -151,7 +157,7 @@ def page_content(study, figures: Sequence[FigureFile | SkippedFigure] | None = N
         "details_title": DETAILS_TITLE,
         "details_intro": DETAILS_INTRO,
         "simulations": target_sentences(rows),
-        "not_run": [{"id": k, "why": study.notes[k]} for k in sorted(study.notes)],
+        "not_run": [{"id": k, "why": study.notes[k]} for k in sorted(study.notes) if k not in verdicts.not_applicable],
         "warnings": list(study.meta.warnings),
         "counts": counts,
         "n_rows": len(rows),
@@ -173,14 +179,23 @@ def page_content(study, figures: Sequence[FigureFile | SkippedFigure] | None = N
     }
 
 
+def _state(head: str) -> str:
+    """The badge class of a verdict line: pass (agree, hold), fail (disagree, drift), else undefined."""
+    words = head.lower()
+    if "disagree" in words or "drift" in words:
+        return "fail"
+    if "agree" in words or "hold" in words:
+        return "pass"
+    return "undefined" if "not run" in words else "method"
+
+
 GENERIC_CONVENTIONS = (
     "Units SI: N*m, N, kg*m^2, rad/s, rad/s^2, m, J; angles in rad (degrees only where a figure says so).",
     "`coordinates`: `absolute` = the paper's link angles phi against the x-axis and the generalized forces "
     "conjugate to them; `relative` = Pinocchio's joint angles q and joint torques; `joint` = joint coordinates "
     "of other arms.",
     "`sampling`: the samples the *reference* was fed; methods always run on their own input samples.",
-    "error = method - reference; max rel error = max |error| / max |reference|; verdict `pass` when "
-    "max |error| <= tolerance, `undefined` when the quantity does not exist at some samples (listed).",
+    METRICS_RULE,
 )
 
 

@@ -7,7 +7,8 @@ samples, which separates the error of a formula from the error of the finite dif
 Methods are the ids registered in :data:`dynval.methods.METHODS`; any other source (``rnea``, ``crba``,
 ``nle``, ``constraint``...) is an engine or reference checked against a reference, and its rows are
 described as reference against reference. Absolute errors are only compared within one unit (``max
-|error| per unit``); a pick across units is by the relative error (|error| / max |reference|) and says so.
+|error| per unit``); a pick across units is by the relative error (|error| / the scale of the quantity's
+family over the trajectory, :mod:`dynval.scales`) and says so.
 """
 
 from __future__ import annotations
@@ -102,7 +103,7 @@ def summary_sentences(rows: Sequence[Row], *, own_sampling: str = "paper-fd") ->
     """Three or four sentences per (source, reference) group, generated from the numbers.
 
     An absolute error is only ever compared with errors of the same unit (``max |error| per unit``); a
-    choice across units is by the relative error (|error| / max |reference|) and says so.
+    choice across units is by the relative error (|error| / its scale) and says so.
     """
     groups: dict[tuple[str, str], dict[str, list[Row]]] = defaultdict(lambda: defaultdict(list))
     for r in rows:
@@ -132,7 +133,7 @@ def summary_sentences(rows: Sequence[Row], *, own_sampling: str = "paper-fd") ->
                         [r for r in vrows if r.sampling == sampling]) + "."
             elif worst and exact:
                 text += (f" Against `{reference}` on the `{exact.sampling}` samples the same output is off by up "
-                         f"to {fmt(100 * (exact.max_rel_error or 0))} % of the reference's range (its largest "
+                         f"to {fmt(100 * (exact.max_rel_error or 0))} % of its scale (its largest "
                          f"relative error: {fmt(exact.max_abs_error)} {exact.unit} in {_where(exact)}): all of that "
                          f"is the error of the `{own_sampling}` input, not of the formula.")
             undefined = sorted({k for r in vrows for k in r.undefined_at})
@@ -157,8 +158,8 @@ def summary_sentences(rows: Sequence[Row], *, own_sampling: str = "paper-fd") ->
                 continue
             text = (f"{label(variant)} disagrees with `{reference}` on the same samples; its largest relative error "
                     f"is in {worst.quantity} ({worst.coordinates}): max |error| {fmt(worst.max_abs_error)} "
-                    f"{worst.unit} at k = {worst.k_at_max}, {fmt(100 * (worst.max_rel_error or 0))} % of the "
-                    f"reference's range; RMS {fmt(worst.rms_error)} {worst.unit}.")
+                    f"{worst.unit} at k = {worst.k_at_max}, {fmt(100 * (worst.max_rel_error or 0))} % of its "
+                    f"scale; RMS {fmt(worst.rms_error)} {worst.unit}.")
             exact = _worst(r for r in vrows if r.sampling != own_sampling)
             if exact:
                 text += (f" Against the `{exact.sampling}` samples, largest relative error "
@@ -176,8 +177,8 @@ def _klist(ks: Sequence[int], limit: int = 12) -> str:
 class VariantScore:
     """How far one variant of one source is from one reference on one sampling.
 
-    ``per_quantity`` maps "quantity (coordinates)" to its ``max_rel_error`` (max |error| / max |reference|)
-    and ``per_quantity_rms`` to its RMS error over max |reference|. ``score`` is the geometric mean of the
+    ``per_quantity`` maps "quantity (coordinates)" to its ``max_rel_error`` (max |error| / scale)
+    and ``per_quantity_rms`` to its RMS error over the same scale. ``score`` is the geometric mean of the
     RMS relative errors over the *discriminating* quantities (the ones whose error differs between the
     variants): RMS, so that one sample (a start-up or corner spike) does not decide the ranking alone, and
     a geometric mean, so that every quantity weighs the same whatever its scale (None when a
@@ -198,7 +199,7 @@ def _qname(r: Row) -> str:
 
 
 def rms_rel_error(r: Row) -> float | None:
-    """RMS error / max |reference| of a row (None when the reference is zero or nothing was compared)."""
+    """RMS error / scale of a row (None without a scale or when nothing was compared)."""
     if r.max_abs_error is None or r.rms_error is None:
         return None
     if r.max_abs_error == 0:
@@ -378,7 +379,8 @@ def _why(r: Row, marks: Sequence[Mapping[str, Any]]) -> str:
     largest error sits (a marked sample, the start) and whether it is one sample's spike or spread out."""
     parts = []
     if r.max_rel_error:
-        parts.append(f"the reference's largest |value| is {fmt(r.max_abs_error / r.max_rel_error)} {r.unit}")
+        parts.append(f"its scale (the largest |value| of its family over the trajectory) is "
+                     f"{fmt(r.scale if r.scale is not None else r.max_abs_error / r.max_rel_error)} {r.unit}")
     where = _near_mark(r.k_at_max, marks)
     if where:
         parts.append(f"k = {r.k_at_max} is {where}")
@@ -405,7 +407,7 @@ def headline_sentences(rows: Sequence[Row], *, own_sampling: str = "paper-fd",
        (reference-vs-reference rows: no method in them), with their largest difference per unit;
     3. which methods reproduce their references on the very samples they were given (the formula is exact);
     4. one line per method with disagreeing readings: its closest and farthest reading, ranked by the
-       largest relative error (|error| / max |reference|) of their rows on those samples;
+       largest relative error (|error| / scale) of their rows on those samples;
     5. the worst method error overall (by relative error) and why it is that large (the reference's scale,
        where it sits against ``marks`` and the start, spike or spread);
     6. where the finite differences of the input dominate: outputs within the tolerance on their own
@@ -492,14 +494,14 @@ def headline_sentences(rows: Sequence[Row], *, own_sampling: str = "paper-fd",
             out.append(f"`{source}`: {len(items)} of {total[source]} readings disagree on the same samples, by "
                        f"{_pct(best.max_rel_error)} (closest, `{best_v}`: {best.quantity} against `{best.reference}`) "
                        f"to {_pct(worst.max_rel_error)} (farthest, `{worst_v}`: {fmt(worst.max_abs_error)} "
-                       f"{worst.unit} in {_where(worst)} against `{worst.reference}`) of the reference's range "
+                       f"{worst.unit} in {_where(worst)} against `{worst.reference}`) of their scale "
                        "(each reading's largest relative error).")
     if n_disagree > 1:  # the farthest reading of each source (as its line names it), then the farthest of those
         farthest = [sorted(items, key=lambda vr: (vr[1].max_rel_error or 0.0, vr[1].max_abs_error or 0.0))[-1][1]
                     for _, items in sorted(disagree.items())]
         w = max(farthest, key=lambda r: (r.max_rel_error or 0.0, r.max_abs_error or 0.0))
         why = _why(w, marks)
-        out.append(f"Worst method error, ranked by |error| / max |reference|: {_variant_label(w.source, w.variant)} "
+        out.append(f"Worst method error, ranked by |error| / scale: {_variant_label(w.source, w.variant)} "
                    f"against `{w.reference}`, {fmt(w.max_abs_error)} {w.unit} in {_where(w)} "
                    f"({_pct(w.max_rel_error)})" + (f"; why: {why}" if why else "") + ".")
     fd = _fd_text(methods, own_sampling, marks)

@@ -14,6 +14,7 @@ from typing import Any, Callable, Iterator, Sequence
 
 from .pages import own_sampling
 from .summary import fmt, rows_by_source, verdict_counts
+from .verdicts import study_verdicts
 
 
 def _pct(x: float | None) -> str:
@@ -36,8 +37,13 @@ def summary_rows(rows: Sequence[Any], *, own_sampling: str = "paper-fd") -> list
     return out
 
 
+def verdict_block(study) -> list[str]:
+    """The verdict lines the terminal prints first (plain text: Markdown's backticks dropped)."""
+    return [line.replace("`", "") for line in study_verdicts(study).lines()]
+
+
 def print_summary(study, report_path, *, file=None) -> None:
-    """Print the summary table and the report's path (to ``file``, default stdout)."""
+    """Print the verdicts, the summary table and the report's path (to ``file``, default stdout)."""
     from rich.console import Console
     from rich.markup import escape
     from rich.table import Table
@@ -48,6 +54,8 @@ def print_summary(study, report_path, *, file=None) -> None:
     console = Console(file=out, highlight=False, soft_wrap=True, width=None if tty else 120)
     own = own_sampling(study)
     counts = verdict_counts(study.rows)
+    for line in verdict_block(study):
+        console.print(escape(line))
     table = Table(title=f"{study.robot.name} on {study.trajectory}: {len(study.rows)} rows", title_justify="left")
     for name, justify in (("source", "left"), ("rows", "right"), ("pass", "right"), ("fail", "right"),
                           ("undefined", "right"), (f"worst % ({own})", "right"), ("worst % (other)", "right")):
@@ -58,7 +66,8 @@ def print_summary(study, report_path, *, file=None) -> None:
         cells[4] = f"[yellow]{cells[4]}[/yellow]" if cells[4] != "0" else cells[4]
         table.add_row(*cells)
     console.print(table)
-    console.print("worst %: the largest relative error (max |error| / max |reference|) of the source's rows, on "
+    console.print("worst %: the largest relative error (max |error| / the scale of its quantity's family) of the "
+                  "source's rows, on "
                   f"the methods' own '{own}' samples and on the other samplings")
     console.print(f"{len(study.rows)} rows: {counts['pass']} pass, {counts['fail']} fail, "
                   f"{counts['undefined']} undefined")
@@ -67,6 +76,24 @@ def print_summary(study, report_path, *, file=None) -> None:
     console.print(escape(f"report: {report_path / 'report.md'}"))
     if (report_path / "report.html").is_file():
         console.print(escape(f"report: {report_path / 'report.html'}"))
+
+
+def print_failures(study, *, file=None, limit: int = 20) -> int:
+    """On ``file`` (default stderr), one line per row that makes the verdicts fail (an engine row that
+    disagrees, a judged simulation row that drifts; at most ``limit``); returns the exit code
+    (:attr:`~dynval.report.verdicts.Verdicts.exit_code`)."""
+    out = file or sys.stderr
+    verdicts = study_verdicts(study)
+    failing = [r for r in (*verdicts.engines.rows, *verdicts.simulations.rows)
+               if (r.verdict_where_defined or r.verdict) == "fail"]
+    for r in failing[:limit]:
+        rel = "no scale" if r.max_rel_error is None else f"{r.max_rel_error:.3g} of its scale"
+        print(f"dynval: FAIL: {r.quantity} ({r.coordinates}, {r.sampling}): {r.source} vs {r.reference} differ by "
+              f"{r.max_abs_error:.3g} {r.unit} at k = {r.k_at_max} ({rel}; tolerance {r.tolerance:g} {r.unit}"
+              + ("" if r.rel_tolerance is None else f", {r.rel_tolerance:g} relative") + ")", file=out)
+    if len(failing) > limit:
+        print(f"dynval: FAIL: ... and {len(failing) - limit} more rows", file=out)
+    return verdicts.exit_code
 
 
 def stderr_is_terminal() -> bool:
