@@ -32,6 +32,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .errors import DynvalError, ModelError, NotApplicableError, SettingsError, UnknownRobotError, UnsafeFileError
+from .trajectories.joints import joint_table
 from .urdf_checks import (MAX_JOINTS, check_size, check_urdf, first_native_error, native_stderr_captured,
                           parser_stack_bytes, with_world_link)
 from .urdf_reading import read_urdf
@@ -89,9 +90,29 @@ class Robot:
     def nv(self) -> int:
         return int(self.model.nv)
 
-    def describe(self) -> dict[str, str]:
-        """The ``robot`` block of metrics.json."""
-        return {"name": self.name, "model": self.model_label, "source": self.source, "sha256": self.sha256}
+    def describe(self) -> dict[str, Any]:
+        """The ``robot`` block of metrics.json: name, model, source, sha256, ``joints`` (every joint in
+        Pinocchio's order, :func:`~dynval.trajectories.joints.joint_table`, with the file's ``mimic`` coupling
+        (and whether the model couples it) and its ``rotor`` inertia where it has one) and, for a closed loop,
+        ``closures`` (as the closure file gives them)."""
+        declared = {m.follower: m for m in (self.summary.mimics if self.summary is not None else ())}
+        held = {m.follower for m in self.mimics}
+        rotors = {r.joint: r for r in self.rotors}
+        joints = joint_table(self.model)
+        for joint in joints:
+            m = declared.get(joint["name"])
+            if m is not None:  # the file's <mimic>; ``coupled``: whether the model holds it (else a joint of its own)
+                joint["mimic"] = {"leader": m.leader, "multiplier": float(m.multiplier), "offset": float(m.offset),
+                                  "coupled": m.follower in held}
+            r = rotors.get(joint["name"])
+            if r is not None:
+                joint["rotor"] = {"reflected_inertia": float(r.reflected), "rotor_inertia": float(r.rotor_inertia),
+                                  "gear_ratio": float(r.gear_ratio), "source": r.source}
+        out: dict[str, Any] = {"name": self.name, "model": self.model_label, "source": self.source,
+                               "sha256": self.sha256, "joints": joints}
+        if self.closures:
+            out["closures"] = [c.describe() for c in self.closures]
+        return out
 
     @property
     def mimics(self) -> tuple[Any, ...]:

@@ -89,6 +89,42 @@ def _kind(shortname: str) -> str | None:
     return None
 
 
+def position_limits(model, iq: int, kind: str | None) -> tuple[float | None, float | None]:
+    """The position range of the one-coordinate joint whose q starts at ``iq`` (rad or m; module docstring),
+    (None, None) when the URDF gives none (a continuous joint never has one)."""
+    if kind not in ("revolute", "prismatic"):
+        return None, None
+    lo, hi = float(model.lowerPositionLimit[iq]), float(model.upperPositionLimit[iq])
+    return (lo, hi) if np.isfinite(lo) and np.isfinite(hi) and lo < hi else (None, None)
+
+
+def positive_limit(value: float) -> float | None:
+    """A velocity or effort limit as the URDF gives it: positive and finite, else None (no limit)."""
+    value = float(value)
+    return value if np.isfinite(value) and value > 0 else None
+
+
+def joint_table(model) -> list[dict[str, Any]]:
+    """Every joint of a Pinocchio model in its order (that of q and v), for the report's ``robot`` block:
+    name, ``type`` (``revolute``, ``continuous``, ``prismatic``, else Pinocchio's own name of the joint
+    model, e.g. ``JointModelMimic``), ``q_index`` and ``nq`` (its coordinates q[q_index : q_index + nq]),
+    ``v_index`` and ``nv`` (its velocities), and ``limits``: ``lower``, ``upper`` (rad or m), ``velocity``
+    (rad/s or m/s), ``effort`` (N*m or N), each None where the URDF gives none."""
+    out = []
+    for j in range(1, model.njoints):
+        jm = model.joints[j]
+        kind = _kind(jm.shortname()) if jm.nv == 1 else None
+        iq, iv = int(jm.idx_q), int(jm.idx_v)
+        lower, upper = position_limits(model, iq, kind)
+        one = jm.nv == 1
+        out.append({"name": str(model.names[j]), "type": kind or jm.shortname(), "q_index": iq, "nq": int(jm.nq),
+                    "v_index": iv, "nv": int(jm.nv),
+                    "limits": {"lower": lower, "upper": upper,
+                               "velocity": positive_limit(model.velocityLimit[iv]) if one else None,
+                               "effort": positive_limit(model.effortLimit[iv]) if one else None}})
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class JointMap:
     """The actuated joints of a model, in Pinocchio's order, looked up by name.
@@ -128,13 +164,8 @@ class JointMap:
                     f"{jm.nv} degrees of freedom; trajectories give one coordinate per joint (revolute, "
                     "continuous or prismatic)", joint=str(model.names[j]))
             iq, iv = int(jm.idx_q), int(jm.idx_v)
-            lower = upper = None
-            if kind != "continuous":
-                lo, hi = float(model.lowerPositionLimit[iq]), float(model.upperPositionLimit[iq])
-                if np.isfinite(lo) and np.isfinite(hi) and lo < hi:
-                    lower, upper = lo, hi
-            vel = float(model.velocityLimit[iv])
-            velocity = vel if np.isfinite(vel) and vel > 0 else None
+            lower, upper = position_limits(model, iq, kind)
+            velocity = positive_limit(model.velocityLimit[iv])
             joints.append(JointInfo(name=str(model.names[j]), kind=kind, index=iv, idx_q=iq, nq=int(jm.nq),
                                     lower=lower, upper=upper, velocity=velocity))
         joints.sort(key=lambda ji: ji.index)
