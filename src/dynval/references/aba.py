@@ -66,7 +66,8 @@ Targets (:data:`dynval.metrics.TARGET_SOURCE`, ``plan``): each scenario also ret
 should equal: variant ``path`` - the samples' own omega, eps, C and T (replay, paper-torques, servo);
 variant ``coast`` - T held at its value at k = 1 (free-coast). The study compares each with the
 reference's own series: those rows are the drift of C from the path, the servo's speed error, the
-coast's energy drift (``max_rel_error`` is then the relative drift). Targets whose rows inform rather
+coast's energy drift (``max_rel_error`` is then the relative drift). The coast's target carries an error
+bar as the replay's does (a second run at :data:`REPLAY_CHECK`, :data:`COAST_HOW`). Targets whose rows inform rather
 than judge the engine carry the reason in ``Series.informational`` (:func:`informational`: the open-loop
 replay, the paper's torques, the servo on held set-points or across a velocity jump); the study's
 ``simulations`` verdict is made of the others (the shooting replay, the free coast, the servo on a smooth
@@ -148,6 +149,13 @@ DOPRI5 = (
 #: :data:`SHOOTING_MAX_STEPS`.
 SHOOTING_TOL = (1e-10, 1e-12)
 SHOOTING_MAX_STEPS = 64
+
+#: What the free coast's error bar is (its note; :func:`replay_error_bar` adds the estimate): a coast keeps
+#: its kinetic energy exactly, so any drift is the integrator's, e.g. 1.1e-6 J of the 6.7e3 J of the paper's
+#: arm on its speed law (1.6e-10 relative, the integrator's rtol 1e-10), beyond an absolute 1e-6 J.
+COAST_HOW = ("a free coast keeps its kinetic energy exactly, so its drift is the integrator's; its global error, "
+             "estimated as the largest difference from a second run ({} at rtol {:g}, atol {:g})"
+             .format(*REPLAY_CHECK["smooth"]))
 
 #: The end-effector frame whose x, y are reported (the paper's point C).
 TIP_FRAME = "C"
@@ -822,12 +830,12 @@ def run(robot: Robot, samples: Samples, *, settings: Settings, scenario: str) ->
         else ""
     series = kinematic_series(robot, samples, sim.q, sim.v, sim.a, source=source, variant="", defined=sim.defined,
                               a_defined=a_ok, why=sim.why_undefined, why_a=why_a)
-    if scenario == "free-coast":
-        return series + [coast_target(robot, samples)]
-    if scenario == "replay":
+    if scenario in ("replay", "free-coast"):  # open loop: the integration error estimated by a tighter run
         check = simulate(robot, samples, settings=settings, scenario=scenario, integrators=REPLAY_CHECK)
         again = kinematic_series(robot, samples, check.q, check.v, check.a, source=source, variant="",
                                  defined=check.defined, a_defined=a_ok, why=check.why_undefined)
+        if scenario == "free-coast":
+            return series + replay_targets([coast_target(robot, samples)], series, again, how=COAST_HOW)
         targets = replay_targets(plan_series(robot, samples), series, again)
     else:
         targets = plan_series(robot, samples)
