@@ -487,7 +487,7 @@ def headline_sentences(rows: Sequence[Row], *, own_sampling: str = "paper-fd",
             out.append(f"{_variant_label(source, best_v)}" + (f" ({len(items)} of {total[source]} readings)"
                                                              if total[source] > 1 else "")
                        + f" disagrees on the same samples: {fmt(best.max_abs_error)} {best.unit} in {_where(best)}, "
-                       f"{_pct(best.max_rel_error)} of `{best.reference}`'s range (its largest relative error)"
+                       f"{_pct(best.max_rel_error)} of its scale against `{best.reference}` (its largest relative error)"
                        + (f"; why: {why}" if why else "") + ".")
         else:
             worst_v, worst = items[-1]
