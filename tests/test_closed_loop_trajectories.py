@@ -178,7 +178,7 @@ def test_an_open_loop_replay_near_the_reach_limit_says_it_cannot_be_checked(tmp_
     """Actuator 4 near its longest reach (|EF| -> |EB| + |BF| = 3.5 m, link 2 in line with link 1), in the
     elbow-down assembly mode (a closure file without the shipped `near` hints): the replay leaves the path,
     and a second, tighter run shows that the integration itself is what cannot follow (the rows fail with
-    that note, not as a verdict on the pipeline). (On the shipped elbow-up branch the same motion replays
+    that note and are informational, not a verdict on the pipeline: exit 0). (On the shipped elbow-up branch the same motion replays
     within 3e-10 m.)"""
     import yaml
 
@@ -201,6 +201,8 @@ def test_an_open_loop_replay_near_the_reach_limit_says_it_cannot_be_checked(tmp_
     replay = [r for r in rows if r["source"] == "plan" and r["reference"] == "constraint"]
     assert len(replay) == 2 and all(r["verdict"] == "fail" and r["max_abs_error"] > 0.01 for r in replay)
     assert all("cannot be integrated closely enough" in r["note"] for r in replay)
+    # a replay that cannot be checked informs; it is no verdict on the engine (exit 0, not 3)
+    assert all(r["informational"].startswith("the integration cannot follow") for r in replay)
     # the inverse dynamics stays exact there: the two derivations agree
     second = [r for r in rows if r["source"] == "constraint" and r["reference"] == "lagrange"]
     assert second and all(r["verdict"] == "pass" for r in second)

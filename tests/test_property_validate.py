@@ -160,7 +160,9 @@ def test_random_arms_and_trajectories_give_finite_or_honestly_undefined_rows(dat
             assert set(row.undefined_at) <= set(int(k) for s in study.samples.values() for k in s.k)
         else:
             assert row.verdict in ("pass", "fail") and row.samples_compared > 0, row
-            assert (row.verdict == "pass") == (row.max_abs_error <= row.tolerance), row
+            within_rel = row.rel_tolerance is None or (row.max_rel_error is not None
+                                                       and row.max_rel_error <= row.rel_tolerance)
+            assert (row.verdict == "pass") == (row.max_abs_error <= row.tolerance and within_rel), row
     for s in study.series:
         assert np.all(np.isfinite(s.values[s.defined])), s.key
     json.loads(dumps_json(metrics_document(study)))  # allow_nan=False inside: raises on NaN

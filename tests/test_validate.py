@@ -149,8 +149,9 @@ def test_not_applicable_methods_are_visible(report):
     assert doc["notes"]["method2"].startswith("not applicable:")
     assert "planar 2R" in doc["notes"]["method2"]
     summary = text.split("## Summary", 1)[1].split("\n## ", 1)[0]
-    assert "**`method2` did not run**: not applicable:" in summary
-    assert "**`kinetostatics` did not run**: not applicable:" in summary
+    # the verdict block names each method that does not apply, in one line (issue 20)
+    assert "- **`method2`**: does not apply here: " + doc["notes"]["method2"].removeprefix("not applicable: ") in summary
+    assert "- **`kinetostatics`**: does not apply here: " in summary
 
 
 def test_report_names_the_joint_order(report):

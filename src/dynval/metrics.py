@@ -112,7 +112,9 @@ class Tolerance:
         torque: N*m (default 1e-6). force: N (1e-6). inertia: kg*m^2 (1e-6).
         speed: rad/s (1e-6). acceleration: rad/s^2 (1e-6). length: m (1e-6). energy: J (1e-6).
         other: for any other unit (1e-6).
-        relative: the largest max |error| / scale of a passing row (default 1e-6), for every unit.
+        relative: the largest max |error| / scale of a passing row (default 1e-6), for every unit; None
+            for no relative condition (rows judged on their absolute tolerance alone: a check whose
+            tolerance is a measured noise level in N*m, as ``check-log --tolerance`` gives it).
     """
 
     torque: float = 1e-6
@@ -123,7 +125,7 @@ class Tolerance:
     length: float = 1e-6
     energy: float = 1e-6
     other: float = 1e-6
-    relative: float = 1e-6
+    relative: float | None = 1e-6
 
     def for_unit(self, unit: str) -> float:
         for name, u in UNITS.items():
@@ -212,7 +214,8 @@ def compare(method: Series, reference: Series, tolerance: Tolerance | None = Non
     ``tolerance`` being the study's absolute tolerance of the unit (:meth:`Tolerance.for_unit`) and
     ``rel_tolerance`` its relative one (:attr:`Tolerance.relative`), each widened by the series' own
     error bar b (``Series.tolerance``) if it has one: tolerance = max(tolerance, b), rel_tolerance =
-    max(rel_tolerance, b / scale). A row without a scale is judged on the first condition alone. So a
+    max(rel_tolerance, b / scale). A row without a scale, or judged by a tolerance without a relative
+    part, is judged on the first condition alone. So a
     passing row never shows a relative error above its ``rel_tolerance``, nor an absolute one above its
     ``tolerance``. Otherwise ``fail``.
 
@@ -243,7 +246,8 @@ def compare(method: Series, reference: Series, tolerance: Tolerance | None = Non
         scale = None
     own = [float(s.tolerance) for s in (method, reference) if s.tolerance is not None]
     tol = max([tolerance.for_unit(method.unit), *own])  # a series' own error bar never tightens the study's
-    rel_tol = None if scale is None else max([float(tolerance.relative), *(b / scale for b in own)])
+    rel_tol = (None if scale is None or tolerance.relative is None
+               else max([float(tolerance.relative), *(b / scale for b in own)]))
     informational = "; ".join(dict.fromkeys(s.informational for s in (method, reference) if s.informational))
     undefined = tuple(int(k) for k in common[~both])
     notes = [note] if note else []
@@ -267,7 +271,7 @@ def compare(method: Series, reference: Series, tolerance: Tolerance | None = Non
     if rel is not None and not np.isfinite(rel):
         rel = None
     rms = max_abs * float(np.sqrt(np.mean((abs_err / max_abs) ** 2))) if max_abs > 0 else 0.0
-    within = max_abs <= tol and (scale is None or (rel is not None and rel <= rel_tol))
+    within = max_abs <= tol and (rel_tol is None or (rel is not None and rel <= rel_tol))
     verdict_defined = "pass" if within else "fail"
     verdict = "undefined" if undefined else verdict_defined
     return Row(method.quantity, method.unit, method.source, method.variant, reference.source,

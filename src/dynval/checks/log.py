@@ -512,7 +512,8 @@ def check_log(robot: str | Path | Robot, log_path: str | Path, *, columns: Colum
         raise SettingsError(f"check-log: {robot.name} has loop closures; a log of a closed-loop arm is not supported "
                             "yet (its actuator forces need the constraint reference)")
     base = Tolerance()
-    tol = Tolerance(torque=tolerance, force=tolerance) if tolerance is not None else base
+    # a stated residual (the log's noise, N*m or N) is the whole criterion: no relative condition on top
+    tol = Tolerance(torque=tolerance, force=tolerance, relative=None) if tolerance is not None else base
     request = StudyRequest(robot=robot, trajectory=None, gravity=gravity, load=load, tolerance=tol)
     settings = study_settings(robot, request)
     log = read_log(robot, log_path, columns=columns, derivatives=derivatives, allow_limits=allow_limits)

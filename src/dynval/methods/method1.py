@@ -205,7 +205,10 @@ def method1_core(two_t: np.ndarray, j_own: np.ndarray, omega: np.ndarray, *, var
     den_zero = zero_speed(den, scale) | (scale == 0)
     jred_ok = den_ok & ~den_zero
     safe = np.where(jred_ok, den, 1.0)
-    jred = np.where(jred_ok, j_own + (tt[:, None] - j_own * om**2) / safe**2, 0.0)
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):  # a non-finite quotient is undefined
+        jred = j_own + (tt[:, None] - j_own * om**2) / safe**2
+    jred_ok = jred_ok & np.isfinite(jred)
+    jred = np.where(jred_ok, jred, 0.0)
 
     jmed, jmed_ok = average(jred, v.avg, jred_ok)
     if v.num == "inst":

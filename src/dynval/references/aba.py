@@ -875,8 +875,9 @@ def informational(scenario: str, samples: Samples) -> str:
 
 def replay_error_bar(own: Series, again: Series, plan: Series, *, how: str | None = None,
                      cannot: str = "this open-loop replay cannot be integrated closely enough to check the "
-                                   "pipeline (a shorter or slower motion can)") -> tuple[float | None, str]:
-    """The replay row's own tolerance (in the quantity's unit, or None: the study's applies) and its note.
+                                   "pipeline (a shorter or slower motion can)") -> tuple[float | None, str, bool]:
+    """The replay row's own tolerance (in the quantity's unit, or None: the study's applies), its note, and
+    whether the integration resolves the plan at all (False: the row cannot check the engine, it informs).
 
     The replay is open loop, so its integration error is not the solver's rtol but the errors of every
     step carried along by the arm's own dynamics, which may amplify them (a 7-axis arm in gravity is
@@ -898,21 +899,22 @@ def replay_error_bar(own: Series, again: Series, plan: Series, *, how: str | Non
                f"global error, estimated as the largest difference from a second run ({method} at rtol {rtol:g}, "
                f"atol {atol:g})")
     if not np.any(both):
-        return None, f"{how}, is unknown here (the second run gave no sample): the study's tolerance applies"
+        return None, f"{how}, is unknown here (the second run gave no sample): the study's tolerance applies", True
     est = float(np.max(np.abs(own.values[both] - again.values[both])))
     scale = float(np.max(np.abs(plan.values[both])))
     bar = REPLAY_MARGIN * est
     if bar > REPLAY_RESOLUTION * scale:
         return None, (f"{how}, is {est:.3g} {own.unit}, more than {REPLAY_RESOLUTION / REPLAY_MARGIN:g} of the "
                       f"plan's largest |{own.quantity}| ({scale:.3g} {own.unit}): {cannot}; the study's tolerance "
-                      "applies")
+                      "applies"), False
     return bar, (f"{how}, is {est:.3g} {own.unit}; the row's tolerance is the larger of the study's and "
-                 f"{REPLAY_MARGIN:g} x that estimate ({bar:.3g} {own.unit})")
+                 f"{REPLAY_MARGIN:g} x that estimate ({bar:.3g} {own.unit})"), True
 
 
 def replay_targets(plan: list[Series], own: list[Series], again: list[Series], **note) -> list[Series]:
     """The replay's plan targets, each with its error bar and note (:func:`replay_error_bar`; ``note``: its
-    ``how`` and ``cannot``)."""
+    ``how`` and ``cannot``). A target the integration cannot resolve is informational (its drift is the
+    integrator's, not a verdict on the engine: the ``simulations`` verdict leaves it out)."""
     mine = {s.quantity: s for s in own}
     check = {s.quantity: s for s in again}
     out = []
@@ -920,8 +922,11 @@ def replay_targets(plan: list[Series], own: list[Series], again: list[Series], *
         if target.quantity not in mine or target.quantity not in check:
             out.append(target)
             continue
-        bar, text = replay_error_bar(mine[target.quantity], check[target.quantity], target, **note)
-        out.append(dataclasses.replace(target, tolerance=bar, row_note=text))
+        bar, text, resolved = replay_error_bar(mine[target.quantity], check[target.quantity], target, **note)
+        out.append(dataclasses.replace(target, tolerance=bar, row_note=text,
+                                       informational=target.informational or ("" if resolved else
+                                                                               "the integration cannot follow the "
+                                                                               "motion closely enough to check it")))
     return out
 
 

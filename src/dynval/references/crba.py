@@ -79,13 +79,17 @@ def path_inertia(model, q: np.ndarray, dq_ds: np.ndarray, *, mass: np.ndarray | 
 def reduced_inertia(two_t: np.ndarray, speed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """2T / speed_i^2 for each column of ``speed`` (N, n): (values (N, n), defined (N, n) bool).
 
-    Undefined (value 0) where |speed_i| <= ZERO_SPEED_RTOL * max|speed_i|.
+    Undefined (value 0) where |speed_i| <= ZERO_SPEED_RTOL * max|speed_i|, and where the quotient is not a
+    finite double (speed_i^2 underflowing to 0 on a motion of ~1e-160 rad/s).
     """
     speed = np.asarray(speed, dtype=float)
     scale = np.abs(speed).max(axis=0) if len(speed) else np.zeros(speed.shape[1])
     ok = (np.abs(speed) > ZERO_SPEED_RTOL * scale) & (scale > 0)
     safe = np.where(ok, speed, 1.0)
-    return np.where(ok, np.asarray(two_t)[:, None] / safe**2, 0.0), ok
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):  # judged just below
+        value = np.asarray(two_t)[:, None] / safe**2
+    ok = ok & np.isfinite(value)
+    return np.where(ok, value, 0.0), ok
 
 
 def small_speed_samples(speed: np.ndarray, k: np.ndarray) -> list[list[int]]:

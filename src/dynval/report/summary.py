@@ -537,7 +537,7 @@ def _fd_text(rows: Sequence[Row], own_sampling: str, marks: Sequence[Mapping[str
                       else f"`{b.source}`" for b in dominated})
     return (f"Finite differences dominate {len(dominated)} comparisons ({', '.join(outputs)} of "
             + ", ".join(sources) + f"): within the tolerance on the `{own_sampling}` samples, off against the "
-            f"`{worst.sampling}` ones by up to {_pct(worst.max_rel_error)} of the range (largest relative error: "
+            f"`{worst.sampling}` ones by up to {_pct(worst.max_rel_error)} of its scale (largest relative error: "
             f"{fmt(worst.max_abs_error)} {worst.unit} in {_where(worst)}, {_variant_label(worst.source, worst.variant)} "
             f"against `{worst.reference}`); their largest errors sit at " + ", ".join(spots)
             + (f" and {len(ks) - 4} more sample{'s' * (len(ks) > 5)}" if len(ks) > 4 else "") + ".")
