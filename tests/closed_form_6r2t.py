@@ -1,4 +1,4 @@
-"""The 6R2T arm in closed form, written here from shared/spec/6R2T.md (no Pinocchio, no dynval code).
+"""The 6R2T arm in closed form, written here from docs/paper-6r2t.md (no Pinocchio, no dynval code).
 
 The spec's table; sympy positions, Jacobians and second derivatives of every body in the independent
 absolute angles (phi1, phi2), from the points A, B, C, D, E, F, G; and the actuator forces F3, F4 by the
@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
-# --- the spec's table (shared/spec/6R2T.md), written out ------------------------------------------------
+# --- the spec's table (docs/paper-6r2t.md), written out ------------------------------------------------
 G = (2.0, 0.0)
 AD, AE, AB, BF, BC = 3.0, 4.0, 6.0, 1.5, 5.0
 BODIES = {  # name: (mass kg, centre of mass in the body frame m, izz kg*m^2 {literal, uniform})

@@ -1,6 +1,6 @@
 """The 6R2T arm (paper section 4): URDF + closures, loop-closure kinematics, constrained dynamics, Method 1.
 
-Every check is against something written here from shared/spec/6R2T.md and physics, not against the
+Every check is against something written here from docs/paper-6r2t.md and physics, not against the
 code under test: the spec's table, the arm's closed-form geometry (sympy, from the points A, B, C, D,
 E, F, G), the principle of virtual work for the actuator forces, Koenig's theorem for the four-element
 model's missing energy.

@@ -79,7 +79,7 @@ def test_actuated_joints_follow_the_spec_and_the_loops_close(robot, samplings):
 
 def test_the_shipped_hints_keep_the_paper_branch_and_without_them_the_mode_taken_is_said(robot, samplings):
     """The closure file's `near` poses put a motion of the actuators on the paper path's branch (the
-    elbow-up arm of shared/spec/6R2T.md: the signs of joint_B and joint_E along the paper's own path, read
+    elbow-up arm of docs/paper-6r2t.md: the signs of joint_B and joint_E along the paper's own path, read
     here from its samples); without the hints the loops close in two modes at k = 0 and the warning says
     which one was followed."""
     import dataclasses

@@ -337,7 +337,7 @@ def test_random_fourier_draws_and_quintic_durations():
             lw = w * np.arange(1, 4)
             assert np.allclose(spec["a"][name], draws[:, 0] * lw, rtol=1e-15, atol=0)
             assert np.allclose(spec["b"][name], draws[:, 1] * lw, rtol=1e-15, atol=0)
-            # the series of TRAJECTORY-SPEC.md stays within the amplitude of its offset (rad)
+            # the series of docs/trajectory-spec.md stays within the amplitude of its offset (rad)
             a, b = np.asarray(spec["a"][name]), np.asarray(spec["b"][name])
             q = sum(a[i] / lw[i] * np.sin(lw[i] * t) - b[i] / lw[i] * np.cos(lw[i] * t) for i in range(3))
             assert np.max(np.abs(q)) <= 0.4

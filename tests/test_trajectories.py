@@ -1,7 +1,7 @@
 """Trajectory kinds against independent computations: a quintic's boundary conditions and its derivatives
 (numpy's polynomial algebra, not the code's formulas), the Fourier series written out term by term here, a
 CSV round trip against a known polynomial, the paper's names, joint mapping by name, continuous joints,
-URDF limits and every named error of TRAJECTORY-SPEC.md."""
+URDF limits and every named error of docs/trajectory-spec.md."""
 
 from __future__ import annotations
 
@@ -325,7 +325,7 @@ def test_velocity_limit(branch):
         build_trajectory(branch, quintic_spec(branch, duration=0.5, start=start, goal=goal))
 
 
-# --- the named errors of TRAJECTORY-SPEC.md ------------------------------------------------------------
+# --- the named errors of docs/trajectory-spec.md ------------------------------------------------------------
 
 @pytest.mark.parametrize("change, joint, words", [
     (lambda s: s["start"].pop("elbow_joint"), "elbow_joint", "missing"),

@@ -1,7 +1,7 @@
 """Series (one quantity over samples), Row (one comparison), Tolerance, and ``compare``.
 
 A :class:`Series` is exactly one block of ``series.csv``; a :class:`Row` is exactly one row of
-``metrics.json`` (see REPORT-SCHEMA.md). Undefined samples (a division by a zero speed, an impulse,
+``metrics.json`` (see docs/report-schema.md). Undefined samples (a division by a zero speed, an impulse,
 a singular matrix) are carried by a boolean mask, never as NaN: a row that meets one says
 ``verdict: undefined`` and lists the samples in ``undefined_at``; its error numbers are then
 computed over the samples where both sides exist (``samples_compared`` says how many).
@@ -32,7 +32,7 @@ TARGET_SOURCE = "plan"
 #: trajectory a simulation was asked to follow (:mod:`dynval.scales` measures every simulated motion on it).
 PLAN_PATH = "path"
 
-#: Units as REPORT-SCHEMA.md spells them.
+#: Units as docs/report-schema.md spells them.
 UNITS = {"torque": "N*m", "force": "N", "inertia": "kg*m^2", "speed": "rad/s", "acceleration": "rad/s^2",
          "length": "m", "energy": "J"}
 

@@ -2,7 +2,7 @@
 
 A method computes something about a robot along sampled motion that the references compute exactly. Its
 ``run(robot, samples, *, variant, settings) -> list[Series]`` is called once per variant (the names of one
-implementation's parameters, as REPORT-SCHEMA spells them); ``sampling`` names the samples it is fed (the
+implementation's parameters, as docs/report-schema.md spells them); ``sampling`` names the samples it is fed (the
 paper's methods take the paper's backward differences ``paper-fd``, as printed; references then run on
 every sampling so that formula and differencing errors come apart); ``outputs`` names the quantity
 families it gives (:func:`dynval.metrics.family`), so that a study asks the references for them.

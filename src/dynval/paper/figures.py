@@ -1062,7 +1062,7 @@ def _fig15(d: PaperData):
            f"L4 {lengths[:, 1].min():.3g}..{lengths[:, 1].max():.3g} m) and away from dead points (transmission "
            f"angles {mu.min():.3g} to {mu.max():.3g} deg) along the whole path.")
     caption = ("RECONSTRUCTED, not read from the paper: the paper's Figure 15 is not in its text, so this is the "
-               "project's geometry (shared/spec/6R2T.md, shipped as "
+               "project's geometry (docs/paper-6r2t.md, shipped as "
                f"urdf/{path.name} with its closure file): the 2R arm (A = (0, 0), AB = 6 m, BC = 5 m) driven by "
                "actuator 3 from G = (2, 0) on the ground to D on link 1 (AD = 3 m) and actuator 4 from E on link 1 "
                "(AE = 4 m) to F on link 2 (BF = 1.5 m); thick: cylinders (drawn 1.2 m long), thin: rods. The arm is "

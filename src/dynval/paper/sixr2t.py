@@ -1,7 +1,7 @@
 """The paper's 6R2T arm (section 4, Figure 15): the 2R arm driven by two linear actuators.
 
 The geometry is this project's reconstruction (Figure 15 is not in the paper's text), fixed in
-``shared/spec/6R2T.md`` and shipped as ``urdf/paper_6r2t_{literal,uniform}.urdf`` (the spanning tree)
+``docs/paper-6r2t.md`` and shipped as ``urdf/paper_6r2t_{literal,uniform}.urdf`` (the spanning tree)
 with ``*.closures.yaml`` (the two pins at D and F). No number of the arm is written here: lengths,
 masses and inertias are read from the loaded model; only the *roles* of its joints are named below.
 

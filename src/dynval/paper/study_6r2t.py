@@ -65,7 +65,7 @@ def summary_findings(study: Study, numbers: dict[str, Any], case: PaperCase = PA
     """The 6R2T report's key findings for its summary (``meta.findings``): one short sentence each, with
     its numbers, from the same numbers as :func:`findings` (whose long sentences stay in the Conventions)."""
     g, ad, ae, bf = _geometry(study.robot.model)
-    out = [f"Geometry reconstructed, not read from the paper (Figure 15 is not in its text; shared/spec/6R2T.md): "
+    out = [f"Geometry reconstructed, not read from the paper (Figure 15 is not in its text; docs/paper-6r2t.md): "
            f"G = ({_fmt(g[0])}, {_fmt(g[1])}) m, AD = {_fmt(ad)} m, AE = {_fmt(ae)} m, BF = {_fmt(bf)} m."]
     ranges = numbers.get("force_range_exact_N")
     if ranges:
@@ -122,7 +122,7 @@ def findings(study: Study, case: PaperCase = PAPER) -> tuple[list[str], dict[str
 
     g, ad, ae, bf = _geometry(model)
     lines.append(f"6R2T geometry: Figure 15 is not in the paper's text, so the arm is this project's reconstruction "
-                 f"(shared/spec/6R2T.md), not read from the paper: the 2R arm unchanged, actuator 3 from G = "
+                 f"(docs/paper-6r2t.md), not read from the paper: the 2R arm unchanged, actuator 3 from G = "
                  f"({_fmt(g[0])}, {_fmt(g[1])}) m on the ground to D on link 1 (AD = {_fmt(ad)} m), actuator 4 "
                  f"from E on link 1 (AE = {_fmt(ae)} m) to F on link 2 (BF = {_fmt(bf)} m); the URDF holds the "
                  "spanning tree and the closure file the two pins at D and F.")

@@ -47,7 +47,7 @@ from ..io import dumps_json, versions  # noqa: F401  (re-exported: report.files.
 from .verdicts import study_verdicts
 
 SCHEMA = "dynval.metrics/1"
-#: What a report folder may hold (REPORT-SCHEMA.md); a folder with anything else is not replaced.
+#: What a report folder may hold (docs/report-schema.md); a folder with anything else is not replaced.
 #: A writer that adds a file or folder to reports adds its name here.
 REPORT_ENTRIES = frozenset({"metrics.json", "series.csv", "report.md", "report.html", "figures"})
 #: Environment variable of the test hook (see the module docstring).
@@ -56,7 +56,7 @@ CSV_COLUMNS = ("k", "t", "quantity", "unit", "source", "variant", "sampling", "c
 
 
 def metrics_document(study) -> dict[str, Any]:
-    """The metrics.json document of a study (REPORT-SCHEMA.md)."""
+    """The metrics.json document of a study (docs/report-schema.md)."""
     samples = next(iter(study.samples.values()))
     doc: dict[str, Any] = {
         "schema": SCHEMA,

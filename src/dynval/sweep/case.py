@@ -71,7 +71,7 @@ class RobotRef:
 
 @dataclass(frozen=True)
 class TrajectoryTask:
-    """The trajectory of a case: ``spec`` the trajectory spec after generation (TRAJECTORY-SPEC.md; a
+    """The trajectory of a case: ``spec`` the trajectory spec after generation (docs/trajectory-spec.md; a
     paper kind without its ``fv``), ``fv`` the paper's velocity factor (1/s; paper kinds, else None),
     ``base_dir`` the folder relative file names in ``spec`` are relative to."""
 

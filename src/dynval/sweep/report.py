@@ -4,7 +4,7 @@ Tables (written with pyarrow; CSV by this module, floats by ``repr`` so they rea
 
 * ``metrics``: one row per metrics row of every case that ran, columns ``case_index``, ``case_key``,
   ``case_id``, ``case_<parameter>`` (:func:`dynval.sweep.case.param_columns`: every varied field its own
-  typed column), then the metrics.json row fields (REPORT-SCHEMA.md; ``undefined_at`` as space-separated
+  typed column), then the metrics.json row fields (docs/report-schema.md; ``undefined_at`` as space-separated
   sample indices), then any extra row field. Sorted by case index, then the row key (quantity, source,
   variant, reference, sampling, coordinates).
 * ``cases``: one row per case of the spec: index, key, id, parameters, ``status`` (``ok``, ``error``,
@@ -17,8 +17,8 @@ sampling): the rows of a method's series of that quantity against every referenc
 on one sampling (``paper-fd``: the formula alone; ``exact``: the formula and the differences it is fed).
 In a case a group *fails* when any of its rows fails on the samples where it is defined
 (``verdict_where_defined`` for an undefined row), is *undefined* when a row is defined nowhere and none
-fails, and *passes* otherwise; its *error* is the largest ``max_rel_error`` (max |error| / max
-|reference|, dimensionless) of its rows. The summary gives, for each varied parameter, the pass/fail
+fails, and *passes* otherwise; its *error* is the largest ``max_rel_error`` (max |error| over the
+scale of the quantity's family, dimensionless: docs/report-schema.md) of its rows. The summary gives, for each varied parameter, the pass/fail
 counts of every group at each of its values; for each numeric varied parameter and method a figure of
 the groups' errors against it, a panel per robot (figure slots go round the methods, so each method has
 its first figure before any has a second; ``reports.max_figures`` in all), each figure's points also

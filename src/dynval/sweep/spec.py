@@ -175,7 +175,7 @@ class PerturbationEntry:
 
 @dataclass(frozen=True)
 class TrajectoryEntry:
-    """One entry of ``trajectories``: a spec template (a dict as in TRAJECTORY-SPEC.md, or a
+    """One entry of ``trajectories``: a spec template (a dict as in docs/trajectory-spec.md, or a
     ``random-fourier`` generator), the folder relative paths in it are relative to, and its grid."""
 
     index: int

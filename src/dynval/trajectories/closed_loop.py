@@ -2,7 +2,7 @@
 joints, closed through the loops.
 
 A closed loop has fewer degrees of freedom than its tree has joints, so a trajectory cannot give every
-tree joint freely: as TRAJECTORY-SPEC.md says, it gives every *actuated* joint (the closure file's
+tree joint freely: as docs/trajectory-spec.md says, it gives every *actuated* joint (the closure file's
 ``actuated`` joints; the 6R2T arm: the actuator lengths ``joint_L3``, ``joint_L4`` in m) and nothing
 else. Every kind (quintic, Fourier, CSV) is sampled as usual on the actuated joints alone (their limits
 checked as usual), then each sampling is closed through the loops:

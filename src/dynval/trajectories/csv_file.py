@@ -1,4 +1,4 @@
-"""``kind: csv``: time and joint positions by joint name from a CSV file (TRAJECTORY-SPEC.md).
+"""``kind: csv``: time and joint positions by joint name from a CSV file (docs/trajectory-spec.md).
 
 ::
 

@@ -1,4 +1,4 @@
-"""``kind: fourier``: the finite Fourier series excitation trajectory of Swevers et al. (TRAJECTORY-SPEC.md).
+"""``kind: fourier``: the finite Fourier series excitation trajectory of Swevers et al. (docs/trajectory-spec.md).
 
 For every joint j, with w_f = 2*pi*base_frequency (rad/s) and harmonics l = 1..L_j:
 

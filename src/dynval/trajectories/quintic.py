@@ -1,4 +1,4 @@
-"""``kind: quintic``: a rest-to-rest point-to-point motion in joint space (TRAJECTORY-SPEC.md).
+"""``kind: quintic``: a rest-to-rest point-to-point motion in joint space (docs/trajectory-spec.md).
 
 For every joint, with s = t/T in [0, 1] and D = goal - start:
 

@@ -1,6 +1,6 @@
 """``--trajectory`` -> a typed spec -> Samples: the one entry point for every trajectory kind.
 
-A trajectory is given (TRAJECTORY-SPEC.md) as
+A trajectory is given (docs/trajectory-spec.md) as
 
 * a name registered by a case (:func:`register_kind` with ``named=True``: the paper's ``paper-path`` and
   ``paper-speed-law``);

@@ -1,4 +1,4 @@
-# Loop closures of the 6R2T arm (paper_6r2t_literal.urdf; geometry in shared/spec/6R2T.md).
+# Loop closures of the 6R2T arm (paper_6r2t_literal.urdf; geometry in docs/paper-6r2t.md).
 # URDF describes the spanning tree; these pins close its two loops. dynval.closures reads this file.
 #
 # Each closure pins the origin of frame2 to the origin of frame1 (both are frames of the URDF):

@@ -1,7 +1,7 @@
 <?xml version="1.0"?>
 <!-- The 6R2T arm: the paper's 2R arm ("Advanced Dynamics Processes Applied to an Articulated Robot",
      section 4, Figure 15) driven by two linear actuators. Figure 15 is not in the paper's text: this
-     geometry is the project's reconstruction, fixed in shared/spec/6R2T.md.
+     geometry is the project's reconstruction, fixed in docs/paper-6r2t.md.
      Model "uniform": links 1 and 2 are uniform slender rods, JS = m*L^2/12 (54 and 31.25 kg*m^2).
      Plane x-y, every revolute axis along z; gravity (-y) is set by dynval, not here.
      Lengths m, masses kg, inertias kg*m^2 about the centre of mass (izz is the planar one; ixx/iyy
