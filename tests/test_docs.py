@@ -25,7 +25,7 @@ import pytest
 import yaml
 
 from dynval.checks.diff import diff_urdfs
-from dynval.checks.log import check_log
+from dynval.checks.log import ColumnMap, check_log
 from dynval.cli import main
 from dynval.report.files import CSV_COLUMNS, metrics_document
 from dynval.robots import load_robot
@@ -304,11 +304,18 @@ def reports(four_bar, tmp_path_factory):
     data = model.createData()
     tau = np.array([pin.rnea(model, data, q, v, a) for q, v, a in zip(s.q, s.v, s.a)])
     tau += 0.2 * s.v + 0.1 * np.sign(s.v)  # viscous and Coulomb friction for the fit to find
-    lines = [",".join(["t", *ur5.joint_names, *(f"tau:{j}" for j in ur5.joint_names)])]
-    lines += [",".join(repr(float(x)) for x in (s.t[k], *s.theta[k], *tau[k])) for k in range(len(s.t))]
+    # a ROS-style export: the joints named by text columns, in the file's own order (here reversed)
+    order = list(reversed(range(len(ur5.joint_names))))  # the file's joint n is the robot's joint order[n]
+    n = range(len(order))
+    lines = [",".join(["t", *(f"name{i}" for i in n), *(f"pos{i}" for i in n), *(f"eff{i}" for i in n)])]
+    lines += [",".join([repr(float(s.t[k])), *(ur5.joint_names[j] for j in order),
+                        *(repr(float(s.theta[k, j])) for j in order), *(repr(float(tau[k, j])) for j in order)])
+              for k in range(len(s.t))]
     (tmp / "log.csv").write_text("\n".join(lines) + "\n")
     out["check-log"] = metrics_document(check_log(ur5, tmp / "log.csv", friction=("viscous", "coulomb"),
+                                                  columns=ColumnMap.parse("name=name{i},q=pos{i},tau=eff{i}"),
                                                   references=("rnea",)).study)
+    assert out["check-log"]["meta"]["log"]["file_joint_order"] == [ur5.joint_names[i] for i in order]
     # B: the upper arm's ixx 1 % larger, a rotor inertia on the elbow, and no tool0 (a massless frame link: a link
     # one file lacks)
     text = Path(ur5.path).read_text().replace('ixx="0.22689067591"', 'ixx="0.2291595826691"')
