@@ -9,6 +9,7 @@ A measurement, not a test: nothing is asserted.
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 
@@ -28,21 +29,26 @@ def main(argv: list[str] | None = None) -> int:
     print(f"import dynval + pinocchio: {t_import * 1e3:.1f} ms")
     print(f"methods: {', '.join(f'{m} ({len(s.variants)})' for m, s in METHODS.items())}; "
           f"references: {', '.join(REFERENCES)}; trajectories: {', '.join(TRAJECTORIES)}")
-    total_warm = []
+    total_warm, total_cpu, total_cold_cpu = [], [], 0.0
     for trajectory in TRAJECTORIES:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         study = paper_study(model=args.model, trajectory=trajectory)
-        cold = time.perf_counter() - t0
-        times = []
+        cold, cold_cpu = time.perf_counter() - t0, time.process_time() - c0
+        total_cold_cpu += cold_cpu
+        times, cpus = [], []
         for _ in range(args.repeat):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             paper_study(model=args.model, trajectory=trajectory)
             times.append(time.perf_counter() - t0)
+            cpus.append(time.process_time() - c0)
         total_warm.append(statistics.median(times))
-        print(f"{trajectory}: {len(study.rows)} rows, {len(study.series)} series; cold {cold * 1e3:.1f} ms; warm "
-              f"min {min(times) * 1e3:.1f} / median {statistics.median(times) * 1e3:.1f} / "
-              f"max {max(times) * 1e3:.1f} ms ({args.repeat} runs)")
-    print(f"all trajectories, warm median sum: {sum(total_warm) * 1e3:.1f} ms")
+        total_cpu.append(statistics.median(cpus))
+        print(f"{trajectory}: {len(study.rows)} rows, {len(study.series)} series; cold {cold * 1e3:.1f} ms "
+              f"({cold_cpu * 1e3:.1f} ms CPU); warm min {min(times) * 1e3:.1f} / median "
+              f"{statistics.median(times) * 1e3:.1f} / max {max(times) * 1e3:.1f} ms, CPU median "
+              f"{statistics.median(cpus) * 1e3:.1f} ms ({args.repeat} runs)")
+    print(f"all trajectories, warm median sum: {sum(total_warm) * 1e3:.1f} ms wall, {sum(total_cpu) * 1e3:.1f} ms CPU; "
+          f"first (cold) studies: {total_cold_cpu * 1e3:.1f} ms CPU; load average {os.getloadavg()[0]:.2f}")
 
     # where the warm time goes, on the paper path: each method (all its variants) and each reference
     from dynval.paper.case import PAPER
