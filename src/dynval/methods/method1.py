@@ -57,6 +57,7 @@ import numpy as np
 from ..blocks import blocks
 from ..errors import NotApplicableError, SettingsError, TrajectoryError
 from ..metrics import Series
+from ..robots import tree_coordinates, tree_model
 from .bodies import own_inertias, rotating_joints, twice_kinetic_energy
 from .kinetostatics import point_kinematics
 from .planar2r import Planar2R
@@ -301,7 +302,11 @@ def _energy(robot, samples) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[in
                                      "rotating element")
         columns = [iv for _, iv in joints]
         omega = np.asarray(samples.v, dtype=float)[:, columns]
-        two_t = twice_kinetic_energy(robot.model, samples.q, samples.v)
+        # on the model with every mimic follower a coordinate of its own (the same bodies moving the same way:
+        # v_f = multiplier v_l), whose joints the array kinematics of bodies.forward all take
+        tree = tree_model(robot)
+        q_tree, v_tree, _, _ = tree_coordinates(robot, tree, samples.q, samples.v, samples.a)
+        two_t = twice_kinetic_energy(tree, q_tree, v_tree)
         out = (omega, two_t, own_inertias(robot.model, joints), [iv + 1 for iv in columns], "joint")
     _LAST = (robot, samples, out)
     return out
