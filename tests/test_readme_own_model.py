@@ -49,7 +49,7 @@ def test_the_readme_example_runs_as_shown(tmp_path):
     out = tmp_path / words[words.index("--out") + 1]
     report = (out / "report.md").read_text()
     quoted = [line for line in _blocks("text")[0].splitlines() if line.strip()]
-    assert len(quoted) == 3
+    assert len(quoted) == 4
     for line in quoted:
         assert line in report.splitlines(), line
     doc = json.loads((out / "metrics.json").read_text())
