@@ -215,15 +215,19 @@ class Verdicts:
         that does not apply (the summary's first lines, the terminal's block)."""
         return [engine_statement(self.engines), simulation_statement(self.simulations)] + \
             [method_statement(m) for m in self.methods] + \
-            [(f"`{k}`", f"does not apply here: {_strip(v)}.") for k, v in sorted(self.not_applicable.items())]
+            [(f"`{k}`", f"does not apply here: {_strip(v, k)}.") for k, v in sorted(self.not_applicable.items())]
 
     def lines(self) -> list[str]:
         """:meth:`statements` as one line each (``head: sentence``)."""
         return [f"{head}: {text}" for head, text in self.statements()]
 
 
-def _strip(note: str) -> str:
+def _strip(note: str, name: str = "") -> str:
+    """A not-applicable note without its "not applicable: " and its own method's name in front (the line
+    already names the method), nor a final full stop."""
     note = note.removeprefix("not applicable: ")
+    if name:
+        note = note.removeprefix(f"{name}: ")
     return note[:-1] if note.endswith(".") else note
 
 
