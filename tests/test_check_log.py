@@ -185,6 +185,28 @@ def test_a_joint_that_disagrees_is_named_with_where(robot, motion, tmp_path):
     assert any(f.startswith("elbow (tau2) against rnea: BEYOND its tolerance 0.01 N*m") for f in check.study.meta.findings)
 
 
+def test_a_log_that_matches_rnea_still_exits_3_when_the_engines_disagree(robot, motion, tmp_path, monkeypatch,
+                                                                          capsys):
+    """The forearm's iyy (its joints turn about -y) 20 % larger in the file the Lagrangian reads (Pinocchio keeps
+    the original): the exact
+    log passes against rnea, but rnea and lagrange disagree on tau1 and tau2, so the check cannot be trusted."""
+    from urdf_edits import perturbed
+
+    from dynval.cli import check_log as cli_check_log
+
+    wrong = perturbed(robot, tmp_path, 'ixx="0.001" ixy="0" ixz="0" iyy="0.03"', 'ixx="0.001" ixy="0" ixz="0" iyy="0.036"')
+    log = native(tmp_path / "exact.csv", motion, motion["tau"], given=True)
+    check = check_log(wrong, log, tolerance=1e-6, references=("rnea", "lagrange"))
+    judged_rnea = [r for r in check.judged if r.reference == "rnea"]
+    assert judged_rnea and all((r.verdict_where_defined or r.verdict) == "pass" for r in judged_rnea)
+    engines = [r for r in check.study.rows if r.kind == "engine"]
+    assert any(r.source == "rnea" and r.reference == "lagrange" and r.verdict == "fail" for r in engines)
+    monkeypatch.setattr(cli_check_log, "check_log", lambda *args, **kwargs: check)
+    code = main(["check-log", str(URDF), str(log), "--no-figures", "--out", str(tmp_path / "r")])
+    assert code == 3
+    assert "vs lagrange" in capsys.readouterr().err
+
+
 def test_unequal_steps_and_gaps_are_handled_duplicates_refused(robot, motion, tmp_path):
     keep = np.r_[0:150, 190:401]  # a gap of 0.4 s (40 steps) after k = 149
     check = check_log(robot, native(tmp_path / "gap.csv", motion, motion["tau"], rows=keep), references=("rnea",))

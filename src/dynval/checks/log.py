@@ -32,7 +32,8 @@ Times: the log's steps may be unequal (the schemes take any strictly increasing 
 taken relative to the first sample, exactly (``t`` in the report is seconds after it).
 
 Verdict (:attr:`LogCheck.passed`): every judged row within its tolerance -> exit 0; some joint not -> 3 (the
-findings say which joint, by how much, where); bad input -> 2.
+findings say which joint, by how much, where); also 3 when the references disagree among themselves (rnea
+against lagrange: the check itself cannot be trusted then); bad input -> 2.
 """
 
 from __future__ import annotations

@@ -10,7 +10,7 @@ import argparse
 
 from .. import limits
 from ..checks.log import FRICTION_TERMS, LOG_SCHEMES, ColumnMap, check_log
-from ..report.terminal import print_summary
+from ..report.terminal import print_failures, print_summary
 from ..settings import parse_gravity, parse_load
 from .options import (add_gravity_load_options, add_output_options, add_robot_options, csv_list, load_options,
                       number, study_and_report)
@@ -64,7 +64,10 @@ def cmd_check_log(args: argparse.Namespace) -> int:
     check = holder["check"]
     for line in study.meta.findings:
         print(line)
-    return 0 if check.passed else DISAGREE
+    # 3 when the log disagrees with the model, and also when the references disagree among themselves (the
+    # check cannot be trusted then: the engines' rows are named on stderr, as validate names them)
+    engines = print_failures(study)
+    return 0 if check.passed and engines == 0 else DISAGREE
 
 
 def _words(args: argparse.Namespace) -> list[str]:
