@@ -101,3 +101,32 @@ def test_paper_study_gains_mujoco_rows():
     assert {(r.quantity, r.coordinates) for r in rows} >= {("M1", "absolute"), ("M2", "relative"), ("T", "absolute")}
     assert all((r.verdict_where_defined or r.verdict) == "pass" for r in rows)
     assert any(r.source == "kinetostatics" and r.reference == "mujoco" for r in study.rows)
+
+
+def test_mujoco_warnings_are_dynval_warnings_and_leave_no_log(tmp_path, monkeypatch, capfd):
+    """A joint with equal lower and upper limits: MuJoCo's compiler warns. Its default handler printed the
+    warning on stdout and appended it to MUJOCO_LOG.TXT in the working folder (a file dynval never said it
+    writes); it is now one EngineWarning with MuJoCo's own words, and MuJoCo's handler is put back."""
+    from dynval.errors import EngineWarning
+    from dynval.references import mujoco as reference
+    from dynval.robots import load_robot
+    from dynval.settings import Settings
+
+    text = (Path(__file__).resolve().parents[1] / "src" / "dynval" / "urdf" / "paper_2r_literal.urdf").read_text()
+    limit = '<limit lower="-3.141592653589793" upper="3.141592653589793"'
+    assert limit in text
+    path = tmp_path / "equal_limits.urdf"
+    path.write_text(text.replace(limit, '<limit lower="0.5" upper="0.5"', 1))
+    monkeypatch.chdir(tmp_path)
+    robot = load_robot(path)
+    q, v, a = random_states(robot.model, 3, seed=2)
+    capfd.readouterr()
+    with pytest.warns(EngineWarning, match=r"mujoco: equal_limits\.urdf: joint 'joint_A' has equal lower and "
+                                           r"upper limits, limit ignored") as heard:
+        out = reference.evaluate(robot, q, v, a, settings=Settings(gravity=(0.0, -9.81, 0.0)))
+    assert len([w for w in heard if issubclass(w.category, EngineWarning)]) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["equal_limits.urdf"]  # no MUJOCO_LOG.TXT
+    assert "WARNING" not in capfd.readouterr().out
+    assert mujoco.get_mju_user_warning() is None  # MuJoCo's default handler again
+    tau, _, _ = pinocchio_side(robot, q, v, a, Settings(gravity=(0.0, -9.81, 0.0)))
+    assert rel(out["tau"], tau) <= TAU_RTOL  # the limit is ignored by both (constraints are off)

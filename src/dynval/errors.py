@@ -121,6 +121,12 @@ class MethodWarning(DynvalWarning):
     it: one line per problem, also in the report's notes."""
 
 
+class EngineWarning(DynvalWarning):
+    """A warning of another engine (MuJoCo's compiler or runtime, e.g. "joint 'j1' has equal lower and upper
+    limits, limit ignored"), said as dynval's own: one line per distinct message, never MuJoCo's default of
+    a line on stdout and a MUJOCO_LOG.TXT file in the working folder."""
+
+
 class CacheWarning(DynvalWarning):
     """The lagrange reference's disk cache was not used as it could have been (an entry refused, the cache
     off): the code was derived again. The message says why."""

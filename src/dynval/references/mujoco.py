@@ -29,19 +29,24 @@ Import quirks, handled so that MuJoCo models the machine Pinocchio and the Lagra
   ``(cos, sin)``; joints are matched by name (MuJoCo's dof order is its own).
 
 A closed-loop arm, or a URDF MuJoCo refuses (e.g. an inertia that violates the triangle inequality),
-is ``not applicable`` with MuJoCo's reason.
+is ``not applicable`` with MuJoCo's reason. MuJoCo's own warnings (its compiler's, e.g. a joint with equal
+lower and upper limits, and its runtime's) are said as dynval's (:class:`~dynval.errors.EngineWarning`,
+one ``dynval: warning: mujoco: ...`` line each): MuJoCo's default handler would print them on stdout and
+append them to a ``MUJOCO_LOG.TXT`` in the user's working folder.
 """
 
 from __future__ import annotations
 
+import warnings
 import xml.etree.ElementTree as ET
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 import numpy as np
 
-from ..errors import NotApplicableError, SettingsError
+from ..errors import EngineWarning, NotApplicableError, SettingsError
 from ..metrics import Series
 from ..quantities import bias_series, energy_coordinates, generalized_force_series, joint_force_units, matrix_series
 from ..robots import Robot, check_xml_safe, urdf_bytes
@@ -65,6 +70,28 @@ def available() -> bool:
     import importlib.util
 
     return importlib.util.find_spec("mujoco") is not None
+
+
+@contextmanager
+def said_as_dynval(mujoco: Any, label: str) -> Iterator[None]:
+    """Run a block with MuJoCo's warning handler replaced: what MuJoCo warns meanwhile is said afterwards as
+    :class:`~dynval.errors.EngineWarning` (``mujoco: LABEL: MESSAGE``, each distinct message once, in the
+    order heard), not written to stdout and ``MUJOCO_LOG.TXT`` in the working folder. The previous handler
+    (MuJoCo's default: None) is put back, also when the block raises. The handler is process-wide: MuJoCo
+    is called from one thread at a time here."""
+    heard: list[str] = []
+
+    def hear(message: str) -> None:
+        heard.append(" ".join(str(message).split()))
+
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(hear)
+    try:
+        yield
+    finally:
+        mujoco.set_mju_user_warning(previous)
+        for message in dict.fromkeys(heard):
+            warnings.warn(f"mujoco: {label}: {message}", EngineWarning, stacklevel=3)
 
 
 def prepared_urdf(data: bytes, *, label: str = "URDF") -> tuple[str, dict[str, str]]:
@@ -151,7 +178,8 @@ def engine(robot: Robot) -> Engine:
     data = urdf_bytes(robot)  # NotApplicableError without a URDF behind the robot
     text, children = prepared_urdf(data, label=Path(robot.path).name if robot.path else robot.source)
     try:
-        model = mujoco.MjModel.from_xml_string(text)
+        with said_as_dynval(mujoco, robot.source):
+            model = mujoco.MjModel.from_xml_string(text)
     except Exception as exc:  # mujoco raises ValueError with its compiler's message
         raise NotApplicableError(f"{robot.source}: MuJoCo cannot load it: {' '.join(str(exc).split())}",
                                  robot=robot.name) from None
@@ -254,35 +282,36 @@ def evaluate(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, setti
     jacp = np.zeros((3, model.nv))
     dof = list(eng.dof)
     pin_v = list(eng.pin_v)
-    for i in range(n):
-        for qa, pq, cont in zip(eng.qpos, eng.pin_q, eng.continuous):
-            data.qpos[qa] = np.arctan2(q[i, pq + 1], q[i, pq]) if cont else q[i, pq]
-        data.qvel[dof] = v[i, pin_v]
-        data.qacc[dof] = a[i, pin_v] if defined[i] else 0.0
-        for qa, d, lead, a0, a1 in eng.follow:  # q_f = a0 + a1 q_leader; its rates a1 times the leader's
-            data.qpos[qa] = a0 + a1 * data.qpos[eng.qpos[lead]]
-            data.qvel[d] = a1 * data.qvel[dof[lead]]
-            data.qacc[d] = a1 * data.qacc[dof[lead]]
-        mujoco.mj_inverse(model, data)
-        mujoco.mj_energyVel(model, data)
-        _full_matrix(mujoco, model, data, full)
-        energy[i] = data.energy[1]
-        if eng.follow:  # virtual work on the coupled coordinates: S^T (.) and S^T M S
-            S = eng.select
-            mass[i] = S.T @ full @ S
-            bias[i] = S.T @ data.qfrc_bias
-        else:
-            mass[i][np.ix_(pin_v, pin_v)] = full[np.ix_(dof, dof)]
-            bias[i, pin_v] = data.qfrc_bias[dof]
-        if defined[i]:
-            generalized = np.array(data.qfrc_inverse)
-            if body is not None:
-                mujoco.mj_jac(model, data, jacp, None, data.xpos[body].copy(), body)
-                generalized = generalized - jacp.T @ force
-            if eng.follow:
-                tau[i] = eng.select.T @ generalized
+    with said_as_dynval(mujoco, robot.source):  # its warnings as dynval's, no MUJOCO_LOG.TXT
+        for i in range(n):
+            for qa, pq, cont in zip(eng.qpos, eng.pin_q, eng.continuous):
+                data.qpos[qa] = np.arctan2(q[i, pq + 1], q[i, pq]) if cont else q[i, pq]
+            data.qvel[dof] = v[i, pin_v]
+            data.qacc[dof] = a[i, pin_v] if defined[i] else 0.0
+            for qa, d, lead, a0, a1 in eng.follow:  # q_f = a0 + a1 q_leader; its rates a1 times the leader's
+                data.qpos[qa] = a0 + a1 * data.qpos[eng.qpos[lead]]
+                data.qvel[d] = a1 * data.qvel[dof[lead]]
+                data.qacc[d] = a1 * data.qacc[dof[lead]]
+            mujoco.mj_inverse(model, data)
+            mujoco.mj_energyVel(model, data)
+            _full_matrix(mujoco, model, data, full)
+            energy[i] = data.energy[1]
+            if eng.follow:  # virtual work on the coupled coordinates: S^T (.) and S^T M S
+                S = eng.select
+                mass[i] = S.T @ full @ S
+                bias[i] = S.T @ data.qfrc_bias
             else:
-                tau[i, pin_v] = generalized[dof]
+                mass[i][np.ix_(pin_v, pin_v)] = full[np.ix_(dof, dof)]
+                bias[i, pin_v] = data.qfrc_bias[dof]
+            if defined[i]:
+                generalized = np.array(data.qfrc_inverse)
+                if body is not None:
+                    mujoco.mj_jac(model, data, jacp, None, data.xpos[body].copy(), body)
+                    generalized = generalized - jacp.T @ force
+                if eng.follow:
+                    tau[i] = eng.select.T @ generalized
+                else:
+                    tau[i, pin_v] = generalized[dof]
     return {"tau": tau, "M": mass, "h": bias, "T": energy}
 
 
