@@ -188,8 +188,8 @@ def test_a_joint_that_disagrees_is_named_with_where(robot, motion, tmp_path):
 def test_a_log_that_matches_rnea_still_exits_3_when_the_engines_disagree(robot, motion, tmp_path, monkeypatch,
                                                                           capsys):
     """The forearm's iyy (its joints turn about -y) 20 % larger in the file the Lagrangian reads (Pinocchio keeps
-    the original): the exact
-    log passes against rnea, but rnea and lagrange disagree on tau1 and tau2, so the check cannot be trusted."""
+    the original): the exact log passes against rnea, but rnea and lagrange disagree on tau1 and tau2, so the
+    check cannot be trusted."""
     from urdf_edits import perturbed
 
     from dynval.cli import check_log as cli_check_log
