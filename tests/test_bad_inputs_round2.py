@@ -36,7 +36,7 @@ def test_the_corpus_is_complete():
     assert {e["class"] for e in MANIFEST} == CLASSES, "at least one case per class"
     assert len({e["_id"] for e in MANIFEST}) == len(MANIFEST)
     for entry in MANIFEST:
-        assert set(entry) <= {"case", "class", "file", "setup", "env", "cwd", "command", "exit", "words", "_id"}
+        assert set(entry) <= {"case", "class", "file", "setup", "env", "cwd", "command", "exit", "words", "timeout", "_id"}
         assert entry.get("setup") is None or entry["setup"] in SETUPS, entry
 
 
@@ -95,6 +95,33 @@ def _secret_cell(work: Path, places: dict) -> None:
     (work / "cell.csv").write_text(f"t,joint_A,joint_B\n0,0.1,0.5\n0.1,{places['token']},0.5\n0.2,0.1,0.5\n")
 
 
+def _sweep_folder(work: Path) -> Path:
+    """A folder marked as a sweep folder (the first bytes of sweep.json, all dynval looks at) and the spec
+    beside it as spec.yaml."""
+    shutil.copy(CORPUS / "sweep_three_cases.yaml", work / "spec.yaml")
+    (work / "sw" / "cases").mkdir(parents=True)
+    (work / "sw" / "sweep.json").write_text('{\n "schema": "dynval.sweep/2"\n}\n')
+    return work / "sw"
+
+
+def _sweep_bad_results(work: Path, places: dict) -> None:
+    from dynval.sweep import expand, load_sweep
+
+    folder = _sweep_folder(work)
+    deep, fifo, sparse = (folder / "cases" / c.key / "result.json" for c in expand(load_sweep(work / "spec.yaml")))
+    for path in (deep, fifo, sparse):
+        path.parent.mkdir()
+    deep.write_text("[" * 200_000 + "]" * 200_000)
+    os.mkfifo(fifo)
+    _sparse(sparse, b'{"schema": "dynval.sweep-result/1", "rows": [', 20 * 1024**3)
+
+
+def _sweep_fifo_marker(work: Path, places: dict) -> None:
+    folder = _sweep_folder(work)
+    (folder / "sweep.json").unlink()
+    os.mkfifo(folder / "sweep.json")
+
+
 SETUPS = {
     "planted-cache": _planted_cache,
     "fifo-cache": _fifo_cache,
@@ -109,6 +136,10 @@ SETUPS = {
         work / "sparse" / "metrics.json", b'{\n  "schema": "dynval.metrics/1",\n', 20 * 1024**3)),
     "fifo-trajectory": lambda work, places: os.mkfifo(work / "pipe.csv"),
     "secret-cell": _secret_cell,
+    "sweep-bad-results": _sweep_bad_results,
+    "sweep-fifo-marker": _sweep_fifo_marker,
+    "sweep-notes-in-figures": lambda work, places: ((_sweep_folder(work) / "figures").mkdir(),
+                                                    (work / "sw" / "figures" / "thesis-notes.txt").write_text("mine")),
 }
 
 

@@ -115,6 +115,35 @@ def test_two_worker_table_matches_cases_run_one_by_one_without_dask(main_sweep, 
     assert set(table.case_robot) == {"paper-2r"} and set(table.case_rt) == {PAPER.rt}
 
 
+def test_a_sweep_folder_holding_what_dynval_did_not_write_is_refused_whole(main_sweep, tmp_path):
+    """A rerun replaces a case's report/ and figures/: a user's file in either (or a case folder that is a
+    link to elsewhere) is refused by name before any case runs, and the folder is left as it was."""
+    import shutil
+
+    from dynval.errors import OutputError
+    from dynval.sweep.folder import check_sweep_folder
+
+    outcome, out = main_sweep
+    reported = [p for p in (out / "cases").iterdir() if (p / "report" / "metrics.json").is_file()]
+    assert reported, "the fixture's sweep keeps the worst case's report"
+    check_sweep_folder(out)  # as dynval wrote it: accepted
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy, symlinks=True)
+    key = reported[0].name
+    (copy / "cases" / key / "report" / "figures").mkdir(exist_ok=True)
+    (copy / "cases" / key / "report" / "figures" / "notes.txt").write_text("mine")
+    with pytest.raises(OutputError, match=rf"holds 'cases/{key}/report/figures/notes.txt', which dynval did not "
+                                          r"write: refusing to write into it \(nothing was deleted\)"):
+        check_sweep_folder(copy)
+    shutil.rmtree(copy / "cases" / key / "report" / "figures")
+    elsewhere = tmp_path / "elsewhere"
+    (copy / "cases" / key).rename(elsewhere)
+    (copy / "cases" / key).symlink_to(elsewhere)
+    with pytest.raises(OutputError, match=rf"holds 'cases/{key}', which dynval did not write"):
+        check_sweep_folder(copy)
+    assert (elsewhere / "result.json").is_file()
+
+
 def test_mass_factor_scales_the_printed_m1_error_exactly(main_sweep):
     """Printed minus exact M1 = (|Fi_S1| - Fix_S1)*(yS1 - yA): linear in m1 (weight and inertia force
     alike), independent of the inertias and of RT; so at each FV its max |error| scales by the factor."""

@@ -111,7 +111,7 @@ def _regular(path: Path) -> os.stat_result | None:
     return st if stat.S_ISREG(st.st_mode) else None
 
 
-def _head(path: Path, size: int) -> bytes | None:
+def file_head(path: Path, size: int) -> bytes | None:
     """The first ``size`` bytes of the regular file ``path`` (opened without following a link or blocking on a
     FIFO, checked by ``fstat``) if it is at most :data:`MAX_REPORT_FILE_BYTES` long; else None."""
     try:
@@ -136,7 +136,7 @@ def is_report_folder(path: Path) -> bool:
     A bounded look (its first 256 bytes), never a parse: a huge, sparse, endless (FIFO) or deeply nested
     file is simply not a report.
     """
-    head = _head(Path(path) / "metrics.json", _MARKER_BYTES)
+    head = file_head(Path(path) / "metrics.json", _MARKER_BYTES)
     return head is not None and _MARKER.match(head) is not None
 
 
@@ -163,7 +163,7 @@ def foreign_entries(path: Path, *, complete: bool = True) -> list[str]:
     if figures is not None:
         shown: set[str] | None = None
         if complete:
-            text = _head(path / "report.md", MAX_REPORT_FILE_BYTES)
+            text = file_head(path / "report.md", MAX_REPORT_FILE_BYTES)
             shown = set(_FIGURE_LINK.findall(text.decode("utf-8", "replace"))) if text is not None else set()
         try:
             with os.scandir(figures) as it:
@@ -404,6 +404,10 @@ def write_folder_atomically(out: Path, fill: Callable[[Path], None], *, force: b
         raise OutputError(f"cannot create {given.parent}: {exc.strerror}", path=str(given)) from None
     tmp = out.parent / f".{out.name}.tmp-{os.getpid()}"
     old = out.parent / f".{out.name}.old-{os.getpid()}"
+    # a killed writer of this PID left it (PIDs are reused): removed only when it holds only dynval's files
+    if tmp.is_symlink() or (tmp.exists() and (not tmp.is_dir() or foreign_entries(tmp, complete=False))):
+        raise OutputError(f"{tmp} is in the way and holds what dynval did not write: move it away",
+                          path=str(given), entry=str(tmp))
     shutil.rmtree(tmp, ignore_errors=True)
     try:
         with _sigterm_interrupts():

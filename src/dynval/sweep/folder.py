@@ -19,21 +19,31 @@ The layout (a *sweep folder*, marked by ``sweep.json``)::
 not read back whole (e.g. after a power cut) counts as not done, and one of another id (other code,
 other installed references: :mod:`dynval.sweep.case`) as stale: the case runs again. The folder refuses to be a file, a
 symbolic link or a non-empty folder that is not a sweep folder.
+
+Reading its own earlier outputs back is bounded: the folder is recognised by the first bytes of ``sweep.json``
+(never parsed), a ``result.json`` is read only as a regular file of at most :data:`MAX_RESULT_BYTES` (a FIFO, a
+device, a huge or sparse file, text nested too deep to parse: not a result, the case runs again). What dynval
+replaces - ``figures/`` and a case's ``report/`` - is replaced only when it holds nothing dynval did not write
+(figures: the summary figures' ``.png`` and ``.csv`` pairs; a report: :func:`~dynval.report.files.foreign_entries`), and a case folder
+must be a folder, not a link to one; anything else is refused by name before any case runs, nothing deleted.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import os
+import re
 import shlex
 import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from ..errors import OutputError
+from ..documents import read_regular_file
+from ..errors import DynvalError, OutputError
 from ..io import dumps_json, write_atomically
-from ..report.files import _test_pause, write_folder_atomically
+from ..report.files import _test_pause, file_head, foreign_entries, write_folder_atomically
 from .case import Case, code_versions, stale_reason
 from .spec import SCHEMA, SweepSpec
 from .task import RESULT_SCHEMA
@@ -42,6 +52,11 @@ RESULT = "result.json"
 URDF = "robot.urdf"
 REPORT = "report"
 MARKER = "sweep.json"
+FIGURES = "figures"
+#: The first bytes of every sweep.json dynval writes (its first key, whitespace aside): the folder's marker.
+_MARKER_HEAD = re.compile(rb'\A\s*\{\s*"schema"\s*:\s*"' + re.escape(SCHEMA.split("/")[0].encode()) + rb'/')
+#: Largest result.json read back (bytes; a case's rows take kilobytes to a few megabytes).
+MAX_RESULT_BYTES = 64 * 1024 * 1024
 
 
 @dataclass
@@ -90,14 +105,86 @@ def check_sweep_folder(out: Path) -> None:
         raise OutputError(f"sweep folder {out} cannot be read: {exc.strerror}", path=str(out)) from None
     if not entries:
         return
-    marker = out / MARKER
+    head = file_head(out / MARKER, 256)  # a bounded look, never a parse
+    if head is None or _MARKER_HEAD.match(head) is None:
+        raise OutputError(f"folder {out} is not a dynval sweep folder ({MARKER} missing or not dynval's): refusing "
+                          "to write into it", path=str(out))
+    foreign = foreign_in_sweep(out)
+    if foreign:
+        raise OutputError(f"sweep folder {out} holds {foreign[0]!r}, which dynval did not write: refusing to write "
+                          "into it (nothing was deleted)", path=str(out), entry=foreign[0])
+
+
+def foreign_in_sweep(out: Path) -> list[str]:
+    """What dynval would replace in the sweep folder ``out`` but did not write (paths relative to it, sorted;
+    at most a few): in ``figures/`` anything but a summary figure (:func:`_not_figures`); in ``cases/`` anything but a
+    folder; in a case's ``report/`` what :func:`~dynval.report.files.foreign_entries` finds. Other files
+    of the folder are left alone (dynval writes only its own names there)."""
+    out = Path(out)
+    found = _foreign_figures(out)
+    cases = out / "cases"
+    if cases.is_symlink() or (cases.exists() and not cases.is_dir()):
+        return sorted(found + ["cases"])
     try:
-        doc = json.loads(marker.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        doc = None
-    if not isinstance(doc, dict) or not str(doc.get("schema", "")).startswith(SCHEMA.split("/")[0] + "/"):
-        raise OutputError(f"folder {out} is not a dynval sweep folder (no {MARKER}): refusing to write into it",
-                          path=str(out))
+        with os.scandir(cases) as it:
+            entries = sorted(it, key=lambda e: e.name)
+    except FileNotFoundError:
+        entries = []
+    except OSError:
+        entries = []
+        found.append("cases")
+    for entry in entries:
+        if len(found) >= 10:
+            break
+        if not entry.is_dir(follow_symlinks=False):
+            found.append(f"cases/{entry.name}")
+            continue
+        report = Path(entry.path) / REPORT
+        if report.is_symlink() or report.exists():
+            found += [f"cases/{entry.name}/{REPORT}" + ("" if rel == "." else f"/{rel}")
+                      for rel in (foreign_entries(report) if report.is_dir() and not report.is_symlink() else ["."])]
+    return sorted(found)
+
+
+def _foreign_figures(out: Path) -> list[str]:
+    """What in the sweep folder's ``figures/`` dynval did not write (``figures`` itself if it is no folder)."""
+    figures = Path(out) / FIGURES
+    if figures.is_symlink() or (figures.exists() and not figures.is_dir()):
+        return [FIGURES]
+    return [f"{FIGURES}/{name}" for name in _not_figures(figures)] if figures.exists() else []
+
+
+def _not_figures(folder: Path) -> list[str]:
+    """The names in the figures folder ``folder`` that are not dynval's: each summary figure is a regular
+    ``NAME.png`` with its data as a regular ``NAME.csv`` beside it (sweep/report.py); anything else (another
+    name, a link, a folder, a file without its pair) is not."""
+    try:
+        with os.scandir(folder) as it:
+            entries = {e.name: e.is_file(follow_symlinks=False) for e in it}
+    except OSError:
+        return ["."]
+    names = sorted(entries)
+    files = {n for n, regular in entries.items() if regular}
+    stems = {n[:-4] for n in files if n.endswith(".png")} & {n[:-4] for n in files if n.endswith(".csv")}
+    return [n for n in names if n not in files or n[-4:] not in (".png", ".csv") or n[:-4] not in stems]
+
+
+def replace_figures(out: Path, new: Path | None) -> None:
+    """Put the folder ``new`` (or nothing) in place of the sweep folder's ``figures/``, which is removed only
+    when it holds nothing but dynval's figures.
+
+    Raises:
+        OutputError: ``figures/`` holds something else (named; nothing is deleted).
+    """
+    old = Path(out) / FIGURES
+    foreign = _foreign_figures(out)
+    if foreign:
+        raise OutputError(f"sweep folder {out} holds {foreign[0]!r}, which dynval did not write: its summary "
+                          "figures were not replaced (nothing was deleted)", path=str(out), entry=foreign[0])
+    if old.exists():
+        shutil.rmtree(old)
+    if new is not None and new.exists():
+        new.rename(old)
 
 
 def dumps(doc: Any) -> str:
@@ -114,9 +201,9 @@ def read_result(out: Path, case: Case) -> tuple[dict[str, Any] | None, str | Non
     ``None`` when there is no whole result of its key, the reason (:func:`~dynval.sweep.case.stale_reason`)
     when the result is of another id."""
     path = case_folder(out, case) / RESULT
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+    try:  # a regular file of bounded size, never blocking; JSON nested too deep is no result either
+        doc = json.loads(read_regular_file(path, limit=MAX_RESULT_BYTES, error=OutputError).decode("utf-8"))
+    except (DynvalError, ValueError, RecursionError):
         return None, None
     if not isinstance(doc, dict) or doc.get("schema") != RESULT_SCHEMA or doc.get("key") != case.key:
         return None, None
@@ -135,8 +222,13 @@ def store_result(out: Path, case: Case, doc: Mapping[str, Any]) -> dict[str, Any
     doc = dict(doc)
     text = doc.pop("urdf", None)
     doc.pop("report", None)
-    if (folder / REPORT).exists():
-        shutil.rmtree(folder / REPORT)
+    report = folder / REPORT
+    if report.is_symlink() or report.exists():
+        foreign = foreign_entries(report) if report.is_dir() and not report.is_symlink() else ["."]
+        if foreign:
+            raise OutputError(f"{report} holds {foreign[0]!r}, which dynval did not write: refusing to replace it "
+                              "(nothing was deleted)", path=str(report), entry=foreign[0])
+        shutil.rmtree(report)
     if text:
         write_atomically(folder / URDF, text)
     doc["urdf_file"] = URDF if text else None

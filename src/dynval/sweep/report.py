@@ -49,7 +49,7 @@ from ..io import write_atomically
 from ..methods import METHODS
 from ..report.figures import PALETTE, figure_style, log_helps, new_figure, save_png, set_log_y
 from .case import Case, param_columns
-from .folder import SweepOutcome, rerun_command
+from .folder import SweepOutcome, replace_figures, rerun_command
 
 ROW_FIELDS = ("quantity", "unit", "source", "variant", "reference", "sampling", "coordinates", "max_abs_error",
               "k_at_max", "rms_error", "max_rel_error", "tolerance", "verdict", "samples_compared", "undefined_at",
@@ -785,10 +785,6 @@ def write_outputs(outcome: SweepOutcome, *, figures: bool = True, client=None) -
         data = page_data(outcome, figures=drawn, notes=notes)
         write_atomically(out / "summary.md", render_markdown(data))
         write_atomically(out / "summary.html", render_html(data, tmp))
-        old = out / "figures"
-        if old.exists():
-            shutil.rmtree(old)
-        if (tmp / "figures").exists():
-            (tmp / "figures").rename(old)
+        replace_figures(out, tmp / "figures")  # only dynval's own figures are removed
     finally:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -46,6 +46,12 @@
   command: paper --out {out} --force --methods kinetostatics --references rnea --no-figures
   words: ["'figures/thesis-notes.txt', which dynval did not write", nothing was deleted]
 
+- case: a user's file in a sweep folder's figures/ (deleted by the rerun before)
+  class: 2
+  setup: sweep-notes-in-figures
+  command: sweep spec.yaml --out sw --workers 1 --no-figures
+  words: ["'figures/thesis-notes.txt', which dynval did not write", nothing was deleted]
+
 # --- 3: numbers at the edge of float64 --------------------------------------------------------------------
 - case: "--gravity 1e308,0,0"
   class: 3
@@ -149,6 +155,20 @@
   setup: sparse-metrics
   command: paper --out sparse --force --methods kinetostatics --references rnea --no-figures
   words: [sparse, is not a dynval report]
+
+- file: sweep_three_cases.yaml
+  case: "a sweep folder whose results are nested 200,000 deep, a FIFO and a 20 GB sparse file"
+  class: 7
+  setup: sweep-bad-results
+  command: sweep {file} --out sw --workers 1 --no-figures
+  exit: 0
+  words: []
+  timeout: 180
+- case: a FIFO as a sweep folder's sweep.json
+  class: 7
+  setup: sweep-fifo-marker
+  command: sweep spec.yaml --out sw --workers 1 --no-figures
+  words: [folder sw is not a dynval sweep folder, "sweep.json missing or not dynval's"]
 
 # --- 8: messages that said something else ---------------------------------------------------------------
 - case: a FIFO as the trajectory
