@@ -6,6 +6,7 @@ momentum conservation, and scipy integrating the closed-form equations of motion
 """
 
 import json
+import warnings
 
 import numpy as np
 import pytest
@@ -216,6 +217,37 @@ def test_failed_integration_leaves_the_rest_undefined_with_a_reason(robot, setti
     sim = aba.integrate(arm, [good, bad], t, 2, {"smooth": ("DOP853", 1e-8, 1e-10)})
     assert list(sim.defined) == [True, True, False]
     assert "failed" in sim.why_undefined and "t = 0.1" in sim.why_undefined
+
+
+def test_an_integration_beyond_its_evaluation_budget_stops_with_a_reason(robot, settings, monkeypatch):
+    """DYNVAL_MAX_EVALUATIONS bounds one simulation's evaluations of the dynamics, all pieces together: with the
+    budget equal to what scipy's DOP853 counts for the first piece alone (sol.nfev, its own count), that piece
+    is defined and the second stops at its first evaluation; and a solver's warnings (numpy's overflow on a
+    diverging state) end a piece with their words, never reaching the terminal (also under -W error)."""
+    arm = aba.Arm(robot, gravity=settings.gravity_vector, load_frame=None, load_force=np.zeros(3))
+    start = np.array([0.3, 0.2, 0.0, 0.0])
+
+    def rhs(time, y):
+        return np.concatenate((y[2:], arm.accel(y[:2], y[2:], np.zeros(2))))
+
+    first = solve_ivp(rhs, (0.0, 0.1), start, method="DOP853", rtol=1e-8, atol=1e-10, t_eval=[0.0, 0.1])
+    t = np.array([0.0, 0.1, 0.2])
+    pieces = [aba.Piece(0.0, 0.1, np.array([0, 1]), lambda time, q, v: np.zeros(2), start),
+              aba.Piece(0.1, 0.2, np.array([2]), lambda time, q, v: np.zeros(2))]
+    monkeypatch.setenv("DYNVAL_MAX_EVALUATIONS", str(first.nfev))
+    sim = aba.integrate(arm, pieces, t, 2, {"smooth": ("DOP853", 1e-8, 1e-10)})
+    assert list(sim.defined) == [True, True, False]
+    np.testing.assert_allclose(sim.q[1], first.y[:2, 1], rtol=0, atol=0)
+    assert sim.why_undefined == (f"the integration stopped at t = 0.1 s after {first.nfev:,} evaluations of the "
+                                 "dynamics, the limit of one simulation (raise it with --max-evaluations N or "
+                                 "$DYNVAL_MAX_EVALUATIONS)")
+    monkeypatch.delenv("DYNVAL_MAX_EVALUATIONS")
+    assert aba.integrate(arm, pieces, t, 2, {"smooth": ("DOP853", 1e-8, 1e-10)}).defined.all()
+    huge = aba.Piece(0.0, 1e3, np.array([0, 1]), lambda time, q, v: np.full(2, 1e200), start)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sim = aba.integrate(arm, [huge], np.array([0.0, 1e3]), 2, {"smooth": ("DOP853", 1e-10, 1e-12)})
+    assert not sim.defined.any() and "overflow encountered" in sim.why_undefined
 
 
 def test_study_rows_name_the_drift_of_each_scenario():

@@ -84,12 +84,29 @@ HARMONICS = SizeLimit("harmonics", 1_000, "--max-harmonics", "DYNVAL_MAX_HARMONI
 #: Cases of one sweep (the product of its grids and draws), counted before any case is built.
 SWEEP_CASES = SizeLimit("sweep cases", 100_000, "--max-cases", "DYNVAL_MAX_CASES", "cases")
 
-SIZE_LIMITS = (SAMPLES, HARMONICS, SWEEP_CASES)
+#: Evaluations of the dynamics by one forward-dynamics simulation (the ``aba-*`` references' solve_ivp runs, all
+#: pieces together), counted as they happen: an integration that needs more (an open-loop arm diverging over a
+#: long trajectory, which takes ever smaller steps) stops there and its later samples are undefined. The paper's
+#: studies and the ur5/panda reaches need at most ~3,000 per simulation; one costs ~50-70 us (2R arm, Panda).
+EVALUATIONS = SizeLimit("dynamics evaluations", 500_000, "--max-evaluations", "DYNVAL_MAX_EVALUATIONS",
+                        "evaluations")
+
+SIZE_LIMITS = (SAMPLES, HARMONICS, SWEEP_CASES, EVALUATIONS)
 
 
 def grid_size(lengths: Iterable[int]) -> int:
     """The number of points of a grid with these axis lengths (exact integer product, no allocation)."""
     return math.prod(int(n) for n in lengths)
+
+
+def beyond(value: float, limit: float) -> str:
+    """``value`` (of size greater than ``limit``) with as few significant digits as show it greater:
+    1.00000000000001e10 beside a limit of 1e10 is not "1e+10"."""
+    for digits in (6, 10, 17):
+        text = f"{float(value):.{digits}g}"
+        if abs(float(text)) > limit:
+            return text
+    return repr(float(value))
 
 
 def check_magnitude(values: Iterable[float], *, limit: float, what: str, unit: str,
@@ -100,7 +117,7 @@ def check_magnitude(values: Iterable[float], *, limit: float, what: str, unit: s
         raise error(f"{what} must be finite numbers, got {', '.join(repr(v) for v in values)}", **data)
     size = math.hypot(*values)  # exact scaling: no overflow for any finite components
     if size > limit:
-        raise error(f"{what}: {size:.6g} {unit} is beyond the {limit:g} {unit} dynval accepts", **data)
+        raise error(f"{what}: {beyond(size, limit)} {unit} is beyond the {limit:g} {unit} dynval accepts", **data)
 
 
 def add_options(parser, *limits: SizeLimit) -> None:

@@ -57,8 +57,9 @@ class Servo:
         if not (np.isfinite(self.zeta) and self.zeta >= 0):
             raise SettingsError(f"servo damping ratio must be a number >= 0, got {self.zeta!r}", zeta=self.zeta)
         rate = float(self.omega_n) * max(1.0, float(self.zeta))
-        if rate > MAX_SERVO_RATE:
-            raise SettingsError(f"servo loop rate omega_n * max(1, zeta) = {rate:.6g} rad/s is beyond the "
+        if rate > MAX_SERVO_RATE:  # the product as written when it overflows (20 * 1e308), never 'inf'
+            shown = f"{rate:.6g}" if np.isfinite(rate) else f"{float(self.omega_n):g} * {float(self.zeta):g}"
+            raise SettingsError(f"servo loop rate omega_n * max(1, zeta) = {shown} rad/s is beyond the "
                                 f"{MAX_SERVO_RATE:g} rad/s dynval accepts (a stiffer loop makes the aba-servo "
                                 "integration impractically long)", omega_n=self.omega_n, zeta=self.zeta)
 

@@ -73,6 +73,7 @@ import numpy as np
 from .closures import actuated_joints
 from .errors import (FloatingBaseError, InertialError, JointError, KinematicTreeError, MalformedURDFError,
                      UnsafeFileError, URDFSizeError)
+from .limits import beyond
 
 #: Joint types of the URDF specification.
 JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
@@ -434,7 +435,7 @@ class _Checker:
         if mass < 0:
             self.fail(InertialError, f"mass must be > 0 kg, got {mass:g}", tag="link", element=name)
         if mass > MAX_MASS:
-            self.fail(InertialError, f"mass {mass:g} kg is beyond the {MAX_MASS:g} kg dynval accepts (a typo or "
+            self.fail(InertialError, f"mass {beyond(mass, MAX_MASS)} kg is beyond the {MAX_MASS:g} kg dynval accepts (a typo or "
                       "a unit error?)", tag="link", element=name)
         inertia_el = el.find("inertia")
         if inertia_el is None:

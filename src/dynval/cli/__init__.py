@@ -64,9 +64,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         limits.restore(saved)
 
 
-#: An option's value that starts with a minus sign and a digit or point (``--rt -1e3``, ``--gravity -9.81,0,0``):
+#: An option's value that starts with a minus sign and a digit or point (``--rt -1e3``, ``--gravity -9.81,0,0``)
+#: or is a negative non-finite number (``--rt -inf``, refused by the option's own check as not finite):
 #: argparse takes only plain negative numbers (-500, -.5) for values and anything else for an option.
-_NEGATIVE_VALUE = re.compile(r"-\.?[0-9]")
+_NEGATIVE_VALUE = re.compile(r"-(\.?[0-9]|(inf|infinity|nan)(,|$))", re.IGNORECASE)
 
 
 def _join_negative_values(argv: list[str]) -> list[str]:

@@ -50,7 +50,7 @@ def add_trajectory_options(p: argparse.ArgumentParser) -> None:
                    help="warn instead of refusing a trajectory that leaves the URDF joint limits")
     add_gravity_load_options(p)
     add_robot_options(p)
-    limits.add_options(p, limits.SAMPLES, limits.HARMONICS)
+    limits.add_options(p, limits.SAMPLES, limits.HARMONICS, limits.EVALUATIONS)
 
 
 def add_gravity_load_options(p: argparse.ArgumentParser) -> None:

@@ -47,7 +47,7 @@ def add_subcommand(sub) -> None:
     s.add_argument("--case", default=None, help="run this one case (its key in sweep.json) alone, without Dask")
     s.add_argument("--force", action="store_true", help="with --case: replace an existing report in --out")
     s.add_argument("--verbose", action="store_true", help="let Dask's logs and tracebacks through")
-    limits.add_options(s, limits.SWEEP_CASES, limits.SAMPLES, limits.HARMONICS)
+    limits.add_options(s, limits.SWEEP_CASES, limits.SAMPLES, limits.HARMONICS, limits.EVALUATIONS)
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:

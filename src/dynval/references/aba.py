@@ -83,15 +83,17 @@ run at :data:`REPLAY_CHECK` and the rows are judged by the larger of the study's
 :data:`REPLAY_MARGIN` times that estimate (:func:`replay_error_bar`). eps is ABA at the integrated
 state, never a derivative of it, so it carries the state's error times ABA's sensitivity, nothing more.
 
-A failed integration (the solver's own failure, a state that is no longer finite) leaves the samples
-from that piece on undefined, with the time and the solver's message in ``why_undefined``.
+A failed integration (the solver's own failure or warning, a state that is no longer finite, or more
+evaluations of the dynamics than one simulation may spend, :data:`~dynval.limits.EVALUATIONS`: an open-loop
+arm diverging over a long trajectory takes ever smaller steps) leaves the samples from that piece on
+undefined, with the time and the solver's message in ``why_undefined``; nothing of it reaches the terminal.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
-import math
+import warnings
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
@@ -99,6 +101,7 @@ import numpy as np
 
 from ..coordinates import forces_absolute_to_relative, relative_to_absolute
 from ..errors import NotApplicableError, SettingsError
+from ..limits import EVALUATIONS
 from ..methods.bodies import rotating_joints
 from ..methods.kinetostatics import kinetostatics_arrays
 from ..methods.planar2r import Planar2R, planar_loads
@@ -346,6 +349,8 @@ def integrate(arm: Arm, pieces: Sequence[Piece], t: np.ndarray, nv: int,
     """
     from scipy.integrate import solve_ivp
 
+    budget = EVALUATIONS.value()
+    spent = 0
     n = len(t)
     nq = int(arm.model.nq)
     chart = arm.chart
@@ -369,9 +374,13 @@ def integrate(arm: Arm, pieces: Sequence[Piece], t: np.ndarray, nv: int,
                 return local if base is None else chart.advance(base, local)
 
             def rhs(time: float, state: np.ndarray) -> np.ndarray:
+                nonlocal spent
+                spent += 1
+                if spent > budget:
+                    raise _Budget(time)
                 qq, vv = point(state[:nv]), state[nv:]
                 acc = arm.accel(qq, vv, torque(time, qq, vv))
-                if not math.isfinite(acc.dot(acc)):  # scipy's step control would loop on NaN: stop here
+                if not np.all(np.isfinite(acc)):  # scipy's step control would loop on NaN: stop here
                     raise _NotFinite(time)
                 return np.concatenate((vv, acc))
 
@@ -381,18 +390,26 @@ def integrate(arm: Arm, pieces: Sequence[Piece], t: np.ndarray, nv: int,
             end_only = len(ks) == 1 and t[ks[0]] == piece.t1
             options = {"first_step": min(step, span)} if step else {}
             y0 = y if base is None else np.concatenate((np.zeros(nv), y[nq:]))
-            try:
-                sol = solve_ivp(rhs, (piece.t0, piece.t1), y0, method=method, rtol=rtol, atol=atol,
-                                t_eval=None if end_only else t[ks], **options)
+            between = f"the integrator ({method}) failed between t = {piece.t0:.6g} s and {piece.t1:.6g} s"
+            try:  # the solver's own warnings (LSODA's, numpy's on a diverging state) end the piece, said in why
+                with warnings.catch_warnings(record=True) as heard, \
+                        np.errstate(over="warn", invalid="warn", divide="warn", under="ignore"):
+                    warnings.simplefilter("always")
+                    sol = solve_ivp(rhs, (piece.t0, piece.t1), y0, method=method, rtol=rtol, atol=atol,
+                                    t_eval=None if end_only else t[ks], **options)
             except _NotFinite as exc:
-                why = (f"the integrator ({method}) failed between t = {piece.t0:.6g} s and {piece.t1:.6g} s: "
-                       f"the state's derivative is not finite at t = {exc.args[0]:.6g} s")
+                why = f"{between}: the state's derivative is not finite at t = {exc.args[0]:.6g} s"
+                break
+            except _Budget as exc:
+                why = (f"the integration stopped at t = {exc.args[0]:.6g} s after {budget:,} evaluations of the "
+                       f"dynamics, the limit of one simulation ({EVALUATIONS.how()})")
                 break
             got = sol.y[:, -1:] if end_only else sol.y
-            if sol.status != 0 or got.shape[1] != len(ks) or not np.all(np.isfinite(got)):
+            if sol.status != 0 or got.shape[1] != len(ks) or not np.all(np.isfinite(got)) or heard:
                 reached = float(sol.t[-1]) if len(sol.t) else piece.t0
-                why = (f"the integrator ({method}) failed between t = {piece.t0:.6g} s and {piece.t1:.6g} s "
-                       f"(reached {reached:.6g} s): {' '.join(str(sol.message).split())}")
+                said = "; ".join(dict.fromkeys(" ".join(str(w.message).split()) for w in heard))
+                why = f"{between} (reached {reached:.6g} s): " + "; ".join(
+                    filter(None, (" ".join(str(sol.message).split()) if sol.status != 0 else "", said)))
                 break
             states = got.T if base is None else np.array([np.concatenate((point(s[:nv]), s[nv:])) for s in got.T])
             y = states[-1]
@@ -669,6 +686,10 @@ def coast_pieces(samples: Samples) -> list[Piece]:
     zero = _zero_torque(nv)
     return [Piece(float(t[1]), float(t[0]), np.array([0]), zero, start),
             Piece(float(t[1]), float(t[-1]), np.arange(1, samples.n), zero, start)]
+
+
+class _Budget(Exception):
+    """The simulation has spent :data:`~dynval.limits.EVALUATIONS` evaluations of the dynamics (args: the time, s)."""
 
 
 class _NotFinite(Exception):

@@ -43,7 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..coordinates import absolute_to_relative, relative_to_absolute
-from ..errors import SettingsError, UnreachableError
+from ..errors import NotApplicableError, SettingsError, UnreachableError
 from ..methods.planar2r import Planar2R
 from ..metrics import Series, sample_list
 from ..robots import Robot
@@ -186,7 +186,8 @@ def premise_solution(robot: Robot, samples: Samples, *, energy: str = "traverse-
             its elements (omega, eps then have as many columns).
 
     Raises:
-        SettingsError: unknown energy level, a non-positive duration, a path of zero length.
+        SettingsError: unknown energy level, a non-positive duration.
+        NotApplicableError: the end point stands still between two samples (no path to run along).
     """
 
     if energy not in ENERGY_LEVELS:
@@ -204,8 +205,9 @@ def premise_solution(robot: Robot, samples: Samples, *, energy: str = "traverse-
     length = np.linalg.norm(step, axis=1)
     if len(length) == 0 or not np.all(length > 0):
         bad = int(np.argmin(length)) if len(length) else 0
-        raise SettingsError(f"premise: the end point does not move between k = {int(samples.k[bad])} and the next "
-                            "sample: no path to run along", k=int(samples.k[bad]))
+        raise NotApplicableError(f"premise: the end point does not move between k = {int(samples.k[bad])} and the "
+                                 "next sample: no path to run along (a trajectory that stops or stands still is "
+                                 "no constant-energy motion)", k=int(samples.k[bad]))
     u = step / length[:, None]
     turn = np.abs(np.arctan2(u[1:, 0] * u[:-1, 1] - u[1:, 1] * u[:-1, 0], np.sum(u[1:] * u[:-1], axis=1)))
     corner = np.zeros(len(c), dtype=bool)

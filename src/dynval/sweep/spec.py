@@ -22,7 +22,7 @@ import numpy as np
 
 from ..documents import read_document
 from ..errors import DynvalError, SettingsError
-from ..limits import HARMONICS, MAX_FORCE, MAX_TIME, SAMPLES, SWEEP_CASES, check_magnitude, grid_size
+from ..limits import HARMONICS, MAX_FORCE, MAX_TIME, SAMPLES, SWEEP_CASES, beyond, check_magnitude, grid_size
 from ..methods import METHODS
 from ..references import REFERENCES
 from ..robots import EXAMPLE_ROBOTS, PAPER_ROBOTS
@@ -500,7 +500,7 @@ def check_template(point: Mapping[str, Any], *, kind: Any, where: str, base_dir:
         if "fv" in spec:
             fv = _number(spec.pop("fv"), where=f"{where}.fv", positive=True)
             if fv > MAX_FV:
-                raise SettingsError(f"{where}.fv: {fv:g} 1/s is beyond the {MAX_FV:g} 1/s dynval accepts "
+                raise SettingsError(f"{where}.fv: {beyond(fv, MAX_FV)} 1/s is beyond the {MAX_FV:g} 1/s dynval accepts "
                                     "(samples at least 1 microsecond apart)", field="trajectories")
     elif kind == "random-fourier":
         _random_fourier_fields(spec, where=where)
@@ -529,7 +529,7 @@ def _random_fourier_fields(spec: Mapping[str, Any], *, where: str) -> dict[str, 
     for key in ("base_frequency", "duration"):
         out[key] = _number(spec[key], where=f"{where}.{key}", positive=True)
     if out["duration"] > MAX_TIME:
-        raise SettingsError(f"{where}.duration: {out['duration']:g} s is beyond the {MAX_TIME:g} s dynval accepts",
+        raise SettingsError(f"{where}.duration: {beyond(out['duration'], MAX_TIME)} s is beyond the {MAX_TIME:g} s dynval accepts",
                             field="trajectories")
     out["samples"] = SAMPLES.check(_count(spec["samples"], where=f"{where}.samples", least=3, field="trajectories"),
                                    what=f"{where}.samples", field="trajectories")

@@ -16,7 +16,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from ..errors import TrajectoryError
-from ..limits import MAX_ACCELERATION, MAX_COORDINATE, MAX_SPEED, MAX_TIME, SAMPLES
+from ..limits import MAX_ACCELERATION, MAX_COORDINATE, MAX_SPEED, MAX_TIME, SAMPLES, beyond
 from ..settings import load_from_spec
 from . import Samples
 from .derivatives import paper_fd
@@ -58,7 +58,8 @@ def positive_number(value: Any, *, what: str, limit: float | None = None, unit: 
     if x <= 0:
         raise TrajectoryError(f"{what} must be positive, got {value!r}", field=what)
     if limit is not None and x > limit:
-        raise TrajectoryError(f"{what}: {x:g} {unit} is beyond the {limit:g} {unit} dynval accepts", field=what)
+        raise TrajectoryError(f"{what}: {beyond(x, limit)} {unit} is beyond the {limit:g} {unit} dynval accepts",
+                              field=what)
     return x
 
 
@@ -162,7 +163,7 @@ def check_range(x: np.ndarray, jmap: JointMap, *, what: str, limit: float, unit:
         i, j = (int(c) for c in np.argwhere(big)[0])
         joint = jmap.joints[j]
         raise TrajectoryError(f"trajectory {name!r}: {what} of joint {joint.name!r} at k = {i} is "
-                              f"{float(x[i, j]):.6g} {joint.unit}{unit}, beyond the {limit:g} dynval accepts",
+                              f"{beyond(float(x[i, j]), limit)} {joint.unit}{unit}, beyond the {limit:g} dynval accepts",
                               joint=joint.name, k=i)
 
 

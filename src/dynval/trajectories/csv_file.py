@@ -27,7 +27,7 @@ import numpy as np
 
 from ..documents import read_regular_file
 from ..errors import SettingsError, TrajectoryError
-from ..limits import MAX_TIME, SAMPLES
+from ..limits import MAX_TIME, SAMPLES, beyond
 from . import Samples
 from .common import check_fields, check_limits, joint_samples, load_field, name_field, require
 from .derivatives import SCHEMES, piecewise
@@ -154,7 +154,7 @@ def parse_csv(text: str, *, source: str, time: str = "t", columns: Collection[st
     late = np.abs(t) > MAX_TIME
     if np.any(late):
         k = int(np.argmax(late))
-        raise TrajectoryError(f"{source}: t = {float(t[k]):.6g} s at k = {k} is beyond the {MAX_TIME:g} s dynval "
+        raise TrajectoryError(f"{source}: t = {beyond(float(t[k]), MAX_TIME)} s at k = {k} is beyond the {MAX_TIME:g} s dynval "
                               "accepts", k=k)
     steps = np.diff(t)
     if np.any(steps <= 0):

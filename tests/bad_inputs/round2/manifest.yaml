@@ -90,6 +90,25 @@
   command: validate paper-2r --trajectory {file} --out {new} --no-figures --methods method1 --references premise,rnea
   exit: 0
   words: []
+- case: "--servo-zeta 1e308 (the loop rate overflowed: '= inf rad/s' was said)"
+  class: 3
+  command: paper --servo-zeta 1e308 --out {new} --methods kinetostatics --references aba-servo
+  words: ["servo loop rate omega_n * max(1, zeta) = 20 * 1e+308 rad/s is beyond"]
+- file: time_just_past_limit.csv
+  case: a CSV time just past the 1e10 s limit (said as '1e+10 s is beyond the 1e+10 s')
+  class: 8
+  command: validate paper-2r --trajectory {file} --out {new} --references rnea
+  words: ["t = 10000000000.000099 s at k = 1 is beyond the 1e+10 s"]
+- file: csv_pause.csv
+  case: a log in which the arm pauses (method 1's premise refused the whole study)
+  class: 3
+  command: validate paper-2r --trajectory {file} --out {new} --no-figures --methods method1,method2 --references premise,rnea
+  exit: 0
+  words: []
+- case: "--rt -inf (argparse took it for an option, as -1e3 before)"
+  class: 8
+  command: paper --rt -inf --out {new} --methods kinetostatics --references rnea --no-figures
+  words: ["--rt must be finite, got '-inf'"]
 - case: "--rt -1e3 (argparse took it for an option)"
   class: 8
   command: paper --rt -1e3 --out {new} --methods kinetostatics --references rnea --no-figures
@@ -122,6 +141,12 @@
   class: 4
   command: sweep {file} --out {new}
   words: [count, "1,000,000,000 cases", --max-cases]
+
+- case: "an open-loop replay beyond --max-evaluations (a 1e10 s quintic's replay ran for hours)"
+  class: 4
+  command: validate paper-2r --trajectory paper-path --references aba-replay --max-evaluations 100 --out {new} --no-figures
+  exit: 0
+  words: []
 
 # --- 5: the closure file goes through the guarded reader ----------------------------------------------------
 - file: closures_alias_bomb.yaml
