@@ -9,8 +9,9 @@ Cases (:data:`CASES`): ``dynval paper`` (the paper's 2R arm on both of its traje
 ur5, panda and the 7-axis xarm7 (a 101-sample rest-to-rest quintic over 2 s, the user's first try), and
 ``dynval compare`` on ur5, each with ``--no-figures`` and with its default figures. The bare script
 (:data:`BARE`) is what a user would write instead: import pinocchio and numpy, load the same URDF, read the
-same samples (q, v, a; written by this script beforehand, untimed), and run ``pin.rnea``, ``pin.crba`` and
-``pin.aba`` on every sample (the three dynamics a validate compares against). The paper's case feeds it both
+same samples (q, v, a; written by this script beforehand, untimed; for an arm with ``<mimic>`` joints, the
+Panda, Pinocchio's default model of the URDF has every follower a coordinate of its own and gets the samples in
+those coordinates), and run ``pin.rnea``, ``pin.crba`` and ``pin.aba`` on every sample (the three dynamics a validate compares against). The paper's case feeds it both
 trajectories' samples; the compare case the same as validate's.
 
 Timing: wall time of each process (``time.perf_counter`` around ``subprocess.run``) and its CPU time
@@ -95,7 +96,7 @@ def bare_inputs(folder: Path, robot: str, spec: Path | None) -> tuple[str, Path,
     (untimed; every sampling of every trajectory the command runs)."""
     import numpy as np
 
-    from dynval.robots import load_robot
+    from dynval.robots import load_robot, tree_coordinates, tree_model
     from dynval.trajectories.spec import build_trajectory
 
     if robot == "paper":
@@ -108,8 +109,11 @@ def bare_inputs(folder: Path, robot: str, spec: Path | None) -> tuple[str, Path,
         parts = [build_trajectory(arm, str(spec))]
     samples = [s for part in parts for s in part.values()]
     out = folder / f"{robot}-samples.npz"
-    np.savez(out, q=np.concatenate([s.q for s in samples]), v=np.concatenate([s.v for s in samples]),
-             a=np.concatenate([np.where(s.a_defined[:, None], s.a, 0.0) for s in samples]))
+    q, v = np.concatenate([s.q for s in samples]), np.concatenate([s.v for s in samples])
+    a = np.concatenate([np.where(s.a_defined[:, None], s.a, 0.0) for s in samples])
+    if arm.mimics:  # the bare script's model is the URDF as Pinocchio builds it by default: every joint free
+        q, v, a, _ = tree_coordinates(arm, tree_model(arm), q, v, a)
+    np.savez(out, q=q, v=v, a=a)
     return str(arm.path), out, sum(s.n for s in samples)
 
 
