@@ -95,6 +95,23 @@ def _secret_cell(work: Path, places: dict) -> None:
     (work / "cell.csv").write_text(f"t,joint_A,joint_B\n0,0.1,0.5\n0.1,{places['token']},0.5\n0.2,0.1,0.5\n")
 
 
+def _chains(work: Path, places: dict) -> None:
+    """Planar serial chains of 201 and 41 revolute joints (links 0.1 m, 1 kg at mid-link) and a quintic of the
+    41-joint one (every joint from 0 to 0.01 rad)."""
+    for n in (41, 201):
+        parts = ['<robot name="chain"><link name="l0"/>']
+        for i in range(1, n + 1):
+            parts.append(f'<joint name="j{i}" type="revolute"><parent link="l{i - 1}"/><child link="l{i}"/>'
+                         '<origin xyz="0.1 0 0"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="100" '
+                         'velocity="10"/></joint>')
+            parts.append(f'<link name="l{i}"><inertial><origin xyz="0.05 0 0"/><mass value="1"/><inertia ixx="0.01" '
+                         'iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>')
+        (work / f"chain{n}.urdf").write_text("\n".join(parts + ["</robot>"]))
+    joints = [f"j{i}" for i in range(1, 42)]
+    (work / "q41.json").write_text(json.dumps({"kind": "quintic", "name": "q", "duration": 1.0, "samples": 5,
+                                               "start": dict.fromkeys(joints, 0.0), "goal": dict.fromkeys(joints, 0.01)}))
+
+
 def _sweep_folder(work: Path) -> Path:
     """A folder marked as a sweep folder (the first bytes of sweep.json, all dynval looks at) and the spec
     beside it as spec.yaml."""
@@ -136,6 +153,7 @@ SETUPS = {
         work / "sparse" / "metrics.json", b'{\n  "schema": "dynval.metrics/1",\n', 20 * 1024**3)),
     "fifo-trajectory": lambda work, places: os.mkfifo(work / "pipe.csv"),
     "secret-cell": _secret_cell,
+    "chains": _chains,
     "sweep-bad-results": _sweep_bad_results,
     "sweep-fifo-marker": _sweep_fifo_marker,
     "sweep-notes-in-figures": lambda work, places: ((_sweep_folder(work) / "figures").mkdir(),

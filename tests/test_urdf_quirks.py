@@ -202,7 +202,8 @@ def test_a_long_chain_loads_where_pinocchio_alone_overflows_its_stack(tmp_path):
     plain = subprocess.run([sys.executable, "-c", direct, "chain.urdf"], cwd=tmp_path, preexec_fn=small_stack,
                            capture_output=True)
     assert plain.returncode == -11  # SIGSEGV: the hazard is real
-    proc = subprocess.run([sys.executable, "-m", "dynval", "check-urdf", "chain.urdf"], cwd=tmp_path,
+    proc = subprocess.run([sys.executable, "-m", "dynval", "check-urdf", "chain.urdf", "--max-joints", "400"],
+                          cwd=tmp_path,
                           preexec_fn=small_stack, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert "400 joints, nq = 400, nv = 400" in proc.stdout
@@ -215,7 +216,7 @@ def test_more_joints_than_the_limit_are_refused_before_any_parser(tmp_path):
     (tmp_path / "chain.urdf").write_text(chain_urdf(12))
     with pytest.raises(URDFSizeError, match=r"12 joints, more than the 11 dynval reads \(--max-joints N"):
         load_robot(tmp_path / "chain.urdf", max_joints=11)
-    assert load_robot(tmp_path / "chain.urdf").nv == 12 and MAX_JOINTS >= 1000
+    assert load_robot(tmp_path / "chain.urdf").nv == 12 and MAX_JOINTS >= 200
 
 
 def test_the_symbolic_lagrangian_states_its_joint_limit(tmp_path, monkeypatch):

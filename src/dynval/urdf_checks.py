@@ -88,9 +88,12 @@ MAX_DEPTH = 64
 #: Most ``<joint>`` elements read by default (``max_joints`` raises it). Pinocchio's URDF parser recurses
 #: once per joint of a chain: on the main thread's 8 MiB stack it crashed (SIGSEGV) at 3,765 joints of a
 #: serial chain (3,757 passed; 1,867 with a 4 MiB stack, 937 with 2 MiB: about 2.2 KiB per joint), so
-#: dynval runs it on a thread whose stack is sized for the count (:func:`parser_stack_bytes`) and this
-#: limit only bounds the work; real arms have tens of joints.
-MAX_JOINTS = 1000
+#: dynval runs it on a thread whose stack is sized for the count (:func:`parser_stack_bytes`). What bounds
+#: the limit is memory: Pinocchio 4.1's Data (every study makes one or two) grows as the cube of the joints
+#: of a chain, measured as 70 MB at 100 joints, 525 MB at 200, 1.0 GB at 250, 1.7 GB at 300, so that a
+#: study of a 1,000-joint chain (the previous default) was killed by the out-of-memory killer at 23 GB;
+#: a 200-joint chain's study peaks at 1.0 GB. Real arms have tens of joints.
+MAX_JOINTS = 200
 #: Largest link mass accepted, kg (a mass beyond it is a typo or a unit error; and m * L^2 stays finite).
 MAX_MASS = 1e12
 #: Largest |inertia entry| accepted, kg*m^2 (the largest mass at 1 km).

@@ -72,7 +72,8 @@ def add_robot_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--xacro-arg", action="append", default=[], metavar="NAME:=VALUE",
                    help="a xacro file's $(arg NAME) value (repeatable)")
     p.add_argument("--max-joints", default=None, metavar="N",
-                   help="the most joints a URDF may have (default 1000)")
+                   help="the most joints a URDF may have (default 200: a study's memory grows as the cube "
+                        "of the joints)")
 
 
 def load_options(args: argparse.Namespace) -> LoadOptions:

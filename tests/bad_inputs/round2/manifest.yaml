@@ -116,6 +116,17 @@
   words: []
 
 # --- 4: sizes, checked before any work ---------------------------------------------------------------------
+- case: "a 201-joint chain (Pinocchio's Data grows as the cube of the joints: a 1,000-joint chain's study was OOM-killed)"
+  class: 4
+  setup: chains
+  command: validate chain201.urdf --trajectory q41.json --out {new} --references rnea
+  words: [chain201.urdf, "201 joints, more than the 200", --max-joints]
+- case: "a 41-joint chain's compare: the symbolic Lagrangian is not derived (110 s, 1.8 GB at 60 joints), the others agree"
+  class: 4
+  setup: chains
+  command: compare chain41.urdf --trajectory q41.json --out {new} --no-figures --mujoco off
+  exit: 0
+  words: []
 - file: samples_1e12.json
   case: samples 1e12 in a spec
   class: 4

@@ -107,9 +107,11 @@ class LagrangeModel:
 _MEMORY: dict[str, LagrangeModel] = {}
 
 #: Most moving joints the symbolic Lagrangian is derived for (``$DYNVAL_LAGRANGE_MAX_JOINTS`` raises it).
-#: The derivation grows faster than n^2: a serial chain took 17 s at 60 joints, 54 s at 120, 202 s and
-#: 340 MB at 200 (one core of a loaded 2-core machine); real arms have up to a few tens.
-MAX_JOINTS = 256
+#: The derivation grows as about the cube of the joints: a planar serial chain (links 0.1 m long, centres
+#: of mass at mid-link) took 8 s CPU and 0.28 GB at 20 joints, 36 s and 0.74 GB at 40, 110 s and 1.8 GB at
+#: 60 (one core of a loaded 2-core machine; a chain whose joints all turn about one line, where the
+#: expressions collapse, took 17 s at 60). Fixed-base arms have up to a few tens.
+MAX_JOINTS = 40
 
 
 def max_joints() -> int:
@@ -144,8 +146,9 @@ def load_model(data: bytes, *, label: str = "URDF", use_disk: bool = True,
     limit = max_joints()
     if len(tree.coordinates) > limit:
         raise NotApplicableError(f"lagrange: {label} has {len(tree.coordinates)} moving joints, more than the {limit} "
-                                 "the symbolic Lagrangian is derived for (its derivation takes minutes beyond 100 "
-                                 "joints); DYNVAL_LAGRANGE_MAX_JOINTS=N raises the limit", joints=len(tree.coordinates))
+                                 "the symbolic Lagrangian is derived for (its derivation grows as the cube of the "
+                                 "joints: 36 s and 0.7 GB at 40, 110 s and 1.8 GB at 60); "
+                                 "DYNVAL_LAGRANGE_MAX_JOINTS=N raises the limit", joints=len(tree.coordinates))
     links = tuple(link_of(tree, p) for p in points)
     for name, link in zip(points, links):
         if link is None:
