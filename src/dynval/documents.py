@@ -11,10 +11,13 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import stat
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
+
+import yaml
 
 from .errors import DynvalError
 
@@ -101,6 +104,24 @@ def read_regular_file(path: str | Path, *, limit: int, error: type[DynvalError])
         os.close(fd)
 
 
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader, reading numbers as YAML 1.2 (and JSON) do: ``1e308``, ``1e-3``, ``2.5e3`` are
+    floats. YAML 1.1's float needs a dot and a signed exponent, so that ``samples: 1e8`` or ``sigma: 1e3``
+    were the strings '1e8' and '1e3', refused as "must be a number, got '1e3'" (or read as numbers by
+    some fields and not others)."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                   |[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+
+                   |\.[0-9][0-9_]*(?:[eE][-+]?[0-9]+)?
+                   |[-+]?[0-9][0-9_]*(?::[0-5]?[0-9])+\.[0-9_]*
+                   |[-+]?\.(?:inf|Inf|INF)
+                   |\.(?:nan|NaN|NAN))$""", re.X),
+    list("-+0123456789."))
+
+
 def read_document(path: str | Path, *, error: type[DynvalError], what: str) -> Any:
     """The parsed content of a ``.json``/``.yaml``/``.yml`` file ``path``.
 
@@ -129,10 +150,8 @@ def read_document(path: str | Path, *, error: type[DynvalError], what: str) -> A
                 return json.loads(text, parse_constant=no_constant)
             except ValueError as exc:
                 raise error(f"{path.name}: not valid JSON: {exc}", path=str(path)) from None
-        import yaml
-
         try:
-            doc = yaml.safe_load(text)
+            doc = yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader (no tags that build objects)
         except yaml.YAMLError as exc:
             raise error(f"{path.name}: not valid YAML: {' '.join(str(exc).split())}", path=str(path)) from None
         check_expanded_size(doc, path, error=error)

@@ -22,8 +22,10 @@ import numpy as np
 
 from ..documents import read_document
 from ..errors import DynvalError, SettingsError
-from ..limits import HARMONICS, MAX_FORCE, MAX_TIME, SAMPLES, SWEEP_CASES, beyond, check_magnitude, grid_size
+from ..limits import (HARMONICS, MAX_FORCE, MAX_GRAVITY, MAX_TIME, SAMPLES, SWEEP_CASES, beyond, check_magnitude,
+                      grid_size)
 from ..methods import METHODS
+from ..paper.case import PAPER
 from ..references import REFERENCES
 from ..robots import EXAMPLE_ROBOTS, PAPER_ROBOTS
 from ..settings import Servo
@@ -42,6 +44,10 @@ RANDOM_FOURIER_FIELDS = ("kind", "name", "seed", "count", "harmonics", "amplitud
 AMPLITUDE_FIELDS = ("revolute", "prismatic", "joints")
 #: Largest velocity factor FV of the paper's path (1/s): samples at least a microsecond apart.
 MAX_FV = 1e6
+#: Largest scale factor of a perturbation (and parameter of its distributions, sigma of a lognormal aside).
+MAX_FACTOR = 1e6
+#: Largest sigma of a lognormal perturbation: its draws reach e^(6 sigma) ~ 1e26; e^(6 * 1e3) overflowed.
+MAX_LOG_SIGMA = 10.0
 DISTRIBUTIONS = {"uniform": ("low", "high"), "normal": ("mean", "std"), "lognormal": ("median", "sigma")}
 
 
@@ -316,7 +322,11 @@ def _gravity(settings: Mapping[str, Any]) -> tuple[tuple[tuple[float, float, flo
         raise SettingsError("sweep spec: settings give both gravity (vectors) and g (magnitudes): choose one",
                             field="settings.gravity")
     if "gravity" in settings:
-        return _vectors(settings["gravity"], where=_where("settings", "gravity"), field="settings.gravity"), None
+        vectors = _vectors(settings["gravity"], where=_where("settings", "gravity"), field="settings.gravity")
+        for i, vector in enumerate(vectors):  # as every study checks it, but before any case runs
+            check_magnitude(vector, limit=MAX_GRAVITY, what=_where("settings", "gravity", i), unit="m/s^2",
+                            field="settings.gravity")
+        return vectors, None
     if "g" in settings:
         out = []
         for i, v in enumerate(values_field(settings["g"], where=_where("settings", "g"))):
@@ -324,6 +334,7 @@ def _gravity(settings: Mapping[str, Any]) -> tuple[tuple[tuple[float, float, flo
             if x < 0:
                 raise SettingsError(f"{_where('settings', 'g', i)} is a magnitude (m/s^2 >= 0), got {v!r}",
                                     field="settings.g")
+            check_magnitude([x], limit=MAX_GRAVITY, what=_where("settings", "g", i), unit="m/s^2", field="settings.g")
             out.append(x)
         return None, tuple(out)
     return None, None
@@ -500,8 +511,12 @@ def check_template(point: Mapping[str, Any], *, kind: Any, where: str, base_dir:
         if "fv" in spec:
             fv = _number(spec.pop("fv"), where=f"{where}.fv", positive=True)
             if fv > MAX_FV:
-                raise SettingsError(f"{where}.fv: {beyond(fv, MAX_FV)} 1/s is beyond the {MAX_FV:g} 1/s dynval accepts "
-                                    "(samples at least 1 microsecond apart)", field="trajectories")
+                raise SettingsError(f"{where}.fv: {beyond(fv, MAX_FV)} 1/s is beyond the {MAX_FV:g} 1/s dynval "
+                                    "accepts (samples at least 1 microsecond apart)", field="trajectories")
+            if PAPER.k_max / fv > MAX_TIME:  # the path's k_max intervals of 1/FV s each
+                raise SettingsError(f"{where}.fv: {fv:g} 1/s makes the paper's path last "
+                                    f"{beyond(PAPER.k_max / fv, MAX_TIME)} s, beyond the {MAX_TIME:g} s dynval "
+                                    "accepts", field="trajectories")
     elif kind == "random-fourier":
         _random_fourier_fields(spec, where=where)
         return
@@ -529,8 +544,8 @@ def _random_fourier_fields(spec: Mapping[str, Any], *, where: str) -> dict[str, 
     for key in ("base_frequency", "duration"):
         out[key] = _number(spec[key], where=f"{where}.{key}", positive=True)
     if out["duration"] > MAX_TIME:
-        raise SettingsError(f"{where}.duration: {beyond(out['duration'], MAX_TIME)} s is beyond the {MAX_TIME:g} s dynval accepts",
-                            field="trajectories")
+        raise SettingsError(f"{where}.duration: {beyond(out['duration'], MAX_TIME)} s is beyond the {MAX_TIME:g} s "
+                            "dynval accepts", field="trajectories")
     out["samples"] = SAMPLES.check(_count(spec["samples"], where=f"{where}.samples", least=3, field="trajectories"),
                                    what=f"{where}.samples", field="trajectories")
     offset = spec.get("offset")
@@ -617,7 +632,16 @@ def _perturbation_entry(value: Any, i: int) -> PerturbationEntry:
 
 def _factors(value: Any, *, where: str) -> tuple[float, ...]:
     out = tuple(_number(v, where=where, positive=True) for v in values_field(value, where=where))
+    for x in out:
+        _factor_in_range(x, where=where)
     return out
+
+
+def _factor_in_range(x: float, *, where: str) -> None:
+    if x > MAX_FACTOR:
+        raise SettingsError(f"{where}: a scale factor of {beyond(x, MAX_FACTOR)} is beyond the {MAX_FACTOR:g} dynval "
+                            "accepts (the perturbed URDF's numbers would leave their ranges or overflow)",
+                            field="perturbations")
 
 
 def _distribution(value: Any, *, where: str) -> Distribution | None:
@@ -642,4 +666,11 @@ def _distribution(value: Any, *, where: str) -> Distribution | None:
         raise SettingsError(f"{where}: normal needs mean > 0 and std > 0", field="perturbations")
     if kind == "lognormal" and not (b > 0 and a > 0):
         raise SettingsError(f"{where}: lognormal needs median > 0 and sigma > 0", field="perturbations")
+    for name, x in zip(names, (a, b)):
+        if kind == "lognormal" and name == "sigma":
+            if x > MAX_LOG_SIGMA:
+                raise SettingsError(f"{where}.sigma: {beyond(x, MAX_LOG_SIGMA)} is beyond the {MAX_LOG_SIGMA:g} "
+                                    "dynval accepts (factors spread over e^(+-6 sigma))", field="perturbations")
+        else:
+            _factor_in_range(x, where=f"{where}.{name}")
     return Distribution(kind, a, b)

@@ -109,6 +109,16 @@
   class: 8
   command: paper --rt -inf --out {new} --methods kinetostatics --references rnea --no-figures
   words: ["--rt must be finite, got '-inf'"]
+- file: sweep_lognormal_sigma.yaml
+  case: "a sweep's lognormal sigma of 1e3 (YAML 1.1 read it as a string; as a number its draws overflowed)"
+  class: 3
+  command: sweep {file} --out {new}
+  words: ["perturbations[0].mass.sigma: 1000 is beyond the 10"]
+- file: sweep_gravity_1e308.yaml
+  case: a sweep setting gravity of 1e308 m/s^2 (each case failed on it instead)
+  class: 3
+  command: sweep {file} --out {new}
+  words: ["settings.gravity[0]: 1e+308 m/s^2 is beyond"]
 - case: "--rt -1e3 (argparse took it for an option)"
   class: 8
   command: paper --rt -1e3 --out {new} --methods kinetostatics --references rnea --no-figures
