@@ -6,7 +6,7 @@ from pathlib import Path
 
 from . import engine_figures  # noqa: F401  (registers the figures every report draws first)
 from .figures import figure_choice, write_figures
-from .files import dumps_json, metrics_document, series_csv, write_folder_atomically, write_text
+from .files import dumps_json, metrics_document, series_csv_chunks, write_folder_atomically, write_text
 from .markdown import render_markdown
 from .pages import render_html
 
@@ -32,7 +32,7 @@ def write_report(study, out: str | Path, *, force: bool = False, figures: str | 
 
     def fill(tmp: Path) -> None:
         write_text(tmp / "metrics.json", dumps_json(metrics_document(study)))
-        write_text(tmp / "series.csv", series_csv(study.series))
+        write_text(tmp / "series.csv", series_csv_chunks(study.series))
         drawn = None
         if which != "none":
 

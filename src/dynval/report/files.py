@@ -37,7 +37,7 @@ import re
 import shutil
 import stat
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any, Callable, Iterable, Iterator
 
 import numpy as np
 
@@ -77,19 +77,33 @@ def metrics_document(study) -> dict[str, Any]:
     return doc
 
 
-def series_csv(series) -> str:
-    """The tidy series.csv text, rows sorted by (quantity, source, variant, sampling, coordinates, k)."""
-    lines = [",".join(CSV_COLUMNS)]
+#: Samples of one series turned into series.csv text at a time (bounded memory: a million-sample study of a
+#: hundred series is a ~6 GB file, which was built whole as a list of 1e8 strings and ran out of memory).
+_CSV_BLOCK = 1 << 16
+
+
+def series_csv_chunks(series) -> Iterator[str]:
+    """The tidy series.csv text in pieces (each ending with a line break), rows sorted by (quantity, source,
+    variant, sampling, coordinates, k): the header, then each series' rows, :data:`_CSV_BLOCK` at a time."""
+    yield ",".join(CSV_COLUMNS) + "\n"
     for s in sorted(series, key=lambda s: s.key):
         order = np.argsort(np.asarray(s.k, dtype=np.int64), kind="stable")  # by k, ties in sample order
         head = f"{s.quantity},{s.unit},{s.source},{s.variant},{s.sampling},{s.coordinates}"
-        ks = np.asarray(s.k, dtype=np.int64)[order].tolist()
-        ts = np.asarray(s.t, dtype=float)[order].tolist()  # Python floats: repr is the shortest round trip
-        values = np.asarray(s.values, dtype=float)[order].tolist()
-        defined = np.asarray(s.defined, dtype=bool)[order].tolist()
-        lines += [f"{k},{t!r},{head},{v!r}" if ok else f"{k},{t!r},{head},undefined"
-                  for k, t, v, ok in zip(ks, ts, values, defined)]
-    return "\n".join(lines) + "\n"
+        k_all = np.asarray(s.k, dtype=np.int64)[order]
+        t_all = np.asarray(s.t, dtype=float)[order]
+        v_all = np.asarray(s.values, dtype=float)[order]
+        ok_all = np.asarray(s.defined, dtype=bool)[order]
+        for start in range(0, len(order), _CSV_BLOCK):
+            block = slice(start, start + _CSV_BLOCK)
+            # Python floats: repr is the shortest round trip
+            yield "".join(f"{k},{t!r},{head},{v!r}\n" if ok else f"{k},{t!r},{head},undefined\n"
+                          for k, t, v, ok in zip(k_all[block].tolist(), t_all[block].tolist(),
+                                                 v_all[block].tolist(), ok_all[block].tolist()))
+
+
+def series_csv(series) -> str:
+    """The tidy series.csv text (:func:`series_csv_chunks` joined)."""
+    return "".join(series_csv_chunks(series))
 
 
 #: The first bytes of every metrics.json dynval writes (its first key, whitespace aside): the marker of a report.
@@ -229,10 +243,12 @@ def check_target(out: Path, *, force: bool) -> None:
             break
 
 
-def write_text(path: Path, text: str) -> None:
-    """Write one report file (UTF-8, ``\\n`` line ends); then the test hook's pause, if set."""
+def write_text(path: Path, text: str | Iterable[str]) -> None:
+    """Write one report file (UTF-8, ``\\n`` line ends) from its text or its text's pieces (written as they
+    come: a file larger than memory is never held whole); then the test hook's pause, if set."""
     with open(path, "w", encoding="utf-8", newline="\n") as fh:
-        fh.write(text)
+        for piece in (text,) if isinstance(text, str) else text:
+            fh.write(piece)
     _test_pause()
 
 
