@@ -152,6 +152,8 @@ SETUPS = {
     "sparse-metrics": lambda work, places: ((work / "sparse").mkdir(), _sparse(
         work / "sparse" / "metrics.json", b'{\n  "schema": "dynval.metrics/1",\n', 20 * 1024**3)),
     "fifo-trajectory": lambda work, places: os.mkfifo(work / "pipe.csv"),
+    "fifo-loop": lambda work, places: os.mkfifo(work / "loop.yaml"),
+    "sparse-csv": lambda work, places: _sparse(work / "big.csv", b"t,joint_A,joint_B\n0,0.1,0.5\n", 20 * 1024**3),
     "secret-cell": _secret_cell,
     "chains": _chains,
     "sweep-bad-results": _sweep_bad_results,

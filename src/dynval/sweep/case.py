@@ -37,6 +37,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from ..documents import MAX_DOCUMENT_BYTES, read_regular_file
 from ..errors import DynvalError, SettingsError
 from ..io import versions as package_versions
 from ..methods import METHODS
@@ -45,6 +46,7 @@ from ..references import REFERENCES
 from ..robots import PAPER_ROBOTS, _default_closures, load_robot
 from ..settings import Servo
 from ..trajectories.closed_loop import actuated_view
+from ..trajectories.csv_file import MAX_BYTES as CSV_MAX_BYTES
 from ..trajectories.joints import JointMap
 from .perturb import Factors, massive_links
 from .spec import (AXES, PAPER_KINDS, PerturbationEntry, RobotEntry, SweepSpec, TrajectoryEntry, _number,
@@ -208,8 +210,10 @@ def digest(doc: Any) -> str:
     return hashlib.sha256(canonical_json(doc).encode("utf-8")).hexdigest()[:16]
 
 
-def _file_sha(path: str | os.PathLike[str]) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+def _file_sha(path: str | os.PathLike[str], *, limit: int) -> str:
+    """The sha256 of the regular file ``path`` of at most ``limit`` bytes, read with the guards of every document
+    (documents.read_regular_file: a FIFO, a device or a larger file is a SettingsError, never read whole)."""
+    return hashlib.sha256(read_regular_file(path, limit=limit, error=SettingsError)).hexdigest()
 
 
 def closures_file(robot) -> str | None:
@@ -282,7 +286,8 @@ def _load(entry: RobotEntry) -> _LoadedRobot:
     else:
         jmap = JointMap.from_model(robot.model, robot_name=robot.name)
     return _LoadedRobot(entry=entry, sha256=robot.sha256,
-                        closures_sha256=None if closures_path is None else _file_sha(closures_path),
+                        closures_sha256=None if closures_path is None else _file_sha(closures_path,
+                                                                                     limit=MAX_DOCUMENT_BYTES),
                         is_paper=robot.name in PAPER_ROBOTS, joint_names=tuple(jmap.names),
                         joint_kinds=tuple(j.kind for j in jmap.joints),
                         joint_limits=tuple((j.lower, j.upper) for j in jmap.joints),
@@ -402,7 +407,7 @@ def _trajectory_identity(traj: TrajectoryTask) -> dict[str, Any]:
     out: dict[str, Any] = {"spec": spec, "fv": traj.fv}
     if spec.get("kind") == "csv" and isinstance(spec.get("path"), str) and traj.base_dir is not None:
         path = Path(traj.base_dir) / spec["path"]
-        out["csv_sha256"] = _file_sha(path) if path.is_file() else None
+        out["csv_sha256"] = _file_sha(path, limit=CSV_MAX_BYTES) if path.is_file() else None
     return out
 
 

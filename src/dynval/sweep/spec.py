@@ -14,6 +14,7 @@ import itertools
 import json
 import math
 import os
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -428,8 +429,9 @@ def _robot_entry(value: Any, i: int, base: Path) -> RobotEntry:
     if label not in known:
         path = (base / label) if not Path(label).is_absolute() else Path(label)
         if not path.is_file():
-            raise SettingsError(f"{where}: robot {label!r} is neither a known name nor a file (relative to the spec)",
-                                field="robots")
+            odd = _not_regular(path)
+            raise SettingsError(f"{where}: robot {label!r} is neither a known name nor a file (relative to the spec)"
+                                + (f"; it {odd}" if odd else ""), field="robots")
         arg = str(path.resolve())
     closures = value.get("closures")
     if closures is not None:
@@ -437,11 +439,24 @@ def _robot_entry(value: Any, i: int, base: Path) -> RobotEntry:
             raise SettingsError(f"{where}: closures must be a file name", field="robots")
         cpath = base / closures
         if not cpath.is_file():
-            raise SettingsError(f"{where}: closures file {closures!r} does not exist", field="robots")
+            raise SettingsError(f"{where}: closures file {closures!r} {_not_regular(cpath) or 'does not exist'}",
+                                field="robots")
         closures = str(cpath.resolve())
     return RobotEntry(label=label, arg=arg, model=model, closures=closures,
                       methods=_ids(value.get("methods"), "methods", where=where),
                       references=_ids(value.get("references"), "references", where=where))
+
+
+def _not_regular(path: Path) -> str:
+    """``"is a FIFO, not a regular file"`` (a folder, a device...) for a path that exists but is no regular file;
+    else "" (missing, or a regular file)."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return ""
+    kind = "a folder" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode) else \
+        "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else "a socket" if stat.S_ISSOCK(mode) else "no file"
+    return f"is {kind}, not a regular file"
 
 
 def _trajectory_entry(value: Any, i: int, base: Path, robot_labels: Sequence[str]) -> TrajectoryEntry:
@@ -455,8 +470,9 @@ def _trajectory_entry(value: Any, i: int, base: Path, robot_labels: Sequence[str
         else:
             path = base / value
             if not path.is_file():
-                raise SettingsError(f"{where}: {value!r} is neither a trajectory name nor a file (relative to the spec)",
-                                    field="trajectories")
+                odd = _not_regular(path)
+                raise SettingsError(f"{where}: {value!r} is neither a trajectory name nor a file (relative to the "
+                                    "spec)" + (f"; it {odd}" if odd else ""), field="trajectories")
             value, entry_base = _read_trajectory_file(path, where)
     if not isinstance(value, Mapping):
         raise SettingsError(f"{where} must be a name, a file or a spec mapping", field="trajectories")

@@ -216,7 +216,20 @@
   command: sweep spec.yaml --out sw --workers 1 --no-figures
   words: [folder sw is not a dynval sweep folder, "sweep.json missing or not dynval's"]
 
+- file: sweep_csv_trajectory.yaml
+  case: a sweep's CSV trajectory that is a 20 GB sparse file (hashed whole for the case key)
+  class: 7
+  setup: sparse-csv
+  command: sweep {file} --out {new}
+  words: [big.csv, larger than 67108864 bytes]
+
 # --- 8: messages that said something else ---------------------------------------------------------------
+- file: sweep_closures_fifo.yaml
+  case: a sweep robot's closure file that is a FIFO (said not to exist)
+  class: 8
+  setup: fifo-loop
+  command: sweep {file} --out {new}
+  words: ["closures file 'loop.yaml' is a FIFO, not a regular file"]
 - case: a FIFO as the trajectory
   class: 8
   setup: fifo-trajectory
