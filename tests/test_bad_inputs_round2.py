@@ -261,3 +261,17 @@ def test_the_stretched_start_is_answered_with_undefined_samples(tmp_path):
         M = pin.crba(robot.model, data, samples.q[k])
         M = np.triu(M) + np.triu(M, 1).T
         assert 0.5 * qd @ M @ qd == pytest.approx(T, rel=1e-9)
+
+
+def test_values_past_a_limit_are_said_as_given():
+    """In process (no subprocess needed): a servo rate that overflows is said as the product written, not
+    'inf'; a time just past the 1e10 s limit is said with the digits that show it past, not as '1e+10'."""
+    from dynval.errors import SettingsError, TrajectoryError
+    from dynval.settings import Servo
+    from dynval.trajectories.csv_file import parse_csv
+
+    with pytest.raises(SettingsError, match=r"omega_n \* max\(1, zeta\) = 20 \* 1e\+308 rad/s is beyond"):
+        Servo(omega_n=20.0, zeta=1e308)
+    with pytest.raises(TrajectoryError, match=r"t = 10000000000\.000099 s at k = 1 is beyond the 1e\+10 s"):
+        parse_csv("t,joint_A\n1e10,0.1\n1.00000000000001e10,0.2\n1.00000000000002e10,0.3\n", source="log.csv")
+

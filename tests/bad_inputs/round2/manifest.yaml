@@ -90,15 +90,6 @@
   command: validate paper-2r --trajectory {file} --out {new} --no-figures --methods method1 --references premise,rnea
   exit: 0
   words: []
-- case: "--servo-zeta 1e308 (the loop rate overflowed: '= inf rad/s' was said)"
-  class: 3
-  command: paper --servo-zeta 1e308 --out {new} --methods kinetostatics --references aba-servo
-  words: ["servo loop rate omega_n * max(1, zeta) = 20 * 1e+308 rad/s is beyond"]
-- file: time_just_past_limit.csv
-  case: a CSV time just past the 1e10 s limit (said as '1e+10 s is beyond the 1e+10 s')
-  class: 8
-  command: validate paper-2r --trajectory {file} --out {new} --references rnea
-  words: ["t = 10000000000.000099 s at k = 1 is beyond the 1e+10 s"]
 - file: csv_pause.csv
   case: a log in which the arm pauses (method 1's premise refused the whole study)
   class: 3
