@@ -331,3 +331,23 @@ def test_a_panda_log_whose_finger_is_a_mimic_joint(tmp_path):
                                    for e in np.eye(panda.nv)])
         want = np.maximum(want, np.abs(mass) @ check.bound.acceleration + np.abs(dtau_dv) @ check.bound.velocity)
     assert np.allclose(check.bound.torque, want, rtol=1e-7, atol=0)
+
+
+def test_the_time_scale_is_applied_before_the_time_checks(robot, motion, tmp_path):
+    """Issue 17, class 3: `--time-scale` multiplied the times after the limit and increase checks, so 1e308
+    overflowed them to inf (an internal error in the spline) and 1e20 ran a log lasting 4e20 s; a 20 s log in
+    nanoseconds (2e10 ns, relative to its first row) was refused as beyond 1e10 s. The checks now see the
+    scaled times: the limit is 1e10 s, a step that float64 cannot hold once scaled is named."""
+    from dynval.trajectories.csv_file import parse_csv
+
+    text = "t,x\n" + "".join(f"{k * 10**9},{k}\n" for k in range(21))  # 0 .. 20 s in ns
+    table = parse_csv(text, source="ns.csv", relative_time=True, time_scale=1e-9)
+    assert np.allclose(table.t, np.arange(21.0), rtol=1e-15, atol=0)  # refused before: 2e10 "s" unscaled
+    with pytest.raises(TrajectoryError, match=r"t = 1e\+20 s at k = 1 \(the 't' column times the time scale 1e\+11\)"):
+        parse_csv(text, source="ns.csv", relative_time=True, time_scale=1e11)
+    with pytest.raises(TrajectoryError, match="a step too small for float64 once scaled"):
+        parse_csv("t,x\n1.0,0\n1.1,1\n1.2,2\n", source="s.csv", time_scale=5e-324)  # 1.1 * 5e-324 == 5e-324
+    log = native(tmp_path / "log.csv", motion, motion["tau"])
+    for scale in (1e308, 1e20):
+        with pytest.raises(TrajectoryError, match="beyond the 1e\\+10 s dynval accepts"):
+            check_log(robot, log, columns=ColumnMap.parse(None, time_scale=scale))

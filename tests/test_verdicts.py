@@ -187,10 +187,18 @@ def _check_rows(name: str, rows: list[dict]) -> int:
         assert r["max_abs_error"] <= r["tolerance"], (name, r)
         if r["max_rel_error"] is not None:
             assert r["max_rel_error"] <= r["rel_tolerance"], (name, r)
-        # the study's tolerances are 1e-6 absolute and relative; only a simulation's own error bar widens them,
-        # and its row's note says so
+        # the study's tolerances are 1e-6 absolute and relative; only a simulation's own error bar widens them
+        # (its row's note says so: an estimated error, or the servo's relative tolerance), and float64's
+        # round-off at the row's scale (1e-13 of it) is the absolute tolerance's floor
+        if r["tolerance"] > 1e-6 and r["scale"] is not None and r["tolerance"] == 1e-13 * r["scale"]:
+            continue
         if r["tolerance"] > 1e-6 or (r["rel_tolerance"] or 0) > 1e-6:
-            assert r["kind"] == "target" and "estimate" in r.get("note", ""), (name, r)
+            assert r["kind"] == "target", (name, r)
+            note = r.get("note", "")
+            if "relative to the motion's size" in note:
+                assert r["reference"] == "aba-servo" and r["tolerance"] == pytest.approx(1e-6 * r["scale"]), (name, r)
+            else:
+                assert "estimate" in note, (name, r)
     return passing
 
 
@@ -247,3 +255,43 @@ def test_scales_are_the_families_over_the_trajectory(studies):
         if r.quantity.startswith("tau"):
             own = float(np.max(np.abs(taus[r.quantity].values)))
             assert r.scale == pytest.approx(max(own, 1e-3 * max(biggest, g)), rel=1e-12)
+
+
+def scaled_arm(tmp_path: Path, factor: float):
+    """examples/two_link.urdf with every mass and inertia times ``factor``: the same motion needs ``factor``
+    times the torques and holds ``factor`` times the kinetic energy (the equations of motion are linear in
+    the inertial parameters), so every relative error should be what the original arm shows."""
+    text = (Path(__file__).resolve().parents[1] / "examples" / "two_link.urdf").read_text(encoding="utf-8")
+    text = re.sub(r'(mass value|ixx|iyy|izz)="([0-9.]+)"', lambda m: f'{m[1]}="{float(m[2]) * factor!r}"', text)
+    path = tmp_path / f"two_link_x{factor:g}.urdf"
+    path.write_text(text, encoding="utf-8")
+    return load_robot(str(path))
+
+
+def test_a_heavy_arm_is_judged_like_a_light_one(tmp_path):
+    """Issue 17 (class 3, accepted extremes): on the two-link arm scaled to 10 t and to 1e12 kg (its upper arm the heaviest body
+    dynval accepts) the engines differ by round-off (~1e-16 of the torques, 1e-3 N*m at 1e13 N*m) and the servo
+    by its integration (~1e-9 of its T): `compare` exited 3 ("engines DISAGREE") and `validate` 3
+    ("simulations DRIFT") on the 1e-6 absolute tolerances. By the scaling law the relative errors equal the
+    light arm's, and so must the verdicts."""
+    spec = {"kind": "fourier", "name": "swing", "duration": 1.0, "samples": 51, "base_frequency": 1.0,
+            "samplings": ["exact"], "offset": {"shoulder": 0.3, "elbow": 0.8},
+            "a": {"shoulder": [0.6, -0.2], "elbow": [-0.5, 0.3]}}
+    refs = ("rnea", "crba", "lagrange", "aba-servo")
+    rows = {}
+    for factor in (1.0, 1e4, 5e11):
+        study = run_study(StudyRequest(robot=scaled_arm(tmp_path, factor), trajectory=spec, methods=(),
+                                       references=refs))
+        v = study_verdicts(study).to_dict()
+        assert (v["engines"]["verdict"], v["simulations"]["verdict"], v["exit_code"]) == ("agree", "hold", 0), factor
+        rows[factor] = {(r.quantity, r.source, r.reference): r for r in study.rows if r.kind in ("engine", "target")}
+    for factor in (1e4, 5e11):
+        assert rows[factor].keys() == rows[1.0].keys()
+        for key, light in rows[1.0].items():
+            heavy = rows[factor][key]
+            if key[2] == "aba-servo":  # the same motion: the same relative drift, to the integrator's own scatter
+                assert heavy.max_rel_error == pytest.approx(light.max_rel_error, rel=0.5), key
+            else:  # round-off: both within a few units in the last place of their scale
+                assert heavy.max_rel_error < 1e-14 and light.max_rel_error < 1e-14, key
+            dynamic = heavy.unit in ("N*m", "J", "kg*m^2")  # speeds and accelerations are the same motion's
+            assert heavy.scale == pytest.approx((factor if dynamic else 1.0) * light.scale, rel=1e-12), key

@@ -96,6 +96,14 @@ class Series:
         return [int(k) for k in self.k[~self.defined]]
 
 
+#: The smallest absolute tolerance of a row, as a fraction of its scale: float64 keeps ~16 significant digits
+#: and a dynamics pipeline of thousands of operations loses a few (two engines differ by 1e-16..2e-14 of the
+#: scale on the test arms: the two-link arm, the UR5, the Panda), so 1e-13 of the scale is round-off at any
+#: size. It matters only from scales of 1e7 up, where the default 1e-6 absolute tolerance is below it, or where
+#: a user's tolerance asks for less than float64 holds (2e-9 N on the 6R2T's forces of ~1e4 N is still above it).
+ROUNDOFF = 1e-13
+
+
 @dataclass(frozen=True)
 class Tolerance:
     """The tolerances of a ``pass`` verdict: absolute ones by unit (SI) and one relative tolerance.
@@ -214,8 +222,10 @@ def compare(method: Series, reference: Series, tolerance: Tolerance | None = Non
     ``tolerance`` being the study's absolute tolerance of the unit (:meth:`Tolerance.for_unit`) and
     ``rel_tolerance`` its relative one (:attr:`Tolerance.relative`), each widened by the series' own
     error bar b (``Series.tolerance``) if it has one: tolerance = max(tolerance, b), rel_tolerance =
-    max(rel_tolerance, b / scale). A row without a scale, or judged by a tolerance without a relative
-    part, is judged on the first condition alone. So a
+    max(rel_tolerance, b / scale). The absolute tolerance is never below :data:`ROUNDOFF` times the scale
+    when the study has a relative tolerance: 1e-6 N*m is beyond float64's resolution on an arm of 1e12 kg,
+    whose torques of 1e13 N*m carry round-off of 1e-3 N*m in any engine. A row without a scale, or judged by
+    a tolerance without a relative part, is judged on the first condition alone (and without that floor). So a
     passing row never shows a relative error above its ``rel_tolerance``, nor an absolute one above its
     ``tolerance``. Otherwise ``fail``.
 
@@ -246,6 +256,8 @@ def compare(method: Series, reference: Series, tolerance: Tolerance | None = Non
         scale = None
     own = [float(s.tolerance) for s in (method, reference) if s.tolerance is not None]
     tol = max([tolerance.for_unit(method.unit), *own])  # a series' own error bar never tightens the study's
+    if scale is not None and tolerance.relative is not None:
+        tol = max(tol, ROUNDOFF * scale)  # never below what float64 resolves at this size (an arm of 1e12 kg)
     rel_tol = (None if scale is None or tolerance.relative is None
                else max([float(tolerance.relative), *(b / scale for b in own)]))
     informational = "; ".join(dict.fromkeys(s.informational for s in (method, reference) if s.informational))

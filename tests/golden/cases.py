@@ -84,6 +84,9 @@ def audit(name: str, folder: Path) -> list[str]:
         changed += [(k, f, a[f], b.get(f)) for f in a if a[f] != b.get(f)]
     if added:
         said.append(f"row fields added: {sorted(added)}")
+    fields = sorted({f for _, f, _, _ in changed})
+    if fields:
+        said.append(f"row fields whose values changed: {fields}")
     for k, f, a, b in sorted(changed, key=str)[:10]:
         said.append(f"row {k} {f}: {a!r} -> {b!r}")
     if len(changed) > 10:

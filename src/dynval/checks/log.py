@@ -215,12 +215,13 @@ def read_log(robot: Robot, path: str | Path, *, columns: ColumnMap | None = None
     file_cols = list(dict.fromkeys(wanted.values()))
     if len(file_cols) != len(wanted):
         raise TrajectoryError(f"{path.name}: --columns maps two quantities to one column", path=str(path))
-    table = parse_csv(text, source=path.name, time=cmap.t, columns=file_cols, relative_time=True)
+    table = parse_csv(text, source=path.name, time=cmap.t, columns=file_cols, relative_time=True,
+                      time_scale=cmap.time_scale)
     by_name = {mine: table.columns[theirs] for mine, theirs in wanted.items()}
     cells = text_columns(text, [cmap.t, *file_cols])
     resolution = {mine: decimal_resolution(cells[theirs]) for mine, theirs in wanted.items()}
     resolution["t"] = decimal_resolution(cells[cmap.t], grid=True) * cmap.time_scale
-    t = table.t * cmap.time_scale
+    t = table.t
     if not any(k.startswith("tau:") for k in by_name):
         raise TrajectoryError(f"{path.name}: no torque column (tau:<joint>, or --columns tau=PATTERN; e.g. "
                               f"{cmap.column('tau', names[0], index[names[0]])!r})", path=str(path))

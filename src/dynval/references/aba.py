@@ -861,6 +861,8 @@ def run(robot: Robot, samples: Samples, *, settings: Settings, scenario: str) ->
     else:
         targets = plan_series(robot, samples)
     why = informational(scenario, samples)
+    if scenario == "servo" and not why:  # rows that judge: their tolerance follows the motion's size
+        targets = servo_targets(targets, relative=settings.tolerance.relative)
     return series + [dataclasses.replace(s, informational=why) for s in targets] if why else series + targets
 
 
@@ -930,6 +932,29 @@ def replay_error_bar(own: Series, again: Series, plan: Series, *, how: str | Non
                       "applies"), False
     return bar, (f"{how}, is {est:.3g} {own.unit}; the row's tolerance is the larger of the study's and "
                  f"{REPLAY_MARGIN:g} x that estimate ({bar:.3g} {own.unit})"), True
+
+
+def servo_targets(plan: list[Series], *, relative: float | None) -> list[Series]:
+    """The servo's plan targets, each judged relative to its size: tolerance = ``relative`` (the study's
+    relative tolerance) times the plan's largest |value| where that exceeds the study's absolute tolerance.
+
+    The servo's error is its integration's (LSODA at rtol 1e-10 on a stable closed loop: 1e-9 to 5e-8 of the
+    plan's size on the UR5, the Panda and the two-link arm), which is relative to the motion's size, not a
+    number of J or rad/s^2: a two-link arm of 10 t (T ~ 4e3 J) drifts 1e-5 J in T where the 5 kg one drifts
+    1e-8 J, and the study's 1e-6 J absolute tolerance failed it although it follows the plan to 2e-9. No
+    bar with ``relative`` None (a study judged on absolute tolerances alone)."""
+    if relative is None:
+        return plan
+    out = []
+    for target in plan:
+        values = target.values[target.defined]
+        scale = float(np.max(np.abs(values))) if len(values) else 0.0
+        bar = float(relative) * scale
+        out.append(dataclasses.replace(target, tolerance=bar, row_note=(
+            f"the servo's integration error is relative to the motion's size: the row's tolerance is the larger of "
+            f"the study's and its relative tolerance times the plan's largest |{target.quantity}| "
+            f"({bar:.3g} {target.unit})")) if np.isfinite(bar) and bar > 0 else target)
+    return out
 
 
 def replay_targets(plan: list[Series], own: list[Series], again: list[Series], **note) -> list[Series]:

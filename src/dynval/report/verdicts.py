@@ -248,6 +248,16 @@ def _gap_text(r: Row | None) -> str:
             f"k = {r.k_at_max})")
 
 
+def _failing_text(failing: Sequence[Row]) -> str:
+    """The worst of the failing rows (not of all rows: a passing row may show a larger relative error than
+    the one that fails on its absolute tolerance), with the tolerance it is beyond."""
+    w = worst_row(failing)
+    if w is None:
+        return "-"
+    rel = f", {fmt(w.rel_tolerance)} relative" if w.rel_tolerance is not None else ""
+    return f"{_gap_text(w)}, beyond its tolerance {fmt(w.tolerance)} {w.unit}{rel}"
+
+
 def _ids(names: Iterable[str]) -> str:
     return ", ".join(f"`{n}`" for n in sorted(set(names)))
 
@@ -265,7 +275,8 @@ def engine_statement(e: Engines) -> tuple[str, str]:
     failing = [r for r in e.rows if _where(r) == "fail"]
     return "Engines DISAGREE", (f"{len(failing)} of {len(e.rows)} rows differ beyond tolerance although both sides "
                                 f"are fed the same samples ({_families(failing)} of {_ids(r.source for r in failing)}"
-                                f" vs {_ids(r.reference for r in failing)}); the largest gap is {_gap_text(e.worst)}. "
+                                f" vs {_ids(r.reference for r in failing)}); the largest of them is "
+                                f"{_failing_text(failing)}. "
                                 "The URDF is read differently by them, or one of them is wrong.")
 
 
@@ -283,8 +294,8 @@ def simulation_statement(s: Simulations) -> tuple[str, str]:
                                     + info)
     failing = [r for r in s.rows if _where(r) == "fail"]
     return "Simulations DRIFT", (f"{len(failing)} of {len(s.rows)} rows leave the motion they were asked to follow "
-                                 f"beyond tolerance ({_ids(r.reference for r in failing)}); the largest gap is "
-                                 f"{_gap_text(s.worst)}." + info)
+                                 f"beyond tolerance ({_ids(r.reference for r in failing)}); the largest of them is "
+                                 f"{_failing_text(failing)}." + info)
 
 
 def _reading_text(r: Reading) -> str:

@@ -91,7 +91,7 @@ def csv_header(text: str) -> list[str]:
 
 
 def parse_csv(text: str, *, source: str, time: str = "t", columns: Collection[str] | None = None,
-              relative_time: bool = False) -> CsvTable:
+              relative_time: bool = False, time_scale: float = 1.0) -> CsvTable:
     """Parse the CSV text; checks the shape (the time column present, numbers, >= 3 rows and at most
     :data:`~dynval.limits.SAMPLES`, times strictly increasing (a repeated time is named a duplicated sample)
     and within :data:`~dynval.limits.MAX_TIME`). No cell's content is repeated in an error (:func:`column_label`).
@@ -102,6 +102,8 @@ def parse_csv(text: str, *, source: str, time: str = "t", columns: Collection[st
             dynval does not need); None: every column, each a number.
         relative_time: times as seconds after the first row, each difference taken exactly from the decimal
             text (an integer timestamp in ns since 1970 keeps its resolution, which a double does not).
+        time_scale: seconds per unit of the time column (1e-9 for ns); the limits and the strict increase are
+            checked on the scaled times (a scale of 1e308 overflows them, one of 1e-308 merges their steps).
 
     Raises:
         TrajectoryError: naming the column (``joint``) and/or the data row ``k``.
@@ -150,16 +152,20 @@ def parse_csv(text: str, *, source: str, time: str = "t", columns: Collection[st
                 raise TrajectoryError(f"{source}: column {column_label(header, h)} is not finite at k = {k}",
                                       joint=wanted[c], column=h, k=k)
     table = {name: values[:, c] for c, name in enumerate(wanted)}
-    t = table.pop(time)
-    late = np.abs(t) > MAX_TIME
+    raw = table.pop(time)
+    scaled = f" (the {time!r} column times the time scale {time_scale:g})" if time_scale != 1.0 else ""
+    with np.errstate(over="ignore", under="ignore"):  # checked just below
+        t = raw * time_scale
+    late = ~(np.abs(t) <= MAX_TIME)
     if np.any(late):
         k = int(np.argmax(late))
-        raise TrajectoryError(f"{source}: t = {beyond(float(t[k]), MAX_TIME)} s at k = {k} is beyond the {MAX_TIME:g} s dynval "
-                              "accepts", k=k)
+        raise TrajectoryError(f"{source}: t = {beyond(float(t[k]), MAX_TIME)} s at k = {k}{scaled} is beyond the "
+                              f"{MAX_TIME:g} s dynval accepts", k=k)
     steps = np.diff(t)
     if np.any(steps <= 0):
         k = int(np.argmax(steps <= 0)) + 1
-        what = "a duplicated sample" if t[k] == t[k - 1] else "time goes back"
+        what = ("a duplicated sample" if raw[k] == raw[k - 1] else "time goes back" if raw[k] < raw[k - 1]
+                else f"a step too small for float64 once scaled{scaled}")
         raise TrajectoryError(f"{source}: t is not strictly increasing at k = {k} (t = {float(t[k - 1])!r} then "
                               f"{float(t[k])!r}: {what})", k=k)
     return CsvTable(t=t, columns=table)
