@@ -126,11 +126,18 @@ def machine() -> str:
     return f"{name}, {os.cpu_count()} CPUs"
 
 
+#: The processes' environment: this one's, with Python's bytecode cache on as on a user's machine (a sandbox
+#: or CI may set PYTHONDONTWRITEBYTECODE=1: every run of an editable install then compiles dynval's ~200
+#: modules from source again, 0.25-0.5 s that no user's second run pays; the bare script's packages have
+#: their .pyc from pip either way).
+CHILD_ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+
 def timed(argv: list[str]) -> tuple[float, float]:
     """(wall, CPU) seconds of one process (CPU: user + system of it and its children)."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    done = subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    done = subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=CHILD_ENV)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode not in (0, 3):
@@ -180,7 +187,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default=str(RESULTS / "end-to-end.json"))
     args = parser.parse_args(argv)
     doc = {"schema": "dynval.bench.end-to-end/1", "repeat": args.repeat, "samples": SAMPLES,
-           "machine": machine(),
+           "machine": machine(), "bytecode_cache": "on (PYTHONDONTWRITEBYTECODE removed from the processes' "
+                                                     f"environment; it was {os.environ.get('PYTHONDONTWRITEBYTECODE')!r})",
            "load_start": os.getloadavg()[0], "python": sys.version.split()[0], "results": []}
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="dynval-e2e-") as tmp:

@@ -294,3 +294,19 @@ def test_two_engines_that_differ_on_another_sampling_are_said_to_disagree():
     fine = [rows[0], compare(series("constraint", "exact", base + 2e-11), series("lagrange", "exact", base),
                              kind="engine")]
     assert "agrees" in " ".join(summary_sentences(fine)) and "they agree" in _cross_text(fine, "paper-fd")
+
+
+def test_a_note_does_not_say_its_own_id_twice():
+    """compare and validate printed "aba-free-coast: not applicable: aba-free-coast: needs ..." (the reference's
+    message names itself, and the line names it again); the id is said once, other notes as they are."""
+    from dynval.report.terminal import note_lines
+
+    notes = {"aba-free-coast": "not applicable: aba-free-coast: needs at least two samples (it starts at k = 1)",
+             "mujoco": "not applicable: the optional extra mujoco is not installed",
+             "mine": "error: mine: tau has shape (3,), expected (2,)",
+             "lagrange": "not applicable: a lagrange of 41 joints is beyond the limit"}
+    assert note_lines(notes) == [
+        "aba-free-coast: not applicable: needs at least two samples (it starts at k = 1)",
+        "lagrange: not applicable: a lagrange of 41 joints is beyond the limit",
+        "mine: error: tau has shape (3,), expected (2,)",
+        "mujoco: not applicable: the optional extra mujoco is not installed"]

@@ -318,6 +318,28 @@ def test_position_limit_names_joint_and_first_k(ur5):
     assert out["exact"].warnings
 
 
+def test_a_size_limit_is_raised_by_a_count_written_as_a_float(monkeypatch):
+    """Issue 17, class 8: `--max-samples 1e7` was refused as "must be a whole number"; a count written with an
+    exponent and no fraction is that whole number, anything else is still refused by name."""
+    import argparse
+
+    from dynval.errors import SettingsError
+    from dynval.limits import SAMPLES, apply_options, snapshot, restore
+
+    before = snapshot()
+    try:
+        for text, value in (("1e7", 10_000_000), ("2_000_000", 2_000_000), ("3000000", 3_000_000)):
+            apply_options(argparse.Namespace(max_samples=text))
+            assert SAMPLES.value() == value, text
+        for text in ("1.5", "1e-3", "inf", "nan", "ten", "0", "-1e6"):
+            with pytest.raises(SettingsError, match=f"--max-samples must be a whole number >= 1, got '{text}'"):
+                apply_options(argparse.Namespace(max_samples=text))
+        monkeypatch.setenv(SAMPLES.env, "4e6")
+        assert SAMPLES.value() == 4_000_000
+    finally:
+        restore(before)
+
+
 def test_velocity_limit(branch):
     start = {n: 0.0 for n in branch.joint_names}
     goal = dict(start, j_yaw=2.5)  # peak speed 1.875*2.5/0.5 = 9.4 rad/s > 3 rad/s

@@ -51,12 +51,8 @@ class SizeLimit:
 
     def value(self) -> int:
         """The limit in force: ``$env`` when it holds a whole number >= 1, else the default."""
-        text = os.environ.get(self.env, "")
-        try:
-            value = int(text)
-        except ValueError:
-            return self.default
-        return value if value >= 1 else self.default
+        value = whole_number(os.environ.get(self.env, ""))
+        return value if value is not None and value >= 1 else self.default
 
     def check(self, count: int, *, what: str, error: type[DynvalError] = SettingsError, **data: Any) -> int:
         """``count`` if it is within the limit, else ``error`` saying the limit and how to raise it."""
@@ -143,13 +139,25 @@ def apply_options(args) -> None:
         text = getattr(args, _dest(limit), None)
         if text is None:
             continue
-        try:
-            value = int(str(text).replace("_", ""))
-        except ValueError:
-            value = 0
-        if value < 1:
+        value = whole_number(str(text))
+        if value is None or value < 1:
             raise SettingsError(f"{limit.option} must be a whole number >= 1, got {text!r}", option=limit.option)
         limit.raise_to(value)
+
+
+def whole_number(text: str) -> int | None:
+    """``text`` as a whole number: ``10000000``, ``10_000_000`` or ``1e7`` (a float written without a fraction:
+    what a user types for a large count); None for anything else (``1.5``, ``inf``, ``ten``)."""
+    text = text.strip().replace("_", "")
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        value = float(text)
+    except ValueError:
+        return None
+    return int(value) if math.isfinite(value) and value.is_integer() else None
 
 
 def restore(before: dict[str, str | None]) -> None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..report.terminal import print_failures, verdict_block
+from ..report.terminal import note_lines, print_failures, verdict_block
 from ..validate import compare_engines
 from .options import add_output_options, add_trajectory_options, study_and_report, trajectory_options
 
@@ -39,8 +39,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
         rel = "-" if a["max_rel_error"] is None else f"{a['max_rel_error']:.3g}"
         print(f"{a['source']} vs {a['reference']} ({a['quantities']}): max |difference| {a['max_abs_error']:.3g}, "
               f"relative to the largest value {rel}")
-    for key in sorted(study.notes):
-        print(f"{key}: {study.notes[key]}")
+    for line in note_lines(study.notes):
+        print(line)
     print(f"report: {path / 'report.md'}")
     return print_failures(study)  # 3 when the engines disagree
 

@@ -7,7 +7,7 @@ from .figures import LEAD_SECTIONS, SECTIONS, FigureFile, SkippedFigure
 from .files import versions
 from .summary import (error_budget, fmt, headline_sentences, merged_rankings, ranking_sentences, ranking_table,
                       summary_sentences, target_sentences)
-from .verdicts import generalized_sections, study_verdicts
+from .verdicts import generalized_sections, note_text, study_verdicts
 
 
 def _table(header: list[str], rows: list[list[str]]) -> list[str]:
@@ -90,7 +90,7 @@ def render_markdown(study, figures=None) -> str:
     head = headline_sentences(study.rows, own_sampling=own, marks=study.meta.marks)
     lines += [head[0], ""]
     lines += [f"- {s}" for s in head[1:]]
-    lines += [f"- **`{k}` did not run**: {study.notes[k]}." for k in sorted(study.notes)
+    lines += [f"- **`{k}` did not run**: {note_text(k, study.notes[k])}." for k in sorted(study.notes)
               if k not in verdicts.not_applicable]  # a method that does not apply: one line, in the verdicts
     lines += [f"- **Warning**: {w}." for w in study.meta.warnings]
     lines.append("")
@@ -156,7 +156,7 @@ def render_markdown(study, figures=None) -> str:
         lines += figure_sections(figures, lead=False)
     if study.notes:
         lines += ["## Not run", ""]
-        lines += [f"- `{k}`: {study.notes[k]}" for k in sorted(study.notes)]
+        lines += [f"- `{k}`: {note_text(k, study.notes[k])}" for k in sorted(study.notes)]
         lines.append("")
     conventions = list(study.meta.conventions)
     lines += ["## Conventions", ""]

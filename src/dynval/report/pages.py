@@ -26,7 +26,7 @@ from .files import versions
 from .markdown import DETAILS_INTRO, DETAILS_TITLE, EXIT_TEXT, FINDINGS_TITLE, METRICS_RULE
 from .summary import (error_budget, fmt, headline_sentences, rank_variants, ranking_sentences, ranking_table,
                       rows_by_source, summary_sentences, target_sentences, verdict_counts)
-from .verdicts import generalized_sections, study_verdicts
+from .verdicts import generalized_sections, note_text, study_verdicts
 
 #: Column headers of the metrics table (the Markdown table uses the same).
 METRICS_COLUMNS = ("quantity", "unit", "source", "variant", "reference", "sampling", "coordinates",
@@ -157,7 +157,7 @@ def page_content(study, figures: Sequence[FigureFile | SkippedFigure] | None = N
         "details_title": DETAILS_TITLE,
         "details_intro": DETAILS_INTRO,
         "simulations": target_sentences(rows),
-        "not_run": [{"id": k, "why": study.notes[k]} for k in sorted(study.notes) if k not in verdicts.not_applicable],
+        "not_run": [{"id": k, "why": note_text(k, study.notes[k])} for k in sorted(study.notes) if k not in verdicts.not_applicable],
         "warnings": list(study.meta.warnings),
         "counts": counts,
         "n_rows": len(rows),

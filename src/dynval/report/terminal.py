@@ -14,7 +14,7 @@ from typing import Any, Callable, Iterator, Sequence
 
 from .pages import own_sampling
 from .summary import fmt, rows_by_source, verdict_counts
-from .verdicts import study_verdicts
+from .verdicts import note_text, study_verdicts
 
 
 def _pct(x: float | None) -> str:
@@ -71,8 +71,8 @@ def print_summary(study, report_path, *, file=None) -> None:
                   f"the methods' own '{own}' samples and on the other samplings")
     console.print(f"{len(study.rows)} rows: {counts['pass']} pass, {counts['fail']} fail, "
                   f"{counts['undefined']} undefined")
-    for key in sorted(study.notes):
-        console.print(escape(f"{key}: {study.notes[key]}"))  # notes hold text like ".[mujoco]", not markup
+    for line in note_lines(study.notes):
+        console.print(escape(line))  # notes hold text like ".[mujoco]", not markup
     console.print(escape(f"report: {report_path / 'report.md'}"))
     if (report_path / "report.html").is_file():
         console.print(escape(f"report: {report_path / 'report.html'}"))
@@ -129,3 +129,9 @@ def progress(enabled: bool | None = None) -> Iterator[tuple[Callable[[str], None
             bar.update(task, description=f"figures ({label})", total=total, completed=done)
 
         yield status, advance
+
+
+def note_lines(notes: dict[str, str]) -> list[str]:
+    """The study's notes (a method or reference that did not run, and why) as ``id: note`` lines, the id not
+    said twice (:func:`~dynval.report.verdicts.note_text`)."""
+    return [f"{key}: {note_text(key, notes[key])}" for key in sorted(notes)]

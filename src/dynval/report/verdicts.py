@@ -231,6 +231,15 @@ def _strip(note: str, name: str = "") -> str:
     return note[:-1] if note.endswith(".") else note
 
 
+def note_text(key: str, note: str) -> str:
+    """A study note without its own id said again after its kind: the note "not applicable: aba-free-coast:
+    needs ..." of aba-free-coast reads "not applicable: needs ..." where the line already names it."""
+    for head in ("not applicable: ", "error: ", ""):
+        if note.startswith(f"{head}{key}: "):
+            return head + note[len(f"{head}{key}: "):]
+    return note
+
+
 def _families(rows: Iterable[Row]) -> str:
     fams = sorted({family(r.quantity) for r in rows}, key=lambda f: list(FAMILY_WORDS).index(f)
                   if f in FAMILY_WORDS else len(FAMILY_WORDS))

@@ -473,17 +473,25 @@ def render_job(job: Mapping[str, Any]) -> dict[str, Any]:
 
 def summary_figures(cases: Sequence[Case], groups: Mapping[Group, Mapping[str, tuple[str, float | None]]],
                     swept: Sequence[tuple[str, list[Any]]], folder: Path, *, client=None,
-                    max_figures: int = MAX_FIGURES) -> tuple[list[dict[str, Any]], list[str]]:
+                    max_figures: int = MAX_FIGURES,
+                    meanwhile: Callable[[], None] | None = None) -> tuple[list[dict[str, Any]], list[str]]:
     """Draw the figures into ``folder`` (on the Dask ``client``'s workers when one is given, one task per
-    figure; else here) -> (figures: name, file, data, title, caption, width, height; notes)."""
+    figure; else here) -> (figures: name, file, data, title, caption, width, height; notes).
+
+    ``meanwhile``: called once while the workers draw (the sweep's tables are written then, so that the
+    client's work and the workers' overlap; called before drawing when they are drawn here)."""
     jobs, notes = figure_jobs(cases, groups, swept, max_figures=max_figures)
-    if not jobs:
-        return [], notes
     if client is not None and len(jobs) > 1:
         futures = client.map(render_job, jobs, key=[f"dynval-figure-{j['name']}" for j in jobs], pure=False)
+        if meanwhile is not None:
+            meanwhile()
         drawn = client.gather(futures)
     else:
+        if meanwhile is not None:
+            meanwhile()
         drawn = [render_job(j) for j in jobs]
+    if not drawn:
+        return [], notes
     folder.mkdir(parents=True, exist_ok=True)
     figures = []
     for f in drawn:
@@ -762,25 +770,37 @@ def render_html(d: Mapping[str, Any], folder: Path) -> str:
     return env.from_string(HTML_TEMPLATE).render(d=d, images=images, md=md, **rows)
 
 
-def write_outputs(outcome: SweepOutcome, *, figures: bool = True, client=None) -> None:
-    """Write the tables, the figures and the summary pages into the sweep folder (each file atomically);
-    the figures are drawn on ``client``'s workers when a Dask client is given."""
-    out = outcome.out
+def write_metrics_table(outcome: SweepOutcome) -> None:
+    """Write metrics.parquet and metrics.csv (each atomically): they depend on the cases' results only, so
+    that a sweep writes them while its workers draw the worst cases' reports."""
     columns, records = metrics_records(outcome.cases, outcome.results)
-    write_atomically(out / "metrics.parquet", parquet_bytes(columns, records))
-    write_atomically(out / "metrics.csv", csv_text(columns, records))
-    ccols, crecs = cases_records(outcome.cases, outcome.results, outcome.reports)
-    write_atomically(out / "cases.parquet", parquet_bytes(ccols, crecs))
-    write_atomically(out / "cases.csv", csv_text(ccols, crecs))
-    write_atomically(out / "runs.csv", csv_text(*runs_records(outcome.cases, outcome.results)))
+    write_atomically(outcome.out / "metrics.parquet", parquet_bytes(columns, records))
+    write_atomically(outcome.out / "metrics.csv", csv_text(columns, records))
+
+
+def write_outputs(outcome: SweepOutcome, *, figures: bool = True, client=None, metrics: bool = True) -> None:
+    """Write the tables, the figures and the summary pages into the sweep folder (each file atomically);
+    the figures are drawn on ``client``'s workers when a Dask client is given. ``metrics``: also the metrics
+    table (False: :func:`write_metrics_table` wrote it already from the same results)."""
+    out = outcome.out
+
+    def tables() -> None:
+        if metrics:
+            write_metrics_table(outcome)
+        ccols, crecs = cases_records(outcome.cases, outcome.results, outcome.reports)
+        write_atomically(out / "cases.parquet", parquet_bytes(ccols, crecs))
+        write_atomically(out / "cases.csv", csv_text(ccols, crecs))
+        write_atomically(out / "runs.csv", csv_text(*runs_records(outcome.cases, outcome.results)))
+
     tmp = out / f".figures.tmp-{os.getpid()}"
     shutil.rmtree(tmp, ignore_errors=True)
     try:
-        if figures:
+        if figures:  # the tables are written while the workers draw
             groups = group_outcomes(outcome.cases, outcome.results)
             drawn, notes = summary_figures(outcome.cases, groups, swept_parameters(outcome.cases), tmp / "figures",
-                                           client=client, max_figures=outcome.spec.max_figures)
+                                           client=client, max_figures=outcome.spec.max_figures, meanwhile=tables)
         else:
+            tables()
             drawn, notes = [], ["Figures not drawn (--no-figures, or a sweep stopped before its end)."]
         data = page_data(outcome, figures=drawn, notes=notes)
         write_atomically(out / "summary.md", render_markdown(data))

@@ -52,7 +52,7 @@ from ..report.files import _sigterm_interrupts
 from ..report.terminal import stderr_is_terminal
 from .case import Case, canonical_json, expand
 from .folder import SweepOutcome, check_sweep_folder, has_report, read_result, store_report, store_result, write_marker
-from .report import worst_case_ids, write_outputs
+from .report import worst_case_ids, write_metrics_table, write_outputs
 from .spec import SweepSpec, load_sweep
 from .task import compute_after, compute_case, prepare_case, report_files, result_doc, run_case
 
@@ -407,12 +407,18 @@ def run_sweep(spec: SweepSpec | str | os.PathLike[str], out: str | os.PathLike[s
             return clients[0]
 
         studies: dict[str, Any] = {}
+        metrics_written: list[bool] = []
+
+        def metrics_table() -> None:  # final once every case has run: the reports do not change it
+            write_metrics_table(outcome)
+            metrics_written.append(True)
+
         try:
             if todo:
                 _compute(client(), todo, outcome, studies, progress=progress, on_result=on_result,
                          keep=spec.worst if summary else 0, on_event=on_event)
-            if summary and spec.worst > 0:
-                _write_worst_reports(client, outcome, studies, progress)
+            if summary and spec.worst > 0:  # the metrics table is written while the workers draw them
+                _write_worst_reports(client, outcome, studies, progress, meanwhile=metrics_table)
         except ClusterLostError as exc:
             stop, outcome.stopped = exc, str(exc)
         except KeyboardInterrupt:
@@ -427,7 +433,7 @@ def run_sweep(spec: SweepSpec | str | os.PathLike[str], out: str | os.PathLike[s
             # the figures are drawn on the workers when the cluster is up anyway (else here); none
             # after a stop: the point then is to keep what finished, quickly
             alive = clients[0] if clients and stop is None else None
-            write_outputs(outcome, figures=figures and stop is None, client=alive)
+            write_outputs(outcome, figures=figures and stop is None, client=alive, metrics=not metrics_written)
     if stop is not None:
         if isinstance(stop, ClusterLostError):
             raise ClusterLostError(f"{stop}: {len(outcome.results)} of {len(cases)} cases finished and kept, "
@@ -513,8 +519,9 @@ def _report_alone(case: Case, *, figures: bool) -> dict[str, bytes]:
 
 
 def _write_worst_reports(client: Callable[[], Any], outcome: SweepOutcome, studies: Mapping[str, Any],
-                         progress: bool | None) -> None:
-    """The worst cases' report folders: from the studies kept on the workers, else computed again."""
+                         progress: bool | None, meanwhile: Callable[[], None] | None = None) -> None:
+    """The worst cases' report folders: from the studies kept on the workers, else computed again.
+    ``meanwhile``: called once while the workers draw them (not at all when there is none to draw)."""
     by_id = {c.id: c for c in outcome.cases}
     wanted = [by_id[i] for i in worst_case_ids(outcome.cases, outcome.results, outcome.spec.worst)]
     todo = [c for c in wanted if not has_report(outcome.out, c)]
@@ -529,6 +536,8 @@ def _write_worst_reports(client: Callable[[], Any], outcome: SweepOutcome, studi
         else:
             fut = client().submit(_report_alone, c, figures=figures, key=f"dynval-report-{c.id}", pure=False)
         futures[fut] = c
+    if meanwhile is not None:
+        meanwhile()
     with _progress(progress, len(todo), f"{outcome.spec.name}: worst-case reports") as advance:
         def done(case: Case, files: Any, exc: BaseException | None) -> None:
             if exc is None and files:
