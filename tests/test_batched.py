@@ -154,3 +154,24 @@ def test_base_forces_fall_back_to_the_loop_where_a_rotation_is_not_written():
     tau_loop, forces_loop = inverse_dynamics(robot, q, v, a, settings=settings)
     np.testing.assert_allclose(tau, tau_loop, atol=1e-10)
     np.testing.assert_array_equal(forces, forces_loop[:, :2])
+
+
+def test_forward_dynamics_of_an_arm_with_a_mimic_joint_inverts_rnea():
+    """aba_batch on the Panda (its finger follower a <mimic> joint, which Pinocchio's ABA does not take) solves
+    M(q) a = tau - h(q, v) with CRBA's M: RNEA of its answer gives the torques back (RNEA takes mimic joints),
+    and its M equals M's columns from RNEA at rest without gravity."""
+    from dynval.references.batched import aba_batch, has_mimic, mass_matrices, rnea_batch, zero_gravity
+    from dynval.robots import load_robot, with_gravity
+
+    robot = load_robot("panda")
+    model = with_gravity(robot.model, np.array([0.0, 0.0, -9.81]))
+    assert has_mimic(model)
+    rng = np.random.default_rng(5)
+    n = 40
+    q = np.array([pin.neutral(model)] * n) + rng.uniform(-0.5, 0.5, (n, model.nq)) * (np.arange(model.nq) < 7)
+    v, tau = rng.uniform(-1.0, 1.0, (n, model.nv)), rng.uniform(-5.0, 5.0, (n, model.nv))
+    a = aba_batch(model, q, v, tau)
+    np.testing.assert_allclose(rnea_batch(model, q, v, a), tau, atol=1e-9, rtol=0)
+    columns = np.stack([rnea_batch(zero_gravity(model), q, np.zeros_like(v), np.tile(e, (n, 1)))
+                        for e in np.eye(model.nv)], axis=2)
+    np.testing.assert_allclose(mass_matrices(model, q), columns, atol=1e-12, rtol=0)

@@ -104,12 +104,17 @@ def test_batched_torques_equal_the_per_sample_loop(paper_robot):
     p = paper_parameters(paper_robot.model_label)
     ref = tau_closed_form(q, v, a, **p, g0=9.81, rt=321.0)
     np.testing.assert_allclose(loop, ref, atol=1e-9, rtol=0)
-    # M(q) from RNEA columns, T = v.Mv/2, against pin.crba (full symmetric matrix, not a triangle)
+    # M(q) (CRBA per sample, completed from its upper triangle) against its columns from RNEA without gravity
+    # at rest with a unit acceleration, T = v.Mv/2 (full symmetric matrix, not a triangle)
     import pinocchio as pin
 
-    data = paper_robot.model.createData()
-    crba = np.array([pin.crba(paper_robot.model, data, qq) for qq in q])
-    assert np.all(np.abs(crba[:, 1, 0]) > 0) and np.allclose(crba, np.transpose(crba, (0, 2, 1)))
-    np.testing.assert_allclose(mass_matrices(paper_robot.model, q), crba, atol=1e-10)
+    model0 = pin.Model(paper_robot.model)
+    model0.gravity = pin.Motion.Zero()
+    data0 = model0.createData()
+    columns = np.array([np.column_stack([pin.rnea(model0, data0, qq, np.zeros(2), e) for e in np.eye(2)])
+                        for qq in q])
+    crba = mass_matrices(paper_robot.model, q)
+    assert np.all(np.abs(crba[:, 1, 0]) > 0) and np.array_equal(crba, np.transpose(crba, (0, 2, 1)))
+    np.testing.assert_allclose(crba, columns, atol=1e-10)
     np.testing.assert_allclose(kinetic_energy(paper_robot.model, q, v),
                                0.5 * np.einsum("ni,nij,nj->n", v, crba, v), atol=1e-10)

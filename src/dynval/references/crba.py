@@ -34,23 +34,10 @@ from ..quantities import energy_coordinates, joint_force_units, matrix_series
 from ..robots import Robot
 from ..settings import Settings
 from ..trajectories import Samples
-from .batched import mass_times
+from .batched import mass_matrices, mass_times  # mass_matrices: re-exported (its callers import it here)
 
 #: |omega_i| below this fraction of max|omega_i| makes 2T/omega_i^2 over 1e4 times its size at full speed.
 SMALL_SPEED_RTOL = 1e-2
-
-
-def mass_matrices(model, q: np.ndarray) -> np.ndarray:
-    """M(q) per sample, (N, nv, nv), full and symmetric (kg*m^2 / kg for revolute / prismatic joints)."""
-    import pinocchio as pin
-
-    data = model.createData()
-    q = np.asarray(q, dtype=float)
-    out = np.empty((len(q), model.nv, model.nv))
-    for i in range(len(q)):
-        out[i] = pin.crba(model, data, q[i])
-    upper = np.triu(out)
-    return upper + np.swapaxes(np.triu(out, 1), 1, 2)
 
 
 def _quadratic_form(model, q: np.ndarray, x: np.ndarray, mass: np.ndarray | None) -> np.ndarray:
