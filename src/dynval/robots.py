@@ -27,7 +27,7 @@ import hashlib
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -65,7 +65,8 @@ class Robot:
         urdf: the URDF bytes the engines read (the file's, with an undeclared ``world`` link declared);
             empty: read ``path`` again.
         summary: what :func:`~dynval.urdf_checks.check_urdf` found (bodies, mimic couplings, rotors...).
-        rotors: the rotor inertias applied (in ``model.armature``; empty with ``rotor_inertia=False``).
+        rotors: the rotor inertias applied, as the file gives them per joint (summed into ``model.armature`` by
+            :func:`rotor_armature`; empty with ``rotor_inertia=False``).
         warnings: what was tolerated in the file, one sentence each naming its link or joint.
     """
 
@@ -119,9 +120,7 @@ class Robot:
         """The ``<mimic>`` couplings Pinocchio's model holds (:class:`~dynval.urdf_checks.Mimic`)."""
         if self.summary is None:
             return ()
-        model = self.model
-        return tuple(m for m in self.summary.mimics if model.existJointName(m.follower)
-                     and model.joints[model.getJointId(m.follower)].shortname() == "JointModelMimic")
+        return held_mimics(self.model, self.summary.mimics)
 
     def description_notes(self) -> list[str]:
         """What the report's settings say about the description: the base, couplings, rotors, what is
@@ -138,8 +137,14 @@ class Robot:
         for r in self.rotors:
             how = (f"rotor inertia {r.rotor_inertia:g} kg*m^2 x gear ratio {r.gear_ratio:g}^2" if r.source == "drake"
                    else "armature")
-            out.append(f"rotor: {r.joint} carries a reflected inertia of {r.reflected:.6g} ({how}) on the "
-                       "diagonal of M")
+            source, ratio = rotor_coupling(self.model, r.joint, self.mimics)
+            if source == r.joint:
+                out.append(f"rotor: {r.joint} carries a reflected inertia of {r.reflected:.6g} ({how}) on the "
+                           "diagonal of M")
+                continue
+            out.append(f"rotor: {r.joint} carries a reflected inertia of {r.reflected:.6g} ({how}); it turns "
+                       f"{ratio:g} times as fast as {source}, so it adds {ratio:g}^2 x {r.reflected:.6g} = "
+                       f"{ratio * ratio * r.reflected:.6g} to {source}'s diagonal entry of M (virtual work)")
         if s.rotors and not self.rotors:
             out.append("rotor: the file's rotor inertias (" + ", ".join(r.joint for r in s.rotors) + ") are left "
                        "out (--no-rotor-inertia): the bare rigid bodies")
@@ -331,7 +336,8 @@ def load_robot(robot: str | os.PathLike[str], *, model: str = "literal", closure
         strict: refuse what is otherwise tolerated with a warning (an undeclared ``world`` link, a link
             that is no rigid body on its own although its merged body is: see :mod:`dynval.urdf_checks`).
         rotor_inertia: apply the file's rotor (reflected) inertias, rotor_inertia * gear_ratio^2 on the
-            diagonal of M (Pinocchio's ``model.armature``); False: the bare rigid bodies.
+            diagonal of M (Pinocchio's ``model.armature``; a ``<mimic>`` follower's as multiplier^2 times it
+            on its leader's entry: :func:`rotor_armature`); False: the bare rigid bodies.
         package_dirs: package name -> folder, for a xacro file's ``$(find PKG)`` (with ``ROS_PACKAGE_PATH``;
             see :mod:`dynval.xacro_files`). xacro_args: a xacro file's ``$(arg NAME)`` values.
         max_joints: the most joints read (default :data:`~dynval.urdf_checks.MAX_JOINTS`).
@@ -373,8 +379,7 @@ def load_robot(robot: str | os.PathLike[str], *, model: str = "literal", closure
             detail = _mimic_order_detail(summary)
         raise ModelError(f"{path.name}: Pinocchio cannot build a model: {detail}", path=str(path)) from None
     rotors = tuple(summary.rotors) if rotor_inertia else ()
-    for r in rotors:
-        pmodel.armature[pmodel.joints[pmodel.getJointId(r.joint)].idx_v] = r.reflected
+    pmodel.armature[:] = rotor_armature(pmodel, rotors, summary.mimics)
     joint_names = tuple(str(n) for i, n in enumerate(pmodel.names) if i and pmodel.joints[i].nv)
     closure_path = Path(closures) if closures is not None else _default_closures(path)
     closure_decl: tuple[Any, ...] = ()
@@ -385,6 +390,41 @@ def load_robot(robot: str | os.PathLike[str], *, model: str = "literal", closure
     return Robot(name=str(pmodel.name), model_label=label, source=_source_label(path), sha256=sha, model=pmodel,
                  joint_names=joint_names, closures=closure_decl, path=path, urdf=urdf, summary=summary,
                  rotors=rotors, warnings=tuple(summary.warnings))
+
+
+def held_mimics(model: Any, mimics: Sequence[Any]) -> tuple[Any, ...]:
+    """The ``<mimic>`` couplings (:class:`~dynval.urdf_checks.Mimic`) Pinocchio's ``model`` holds (its follower
+    a ``JointModelMimic``; a follower it made a joint of its own is no coupling)."""
+    return tuple(m for m in mimics if model.existJointName(m.follower)
+                 and model.joints[model.getJointId(m.follower)].shortname() == "JointModelMimic")
+
+
+def rotor_coupling(model: Any, joint: str, mimics: Sequence[Any]) -> tuple[str, float]:
+    """The coordinate whose rate drives ``joint`` in Pinocchio's ``model`` and the ratio of their rates:
+    ``(joint, 1.0)`` for a joint of its own, ``(leader, multiplier)`` for a ``<mimic>`` follower the model
+    couples (qd_follower = multiplier * qd_leader; a follower of a follower multiplies the ratios)."""
+    coupled = {m.follower: m for m in held_mimics(model, mimics)}
+    ratio, seen = 1.0, {joint}
+    while joint in coupled:
+        m = coupled[joint]
+        joint, ratio = m.leader, ratio * float(m.multiplier)
+        if joint in seen:  # a cycle of couplings: Pinocchio builds none, kept finite here all the same
+            break
+        seen.add(joint)
+    return joint, ratio
+
+
+def rotor_armature(model: Any, rotors: Sequence[Any], mimics: Sequence[Any] = ()) -> np.ndarray:
+    """The diagonal the rotors add to Pinocchio's M (``model.armature``, (nv,), kg*m^2 for a revolute joint,
+    kg for a prismatic one): each rotor's reflected inertia I = rotor_inertia * gear_ratio^2 on its joint's
+    entry; a rotor on a ``<mimic>`` follower turns ``multiplier`` times as fast as the leader, so its kinetic
+    energy 1/2 I (multiplier qd_leader)^2 adds multiplier^2 * I to the LEADER's entry (virtual work), summed
+    with the leader's own rotor, never in place of it."""
+    armature = np.zeros(int(model.nv))
+    for r in rotors:
+        source, ratio = rotor_coupling(model, r.joint, mimics)
+        armature[int(model.joints[model.getJointId(source)].idx_v)] += ratio * ratio * float(r.reflected)
+    return armature
 
 
 def _build_model(pin: Any, text: str, *, joints: int, mimic: bool) -> Any:

@@ -354,11 +354,10 @@ def bind(robot: Robot, model: LagrangeModel | None = None) -> Bound:
         idx_v.append(int(joint.idx_v))
         factor.append(float(f))
         offset.append(float(o))
-    armature = [0.0] * int(pmodel.nv)  # the rotors as the URDF gives them, placed by joint name
-    for r in robot.rotors:
-        armature[int(pmodel.joints[pmodel.getJointId(r.joint)].idx_v)] = float(r.reflected)
-    out = Bound(model, tuple(idx_q), tuple(idx_v), int(pmodel.nv), tuple(factor), tuple(offset),
-                tuple(armature) if robot.rotors else ())
+    # the rotors' diagonal as Pinocchio's model holds it: a mimic follower's rotor as multiplier^2 x its
+    # reflected inertia on its leader's entry (robots.rotor_armature: virtual work)
+    armature = tuple(float(x) for x in pmodel.armature) if robot.rotors else ()
+    out = Bound(model, tuple(idx_q), tuple(idx_v), int(pmodel.nv), tuple(factor), tuple(offset), armature)
     _BOUND[key] = out
     return out
 
