@@ -182,7 +182,72 @@ def test_a_joint_that_disagrees_is_named_with_where(robot, motion, tmp_path):
     bad = [r for r in check.judged if r.verdict == "fail"]
     assert [r.quantity for r in bad] == ["tau2"] and bad[0].max_abs_error == pytest.approx(0.05, abs=1e-9)
     assert bad[0].k_at_max >= 250
-    assert any(f.startswith("elbow (tau2) against rnea: BEYOND its tolerance 0.01 N*m") for f in check.study.meta.findings)
+    finding = [f for f in check.study.meta.findings if f.startswith("elbow (tau2) against rnea: BEYOND its tolerance 0.01 N*m")]
+    assert finding and finding[0].endswith(", 0.04 N*m over")  # 0.05 - 0.01; no relative condition with --tolerance
+
+
+@pytest.fixture(scope="module")
+def slow_log(robot, tmp_path_factory):
+    """A slow motion of the two-link arm without gravity (|tau| of a few mN*m, the elbow's under 3e-3 N*m),
+    logged as exact RNEA with qd:, qdd: given, and its exact torques (the reference side)."""
+    spec = {"kind": "quintic", "name": "slow", "duration": 4.0, "samples": 41,
+            "start": {"shoulder": 0.0, "elbow": 0.3}, "goal": {"shoulder": 0.02, "elbow": 0.31}}
+    s = build_trajectory(robot, resolve_trajectory(spec))["exact"]
+    tau = joint_torques(robot, s.q, s.v, s.a, settings=Settings(gravity=(0.0, 0.0, 0.0)))
+    return {"t": s.t, "q": s.theta, "v": s.v, "a": s.a, "tau": tau, "dir": tmp_path_factory.mktemp("slow")}
+
+
+@pytest.mark.parametrize("offset", [5e-7, 2e-6, 5e-8])
+def test_a_finding_names_the_condition_a_joint_breaks(robot, slow_log, offset):
+    """Without --tolerance a row must meet |r| <= 1e-6 N*m AND |r| / scale <= 1e-6: an offset of 5e-7 N*m on
+    the elbow (scale = its largest |torque|, ~2e-3 N*m) breaks only the relative one (2.5e-4 of the scale),
+    as does 5e-8 N*m (2.5e-5); 2e-6 N*m breaks both."""
+    tau = slow_log["tau"].copy()
+    tau[:, 1] += offset
+    log = native(slow_log["dir"] / f"off{offset:g}.csv", slow_log, tau, given=True)
+    check = check_log(robot, log, gravity=(0.0, 0.0, 0.0), references=("rnea",))
+    scale = float(np.abs(slow_log["tau"][:, 1]).max())  # above SCALE_FLOOR x the shoulder's: its own
+    assert not check.passed and scale < 3e-3
+    elbow = [f for f in check.study.meta.findings if f.startswith("elbow (tau2) against rnea: ")][0]
+    assert " -" not in elbow and "derivative estimate" not in elbow
+    rel = f"{offset / scale:.3g} of the scale"
+    if offset < 1e-6:
+        assert elbow.startswith(f"elbow (tau2) against rnea: BEYOND its relative tolerance 1e-06 of its scale "
+                                f"{scale:.3g} N*m: worst |residual| {offset:.3g} N*m is {rel} at k = ")
+        assert elbow.endswith("(within its absolute tolerance 1e-06 N*m)") and " over" not in elbow
+    else:
+        assert elbow.startswith(f"elbow (tau2) against rnea: BEYOND its tolerance 1e-06 N*m and its relative "
+                                f"tolerance 1e-06 of its scale {scale:.3g} N*m: worst |residual| {offset:.3g} N*m "
+                                f"({rel})")
+        assert elbow.endswith(f", {offset - 1e-6:.3g} N*m over the absolute one")
+    shoulder = [f for f in check.study.meta.findings if f.startswith("shoulder (tau1)")][0]
+    assert shoulder.startswith("shoulder (tau1) against rnea: within its tolerance 1e-06 N*m and 1e-06 of its "
+                               f"scale {np.abs(slow_log['tau'][:, 0]).max():.3g} N*m: worst |residual| ")
+    assert any("meets both conditions" in c and "relative condition alone" in c for c in check.study.meta.conventions)
+
+
+def test_a_raised_tolerance_says_what_raised_it(robot, slow_log):
+    """The absolute tolerance is raised by the error bar of estimated derivatives (no qd:, qdd: columns), or by
+    metrics.ROUNDOFF times the scale (an arm whose torques are ~1e8 N*m: 1e-5 N*m)."""
+    import dataclasses
+
+    from dynval.checks.log import _residual_finding
+    from dynval.metrics import ROUNDOFF
+
+    log = native(slow_log["dir"] / "estimated.csv", slow_log, slow_log["tau"], given=False)
+    check = check_log(robot, log, gravity=(0.0, 0.0, 0.0), references=("rnea",))
+    bar = float(check.bound.torque[1])
+    assert bar > 1e-6  # the spline's bound on 41 samples, well above the study's 1e-6 N*m
+    elbow = [f for f in check.study.meta.findings if f.startswith("elbow (tau2)")][0]
+    assert f"its tolerance {bar:.3g} N*m (its error bar from the derivative estimates and the file's rounding; " \
+           "the study's is 1e-06 N*m)" in elbow
+    row = check.judged[1]
+    big = dataclasses.replace(row, scale=1e8, tolerance=ROUNDOFF * 1e8, max_abs_error=2e-5, max_rel_error=2e-13,
+                              rel_tolerance=1e-6, verdict="fail", verdict_where_defined=None)
+    text = _residual_finding(big, where="k = 0", own=1e-6, bar=0.0)
+    assert text.startswith("BEYOND its tolerance 1e-05 N*m (1e-13 of its scale, float64's round-off at this size; "
+                           "the study's is 1e-06 N*m): worst |residual| 2e-05 N*m at k = 0")
+    assert text.endswith(", 1e-05 N*m over (within 1e-06 of its scale 1e+08 N*m)")
 
 
 def test_a_log_that_matches_rnea_still_exits_3_when_the_engines_disagree(robot, motion, tmp_path, monkeypatch,

@@ -17,8 +17,14 @@ What is computed, per joint i with a ``tau:`` column:
   :mod:`dynval.trajectories.derivatives`), piece by piece between gaps in time. Their error bound
   (:func:`~dynval.trajectories.derivatives.error_bound`, Richardson's rule on the log's own positions) is
   carried into torque, |dtau_i| <= max_k sum_j |M_ij| da_j + |dtau_i/dqd_j| dv_j (Pinocchio's RNEA
-  derivatives), as each joint's error bar: a row passes when |r| is within the larger of the tolerance and
-  that bar. The report also gives the scheme's true error and the bound on a noise-free test signal at the
+  derivatives), as each joint's error bar. A row passes when its worst |r| meets two conditions (as
+  :func:`dynval.metrics.compare` judges every row): |r| <= the absolute tolerance, the larger of the study's
+  (1e-6 N*m by default), that bar and :data:`~dynval.metrics.ROUNDOFF` times the scale; and |r| / scale <= the
+  relative tolerance, the larger of the study's (1e-6 by default) and bar / scale, the scale being the joint's
+  largest |torque| over the log (:mod:`dynval.scales`). So without ``--tolerance`` a small residual on a joint
+  of small torques fails on the relative condition alone (5e-7 N*m on a joint of 2e-3 N*m is 2.5e-4 of its
+  scale); ``--tolerance X`` (a measured log's noise level) is the whole criterion: |r| <= max(X, bar), no
+  relative condition. The findings say which condition a joint breaks. The report also gives the scheme's true error and the bound on a noise-free test signal at the
   log's own time stamps (:func:`noise_free_check`);
 * ``friction`` (``--friction viscous,coulomb``): the residual against rnea fitted by least squares per joint,
   r_i ~ fv_i qd_i + fc_i sign(qd_i), with standard errors from the fit's residual variance
@@ -31,8 +37,8 @@ Times: the log's steps may be unequal (the schemes take any strictly increasing 
 (each needs 5 samples); a repeated time is refused (a duplicated sample), as is time going back. Times are
 taken relative to the first sample, exactly (``t`` in the report is seconds after it).
 
-Verdict (:attr:`LogCheck.passed`): every judged row within its tolerance -> exit 0; some joint not -> 3 (the
-findings say which joint, by how much, where); also 3 when the references disagree among themselves (rnea
+Verdict (:attr:`LogCheck.passed`): every judged row within its tolerances -> exit 0; some joint not -> 3 (the
+findings say which joint, which condition - absolute or relative - by how much, where); also 3 when the references disagree among themselves (rnea
 against lagrange: the check itself cannot be trusted then); bad input -> 2.
 """
 
@@ -49,7 +55,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import SettingsError, TrajectoryError
-from ..metrics import Row, Series, Tolerance
+from ..metrics import ROUNDOFF, Row, Series, Tolerance
 from ..quantities import generalized_force_series, joint_force_units
 from ..references.rnea import joint_torques
 from ..report.figures import FIGURE_SETS
@@ -555,6 +561,55 @@ def _with_time(row: Row, samples: Samples) -> Row:
 _JOINT = re.compile(r"tau(\d+)")
 
 
+def _verdict_convention(tol: Tolerance) -> str:
+    """The report's sentence on when a joint's row passes (the conditions :func:`dynval.metrics.compare` applies)."""
+    if tol.relative is None:
+        return (f"A joint passes when its worst |residual| <= its tolerance: the larger of {tol.torque:.3g} N*m "
+                f"({tol.force:.3g} N for a prismatic joint; --tolerance) and its error bar; no relative condition.")
+    return (f"A joint passes when its worst |residual| meets both conditions: <= its absolute tolerance, the largest "
+            f"of {tol.torque:.3g} N*m ({tol.force:.3g} N for a prismatic joint), its error bar and {ROUNDOFF:g} of "
+            f"its scale; and <= {tol.relative:.3g} of its scale (or its error bar / scale, if larger), the scale being "
+            "the joint's largest |torque| over the log (a row's `scale`, floored as dynval.scales says). A joint "
+            "of small torques can fail on the relative condition alone; --tolerance N*m judges on the absolute "
+            "one only.")
+
+
+def _residual_finding(r: Row, *, where: str, own: float, bar: float) -> str:
+    """What a judged row's verdict rests on, in words: a row passes when its worst |residual| is within both its
+    absolute tolerance ``r.tolerance`` (unit of the row) and, when it has one, its relative tolerance
+    ``r.rel_tolerance`` (a fraction of ``r.scale``: the joint's largest |torque| over the log, floored as
+    :mod:`dynval.scales` says; see :func:`dynval.metrics.compare`). A failing row names the condition(s) it breaks and by how much (never a
+    negative overshoot: a row may fail on the relative condition alone). ``own``: the study's absolute
+    tolerance of the unit; ``bar``: the joint's error bar (derivative estimates and the file's rounding), which
+    with :data:`~dynval.metrics.ROUNDOFF` times the scale may have raised the absolute tolerance above ``own``."""
+    unit, worst = r.unit, float(r.max_abs_error)
+    absolute = f"{r.tolerance:.3g} {unit}"
+    if r.tolerance > own:  # raised: say by what
+        floor = ROUNDOFF * r.scale if r.scale is not None and r.rel_tolerance is not None else 0.0
+        why = ("its error bar from the derivative estimates and the file's rounding" if bar >= floor else
+               f"{ROUNDOFF:g} of its scale, float64's round-off at this size")
+        absolute += f" ({why}; the study's is {own:.3g} {unit})"
+    relative = (None if r.rel_tolerance is None or r.scale is None or r.max_rel_error is None else
+                f"{r.rel_tolerance:.3g} of its scale {r.scale:.3g} {unit}")
+    tail = f" at {where}, RMS {r.rms_error:.3g} {unit}"
+    if (r.verdict_where_defined or r.verdict) == "pass":
+        allowed = f"its tolerance {absolute}" + (f" and {relative}" if relative else "")
+        return f"within {allowed}: worst |residual| {worst:.3g} {unit}" + tail
+    over_abs = worst > r.tolerance
+    over_rel = relative is not None and float(r.max_rel_error) > float(r.rel_tolerance)
+    if over_abs and not over_rel:
+        return (f"BEYOND its tolerance {absolute}: worst |residual| {worst:.3g} {unit}{tail}, "
+                f"{worst - r.tolerance:.3g} {unit} over" + (f" (within {relative})" if relative else ""))
+    if over_rel and not over_abs:
+        return (f"BEYOND its relative tolerance {relative}: worst |residual| {worst:.3g} {unit} is "
+                f"{r.max_rel_error:.3g} of the scale{tail} (within its absolute tolerance {absolute})")
+    if over_abs:  # both
+        return (f"BEYOND its tolerance {absolute} and its relative tolerance {relative}: worst |residual| "
+                f"{worst:.3g} {unit} ({r.max_rel_error:.3g} of the scale){tail}, {worst - r.tolerance:.3g} {unit} "
+                "over the absolute one")
+    return f"BEYOND its tolerance ({r.note or 'some samples undefined'}): worst |residual| {worst:.3g} {unit}" + tail
+
+
 def _meta(robot: Robot, log: Log, bound: DerivativeBound, fits: tuple[FrictionFit | None, ...],
           judged: Sequence[Row], *, settings: Settings, tol: Tolerance, columns: ColumnMap,
           friction: Sequence[str]) -> ReportMeta:
@@ -567,16 +622,9 @@ def _meta(robot: Robot, log: Log, bound: DerivativeBound, fits: tuple[FrictionFi
         if r.max_abs_error is None:
             findings.append(f"{names[i]} ({r.quantity}) against {r.reference}: no sample compared ({r.note})")
             continue
-        ok = (r.verdict_where_defined or r.verdict) == "pass"
         where = f"k = {r.k_at_max} (t = {float(s.t[r.k_at_max]):.6g} s)"
-        own = tol.for_unit(r.unit)
-        allowed = (f"its tolerance {r.tolerance:.3g} {r.unit}" if r.tolerance <= own else
-                   f"the {r.tolerance:.3g} {r.unit} it may have (the derivative estimate's error bar; tolerance "
-                   f"{own:.3g})")
-        findings.append(f"{names[i]} ({r.quantity}) against {r.reference}: " + ("within" if ok else "BEYOND")
-                        + f" {allowed}: worst |residual| {r.max_abs_error:.3g} {r.unit} at {where}, RMS "
-                        f"{r.rms_error:.3g} {r.unit}" + ("" if ok else f", {r.max_abs_error - r.tolerance:.3g} "
-                                                                        f"{r.unit} over"))
+        findings.append(f"{names[i]} ({r.quantity}) against {r.reference}: "
+                        + _residual_finding(r, where=where, own=tol.for_unit(r.unit), bar=float(bound.torque[i])))
     block: dict[str, Any] = {
         "file": log.source, "columns": columns.describe(), "joints_with_torque":
             [n for n, has in zip(names, log.has_tau) if has],
@@ -607,11 +655,11 @@ def _meta(robot: Robot, log: Log, bound: DerivativeBound, fits: tuple[FrictionFi
            + (f", piece by piece between the gaps after k = {', '.join(str(k - 1) for k in log.pieces)}"
               if log.pieces else "")
            + "; a joint's error bar is the torque their error bound can make (Richardson's rule, plus the "
-             "file's rounding of the positions as the scheme magnifies it; the log block's derivatives.bound), and "
-             "a row passes within the larger of the tolerance and its bar.")
+             "file's rounding of the positions as the scheme magnifies it; the log block's derivatives.bound).")
         + (f" The file's rounding (half a unit in the last digit written) enters each joint's error bar: positions "
            f"up to {max(q_res):.3g} rad or m, times {log.resolution.get('t', 0.0):.3g} s, torques up to "
            f"{max(tau_res):.3g} N*m or N." if max(q_res + tau_res) > 0 else ""),
+        _verdict_convention(tol),
     ) + ((f"The file names its joints in its own order ({', '.join(log.file_joints)}): each joint's columns are "
           "read by its name there.",) if log.file_joints else ())
     return ReportMeta(title=f"dynval check-log: {robot.name}, {log.source}", conventions=conventions,
