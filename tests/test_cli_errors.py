@@ -80,3 +80,26 @@ def test_check_urdf_summarizes_a_robot_from_its_own_file():
 def test_a_usage_error_is_one_line():
     proc = run("check-urdf")
     assert proc.returncode == 2 and len(proc.stderr.splitlines()) == 1 and "robot" in proc.stderr
+
+
+@pytest.mark.parametrize("where", ["out", "trajectory", "robot", "sweep-out"])
+def test_a_name_longer_than_the_file_system_allows_is_one_line(tmp_path, capsys, where):
+    """A reviewer's finding: Path.exists()/is_file()/is_symlink() raise OSError (ENAMETOOLONG) on a name over
+    255 bytes instead of answering False, so `--out`, `--trajectory`, a robot or a sweep folder named so was
+    an internal error (exit 1). Each is now exit 2 with one line naming the argument."""
+    from pathlib import Path
+
+    from dynval.cli import main
+
+    long = str(tmp_path / ("a" * 300))
+    urdf = str(Path(__file__).resolve().parents[1] / "examples" / "two_link.urdf")
+    spec = str(Path(__file__).resolve().parents[1] / "examples" / "two_link_swing.yaml")
+    argv = {"out": ["validate", urdf, "--trajectory", spec, "--references", "rnea", "--no-figures", "--out", long],
+            "trajectory": ["validate", urdf, "--trajectory", long + ".json", "--out", str(tmp_path / "o")],
+            "robot": ["validate", long + ".urdf", "--trajectory", spec, "--out", str(tmp_path / "o")],
+            "sweep-out": ["sweep", str(tmp_path / "sweep.json"), "--out", long]}[where]
+    (tmp_path / "sweep.json").write_text('{"robots": ["paper-2r"], "trajectories": ["paper-path"]}')
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("dynval: error: ") and "longer than the file system allows" in err[0]
+    assert {"out": "output", "trajectory": "trajectory", "robot": "robot", "sweep-out": "sweep folder"}[where] in err[0]

@@ -426,3 +426,20 @@ def test_files_and_names(tmp_path, ur5):
     (tmp_path / "q.yaml").write_text(yaml_text)
     out = build_trajectory(ur5, tmp_path / "q.yaml")
     np.testing.assert_allclose(out["exact"].q[-1], 0.2)
+
+
+@pytest.mark.parametrize("ending", ["\r", "\r\n"])
+def test_a_csv_with_old_mac_or_windows_line_endings_reads_as_the_same_samples(tmp_path, ending):
+    """A reviewer's finding: a CSV whose lines end in a lone \\r (an old Mac's export) was an internal error
+    (csv.Error "new-line character seen in unquoted field"). Any line ending gives the same samples as \\n."""
+    robot = load_robot(str(Path(__file__).resolve().parents[1] / "examples" / "two_link.urdf"))
+    t = np.linspace(0.0, 1.0, 21)
+    rows = ["t,shoulder,elbow", *(f"{float(x)!r},{float(0.2 * np.sin(x))!r},{float(0.1 * x)!r}" for x in t)]
+    unix, other = tmp_path / "unix.csv", tmp_path / "other.csv"
+    unix.write_bytes(("\n".join(rows) + "\n").encode())
+    other.write_bytes((ending.join(rows) + ending).encode())
+    a, b = build_trajectory(robot, str(unix)), build_trajectory(robot, str(other))
+    assert a.keys() == b.keys()
+    for label in a:
+        np.testing.assert_array_equal(a[label].t, b[label].t)
+        np.testing.assert_array_equal(a[label].q, b[label].q)

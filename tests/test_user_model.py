@@ -227,3 +227,38 @@ def test_entry_point_group_and_module_name(installed_package, tmp_path):
     assert {r["quantity"] for r in rows} == {"M_1_1", "M_1_2", "M_2_2"}
     assert all(r["verdict"] == "pass" and r["max_abs_error"] < 1e-13 for r in rows)
     assert "--method twolink-mass --method twolink_models:mass_matrix" in doc["command"]
+
+
+class _RequiresGrad:
+    """A torch tensor that still requires grad, as numpy sees it: converting it raises RuntimeError."""
+
+    def __array__(self, dtype=None, copy=None):
+        raise RuntimeError("Can't call numpy() on Tensor that requires grad")
+
+
+class _BrokenMapping(dict):
+    def __getitem__(self, key):
+        raise KeyError(f"lazy {key} failed")
+
+
+def tensor_result(q, v, a):
+    M, h = terms(q, v)
+    return {"tau": _RequiresGrad(), "M": M}
+
+
+def broken_mapping(q, v, a):
+    return _BrokenMapping(tau=None)
+
+
+def test_a_result_whose_conversion_runs_the_users_code_and_fails_is_a_line():
+    """A reviewer's finding: converting what the model returned runs the user's code too (a value's
+    __array__, a mapping's __getitem__); only TypeError/ValueError were caught, so a torch tensor that
+    requires grad was an internal error. Each is now a note, and the rest of the study (its M) runs."""
+    with pytest.warns(MethodWarning):
+        study = validate(str(URDF), SPEC, methods=[tensor_result, broken_mapping], references=("crba",))
+    assert "tau is not an array of numbers (_RequiresGrad: Can't call numpy() on Tensor that requires grad)" \
+        in study.notes["tensor_result"]
+    assert {r.quantity for r in _rows(study, "tensor_result")} == {"M_1_1", "M_1_2", "M_2_2"}
+    assert all(r.verdict == "pass" for r in _rows(study, "tensor_result"))
+    assert "result could not be read: KeyError: 'lazy tau failed'" in study.notes["broken_mapping"]
+    assert not _rows(study, "broken_mapping")

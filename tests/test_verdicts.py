@@ -295,3 +295,19 @@ def test_a_heavy_arm_is_judged_like_a_light_one(tmp_path):
                 assert heavy.max_rel_error < 1e-14 and light.max_rel_error < 1e-14, key
             dynamic = heavy.unit in ("N*m", "J", "kg*m^2")  # speeds and accelerations are the same motion's
             assert heavy.scale == pytest.approx((factor if dynamic else 1.0) * light.scale, rel=1e-12), key
+
+
+def test_engines_not_run_says_why_and_what_would_run_them(tmp_path):
+    """A reviewer's finding: a study with rnea alone said "Engines: not run: no pair of engines ran: ; nothing
+    says ..." (an empty reason after a colon). It now names the reason (the Lagrangian's note) or what to run."""
+    from dynval.report.verdicts import engine_statement
+
+    spec = {"kind": "quintic", "name": "reach", "duration": 1.0, "samples": 11, "samplings": ["exact"],
+            "start": {"shoulder": 0.0, "elbow": 0.0}, "goal": {"shoulder": 0.5, "elbow": 0.3}}
+    study = run_study(StudyRequest(robot=str(Path(__file__).resolve().parents[1] / "examples" / "two_link.urdf"),
+                                   trajectory=spec, methods=(), references=("rnea",)))
+    head, text = engine_statement(study_verdicts(study).engines)
+    assert head == "Engines: not run"
+    assert text.startswith("no pair of engines ran (each engine is compared with the independently derived "
+                           "`lagrange`: run it with `rnea`")
+    assert ": ;" not in text and not text.startswith("no pair of engines ran: ")

@@ -9,6 +9,7 @@ enough to exhaust the recursion limit. Each refusal is the caller's ``DynvalErro
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import re
@@ -122,6 +123,21 @@ _Loader.add_implicit_resolver(
     list("-+0123456789."))
 
 
+def check_name_length(path: str | os.PathLike[str], *, error: type[DynvalError], what: str, **data: Any) -> None:
+    """Refuse (``error``) a path the file system cannot even look up because a name in it is too long
+    (``ENAMETOOLONG``: a file name over 255 bytes, a path over 4096): Python's ``Path.exists()``,
+    ``is_file()`` and ``is_symlink()`` raise OSError then instead of answering False. Any other answer of
+    the look-up (the path exists or not) is the caller's to judge."""
+    try:
+        os.lstat(path)
+    except OSError as exc:
+        if exc.errno == errno.ENAMETOOLONG:
+            text = os.fspath(path)
+            shown = text if len(text) <= 60 else text[:57] + "..."
+            raise error(f"{what} {shown!r}: a name in it is longer than the file system allows "
+                        f"({len(text)} characters; {exc.strerror})", path=text, **data) from None
+
+
 def read_document(path: str | Path, *, error: type[DynvalError], what: str) -> Any:
     """The parsed content of a ``.json``/``.yaml``/``.yml`` file ``path``.
 
@@ -149,11 +165,15 @@ def read_document(path: str | Path, *, error: type[DynvalError], what: str) -> A
             try:
                 return json.loads(text, parse_constant=no_constant)
             except ValueError as exc:
-                raise error(f"{path.name}: not valid JSON: {exc}", path=str(path)) from None
+                raise error(f"{path.name}: refused: an integer of over 4,300 digits" if "digits" in str(exc) else
+                            f"{path.name}: not valid JSON: {exc}", path=str(path)) from None
         try:
             doc = yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader (no tags that build objects)
         except yaml.YAMLError as exc:
             raise error(f"{path.name}: not valid YAML: {' '.join(str(exc).split())}", path=str(path)) from None
+        except ValueError as exc:  # a constructor's: an integer of over 4,300 digits (Python's int() limit)
+            raise error(f"{path.name}: refused: an integer of over 4,300 digits" if "digits" in str(exc) else
+                        f"{path.name}: not valid YAML: {' '.join(str(exc).split())}", path=str(path)) from None
         check_expanded_size(doc, path, error=error)
         return doc
     except RecursionError:

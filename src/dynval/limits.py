@@ -58,7 +58,8 @@ class SizeLimit:
         """``count`` if it is within the limit, else ``error`` saying the limit and how to raise it."""
         limit = self.value()
         if count > limit:
-            raise error(f"{what}: {count:,} {self.unit} is more than the limit of {limit:,} ({self.how()})",
+            said = f"{count:,}" if count < 10 ** 30 else f"{float(count):.3g}" if count < 1e308 else "over 1e308"
+            raise error(f"{what}: {said} {self.unit} is more than the limit of {limit:,} ({self.how()})",
                         limit=limit, count=count, **data)
         return count
 

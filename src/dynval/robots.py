@@ -31,6 +31,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from .documents import check_name_length
 from .errors import DynvalError, ModelError, NotApplicableError, SettingsError, UnknownRobotError, UnsafeFileError
 from .trajectories.joints import joint_table
 from .urdf_checks import (MAX_JOINTS, check_size, check_urdf, first_native_error, native_stderr_captured,
@@ -307,6 +308,7 @@ def resolve_robot(name_or_path: str | os.PathLike[str], *, model: str = "literal
             raise UnknownRobotError(f"robot {text!r}: example-robot-data is not installed here", name=text)
         return base / EXAMPLE_ROBOTS[text], ""
     path = Path(text)
+    check_name_length(path, error=UnknownRobotError, what="robot", name=text)
     if path.is_file():
         return path, ""
     if path.exists():

@@ -13,7 +13,8 @@ What is computed, on A's samples of the trajectory (the same q, qd, qdd for both
 * why the torques differ: the inverse dynamics is linear in each body's 10 inertial parameters
   pi = (m, m c, I about the joint origin) (``pin.computeJointTorqueRegressor`` gives Y(q, qd, qdd) with
   tau = Y pi, exactly), so with A's kinematics the difference is tau_B - tau_A = Y_A (pi_B - pi_A) + (armature_B -
-  armature_A) qdd, to round-off (the row ``predicted`` says how close). Each single change - one link's mass, or
+  armature_A) qdd, to round-off (metrics.json ``meta.diff.prediction.max_abs_measured_minus_predicted`` says how
+  close, beside the series ``B`` ``predicted``). Each single change - one link's mass, or
   its centre of mass, or its inertia, taken from B with everything else A's - moves pi by an exact
   d pi (the link's inertia placed in its joint's frame by Pinocchio's own body frame), and Y_A d pi is the
   torque that change alone makes: the ranking sorts the changes by the RMS of that torque over every joint and
@@ -221,7 +222,7 @@ def diff_urdfs(a: str | Path | Robot, b: str | Path | Robot, trajectory: Any, *,
     predicted = np.einsum("nij,j->ni", ya, pib - pia) + acc * darm
     kin = np.einsum("nij,j->ni", _regressors(rb, settings.gravity_vector, moving) - ya, pib)
     measured = tau_b - tau_a
-    links, ranking, interaction, consistent = _explain(ra, rb, ya, measured, acc, darm)
+    links, ranking, interaction, consistent = _explain(ra, rb, ya, measured, acc, darm, predicted)
     units = joint_force_units(ra.model)
     series_a = (generalized_force_series(samples, tau_a, source=SOURCE_A, units=units, defined=ok)
                 + matrix_series(samples, mass_a, source=SOURCE_A, units=units))
@@ -277,10 +278,11 @@ def diff_urdfs(a: str | Path | Robot, b: str | Path | Robot, trajectory: Any, *,
                     kinematics=kin)
 
 
-def _explain(ra: Robot, rb: Robot, ya: np.ndarray, measured: np.ndarray, acc: np.ndarray, darm: np.ndarray
-             ) -> tuple[tuple[LinkDifference, ...], tuple[Contribution, ...], float, bool]:
-    """The links' differences and the single changes ranked (module docstring); the interaction's RMS; whether
-    the links' parameters placed by Pinocchio's body frames sum to its bodies' (if not, the ranking is by body)."""
+def _explain(ra: Robot, rb: Robot, ya: np.ndarray, measured: np.ndarray, acc: np.ndarray, darm: np.ndarray,
+             predicted: np.ndarray) -> tuple[tuple[LinkDifference, ...], tuple[Contribution, ...], float, bool]:
+    """The links' differences and the single changes ranked (module docstring); the interaction's RMS (the
+    whole ``predicted`` difference Y_A (pi_B - pi_A) + darm qdd against the single changes' sum); whether the
+    links' parameters placed by Pinocchio's body frames sum to its bodies' (if not, the ranking is by body)."""
     ta = parse_urdf(urdf_bytes(ra), label=ra.source)
     tb = parse_urdf(urdf_bytes(rb), label=rb.source)
     frames = _link_frames(ra)
@@ -333,6 +335,5 @@ def _explain(ra: Robot, rb: Robot, ya: np.ndarray, measured: np.ndarray, acc: np
                                     explains))
     ranking.sort(key=lambda c: (-c.rms, c.link, c.group))
     summed = np.sum([c.torque for c in ranking], axis=0) if ranking else np.zeros_like(measured)
-    predicted = np.einsum("nij,j->ni", ya, (_body_parameters(rb) - _body_parameters(ra))) + acc * darm
     interaction = float(np.sqrt(np.mean((predicted - summed) ** 2)))
     return tuple(links), tuple(ranking), interaction, consistent

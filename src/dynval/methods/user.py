@@ -187,6 +187,11 @@ class UserModel:
             line = (f"{who} returned a {type(out).__name__}, not a mapping of quantities "
                     f"({', '.join(QUANTITIES)})")
             raise MethodError(line, method=self.id, problems=[line], series=[])
+        try:  # the user's mapping, read once: its keys and values may run the user's code too
+            out = {key: out[key] for key in list(out)}
+        except Exception as exc:  # noqa: BLE001 - the user's code: any failure is a line, never a crash
+            line = f"{who}'s result could not be read: {type(exc).__name__}: {_one_line(str(exc)) or '(no message)'}"
+            raise MethodError(line, method=self.id, problems=[line], series=[]) from None
         units = joint_force_units(robot.model)
         shapes = {"tau": (n, nv), "M": (n, nv, nv), "h": (n, nv), "ddq": (n, nv), "T": (n,)}
         meaning = {"tau": "(N, nv)", "M": "(N, nv, nv)", "h": "(N, nv)", "ddq": "(N, nv)", "T": "(N,)"}
@@ -202,7 +207,7 @@ class UserModel:
                 continue
             try:
                 arr = np.asarray(out[key], dtype=float)
-            except (TypeError, ValueError) as exc:
+            except Exception as exc:  # noqa: BLE001 - the value's own __array__ (a torch tensor that requires grad)
                 problems.append(f"{who}: {key} is not an array of numbers ({type(out[key]).__name__}: "
                                 f"{_one_line(str(exc))}); no rows for {key}")
                 continue

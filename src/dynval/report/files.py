@@ -41,7 +41,7 @@ from typing import Any, Callable, Iterable, Iterator
 
 import numpy as np
 
-from ..documents import read_at_most
+from ..documents import check_name_length, read_at_most
 from ..errors import OutputError
 from ..io import dumps_json, versions  # noqa: F401  (re-exported: report.files.dumps_json)
 from .verdicts import study_verdicts
@@ -212,6 +212,7 @@ def check_target(out: Path, *, force: bool) -> None:
     if here is not None and (here == target or target in here.parents):
         raise OutputError(f"output {out} is the current folder or holds it: a report folder is replaced whole; "
                           "give a path to a folder outside the current one", path=str(out))
+    check_name_length(target, error=OutputError, what="output")
     if target.is_symlink():
         raise OutputError(f"output {out} is a symbolic link: give the folder itself", path=str(out))
     if target.exists():

@@ -346,8 +346,10 @@ def verdicts_of(rows: Sequence[Row], *, notes: Mapping[str, str] | None = None,
     compared = [r for r in engine_rows if r.max_abs_error is not None]
     pairs = tuple(sorted({(r.source, r.reference) for r in engine_rows}))
     if not compared:
-        why = ("no pair of engines ran: " + "; ".join(f"`{k}` {_strip(notes[k])}" for k in ("lagrange",)
-                                                       if k in notes) or "no pair of engines ran")
+        said = "; ".join(f"`{k}` {_strip(notes[k])}" for k in ("lagrange",) if k in notes)
+        why = (f"no pair of engines ran: {said}" if said else
+               "no pair of engines ran (each engine is compared with the independently derived `lagrange`: "
+               "run it with `rnea`, `crba`, `nle`, `aba` or `mujoco`)")
         engines = Engines("not-run", engine_rows, pairs, None, why if engine_rows == () else
                           "no engine row compared a sample")
     else:

@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from ..documents import read_regular_file
+from ..documents import check_name_length, read_regular_file
 from ..errors import DynvalError, OutputError
 from ..io import dumps_json, write_atomically
 from ..report.files import _test_pause, file_head, foreign_entries, write_folder_atomically
@@ -93,6 +93,7 @@ class SweepOutcome:
 def check_sweep_folder(out: Path) -> None:
     """Refuse a path that is a file, a symlink, or a non-empty folder without a sweep marker."""
     out = Path(out)
+    check_name_length(out, error=OutputError, what="sweep folder")
     if out.is_symlink():
         raise OutputError(f"sweep folder {out} is a symbolic link: give the folder itself", path=str(out))
     if not out.exists():

@@ -47,10 +47,17 @@ class CsvTable:
     columns: Mapping[str, np.ndarray]
 
 
-def _rows(text: str) -> Iterator[list[str]]:
-    """The CSV's rows, without blank lines and lines starting with ``#``."""
-    return (r for r in csv.reader(io.StringIO(text))
-            if r and any(c.strip() for c in r) and not r[0].lstrip().startswith("#"))
+def _rows(text: str, *, source: str = "the CSV") -> Iterator[list[str]]:
+    """The CSV's rows, without blank lines and lines starting with ``#``; any line ending (``\\n``, ``\\r\\n``,
+    an old Mac's ``\\r``). What the csv module cannot read (a NUL byte) is a TrajectoryError naming ``source``."""
+    reader = csv.reader(io.StringIO(text, newline=None))  # universal newlines: a lone \r ends a line too
+    try:
+        for r in reader:
+            if r and any(c.strip() for c in r) and not r[0].lstrip().startswith("#"):
+                yield r
+    except csv.Error as exc:
+        raise TrajectoryError(f"{source}: not a CSV file dynval can read (line {reader.line_num}: {exc})",
+                              k=reader.line_num) from None
 
 
 _NAME_LIKE = re.compile(r"[A-Za-z_][A-Za-z0-9_.:/-]{0,63}")
@@ -109,7 +116,7 @@ def parse_csv(text: str, *, source: str, time: str = "t", columns: Collection[st
         TrajectoryError: naming the column (``joint``) and/or the data row ``k``.
     """
     _check_row_count(text, source=source)
-    rows = list(_rows(text))
+    rows = list(_rows(text, source=source))
     if not rows:
         raise TrajectoryError(f"{source}: the CSV is empty")
     header = [c.strip() for c in rows[0]]
@@ -211,9 +218,11 @@ def decimal_resolution(cells: Sequence[str], *, grid: bool = False) -> float:
 
 
 def read_csv_file(path: Path) -> str:
-    """The text of a CSV file (a regular file of at most :data:`MAX_BYTES`, UTF-8)."""
+    """The text of a CSV file (a regular file of at most :data:`MAX_BYTES`, UTF-8), its line endings made
+    ``\\n`` (``\\r\\n`` and an old Mac's lone ``\\r``: the row count and the reader then see the same lines)."""
     try:
-        return read_regular_file(path, limit=MAX_BYTES, error=TrajectoryError).decode("utf-8-sig")
+        text = read_regular_file(path, limit=MAX_BYTES, error=TrajectoryError).decode("utf-8-sig")
+        return text.replace("\r\n", "\n").replace("\r", "\n") if "\r" in text else text
     except UnicodeDecodeError:
         raise TrajectoryError(f"{path.name}: not UTF-8 text", path=str(path)) from None
 

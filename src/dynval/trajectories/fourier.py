@@ -24,7 +24,7 @@ from ..limits import HARMONICS
 from . import Samples
 from .common import (analytic_samplings, check_fields, duration_field, load_field, name_field, positive_number,
                      require, sample_count, samplings_field, time_grid)
-from .joints import JointMap
+from .joints import JointMap, finite_number, shown_value
 
 KIND = "fourier"
 #: Sines (and as many cosines) evaluated at once: rows of samples x harmonics, ~8 MB each.
@@ -47,10 +47,10 @@ def _coefficients(value: Any, *, what: str) -> dict[str, tuple[float, ...]]:
                         joint=str(joint))
         row = []
         for c in coeffs:
-            if isinstance(c, bool) or not isinstance(c, (int, float)) or not np.isfinite(c):
-                raise TrajectoryError(f"{KIND} trajectory: {what}[{joint!r}] holds {c!r}, not a finite number",
-                                      joint=str(joint))
-            row.append(float(c))
+            if isinstance(c, bool) or not isinstance(c, (int, float)):
+                raise TrajectoryError(f"{KIND} trajectory: {what}[{joint!r}] holds {shown_value(c)}, not a finite "
+                                      "number", joint=str(joint))
+            row.append(finite_number(c, what=f"{KIND} trajectory: {what}[{joint!r}]", joint=str(joint)))
         out[str(joint)] = tuple(row)
     return out
 

@@ -308,11 +308,25 @@ def finite_number(value: Any, *, what: str, **data: Any) -> float:
     """``value`` as a finite float, else a TrajectoryError naming ``what`` (booleans are not numbers);
     ``data`` (e.g. ``joint=`` or ``field=``) is the error's offending data."""
     if isinstance(value, bool):
-        raise TrajectoryError(f"{what} must be a number, got {value!r}", **data)
+        raise TrajectoryError(f"{what} must be a number, got {shown_value(value)}", **data)
     try:
         x = float(value)
+    except OverflowError:  # a whole number beyond float64 (JSON and YAML read 1 and 400 zeros as an int)
+        raise TrajectoryError(f"{what} must be finite, got {shown_value(value)}", **data) from None
     except (TypeError, ValueError):
-        raise TrajectoryError(f"{what} must be a number, got {value!r}", **data) from None
+        raise TrajectoryError(f"{what} must be a number, got {shown_value(value)}", **data) from None
     if not np.isfinite(x):
-        raise TrajectoryError(f"{what} must be finite, got {value!r}", **data)
+        raise TrajectoryError(f"{what} must be finite, got {shown_value(value)}", **data)
     return x
+
+
+def shown_value(value: Any, limit: int = 40) -> str:
+    """``repr(value)`` for an error line, at most ``limit`` characters: a whole number of 400 digits is said
+    as "an integer of 401 digits", anything else longer is cut with "..."."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        digits = len(str(abs(value))) if abs(value) < 10 ** 4000 else None
+        if digits is not None and digits <= limit:
+            return repr(value)
+        return f"an integer of {digits} digits" if digits is not None else "an integer of over 4000 digits"
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."

@@ -21,7 +21,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..documents import SUFFIXES, read_document
+from ..documents import SUFFIXES, check_name_length, read_document
 from ..errors import TrajectoryError
 from . import Samples
 from .csv_file import CsvSpec
@@ -90,6 +90,7 @@ def resolve_trajectory(trajectory: str | os.PathLike[str] | Mapping[str, Any] | 
     if text in NAMED:
         return NAMED[text].from_dict({"kind": text})
     path = Path(text)
+    check_name_length(path, error=TrajectoryError, what="trajectory")
     if path.is_file():
         return load_spec(path)
     if path.exists():  # a FIFO, a device or a folder: not read (it could block or never end)
