@@ -311,3 +311,28 @@ def test_engines_not_run_says_why_and_what_would_run_them(tmp_path):
     assert text.startswith("no pair of engines ran (each engine is compared with the independently derived "
                            "`lagrange`: run it with `rnea`")
     assert ": ;" not in text and not text.startswith("no pair of engines ran: ")
+
+
+def test_a_methods_best_and_worst_readings_on_hand_built_rows():
+    """The rule of the verdicts' docstring on rows written here (not recomputed by a copy of the code): a reading
+    fails when a row fails where defined, is undefined when a row is undefined somewhere, else passes; best is
+    the first of pass < undefined < fail then the smallest largest relative error, worst the last."""
+    from dynval.metrics import Row
+    from dynval.report.verdicts import verdicts_of
+
+    def row(variant, quantity, rel, verdict, where=None):
+        return Row(quantity, "N*m", "mine", variant, "rnea", "exact", "joint", rel * 10.0, 3, rel * 5.0, rel, 1e-6,
+                   verdict, 11, undefined_at=(4,) if verdict == "undefined" else (), verdict_where_defined=where,
+                   kind="method", scale=10.0, rel_tolerance=1e-6)
+
+    rows = [row("a", "tau1", 1e-3, "pass"), row("a", "tau2", 2e-3, "pass"),  # pass, largest 2e-3
+            row("b", "tau1", 1e-4, "fail"), row("b", "tau2", 1e-2, "pass"),  # fail, largest 1e-2
+            row("c", "tau1", 1e-5, "pass"), row("c", "tau2", 1e-6, "undefined", where="pass"),  # undefined
+            row("d", "tau1", 5e-4, "pass"), row("d", "tau2", 1e-4, "pass"),  # pass, largest 5e-4: best
+            row("e", "tau1", 0.5, "fail"), row("e", "tau2", 1e-7, "pass")]   # fail, largest 0.5: worst
+    (m,) = verdicts_of(rows).methods
+    assert [r.variant for r in m.readings] == ["d", "a", "c", "b", "e"]
+    assert [r.verdict for r in m.readings] == ["pass", "pass", "undefined", "fail", "fail"]
+    assert (m.best.variant, m.worst.variant) == ("d", "e")
+    assert m.best.worst.quantity == "tau1" and m.best.worst.max_rel_error == 5e-4
+    assert m.worst.worst.max_abs_error == 5.0 and m.count("pass") == 2
