@@ -15,6 +15,7 @@ import json
 import math
 import os
 import stat
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -62,9 +63,15 @@ def _where(*parts: Any) -> str:
 def _number(value: Any, *, where: str, positive: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise SettingsError(f"{where} must be a number, got {value!r}", field=where)
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:  # a whole number beyond float64 (JSON/YAML read 1 and 400 zeros as a Python int)
+        sign = "-" if value < 0 else ""  # the value itself is not echoed: it may be thousands of digits long
+        raise SettingsError(f"{where} must be a finite number, got a whole number of about "
+                            f"{sign}1e{math.floor(math.log10(abs(value)))}, beyond the largest float "
+                            f"({sys.float_info.max:.2g})", field=where) from None
     if not math.isfinite(x):
-        raise SettingsError(f"{where} must be finite, got {value!r}", field=where)
+        raise SettingsError(f"{where} must be a finite number, got {value!r}", field=where)
     if positive and x <= 0:
         raise SettingsError(f"{where} must be positive, got {value!r}", field=where)
     return x
@@ -288,15 +295,16 @@ def parse_sweep(doc: Any, *, base_dir: str | os.PathLike[str] | None = None, def
     figures = _flag(reports.get("figures", False), where=_where("reports", "figures"), field="reports.figures")
     max_figures = _count(reports.get("max_figures", 16), where=_where("reports", "max_figures"), least=0,
                          field="reports.max_figures")
-    settings_grid = len(cg) * len(gravity or g or (None,)) * len(servo or (None,))
-    SWEEP_CASES.check(case_count(robots, trajectories, perturbations, settings=settings_grid, rt=rt,
-                                 derivatives=len(derivatives)), what="sweep spec", field="trajectories")
-    return SweepSpec(name=name.strip(), robots=robots, trajectories=trajectories, perturbations=perturbations,
+    spec = SweepSpec(name=name.strip(), robots=robots, trajectories=trajectories, perturbations=perturbations,
                      cg=cg, rt=rt, gravity=gravity, g=g, servo=servo, methods=methods, references=references,
                      derivatives=tuple(derivatives),
                      allow_limits=allow_limits, worst=int(worst), figures=figures, max_figures=int(max_figures),
                      base_dir=str(base),
                      document=json.loads(json.dumps(doc, default=str)))
+    SWEEP_CASES.check(case_count(spec), what="sweep spec", field="trajectories")
+    for entry in trajectories:  # once the count is known to be within the limit: ~50 us per grid point
+        _check_points(entry)
+    return spec
 
 
 def _vector3(value: Any, *, where: str, field: str) -> tuple[float, float, float]:
@@ -363,34 +371,52 @@ def _servo(value: Any) -> tuple[Servo, ...] | None:
     return tuple(out)
 
 
-def case_count(robots: Sequence[RobotEntry], trajectories: Sequence[TrajectoryEntry],
-               perturbations: Sequence[PerturbationEntry], *, settings: int, rt: Sequence[float | None],
-               derivatives: int) -> int:
-    """How many cases a sweep has, counted from its parts without building any (before any work): per
-    robot, its trajectories (grid points times random draws, times the derivative schemes for a CSV) x
-    perturbations (scale grids, random draws) x the settings grid (``settings``: cg x gravity x servo) x rt
-    (the paper's arms only, known here by name)."""
-    def trajectories_of(entry: TrajectoryEntry) -> int:
-        count = 1
-        if entry.template.get("kind") == "random-fourier":
-            counts = dict(entry.vary).get("count", (entry.template.get("count", 1),))
-            count = max([int(c) for c in counts if isinstance(c, int) and not isinstance(c, bool)] or [1])
-        elif entry.template.get("kind") == "csv":
-            count = derivatives
-        return grid_size(len(v) for _, v in entry.vary) * count
-
-    def perturbations_of(p: PerturbationEntry) -> int:
-        if p.kind == "scale":
-            return len(p.mass) * (1 if p.inertia == "mass" else len(p.inertia))
-        return p.count if p.kind == "random" else 1
-
-    per_robot = sum(perturbations_of(p) for p in perturbations) * settings
-    paper = set(PAPER_ROBOTS) | {"2r", "6r2t"}
+def case_count(spec: SweepSpec) -> int:
+    """How many cases :func:`dynval.sweep.case.expand` builds from ``spec``, counted from its parts without
+    building any (before any work): per robot, its trajectories (grid points times random draws, times the
+    derivative schemes for a CSV) x perturbations (scale grids, random draws) x the settings grid (cg x gravity
+    or g x servo) x rt (the paper's arms only). Exact, but for a robot given as a file with more than one rt:
+    whether it is one of the paper's arms (its URDF's robot name) is known only once it is loaded, so its rt
+    values are counted as a paper arm's (an upper bound)."""
+    settings = len(spec.cg) * len(spec.gravity or spec.g or (None,)) * len(spec.servo or (None,))
+    per_robot = sum(perturbation_cases(p) for p in spec.perturbations) * settings
     total = 0
-    for robot in robots:
-        n = sum(trajectories_of(e) for e in trajectories if e.robots is None or robot.label in e.robots)
-        total += n * per_robot * (len(rt) if robot.label in paper else 1)
+    for robot in spec.robots:
+        n = sum(trajectory_cases(e, derivatives=len(spec.derivatives)) for e in spec.trajectories
+                if e.robots is None or robot.label in e.robots)
+        paper = robot.label in PAPER_ROBOTS or robot.label not in EXAMPLE_ROBOTS  # a name, or a file (maybe)
+        total += n * per_robot * (len(spec.rt) if paper else 1)
     return total
+
+
+def trajectory_cases(entry: TrajectoryEntry, *, derivatives: int) -> int:
+    """The trajectories one entry gives one robot: its grid points, each times its random-fourier ``count``
+    (which may itself vary) or, for a CSV, times the ``derivatives`` schemes."""
+    kind = entry.template.get("kind")
+    if kind == "csv":
+        return grid_size(len(v) for _, v in entry.vary) * derivatives
+    if kind != "random-fourier":
+        return grid_size(len(v) for _, v in entry.vary)
+    vary = dict(entry.vary)
+    counts = vary.pop("count", (entry.template.get("count", 1),))
+    # a count that is no whole number >= 1 is refused by check_template; here it counts as 1
+    draws = sum(c if isinstance(c, int) and not isinstance(c, bool) and c >= 1 else 1 for c in counts)
+    return grid_size(len(v) for v in vary.values()) * draws
+
+
+def perturbation_cases(p: PerturbationEntry) -> int:
+    """The cases one perturbation entry gives one robot: a ``scale`` entry's grid of mass x inertia (one factor,
+    ``mass``, or the per-axis grid xx x yy x zz) x com shifts, as :func:`dynval.sweep.case._scale_cases`
+    builds it; a ``random`` entry's ``count`` draws; 1 for ``none``."""
+    if p.kind == "scale":
+        if p.inertia == "mass":
+            inertias = 1
+        elif isinstance(p.inertia, Mapping):
+            inertias = grid_size(len(p.inertia[a]) for a in AXES)
+        else:
+            inertias = len(p.inertia)
+        return grid_size((len(p.mass), inertias, 1 if p.com is None else len(p.com)))
+    return p.count if p.kind == "random" else 1
 
 
 def _cg(value: Any, i: int) -> int:
@@ -460,6 +486,8 @@ def _not_regular(path: Path) -> str:
 
 
 def _trajectory_entry(value: Any, i: int, base: Path, robot_labels: Sequence[str]) -> TrajectoryEntry:
+    """Entry ``i`` of ``trajectories`` (its grid's points are checked by :func:`_check_points`, once the
+    sweep's case count is known to be within :data:`SWEEP_CASES`)."""
     where = _where("trajectories", i)
     entry_base = base
     label = ""
@@ -495,9 +523,18 @@ def _trajectory_entry(value: Any, i: int, base: Path, robot_labels: Sequence[str
     entry = TrajectoryEntry(index=i, template=template, base_dir=str(entry_base), vary=tuple(vary), robots=robots,
                             label=label or str(template.get("name", kind)))
     SWEEP_CASES.check(grid_size(len(v) for _, v in entry.vary), what=f"{where}.vary: its grid", field="trajectories")
-    for point in grid_points(entry):  # every point of the grid must be a valid spec (robot-free checks)
-        check_template(point, kind=kind, where=where, base_dir=entry_base)
+    if kind == "random-fourier":  # its draws, named before the sweep's total (the other checks are per point)
+        for count in dict(entry.vary).get("count", (template.get("count"),)):
+            if isinstance(count, int) and not isinstance(count, bool):
+                SWEEP_CASES.check(count, what=f"{where}.count", field="trajectories")
     return entry
+
+
+def _check_points(entry: TrajectoryEntry) -> None:
+    """Every point of the entry's grid must be a valid spec (robot-free checks) -> SettingsError naming it."""
+    for point in grid_points(entry):
+        check_template(point, kind=entry.template.get("kind"), where=_where("trajectories", entry.index),
+                       base_dir=Path(entry.base_dir) if entry.base_dir is not None else Path.cwd())
 
 
 def _read_trajectory_file(path: Path, where: str) -> tuple[dict[str, Any], Path]:
@@ -625,8 +662,10 @@ def _perturbation_entry(value: Any, i: int) -> PerturbationEntry:
             inertia = _factors(inertia_doc, where=f"{where}.inertia")
         com = None if value.get("com") is None else _vectors(value["com"], where=f"{where}.com",
                                                               field="perturbations")
-        return PerturbationEntry(kind="scale", name=str(value.get("name", f"scale-{i}")), mass=mass,
-                                 inertia=inertia, links=links, com=com)
+        entry = PerturbationEntry(kind="scale", name=str(value.get("name", f"scale-{i}")), mass=mass,
+                                  inertia=inertia, links=links, com=com)
+        SWEEP_CASES.check(perturbation_cases(entry), what=f"{where}: its grid", field="perturbations")
+        return entry
     if kind == "random":
         _mapping(value, where=where, allowed=("kind", "name", "seed", "count", "mass", "inertia", "links"))
         seed = value.get("seed")
