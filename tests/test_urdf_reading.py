@@ -61,3 +61,19 @@ def test_an_entry_not_signed_by_this_user_is_not_used(places):
     entry.write_bytes(_header(urdf_reading.TAG, key, _mac(signing_key(), key, body.encode())) + body.encode())
     assert urdf_reading.read_urdf(data) == truth
     assert urdf_reading._decode(entry.read_text().partition("\n")[2]) == truth  # the entry replaced
+
+
+def test_an_upgrade_of_the_urdf_readers_changes_the_lagrangians_key_too(monkeypatch):
+    """A reviewer's finding: the Lagrangian's generated code is derived from yourdfpy's reading of the file,
+    whose key holds yourdfpy's and trimesh's versions, but the code's own key did not: after an upgrade that
+    reads a file differently, the code derived from the old reading would still be used. Both keys now move."""
+    from dynval.references.lagrange.cache import cache_key
+
+    sha = hashlib.sha256(b"<robot name='x'/>").hexdigest()
+    before = cache_key(sha), urdf_reading.reading_key(sha)
+    real = urdf_reading._version
+    monkeypatch.setattr(urdf_reading, "_version", lambda name: "99.0" if name == "yourdfpy" else real(name))
+    after = cache_key(sha), urdf_reading.reading_key(sha)
+    assert before[0] != after[0] and before[1] != after[1]
+    monkeypatch.setattr(urdf_reading, "_version", real)
+    assert (cache_key(sha), urdf_reading.reading_key(sha)) == before

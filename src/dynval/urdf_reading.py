@@ -118,9 +118,14 @@ def read_urdf(data: bytes, *, label: str = "URDF", path: str | None = None) -> R
     return reading
 
 
+def reader_versions() -> str:
+    """The versions of the packages whose code decides what yourdfpy reads (:data:`READERS`), as one string."""
+    return "\0".join(f"{name}={_version(name)}" for name in READERS)
+
+
 def reading_key(urdf_sha256: str) -> str:
     """The key of one URDF's reading: its sha256, the readers' versions, this module's source, the format."""
-    versions = "\0".join(f"{name}={_version(name)}" for name in READERS)
+    versions = reader_versions()
     source = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:16]
     return hashlib.sha256(f"{TAG}\0{FORMAT}\0{versions}\0{source}\0{urdf_sha256}".encode()).hexdigest()
 

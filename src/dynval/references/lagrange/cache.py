@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from ...errors import CacheWarning
+from ...urdf_reading import reader_versions
 from ...store import (KEY_BYTES, MAX_ENTRY_BYTES, CacheUnavailable, Lookup, _mac, cache_dir, key_path,  # noqa: F401
                       read_signed, signing_key, write_signed)
 
@@ -46,10 +47,12 @@ def _generator_id() -> str:
 
 def cache_key(urdf_sha256: str, points: tuple[str, ...] = ()) -> str:
     """The key of one URDF's generated code: its sha256, the point links asked for (see
-    :func:`generate_source`), this generator's version and source, and the entry format."""
+    :func:`generate_source`), this generator's version and source, the entry format, and the versions of the
+    packages that read the URDF for it (yourdfpy, trimesh: :func:`dynval.urdf_reading.reader_versions`; an
+    upgrade that reads a file differently derives the Lagrangian again)."""
     extra = "\0".join(points)
-    return hashlib.sha256(f"dynval-lagrange\0{ENTRY_FORMAT}\0{_generator_id()}\0{urdf_sha256}\0{extra}"
-                          .encode()).hexdigest()
+    return hashlib.sha256(f"dynval-lagrange\0{ENTRY_FORMAT}\0{_generator_id()}\0{reader_versions()}\0"
+                          f"{urdf_sha256}\0{extra}".encode()).hexdigest()
 
 
 def entry_name(key: str) -> str:
