@@ -237,6 +237,7 @@ def diff_urdfs(a: str | Path | Robot, b: str | Path | Robot, trajectory: Any, *,
     big = [r for r in rows if r.quantity.startswith("tau")]
     mass_rows = [r for r in rows if r.quantity.startswith("M_")]
     findings = []
+    unit = " / ".join(dict.fromkeys(units))  # N*m for rotating joints, N for prismatic ones
     for r in sorted(big, key=lambda r: -(r.max_abs_error or 0.0)):
         i = int(r.quantity[3:]) - 1
         findings.append(f"{names[i]} ({r.quantity}): tau_B - tau_A up to {r.max_abs_error:.3g} {r.unit} at k = "
@@ -246,10 +247,10 @@ def diff_urdfs(a: str | Path | Robot, b: str | Path | Robot, trajectory: Any, *,
         findings.append(f"mass matrix: largest |M_B - M_A| {worst_m.max_abs_error:.3g} {worst_m.unit} ({worst_m.quantity}, "
                         f"k = {worst_m.k_at_max})")
     for c in ranking[:5]:
-        findings.append(f"{c.link} {c.group}: makes {c.rms:.3g} RMS (max {c.largest:.3g}) of the torque difference "
+        findings.append(f"{c.link} {c.group}: makes {c.rms:.3g} {unit} RMS (max {c.largest:.3g} {unit}) of the torque difference "
                         "alone" + (f", explains {100 * c.explains:.4g} % of it" if c.explains is not None else ""))
     if kin_size > tol.torque:
-        findings.append(f"the kinematics differ: (Y_B - Y_A) pi_B is up to {kin_size:.3g} N*m of the difference "
+        findings.append(f"the kinematics differ: (Y_B - Y_A) pi_B is up to {kin_size:.3g} {unit} of the difference "
                         "(joint origins or axes), beyond what the inertial parameters explain")
     block = {
         "sources": [SOURCE_A, SOURCE_B], "a": ra.describe(), "b": rb.describe(),
