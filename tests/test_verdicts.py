@@ -336,3 +336,20 @@ def test_a_methods_best_and_worst_readings_on_hand_built_rows():
     assert (m.best.variant, m.worst.variant) == ("d", "e")
     assert m.best.worst.quantity == "tau1" and m.best.worst.max_rel_error == 5e-4
     assert m.worst.worst.max_abs_error == 5.0 and m.count("pass") == 2
+
+
+def test_a_subnormal_scale_is_no_scale():
+    """A reviewer's finding: a row whose scale is subnormal (a quantity zero to within float64) had its relative
+    error overflow to None and failed, although a row without a scale is judged on its absolute error alone."""
+    from dynval.metrics import Series, compare
+
+    k = np.arange(3)
+
+    def series(values, source):
+        return Series(quantity="tau1", unit="N*m", source=source, variant="", sampling="exact", coordinates="joint",
+                      k=k, t=0.1 * k, values=np.array(values), defined=np.ones(3, dtype=bool))
+
+    row = compare(series([1e-300, 0.0, 0.0], "a"), series([1e-310, 0.0, 0.0], "b"), scale=1e-310)
+    assert (row.verdict, row.scale, row.max_rel_error) == ("pass", None, None)
+    row = compare(series([2e-6, 0.0, 0.0], "a"), series([0.0, 0.0, 0.0], "b"), scale=1e-310)
+    assert row.verdict == "fail" and row.max_abs_error == 2e-6  # beyond the 1e-6 N*m absolute tolerance

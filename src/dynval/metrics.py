@@ -252,8 +252,8 @@ def compare(method: Series, reference: Series, tolerance: Tolerance | None = Non
     if isinstance(scale, str):
         values = reference.values[reference.defined]
         scale = float(np.max(np.abs(values))) if len(values) else None
-    if scale is not None and not (np.isfinite(scale) and scale > 0):
-        scale = None
+    if scale is not None and not (np.isfinite(scale) and scale >= np.finfo(float).tiny):
+        scale = None  # none, or subnormal: a quantity that is zero to within float64 (no relative error exists)
     own = [float(s.tolerance) for s in (method, reference) if s.tolerance is not None]
     tol = max([tolerance.for_unit(method.unit), *own])  # a series' own error bar never tightens the study's
     if scale is not None and tolerance.relative is not None:
