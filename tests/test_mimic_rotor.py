@@ -103,3 +103,16 @@ def test_compare_finds_every_engine_agreeing(tmp_path, capsys):
                  "--gravity", "0,-9.81,0"])
     assert code == 0, capsys.readouterr().out
     assert "Engines agree" in capsys.readouterr().out
+
+
+def test_check_urdf_says_where_a_followers_rotor_goes():
+    """check-urdf listed the leader's own rotor only (2) and no rotor on the follower, while M's diagonal entry
+    holds 2 + (-0.5)^2 x 0.32 = 2.08: both are said now."""
+    from dynval.robots import load_robot
+    from dynval.urdf_checks import summary_lines
+
+    lines = summary_lines(load_robot(str(Path(__file__).parent / "data" / "quirks" / "mimic_rotor.urdf")))
+    (shoulder,) = [line for line in lines if line.strip().startswith("shoulder:")]
+    (elbow,) = [line for line in lines if line.strip().startswith("elbow:")]
+    assert "rotor inertia 2 (2.08 on its diagonal entry of M" in shoulder
+    assert "rotor inertia 0.32 (on shoulder's diagonal entry of M as -0.5^2 x 0.32)" in elbow

@@ -891,8 +891,10 @@ def summary_lines(robot: Any) -> list[str]:
         body = model.inertias[i]
         if name in mimic:
             m = mimic[name]
+            rotor = (f", rotor inertia {armature[name].reflected:.6g} (on {m.leader}'s diagonal entry of M as "
+                     f"{m.multiplier:g}^2 x {armature[name].reflected:.6g})") if name in armature else ""
             lines.append(f"  {name}: mimic, = {m.multiplier:g} * {m.leader} + {m.offset:g} (follows its leader; "
-                         f"not a coordinate of its own), body mass {body.mass:.6g} kg")
+                         f"not a coordinate of its own), body mass {body.mass:.6g} kg{rotor}")
             continue
         if joint.shortname().startswith(("JointModelRUB", "JointModelRevoluteUnbounded")):
             limits = "continuous"
@@ -901,6 +903,9 @@ def summary_lines(robot: Any) -> list[str]:
             hi = model.upperPositionLimit[joint.idx_q:joint.idx_q + joint.nq]
             limits = "limits " + " ".join(f"[{a:.6g}, {b:.6g}]" for a, b in zip(lo, hi))
         rotor = f", rotor inertia {armature[name].reflected:.6g}" if name in armature else ""
+        total = float(np.sum(model.armature[joint.idx_v:joint.idx_v + joint.nv])) if robot.rotors else 0.0
+        if total and (name not in armature or abs(total - armature[name].reflected) > 1e-15 * total):
+            rotor += f" ({total:.6g} on its diagonal entry of M with its mimic followers')"
         lines.append(f"  {name}: {joint.shortname()}, {limits}, body mass {body.mass:.6g} kg{rotor}")
     frames = sorted(f.name for f in model.frames if f.type == pin.FrameType.BODY)
     lines.append(f"bodies and frames: {', '.join(frames)}")

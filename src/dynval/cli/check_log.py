@@ -25,8 +25,9 @@ def add_subcommand(sub) -> None:
     p.add_argument("log", help="CSV: t, a position column per joint, tau:<joint> (optional qd:<joint>, qdd:<joint>)")
     add_output_options(p)
     p.add_argument("--tolerance", default=None,
-                   help="the residual a joint may have, N*m (N for a prismatic joint); default the study's torque "
-                        "tolerance 1e-6 (a measured log needs its noise level)")
+                   help="the residual a joint may have, N*m (N for a prismatic joint), the whole criterion; "
+                        "default: the study's tolerances, 1e-6 N*m and 1e-6 of the joint's torque scale, both to "
+                        "be met (a measured log needs its noise level)")
     p.add_argument("--friction", type=csv_list, default=(), help=f"fit friction terms to the residual: "
                    f"{','.join(FRICTION_TERMS)} (least squares per joint, with standard errors)")
     p.add_argument("--derivatives", default=None, choices=LOG_SCHEMES,
