@@ -412,7 +412,12 @@ def test_the_time_scale_is_applied_before_the_time_checks(robot, motion, tmp_pat
         parse_csv(text, source="ns.csv", relative_time=True, time_scale=1e11)
     with pytest.raises(TrajectoryError, match="a step too small for float64 once scaled"):
         parse_csv("t,x\n1.0,0\n1.1,1\n1.2,2\n", source="s.csv", time_scale=5e-324)  # 1.1 * 5e-324 == 5e-324
+    with pytest.raises(TrajectoryError, match=r"the step from k = 0 to k = 1 is 1e-13 s \(the 't' column times "
+                                              r"the time scale 1e-13\), shorter than the 1e-12 s dynval accepts"):
+        parse_csv("t,x\n0,0\n1,1\n2,2\n", source="s.csv", time_scale=1e-13)
     log = native(tmp_path / "log.csv", motion, motion["tau"])
+    with pytest.raises(TrajectoryError, match="shorter than the 1e-12 s dynval accepts"):
+        check_log(robot, log, columns=ColumnMap.parse(None, time_scale=1e-308))
     for scale in (1e308, 1e20):
         with pytest.raises(TrajectoryError, match="beyond the 1e\\+10 s dynval accepts"):
             check_log(robot, log, columns=ColumnMap.parse(None, time_scale=scale))

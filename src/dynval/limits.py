@@ -28,6 +28,9 @@ MAX_FORCE = 1e12
 #: Longest duration or latest time of a trajectory, s (~317 years: a log's Unix timestamps, 1.7e9 s in
 #: 2024, fit; their float64 resolution there is 2.4e-7 s).
 MAX_TIME = 1e10
+#: Shortest step between two samples, s (a picosecond: no controller or simulator logs faster; a CSV's times
+#: multiplied by a time scale of 1e-308 give steps whose velocities overflow float64).
+MIN_STEP = 1e-12
 #: Largest joint coordinate (rad or m), speed (per s) and acceleration (per s^2) of a trajectory's samples:
 #: far beyond any arm, and small enough that the dynamics' products of them stay finite in float64.
 MAX_COORDINATE = 1e9

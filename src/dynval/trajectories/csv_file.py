@@ -27,7 +27,7 @@ import numpy as np
 
 from ..documents import read_regular_file
 from ..errors import SettingsError, TrajectoryError
-from ..limits import MAX_TIME, SAMPLES, beyond
+from ..limits import MAX_TIME, MIN_STEP, SAMPLES, beyond
 from . import Samples
 from .common import check_fields, check_limits, joint_samples, load_field, name_field, require
 from .derivatives import SCHEMES, piecewise
@@ -175,6 +175,10 @@ def parse_csv(text: str, *, source: str, time: str = "t", columns: Collection[st
                 else f"a step too small for float64 once scaled{scaled}")
         raise TrajectoryError(f"{source}: t is not strictly increasing at k = {k} (t = {float(t[k - 1])!r} then "
                               f"{float(t[k])!r}: {what})", k=k)
+    if np.any(steps < MIN_STEP):
+        k = int(np.argmax(steps < MIN_STEP)) + 1
+        raise TrajectoryError(f"{source}: the step from k = {k - 1} to k = {k} is {float(steps[k - 1]):.3g} s{scaled}, "
+                              f"shorter than the {MIN_STEP:g} s dynval accepts", k=k)
     return CsvTable(t=t, columns=table)
 
 
