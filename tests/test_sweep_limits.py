@@ -177,8 +177,7 @@ def test_a_whole_number_beyond_float64_is_a_named_error(settings, where):
     with pytest.raises(SettingsError) as info:
         parse_sweep(doc)
     message = str(info.value)
-    assert message.startswith(f"sweep spec: {where} must be a finite number, got a whole number of about ")
-    assert "1e400" in message and "\n" not in message and len(message) < 200  # the 401 digits are not echoed
+    assert message == f"sweep spec: {where} must be a finite number, got an integer of 401 digits"
 
 
 def test_a_whole_number_beyond_float64_from_a_file_exits_2(tmp_path):

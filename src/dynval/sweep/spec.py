@@ -15,7 +15,6 @@ import json
 import math
 import os
 import stat
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -32,6 +31,7 @@ from ..references import REFERENCES
 from ..robots import EXAMPLE_ROBOTS, PAPER_ROBOTS
 from ..settings import Servo
 from ..trajectories.spec import NAMED as PAPER_TRAJECTORIES
+from ..trajectories.joints import shown_value
 from ..trajectories.spec import SPEC_SUFFIXES, parse_spec
 
 SCHEMA = "dynval.sweep/2"
@@ -62,18 +62,15 @@ def _where(*parts: Any) -> str:
 
 def _number(value: Any, *, where: str, positive: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise SettingsError(f"{where} must be a number, got {value!r}", field=where)
+        raise SettingsError(f"{where} must be a number, got {shown_value(value)}", field=where)
     try:
         x = float(value)
     except OverflowError:  # a whole number beyond float64 (JSON/YAML read 1 and 400 zeros as a Python int)
-        sign = "-" if value < 0 else ""  # the value itself is not echoed: it may be thousands of digits long
-        raise SettingsError(f"{where} must be a finite number, got a whole number of about "
-                            f"{sign}1e{math.floor(math.log10(abs(value)))}, beyond the largest float "
-                            f"({sys.float_info.max:.2g})", field=where) from None
+        raise SettingsError(f"{where} must be a finite number, got {shown_value(value)}", field=where) from None
     if not math.isfinite(x):
-        raise SettingsError(f"{where} must be a finite number, got {value!r}", field=where)
+        raise SettingsError(f"{where} must be a finite number, got {shown_value(value)}", field=where)
     if positive and x <= 0:
-        raise SettingsError(f"{where} must be positive, got {value!r}", field=where)
+        raise SettingsError(f"{where} must be positive, got {shown_value(value)}", field=where)
     return x
 
 
