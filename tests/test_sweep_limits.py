@@ -193,3 +193,24 @@ def test_a_whole_number_beyond_float64_from_a_file_exits_2(tmp_path):
         assert run.returncode == 2, run.stderr
         assert len(run.stderr.strip().splitlines()) == 1 and run.stdout == ""
         assert f"{where} must be a finite number" in run.stderr and not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("where", ["robot", "trajectory", "closures"])
+def test_a_sweep_naming_a_file_longer_than_the_file_system_allows_is_one_line(tmp_path, where):
+    """A reviewer's finding: a robot, trajectory or closure file of a sweep spec named with over 255 bytes made
+    Path.is_file() raise ENAMETOOLONG: an internal error. It is now the spec's SettingsError naming the entry."""
+    from dynval.errors import SettingsError
+    from dynval.sweep import parse_sweep
+
+    long = "a" * 300
+    doc = {"robots": ["paper-2r"], "trajectories": ["paper-path"]}
+    if where == "robot":
+        doc["robots"] = [f"{long}.urdf"]
+    elif where == "trajectory":
+        doc["trajectories"] = [f"{long}.yaml"]
+    else:
+        doc["robots"] = [{"robot": "paper-2r", "closures": f"{long}.yaml"}]
+    with pytest.raises(SettingsError, match="longer than the file system allows") as info:
+        parse_sweep(doc, base_dir=tmp_path)
+    assert {"robot": "robots[0]: robot", "trajectory": "trajectories[0]: trajectory",
+            "closures": "robots[0]: closures file"}[where] in str(info.value)

@@ -21,7 +21,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..documents import read_document
+from ..documents import check_name_length, read_document
 from ..errors import DynvalError, SettingsError
 from ..limits import (HARMONICS, MAX_FORCE, MAX_GRAVITY, MAX_TIME, SAMPLES, SWEEP_CASES, beyond, check_magnitude,
                       grid_size)
@@ -451,6 +451,7 @@ def _robot_entry(value: Any, i: int, base: Path) -> RobotEntry:
     arg = label
     if label not in known:
         path = (base / label) if not Path(label).is_absolute() else Path(label)
+        check_name_length(path, error=SettingsError, what=f"{where}: robot", field="robots")
         if not path.is_file():
             odd = _not_regular(path)
             raise SettingsError(f"{where}: robot {label!r} is neither a known name nor a file (relative to the spec)"
@@ -461,6 +462,7 @@ def _robot_entry(value: Any, i: int, base: Path) -> RobotEntry:
         if not isinstance(closures, str):
             raise SettingsError(f"{where}: closures must be a file name", field="robots")
         cpath = base / closures
+        check_name_length(cpath, error=SettingsError, what=f"{where}: closures file", field="robots")
         if not cpath.is_file():
             raise SettingsError(f"{where}: closures file {closures!r} {_not_regular(cpath) or 'does not exist'}",
                                 field="robots")
@@ -494,6 +496,7 @@ def _trajectory_entry(value: Any, i: int, base: Path, robot_labels: Sequence[str
             value = {"kind": value}
         else:
             path = base / value
+            check_name_length(path, error=SettingsError, what=f"{where}: trajectory", field="trajectories")
             if not path.is_file():
                 odd = _not_regular(path)
                 raise SettingsError(f"{where}: {value!r} is neither a trajectory name nor a file (relative to the "
