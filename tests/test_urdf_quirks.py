@@ -518,3 +518,55 @@ def test_the_robots_list_says_why_a_name_does_not_load(monkeypatch, tmp_path):
     monkeypatch.setattr(robots, "example_robot_data_dir", lambda: Path("/"))
     assert robots.load_status("kinematics_only").startswith("refused: arm.urdf: link 'link_1': moves with joint")
     assert robots.load_status("paper-2r") == "loads (2 joints)"
+
+
+def _edited_two_link(tmp_path, old: str, new: str, count: int = 1) -> Path:
+    text = (Path(__file__).resolve().parents[1] / "examples" / "two_link.urdf").read_text(encoding="utf-8")
+    assert text.count(old) == count, old
+    path = tmp_path / "edited.urdf"
+    path.write_text(text.replace(old, new), encoding="utf-8")
+    return path
+
+
+def test_negative_effort_and_velocity_limits_read_as_none(tmp_path):
+    """Halodi's Eve (a public URDF) writes effort="-1.0" velocity="-1.0" on every joint for "no limit": dynval
+    refused the file and Pinocchio cannot build it ("min_effort greater than max_effort"). It now loads with one
+    warning, no velocity check, and the same dynamics as the file with the limits left out of the picture."""
+    import re
+
+    from dynval.trajectories.spec import build_trajectory
+
+    text = (Path(__file__).resolve().parents[1] / "examples" / "two_link.urdf").read_text(encoding="utf-8")
+    limits = re.findall(r'effort="[^"]*" velocity="[^"]*"', text)
+    assert len(limits) == 2, limits
+    path = tmp_path / "eve_like.urdf"
+    path.write_text(re.sub(r'effort="[^"]*" velocity="[^"]*"', 'effort="-1.0" velocity="-1.0"', text),
+                    encoding="utf-8")
+    robot = load_robot(str(path))
+    (warning,) = [w for w in robot.summary.warnings if "negative limit" in w]
+    assert warning.startswith("2 joint(s) with a negative limit, read as no limit") and "(effort -1, velocity -1)" in warning
+    plain = load_robot(str(Path(__file__).resolve().parents[1] / "examples" / "two_link.urdf"))
+    rng = np.random.default_rng(2)
+    q, v, a = (rng.uniform(-1, 1, (5, 2)) for _ in range(3))
+    for x, y in zip(pin_terms(robot, q, v, a), pin_terms(plain, q, v, a)):
+        np.testing.assert_array_equal(x, y)
+    fast = {"kind": "quintic", "duration": 0.2, "samples": 11, "start": {"shoulder": 0.0, "elbow": 0.0},
+            "goal": {"shoulder": 3.0, "elbow": 0.0}}  # 28 rad/s at its peak: no velocity limit to exceed now
+    assert build_trajectory(robot, fast)["exact"].n == 11
+
+
+def test_a_link_denser_than_any_material_is_warned_about(tmp_path):
+    """The Barrett hand of a public asset collection has finger links of 19-56 t in the inertia of a 10 cm body
+    (a CAD export's density or unit error: 7e8 kg/m^3 where real arms' links give 1-7e3). Accepted, as the
+    dynamics are what the file says, with a warning naming the link and the density of the uniform ellipsoid of
+    that mass and those principal moments (computed here by hand for a sphere: I = 2/5 m r^2)."""
+    m, r = 2000.0, 0.05  # kg, m: a sphere of radius 5 cm weighing 2 t: 3.8e6 kg/m^3
+    inertia = 0.4 * m * r * r
+    path = _edited_two_link(tmp_path, '<mass value="1.5"/>\n      <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.03" iyz="0" izz="0.03"/>',
+                            f'<mass value="{m}"/>\n      <inertia ixx="{inertia}" ixy="0" ixz="0" iyy="{inertia}" iyz="0" izz="{inertia}"/>')
+    robot = load_robot(str(path))
+    (warning,) = [w for w in robot.summary.warnings if "density" in w]
+    density = m / (4.0 / 3.0 * np.pi * r ** 3)
+    assert warning.startswith(f"forearm: mass 2000 kg in an inertia of a uniform body {2 * r:.3g} m across: a density "
+                              f"of {density:.3g} kg/m^3, beyond 1e+06")
+    assert not [w for w in load_robot("ur5").summary.warnings if "density" in w]

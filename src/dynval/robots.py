@@ -35,7 +35,7 @@ from .documents import check_name_length
 from .errors import DynvalError, ModelError, NotApplicableError, SettingsError, UnknownRobotError, UnsafeFileError
 from .trajectories.joints import joint_table
 from .urdf_checks import (MAX_JOINTS, check_size, check_urdf, first_native_error, native_stderr_captured,
-                          parser_stack_bytes, with_world_link)
+                          parser_stack_bytes, with_world_link, without_negative_limits)
 from .urdf_reading import read_urdf
 from .xacro_files import expand_if_xacro
 
@@ -367,7 +367,7 @@ def load_robot(robot: str | os.PathLike[str], *, model: str = "literal", closure
         sha = hashlib.sha256(data).hexdigest()
     limit = MAX_JOINTS if max_joints is None else int(max_joints)
     summary = check_urdf(data, path, strict=strict, max_joints=limit)  # urdf_checks.py
-    urdf = with_world_link(data) if summary.world else data
+    urdf = without_negative_limits(with_world_link(data) if summary.world else data)
     if check:
         _check_with_yourdfpy(path, urdf)
     import pinocchio as pin  # only now: a refused file is refused quickly

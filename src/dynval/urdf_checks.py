@@ -58,6 +58,7 @@ ever fetched). A mesh that does not exist is never an error (dynamics does not n
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import posixpath
 import re
@@ -264,6 +265,36 @@ def rpy_matrix(rpy: np.ndarray) -> np.ndarray:
                      [-sp, cp * sr, cp * cr]])
 
 
+#: Largest plausible density of a link, kg/m^3, taken as a uniform ellipsoid with the link's mass and principal
+#: moments (44 x osmium's 2.26e4: real arms' links give 1 to 7e3 - hollow castings - and a CAD export with a wrong
+#: density or grams written as kg gives ~1e8 and more).
+MAX_DENSITY = 1e6
+
+
+def _semi_axes_squared(mass: float, moments) -> list[float]:
+    """The squared semi-axes (m^2) of the uniform ellipsoid of ``mass`` (kg) with these principal moments about
+    its centre (kg*m^2): I_x = m (b^2 + c^2) / 5 and its two companions, solved for a^2, b^2, c^2."""
+    i1, i2, i3 = (float(x) for x in moments)
+    return [2.5 / mass * (i2 + i3 - i1), 2.5 / mass * (i3 + i1 - i2), 2.5 / mass * (i1 + i2 - i3)]
+
+
+def equivalent_density(mass: float, moments) -> float | None:
+    """The density (kg/m^3) of the uniform ellipsoid of ``mass`` with these principal moments; None when it has
+    no volume (a rod, a plate or a point: a semi-axis of zero)."""
+    if not mass > 0:
+        return None
+    a2 = _semi_axes_squared(mass, moments)
+    if min(a2) <= 0:
+        return None
+    volume = 4.0 / 3.0 * math.pi * math.sqrt(a2[0]) * math.sqrt(a2[1]) * math.sqrt(a2[2])
+    return mass / volume if volume > 0 else None
+
+
+def density_size(mass: float, moments) -> float:
+    """The largest diameter (m) of that ellipsoid."""
+    return 2.0 * math.sqrt(max(_semi_axes_squared(mass, moments)))
+
+
 def merge_inertias(parts: list[tuple[float, np.ndarray, np.ndarray]]) -> tuple[float, np.ndarray, np.ndarray]:
     """Rigid parts (mass kg, centre of mass m, inertia about it kg*m^2, all in one frame) -> the whole:
     masses add, the centre of mass is the mass-weighted mean, each inertia moves to it by the parallel
@@ -304,6 +335,7 @@ class _Checker:
         self.max_joints = int(max_joints)
         self.world = False
         self.warnings: list[str] = []
+        self.negative_limits: dict[str, list[str]] = {}  # joint -> its negative limits (effort, velocity)
 
     # -- errors -------------------------------------------------------------------------------------
     def fail(self, cls: type, message: str, *, tag: str | None = None, element: str | None = None) -> None:
@@ -368,6 +400,11 @@ class _Checker:
         bodies = self.bodies(links, joints, tree_root)
         mimics = self.mimics(joints)
         rotors = self.rotors(root, joints)
+        if self.negative_limits:
+            said = [f"{j} ({', '.join(w)})" for j, w in self.negative_limits.items()]
+            self.warnings.append(f"{len(said)} joint(s) with a negative limit, read as no limit (exporters write -1 "
+                                 f"for none): {', '.join(said[:4])}" + (f" and {len(said) - 4} more" if len(said) > 4
+                                                                       else ""))
         self.meshes(root)
         frames = tuple(sorted(link.name for link in links.values() if link.massless and not link.problem))
         return URDFSummary(name=str(name), links=tuple(links.values()), joints=tuple(joints), root=tree_root,
@@ -517,9 +554,8 @@ class _Checker:
             upper = self.number(limit.get("upper"), "limit upper", "joint", name, default=0.0)
             for what in ("effort", "velocity"):
                 value = self.number(limit.get(what), f"limit {what}", "joint", name)
-                if value < 0:
-                    self.fail(JointError, f"limit {what} must be >= 0, got {value:g}", tag="joint",
-                              element=name)
+                if value < 0:  # exporters write -1 for "none" (Halodi's Eve); no dynamics uses these limits
+                    self.negative_limits.setdefault(name, []).append(f"{what} {value:g}")
             if kind in ("revolute", "prismatic") and lower > upper:
                 self.fail(JointError, f"limit lower {lower:g} > upper {upper:g}", tag="joint", element=name)
         damping = friction = 0.0
@@ -652,6 +688,12 @@ class _Checker:
                       "inertial data: the manufacturer's, a CAD export or an identification", tag="link",
                       element=body.top)
         problem = inertia_problem(principal_moments(body.inertia))
+        density = equivalent_density(body.mass, principal_moments(body.inertia)) if not problem else None
+        if density is not None and density > MAX_DENSITY:
+            self.warnings.append(
+                f"{body.top}: mass {body.mass:.6g} kg in an inertia of a uniform body {density_size(body.mass, principal_moments(body.inertia)):.3g} m "
+                f"across: a density of {density:.3g} kg/m^3, beyond {MAX_DENSITY:g} (osmium: 2.26e4): a unit error in "
+                "the mass or the inertia, or a placeholder inertia? (the dynamics are computed as given)")
         if problem:
             if others:
                 problem = (f"its body (with {', '.join(shown(n) for n in others)} fixed to it, merged: mass "
@@ -822,6 +864,30 @@ def with_world_link(data: bytes) -> bytes:
     link = ET.Element("link", {"name": WORLD})
     link.tail = "\n"
     root.insert(0, link)
+    return ET.tostring(root, encoding="utf-8")
+
+
+_NEGATIVE_LIMIT = re.compile(rb"""\b(effort|velocity)\s*=\s*["']\s*-""")
+
+
+def without_negative_limits(data: bytes) -> bytes:
+    """The URDF with every negative ``<limit effort|velocity>`` written as 0 (no limit, as dynval reads a
+    non-positive one): exporters write -1 for "none" and Pinocchio refuses a file whose effort limit is
+    negative ("min_effort greater than max_effort"). The bytes unchanged when there is none; else parsed and
+    written back by ElementTree (the robot does not change: no dynamics uses these limits)."""
+    if not _NEGATIVE_LIMIT.search(data):
+        return data
+    import xml.etree.ElementTree as ET
+
+    root = ET.fromstring(data)
+    for limit in root.iter("limit"):
+        for what in ("effort", "velocity"):
+            try:
+                negative = float(limit.get(what, "0")) < 0
+            except ValueError:
+                negative = False
+            if negative:
+                limit.set(what, "0")
     return ET.tostring(root, encoding="utf-8")
 
 
