@@ -570,3 +570,21 @@ def test_a_link_denser_than_any_material_is_warned_about(tmp_path):
     assert warning.startswith(f"forearm: mass 2000 kg in an inertia of a uniform body {2 * r:.3g} m across: a density "
                               f"of {density:.3g} kg/m^3, beyond 1e+06")
     assert not [w for w in load_robot("ur5").summary.warnings if "density" in w]
+
+
+def test_an_undeclared_xml_prefix_in_a_gazebo_block_is_read_as_declared(tmp_path):
+    """Fetch's public URDF has <sensor:camera> in a <gazebo> block without xmlns:sensor: ROS's urdfdom (no
+    namespaces) reads it, dynval refused it as not well-formed XML ("unbound prefix"). It now loads with a
+    warning, as the same robot: the same RNEA and CRBA as the file without the block, and the cross-check with
+    yourdfpy (which parses the file too) passes."""
+    block = ('<gazebo reference="forearm">\n    <sensor:camera name="rgb"><sensor:imageSize>192 128</sensor:imageSize>'
+             '</sensor:camera>\n  </gazebo>\n</robot>')
+    path = _edited_two_link(tmp_path, "</robot>", block)
+    robot = load_robot(str(path), check=True)
+    (warning,) = [w for w in robot.summary.warnings if "prefix" in w]
+    assert "uses the XML prefix sensor: without declaring it" in warning
+    plain = load_robot(str(Path(__file__).resolve().parents[1] / "examples" / "two_link.urdf"))
+    rng = np.random.default_rng(4)
+    q, v, a = (rng.uniform(-1, 1, (5, 2)) for _ in range(3))
+    for x, y in zip(pin_terms(robot, q, v, a), pin_terms(plain, q, v, a)):
+        np.testing.assert_array_equal(x, y)

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -35,7 +36,8 @@ from .documents import check_name_length
 from .errors import DynvalError, ModelError, NotApplicableError, SettingsError, UnknownRobotError, UnsafeFileError
 from .trajectories.joints import joint_table
 from .urdf_checks import (MAX_JOINTS, check_size, check_urdf, first_native_error, native_stderr_captured,
-                          parser_stack_bytes, with_world_link, without_negative_limits)
+                          parser_stack_bytes, with_declared_prefixes, with_world_link,
+                          without_negative_limits)
 from .urdf_reading import read_urdf
 from .xacro_files import expand_if_xacro
 
@@ -357,16 +359,24 @@ def load_robot(robot: str | os.PathLike[str], *, model: str = "literal", closure
         data = path.read_bytes()
     except OSError as exc:
         raise ModelError(f"{path}: cannot read: {exc.strerror}", path=str(path)) from None
+    data, undeclared = with_declared_prefixes(data)  # <sensor:camera> without xmlns:sensor (read as declared)
     check_xml_safe(data, path.name)
     sha = hashlib.sha256(data).hexdigest()
 
     expanded = expand_if_xacro(data, path, package_dirs=package_dirs, xacro_args=xacro_args)
     if expanded is not None:  # the file alone does not fix the robot: hash what it expands to
-        data = expanded
+        data, more = with_declared_prefixes(expanded)
+        undeclared = sorted({*undeclared, *more})
         check_xml_safe(data, path.name)
         sha = hashlib.sha256(data).hexdigest()
     limit = MAX_JOINTS if max_joints is None else int(max_joints)
     summary = check_urdf(data, path, strict=strict, max_joints=limit)  # urdf_checks.py
+    if undeclared:
+        said = ", ".join(f"{p}:" for p in undeclared)
+        summary = dataclasses.replace(summary, warnings=(*summary.warnings, (
+            f"the file uses the XML prefix{'es' if len(undeclared) > 1 else ''} {said} without declaring "
+            f"{'them' if len(undeclared) > 1 else 'it'} (xmlns:...; ROS's urdfdom does not check): read as "
+            "declared")))
     urdf = without_negative_limits(with_world_link(data) if summary.world else data)
     if check:
         _check_with_yourdfpy(path, urdf)

@@ -867,6 +867,32 @@ def with_world_link(data: bytes) -> bytes:
     return ET.tostring(root, encoding="utf-8")
 
 
+_PREFIXED_NAME = re.compile(rb"""(?:</?|\s)([A-Za-z_][\w.-]*):[A-Za-z_][\w.-]*""")
+_DECLARED_PREFIX = re.compile(rb"""xmlns:([A-Za-z_][\w.-]*)\s*=""")
+_ROBOT_TAG = re.compile(rb"<robot(?=[\s>/])")
+
+
+def undeclared_prefixes(data: bytes) -> list[str]:
+    """The XML name prefixes (``sensor`` of ``<sensor:camera>``) a URDF uses without declaring them: urdfdom
+    (TinyXML, no namespaces) reads such a file, a namespace-aware parser refuses it ("unbound prefix": Fetch's
+    URDF has ``<sensor:camera>`` in a ``<gazebo>`` block)."""
+    used = {m.group(1).decode() for m in _PREFIXED_NAME.finditer(data)}
+    declared = {m.group(1).decode() for m in _DECLARED_PREFIX.finditer(data)}
+    return sorted(used - declared - {"xml", "xmlns"})
+
+
+def with_declared_prefixes(data: bytes) -> tuple[bytes, list[str]]:
+    """``data`` with each undeclared prefix declared on ``<robot>`` (``xmlns:sensor="urn:dynval:undeclared:
+    sensor"``), and the prefixes; the bytes unchanged when there is none (or no ``<robot`` tag to put them on).
+    The elements keep their local names (a ``drake:rotor_inertia`` is still read)."""
+    prefixes = undeclared_prefixes(data) if b":" in data else []
+    match = _ROBOT_TAG.search(data) if prefixes else None
+    if match is None:
+        return data, []
+    decl = b"".join(b' xmlns:%s="urn:dynval:undeclared:%s"' % (p.encode(), p.encode()) for p in prefixes)
+    return data[:match.end()] + decl + data[match.end():], prefixes
+
+
 _NEGATIVE_LIMIT = re.compile(rb"""\b(effort|velocity)\s*=\s*["']\s*-""")
 
 
