@@ -214,3 +214,18 @@ def test_a_sweep_naming_a_file_longer_than_the_file_system_allows_is_one_line(tm
         parse_sweep(doc, base_dir=tmp_path)
     assert {"robot": "robots[0]: robot", "trajectory": "trajectories[0]: trajectory",
             "closures": "robots[0]: closures file"}[where] in str(info.value)
+
+
+def test_a_varied_random_fourier_count_is_refused_at_parse():
+    """A helper's finding: draw d of a random-fourier count uses rng([seed, d]) whatever the count, so varying
+    the count repeats draws, and the sweep was refused only at expansion, as "cases 0 and 1 are the same case
+    (a value listed twice?)". It is refused at parse, saying why."""
+    from dynval.errors import SettingsError
+    from dynval.sweep import parse_sweep
+
+    doc = {"robots": ["ur5"], "trajectories": [{"kind": "random-fourier", "name": "excite", "seed": 3, "harmonics": 2,
+                                                "amplitude": {"revolute": 0.2}, "base_frequency": 0.5,
+                                                "duration": 1.0, "samples": 21, "vary": {"count": [1, 3]}}]}
+    with pytest.raises(SettingsError, match=r"trajectories\[0\]\.vary: 'count' cannot vary: draw d of a "
+                                            r"random-fourier count of 3 is draw d of a count of 1"):
+        parse_sweep(doc)

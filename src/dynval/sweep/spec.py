@@ -519,6 +519,10 @@ def _trajectory_entry(value: Any, i: int, base: Path, robot_labels: Sequence[str
     for key in sorted(vary_doc):
         if key in ("kind", "vary", "robots"):
             raise SettingsError(f"{where}.vary: {key!r} cannot vary", field="trajectories")
+        if key == "count" and kind == "random-fourier":  # the draws d = 0, 1, ... of a seed do not depend on it
+            raise SettingsError(f"{where}.vary: 'count' cannot vary: draw d of a random-fourier count of 3 is draw d "
+                                "of a count of 1 (rng([seed, d])), so every case would repeat; give the largest count",
+                                field="trajectories")
         vary.append((str(key), values_field(vary_doc[key], where=f"{where}.vary.{key}")))
     entry = TrajectoryEntry(index=i, template=template, base_dir=str(entry_base), vary=tuple(vary), robots=robots,
                             label=label or str(template.get("name", kind)))
