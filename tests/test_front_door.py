@@ -73,11 +73,15 @@ def test_the_canonical_command_names_what_the_request_says():
 
 def test_a_tight_length_tolerance_makes_the_constraint_replay_estimate_its_own_error():
     """The constraint reference checks its replay against the study's length tolerance (it used a default
-    Tolerance() of its own): C drifts by ~1e-12 m on the paper's path, so a 1e-15 m tolerance asks for the
-    second, tighter run and the target rows carry its error bar; the default 1e-6 m does not."""
+    Tolerance() of its own): C drifts by ~2e-12 m on a 1 s reach of the 6R2T arm (the paper's path: ~1e-12 m,
+    three times the CPU), so a 1e-15 m tolerance asks for the second, tighter run and the target rows carry
+    its error bar; the default 1e-6 m does not."""
+    reach = {"kind": "quintic", "name": "reach", "duration": 1.0, "samples": 21, "samplings": ["exact"],
+             "start": {"joint_L3": 1.75, "joint_L4": 3.3}, "goal": {"joint_L3": 2.8, "joint_L4": 2.97}}
+
     def target_rows(tolerance):
-        study = run_study(StudyRequest(robot="paper-6r2t", trajectory="paper-path", methods=(),
-                                       references=("constraint",), samplings=("exact",), tolerance=tolerance))
+        study = run_study(StudyRequest(robot="paper-6r2t", trajectory=reach, methods=(),
+                                       references=("constraint",), tolerance=tolerance))
         return [r for r in study.rows if r.kind == "target" and r.quantity in ("xC", "yC")]
 
     default, tight = target_rows(Tolerance()), target_rows(Tolerance(length=1e-15))
