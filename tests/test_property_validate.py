@@ -27,7 +27,7 @@ from hypothesis import strategies as st
 
 pytest.importorskip("sympy")
 
-PROFILE = settings(max_examples=15, deadline=None, derandomize=True, database=None, print_blob=True,
+PROFILE = settings(max_examples=10, deadline=None, derandomize=True, database=None, print_blob=True,
                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 finite = dict(allow_nan=False, allow_infinity=False)

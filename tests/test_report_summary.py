@@ -222,7 +222,8 @@ def test_compare_summary_gives_the_largest_difference_per_unit(compare):
 def sixr2t(tmp_path_factory):
     from dynval.paper.study_6r2t import sixr2t_study
 
-    out = write_report(sixr2t_study(), tmp_path_factory.mktemp("sixr2t") / "r", figures=False)
+    study = sixr2t_study(references=["constraint", "lagrange", "crba"])  # what the findings below rest on
+    out = write_report(study, tmp_path_factory.mktemp("sixr2t") / "r", figures=False)
     return read_report(out)
 
 
