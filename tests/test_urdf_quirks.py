@@ -577,12 +577,13 @@ def test_an_undeclared_xml_prefix_in_a_gazebo_block_is_read_as_declared(tmp_path
     namespaces) reads it, dynval refused it as not well-formed XML ("unbound prefix"). It now loads with a
     warning, as the same robot: the same RNEA and CRBA as the file without the block, and the cross-check with
     yourdfpy (which parses the file too) passes."""
-    block = ('<gazebo reference="forearm">\n    <sensor:camera name="rgb"><sensor:imageSize>192 128</sensor:imageSize>'
+    block = ('<!-- NOTE:reflect==-1 for the right side (PR2\'s URDF: a comment names no prefix) -->\n'
+             '<gazebo reference="forearm">\n    <sensor:camera name="rgb"><sensor:imageSize>192 128</sensor:imageSize>'
              '</sensor:camera>\n  </gazebo>\n</robot>')
     path = _edited_two_link(tmp_path, "</robot>", block)
     robot = load_robot(str(path), check=True)
     (warning,) = [w for w in robot.summary.warnings if "prefix" in w]
-    assert "uses the XML prefix sensor: without declaring it" in warning
+    assert "uses the XML prefix sensor: without declaring it" in warning and "NOTE" not in warning
     plain = load_robot(str(Path(__file__).resolve().parents[1] / "examples" / "two_link.urdf"))
     rng = np.random.default_rng(4)
     q, v, a = (rng.uniform(-1, 1, (5, 2)) for _ in range(3))

@@ -353,3 +353,29 @@ def test_a_subnormal_scale_is_no_scale():
     assert (row.verdict, row.scale, row.max_rel_error) == ("pass", None, None)
     row = compare(series([2e-6, 0.0, 0.0], "a"), series([0.0, 0.0, 0.0], "b"), scale=1e-310)
     assert row.verdict == "fail" and row.max_abs_error == 2e-6  # beyond the 1e-6 N*m absolute tolerance
+
+
+def test_without_the_lagrangian_the_engines_are_compared_with_mujoco(monkeypatch, tmp_path):
+    """Tried on NASA's Valkyrie (58 joints, beyond the symbolic Lagrangian's 40): every engine pair was against
+    `lagrange`, so "Engines: not run" although MuJoCo had run; and the reason said its id twice ("`lagrange`
+    lagrange: ..."). Without the Lagrangian, Pinocchio's engines are compared with MuJoCo; the reason is said once."""
+    from dynval.report.verdicts import engine_statement
+
+    text = (Path(__file__).resolve().parents[1] / "examples" / "two_link.urdf").read_text(encoding="utf-8")
+    urdf = tmp_path / "two_link_beyond.urdf"  # bytes of its own: no Lagrangian of it derived or cached before
+    urdf.write_text(text + "<!-- beyond the Lagrangian's joint limit -->\n", encoding="utf-8")
+    urdf = str(urdf)
+    spec = {"kind": "quintic", "name": "reach", "duration": 1.0, "samples": 11, "samplings": ["exact"],
+            "start": {"shoulder": 0.0, "elbow": 0.0}, "goal": {"shoulder": 0.5, "elbow": 0.3}}
+    monkeypatch.setenv("DYNVAL_LAGRANGE_MAX_JOINTS", "1")  # the two-link arm is then beyond it, as Valkyrie is
+    study = run_study(StudyRequest(robot=urdf, trajectory=spec, methods=(), references=("rnea", "crba", "lagrange")))
+    head, text = engine_statement(study_verdicts(study).engines)
+    assert head == "Engines: not run" and "`lagrange` " in text and "`lagrange` lagrange" not in text
+    pytest.importorskip("mujoco")
+    study = run_study(StudyRequest(robot=urdf, trajectory=spec, methods=(),
+                                   references=("rnea", "crba", "lagrange", "mujoco")))
+    assert "lagrange" in study.notes  # still beyond the limit
+    engine = [r for r in study.rows if r.kind == "engine"]
+    assert engine and {r.reference for r in engine} == {"mujoco"} and {r.source for r in engine} == {"rnea", "crba"}
+    head, text = engine_statement(study_verdicts(study).engines)
+    assert head == "Engines agree" and "of `crba`, `rnea` equal those of `mujoco` at every sample" in text

@@ -52,6 +52,9 @@ DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
 #: and MuJoCo, against the Lagrangian derived independently of Pinocchio.
 ENGINE_PAIRS = (("rnea", "lagrange"), ("crba", "lagrange"), ("nle", "lagrange"), ("constraint", "lagrange"),
                 ("mujoco", "lagrange"), ("aba", "lagrange"))
+#: Engine rows when the Lagrangian did not run (an arm beyond its joint limit, a Valkyrie of 58 joints: it is not
+#: applicable there): Pinocchio's engines against MuJoCo, the other engine independent of Pinocchio.
+FALLBACK_ENGINE_PAIRS = (("rnea", "mujoco"), ("crba", "mujoco"), ("nle", "mujoco"), ("aba", "mujoco"))
 #: The quantity families references give when a study asks for none in particular (M and h only on request).
 DEFAULT_FAMILIES = frozenset({"tau", "F", "T", "other"})
 #: The references of ``dynval compare``: the engines (``rnea`` or, on a closed loop, ``constraint``).
@@ -542,6 +545,8 @@ def study_from_samples(robot: Robot, samples: Mapping[str, Samples], *, settings
     if cross is None:
         ran = {s.source for s in reference_series}
         cross = [p for p in ENGINE_PAIRS if set(p) <= ran]
+        if "lagrange" not in ran:  # no independent derivation: MuJoCo is the other engine, where it ran
+            cross = [p for p in FALLBACK_ENGINE_PAIRS if set(p) <= ran]
     exact = family_scales(reference_series, gravity=gravity)
     # a simulated motion is measured on the trajectory's own (the samples' speeds, accelerations, C, T), never
     # on itself: a free coast from a standstill barely moves, and relative to its own accelerations any

@@ -870,13 +870,16 @@ def with_world_link(data: bytes) -> bytes:
 _PREFIXED_NAME = re.compile(rb"""(?:</?|\s)([A-Za-z_][\w.-]*):[A-Za-z_][\w.-]*""")
 _DECLARED_PREFIX = re.compile(rb"""xmlns:([A-Za-z_][\w.-]*)\s*=""")
 _ROBOT_TAG = re.compile(rb"<robot(?=[\s>/])")
+_COMMENT_OR_CDATA = re.compile(rb"<!--.*?-->|<!\[CDATA\[.*?\]\]>", re.DOTALL)
+_TAG = re.compile(rb"</?[A-Za-z_][^<>]*>")  # an element's start or end tag (its name and attributes)
 
 
 def undeclared_prefixes(data: bytes) -> list[str]:
     """The XML name prefixes (``sensor`` of ``<sensor:camera>``) a URDF uses without declaring them: urdfdom
     (TinyXML, no namespaces) reads such a file, a namespace-aware parser refuses it ("unbound prefix": Fetch's
     URDF has ``<sensor:camera>`` in a ``<gazebo>`` block)."""
-    used = {m.group(1).decode() for m in _PREFIXED_NAME.finditer(data)}
+    tags = _COMMENT_OR_CDATA.sub(b" ", data)  # "<!-- NOTE:reflect -->" (PR2's URDF) names no prefix
+    used = {m.group(1).decode() for tag in _TAG.findall(tags) for m in _PREFIXED_NAME.finditer(tag)}
     declared = {m.group(1).decode() for m in _DECLARED_PREFIX.finditer(data)}
     return sorted(used - declared - {"xml", "xmlns"})
 

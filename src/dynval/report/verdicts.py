@@ -278,7 +278,8 @@ def engine_statement(e: Engines) -> tuple[str, str]:
     engines = _ids(a for a, _ in e.pairs)
     against = _ids(b for _, b in e.pairs)
     if e.verdict == "agree":
-        return "Engines agree", (f"the {_families(e.rows)} of {engines} equal those of the independently derived "
+        derived = "the independently derived " if against == "`lagrange`" else ""  # else MuJoCo (no Lagrangian)
+        return "Engines agree", (f"the {_families(e.rows)} of {engines} equal those of {derived}"
                                  f"{against} at every sample, within tolerance; the largest gap is "
                                  f"{_gap_text(e.worst)}.")
     failing = [r for r in e.rows if _where(r) == "fail"]
@@ -346,10 +347,10 @@ def verdicts_of(rows: Sequence[Row], *, notes: Mapping[str, str] | None = None,
     compared = [r for r in engine_rows if r.max_abs_error is not None]
     pairs = tuple(sorted({(r.source, r.reference) for r in engine_rows}))
     if not compared:
-        said = "; ".join(f"`{k}` {_strip(notes[k])}" for k in ("lagrange",) if k in notes)
+        said = "; ".join(f"`{k}` {_strip(notes[k], k)}" for k in ("lagrange",) if k in notes)
         why = (f"no pair of engines ran: {said}" if said else
                "no pair of engines ran (each engine is compared with the independently derived `lagrange`: "
-               "run it with `rnea`, `crba`, `nle`, `aba` or `mujoco`)")
+               "run it with `rnea`, `crba`, `nle`, `aba` or `mujoco`; without it, they are compared with `mujoco`)")
         engines = Engines("not-run", engine_rows, pairs, None, why if engine_rows == () else
                           "no engine row compared a sample")
     else:
