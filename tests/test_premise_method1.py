@@ -124,3 +124,21 @@ def test_bad_energy_level(paper_robot, paper_samples):
         premise_solution(paper_robot, paper_samples["exact"], energy="median")
     with pytest.raises(SettingsError):
         premise_solution(paper_robot, paper_samples["exact"], duration=0.0)
+
+
+def test_a_premise_that_does_not_apply_is_said_when_another_applies(monkeypatch):
+    """premise.run skipped a method's premise that does not apply and said nothing when another's applied: its
+    method's rows against `premise` were simply missing. The study now notes it, for a method that ran."""
+    from dynval.errors import NotApplicableError
+    from dynval.references import premise
+    from dynval.study import StudyRequest, run_study
+
+    def refused(robot, samples, *, settings):
+        raise NotApplicableError("a reason of this test")
+
+    monkeypatch.setitem(premise.PREMISES, "method1", refused)
+    study = run_study(StudyRequest(robot="paper-2r", trajectory="paper-path", methods=("method1", "method2"),
+                                   references=("premise",), samplings=("paper-fd",)))
+    assert study.notes["premise (method1)"] == "not applicable: a reason of this test"
+    assert {r.source for r in study.rows if r.reference == "premise"} == {"method2"}
+    assert "premise (method2)" not in study.notes and "premise (method1-4)" not in study.notes

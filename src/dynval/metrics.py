@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterable, Literal, Sequence
+from typing import Any, Callable, Iterable, Literal, Mapping, Sequence
 
 import numpy as np
 
@@ -94,6 +94,16 @@ class Series:
     @property
     def undefined_k(self) -> list[int]:
         return [int(k) for k in self.k[~self.defined]]
+
+
+class Partial(list):
+    """What a reference returns when part of it does not apply: its series (a list, as always) and, in
+    ``notes``, each part that did not apply and why (the ``premise`` reference: method id -> why that method's
+    premise does not apply although another's does). A study says each such part whose method ran."""
+
+    def __init__(self, series: Iterable["Series"] = (), notes: Mapping[str, str] | None = None) -> None:
+        super().__init__(series)
+        self.notes = dict(notes or {})
 
 
 #: The smallest absolute tolerance of a row, as a fraction of its scale: float64 keeps ~16 significant digits

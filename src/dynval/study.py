@@ -528,8 +528,12 @@ def study_from_samples(robot: Robot, samples: Mapping[str, Samples], *, settings
     for rid in reference_ids:
         spec = REFERENCES[rid]
         try:
+            ran_methods = {s.source for s in method_series}
             for label in sorted(samples):
                 out = spec.run(robot, samples[label], settings=settings)
+                for part, why in getattr(out, "notes", {}).items():  # a Partial: what of it did not apply
+                    if part in ran_methods:
+                        notes.setdefault(f"{rid} ({part})", f"not applicable: {why}")
                 own = _stamped([s for s in out if s.source != TARGET_SOURCE], rid)
                 mine = [s for s in out if s.source == TARGET_SOURCE]
                 reference_series += own

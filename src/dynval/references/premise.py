@@ -5,8 +5,9 @@ ODE). They share the reference id ``premise``; each premise's Series set ``appli
 a method is only compared with its own premise. Add a premise by one line in :data:`PREMISES`
 (method id -> ``run(robot, samples, *, settings) -> list[Series]``).
 
-A premise that does not apply to the robot (``NotApplicableError``) is skipped; when none applies the
-reference as a whole is not applicable.
+A premise that does not apply to the robot (``NotApplicableError``) is skipped and said (a
+:class:`~dynval.metrics.Partial`'s ``notes``: the study notes ``premise (METHOD)`` when that method ran); when none
+applies the reference as a whole is not applicable.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from __future__ import annotations
 from typing import Callable
 
 from ..errors import NotApplicableError
-from ..metrics import Series
+from ..metrics import Partial, Series
 from ..robots import Robot
 from ..settings import Settings
 from ..trajectories import Samples
@@ -29,12 +30,12 @@ PREMISES: dict[str, Callable] = {
 def run(robot: Robot, samples: Samples, *, settings: Settings) -> list[Series]:
     """Every registered premise's series (each with ``applies_to`` its method)."""
     out: list[Series] = []
-    reasons = []
+    reasons: dict[str, str] = {}
     for method_id in sorted(PREMISES):
         try:
             out += PREMISES[method_id](robot, samples, settings=settings)
         except NotApplicableError as exc:
-            reasons.append(f"{method_id}: {exc}")
+            reasons[method_id] = str(exc)
     if reasons and not out:
-        raise NotApplicableError("no premise applies (" + "; ".join(reasons) + ")")
-    return out
+        raise NotApplicableError("no premise applies (" + "; ".join(f"{m}: {r}" for m, r in reasons.items()) + ")")
+    return Partial(out, reasons)  # the study says each premise that did not apply, where its method ran
