@@ -157,6 +157,12 @@ def read_document(path: str | Path, *, error: type[DynvalError], what: str) -> A
     except UnicodeDecodeError:
         raise error(f"{path.name}: not UTF-8 text", path=str(path)) from None
 
+    def refused(exc: ValueError, what: str) -> DynvalError:
+        """A parser's ValueError as the named error: an integer beyond Python's int() digits limit, else bad syntax."""
+        if "digits" in str(exc):
+            return error(f"{path.name}: refused: an integer of over 4,300 digits", path=str(path))
+        return error(f"{path.name}: not valid {what}: {' '.join(str(exc).split())}", path=str(path))
+
     def no_constant(name: str) -> Any:
         raise error(f"{path.name}: {name} is not a number JSON allows", path=str(path))
 
@@ -165,15 +171,13 @@ def read_document(path: str | Path, *, error: type[DynvalError], what: str) -> A
             try:
                 return json.loads(text, parse_constant=no_constant)
             except ValueError as exc:
-                raise error(f"{path.name}: refused: an integer of over 4,300 digits" if "digits" in str(exc) else
-                            f"{path.name}: not valid JSON: {exc}", path=str(path)) from None
+                raise refused(exc, "JSON") from None
         try:
             doc = yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader (no tags that build objects)
         except yaml.YAMLError as exc:
             raise error(f"{path.name}: not valid YAML: {' '.join(str(exc).split())}", path=str(path)) from None
         except ValueError as exc:  # a constructor's: an integer of over 4,300 digits (Python's int() limit)
-            raise error(f"{path.name}: refused: an integer of over 4,300 digits" if "digits" in str(exc) else
-                        f"{path.name}: not valid YAML: {' '.join(str(exc).split())}", path=str(path)) from None
+            raise refused(exc, "YAML") from None
         check_expanded_size(doc, path, error=error)
         return doc
     except RecursionError:

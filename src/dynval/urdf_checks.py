@@ -687,11 +687,12 @@ class _Checker:
                       "must hang on a body with mass by a fixed joint). Dynamics needs each moving link's "
                       "inertial data: the manufacturer's, a CAD export or an identification", tag="link",
                       element=body.top)
-        problem = inertia_problem(principal_moments(body.inertia))
-        density = equivalent_density(body.mass, principal_moments(body.inertia)) if not problem else None
+        moments = principal_moments(body.inertia)
+        problem = inertia_problem(moments)
+        density = equivalent_density(body.mass, moments) if not problem else None
         if density is not None and density > MAX_DENSITY:
             self.warnings.append(
-                f"{body.top}: mass {body.mass:.6g} kg in an inertia of a uniform body {density_size(body.mass, principal_moments(body.inertia)):.3g} m "
+                f"{body.top}: mass {body.mass:.6g} kg in an inertia of a uniform body {density_size(body.mass, moments):.3g} m "
                 f"across: a density of {density:.3g} kg/m^3, beyond {MAX_DENSITY:g} (osmium: 2.26e4): a unit error in "
                 "the mass or the inertia, or a placeholder inertia? (the dynamics are computed as given)")
         if problem:

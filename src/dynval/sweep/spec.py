@@ -388,17 +388,16 @@ def case_count(spec: SweepSpec) -> int:
 
 def trajectory_cases(entry: TrajectoryEntry, *, derivatives: int) -> int:
     """The trajectories one entry gives one robot: its grid points, each times its random-fourier ``count``
-    (which may itself vary) or, for a CSV, times the ``derivatives`` schemes."""
+    (which cannot vary: :func:`_trajectory_entry`) or, for a CSV, times the ``derivatives`` schemes."""
     kind = entry.template.get("kind")
+    points = grid_size(len(v) for _, v in entry.vary)
     if kind == "csv":
-        return grid_size(len(v) for _, v in entry.vary) * derivatives
+        return points * derivatives
     if kind != "random-fourier":
-        return grid_size(len(v) for _, v in entry.vary)
-    vary = dict(entry.vary)
-    counts = vary.pop("count", (entry.template.get("count", 1),))
+        return points
+    count = entry.template.get("count", 1)
     # a count that is no whole number >= 1 is refused by check_template; here it counts as 1
-    draws = sum(c if isinstance(c, int) and not isinstance(c, bool) and c >= 1 else 1 for c in counts)
-    return grid_size(len(v) for v in vary.values()) * draws
+    return points * (count if isinstance(count, int) and not isinstance(count, bool) and count >= 1 else 1)
 
 
 def perturbation_cases(p: PerturbationEntry) -> int:
@@ -527,10 +526,9 @@ def _trajectory_entry(value: Any, i: int, base: Path, robot_labels: Sequence[str
     entry = TrajectoryEntry(index=i, template=template, base_dir=str(entry_base), vary=tuple(vary), robots=robots,
                             label=label or str(template.get("name", kind)))
     SWEEP_CASES.check(grid_size(len(v) for _, v in entry.vary), what=f"{where}.vary: its grid", field="trajectories")
-    if kind == "random-fourier":  # its draws, named before the sweep's total (the other checks are per point)
-        for count in dict(entry.vary).get("count", (template.get("count"),)):
-            if isinstance(count, int) and not isinstance(count, bool):
-                SWEEP_CASES.check(count, what=f"{where}.count", field="trajectories")
+    count = template.get("count")
+    if kind == "random-fourier" and isinstance(count, int) and not isinstance(count, bool):
+        SWEEP_CASES.check(count, what=f"{where}.count", field="trajectories")  # named before the sweep's total
     return entry
 
 
