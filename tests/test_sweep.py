@@ -486,7 +486,7 @@ def test_every_varied_field_is_its_own_typed_column():
     centres of mass: each field its own column, as many distinct values as the spec gives it, typed."""
     import pyarrow as pa
 
-    from dynval.sweep.report import arrow_table, cases_records
+    from dynval.sweep.report import arrow_table, by_column, cases_records
 
     quintic = {"kind": "quintic", "name": "reach", "duration": 1.0, "samples": 11,
                "start": {"joint1": 0.0, "joint2": 0.0}, "goal": {"joint1": 0.5, "joint2": 0.2}}
@@ -508,7 +508,7 @@ def test_every_varied_field_is_its_own_typed_column():
     except SettingsError as exc:
         pytest.skip(f"example-robot-data's double pendulum: {exc}")
     columns, records = cases_records(cases, {})
-    table = arrow_table(columns, records)
+    table = arrow_table(by_column(columns, records))
     expected = {"case_load.force.z": ({-1.0, -2.5}, pa.float64()), "case_load.frame": ({"link2"}, pa.string()),
                 "case_goal.joint1": ({0.5, 1.0}, pa.float64()), "case_goal.joint2": ({0.2, -0.3}, pa.float64()),
                 "case_samplings": ({"exact", "exact,paper-fd"}, pa.string()),
@@ -717,3 +717,23 @@ def test_gravity_servo_and_derivatives_reach_each_case_request(tmp_path):
         assert np.allclose(settings.gravity, [3.71 * c.cg * x for x in down], rtol=0, atol=0)
         assert settings.servo == Servo(omega_n=10.0, zeta=0.5) and request.derivatives == c.derivatives
         assert request.argv == ("sweep", "SPEC", "--case", c.key)
+
+
+def test_table_cells_are_written_as_their_values():
+    """The CSV cell of each kind of value, written per column (repeated values formatted once): signed zeros
+    stay apart (0.0 == -0.0 in Python), None is empty, bools are true/false, a float column with ints is float
+    in Parquet and keeps the int's own text in the CSV."""
+    import pyarrow as pa
+
+    from dynval.sweep.report import arrow_table, csv_text
+
+    table = {"x": [0.0, -0.0, 1.5, 1.5, None, 1.5, 1.5, 1.5], "k": [3, 3, 3, None, 3, 3, 3, 3],
+             "mixed": [1, 2.5, 1, 1, 1, 1, 1, 1], "ok": [True, False, None, True, True, True, True, True],
+             "s": ["a,b", None, "c", "c", "c", "c", "c", "c"]}
+    lines = csv_text(table).splitlines()
+    assert lines[0] == "x,k,mixed,ok,s"
+    assert lines[1:4] == ['0.0,3,1,true,"a,b"', "-0.0,3,2.5,false,", "1.5,3,1,,c"]
+    assert lines[4:7] == ["1.5,,1,true,c", ",3,1,true,c", "1.5,3,1,true,c"] and len(lines) == 9
+    t = arrow_table(table)
+    assert [t.column(n).type for n in table] == [pa.float64(), pa.int64(), pa.float64(), pa.bool_(), pa.string()]
+    assert t.column("mixed").to_pylist()[:2] == [1.0, 2.5] and str(t.column("x").to_pylist()[1]) == "-0.0"

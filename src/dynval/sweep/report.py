@@ -74,37 +74,47 @@ def is_method_row(row: Mapping[str, Any]) -> bool:
 
 # --- tables ---------------------------------------------------------------------------------------------
 
-def _cell(value: Any) -> Any:
-    if isinstance(value, (list, tuple, dict)):
-        return json.dumps(value, sort_keys=True)
-    return value
+#: A table: its columns in order, name -> one value per row (None: empty).
+Table = dict[str, list]
+
+_NESTED = (list, tuple, dict)
 
 
-def metrics_records(cases: Sequence[Case], results: Mapping[str, Mapping[str, Any]]) -> tuple[list[str], list[dict]]:
-    """(columns, records) of the metrics table (module docstring)."""
+def _cells(values: list) -> list:
+    """The values with each list, tuple or mapping written as sorted JSON (a table cell holds a scalar)."""
+    if not set(map(type, values)) & set(_NESTED):
+        return values
+    return [json.dumps(v, sort_keys=True) if isinstance(v, _NESTED) else v for v in values]
+
+
+def by_column(columns: Sequence[str], records: Sequence[Mapping[str, Any]]) -> Table:
+    """The records (one mapping per row) as a :data:`Table` of ``columns``."""
+    return {name: [r.get(name) for r in records] for name in columns}
+
+
+def metrics_records(cases: Sequence[Case], results: Mapping[str, Mapping[str, Any]]) -> Table:
+    """The metrics table (module docstring), column by column: one row per result row of each ``ok`` case, in
+    case index order, then the rows' own key order."""
     params = param_columns(cases)
     extra = sorted({k for c in cases for r in results.get(c.id, {}).get("rows", []) for k in r
                     if k not in ROW_FIELDS})
-    columns = ["case_index", "case_key", "case_id", *(f"case_{p}" for p in params), *ROW_FIELDS, *extra]
-    records = []
+    table: Table = {name: [] for name in ["case_index", "case_key", "case_id", *(f"case_{p}" for p in params),
+                                          *ROW_FIELDS, *extra]}
     for c in sorted(cases, key=lambda c: c.index):
         doc = results.get(c.id)
         if doc is None or doc.get("status") != "ok":
             continue
-        head = {"case_index": c.index, "case_key": c.key, "case_id": c.id,
-                **{f"case_{p}": c.params.get(p) for p in params}}
         rows = sorted(doc["rows"], key=lambda r: tuple(str(r.get(k, "")) for k in ROW_KEY))
-        for r in rows:
-            rec = dict(head)
-            for k in ROW_FIELDS:
-                v = r.get(k)
-                if k == "undefined_at":
-                    v = " ".join(str(int(x)) for x in v) if v else None
-                rec[k] = _cell(v)
-            for k in extra:
-                rec[k] = _cell(r.get(k))
-            records.append(rec)
-    return columns, records
+        m = len(rows)
+        for name, value in (("case_index", c.index), ("case_key", c.key), ("case_id", c.id),
+                            *((f"case_{p}", c.params.get(p)) for p in params)):
+            table[name].extend([value] * m)
+        for k in (*ROW_FIELDS, *extra):
+            values = [r.get(k) for r in rows]
+            if k == "undefined_at":
+                values = [" ".join(str(int(x)) for x in v) if v else None for v in values]
+            table[k].extend(_cells(values))
+    return table
 
 
 def cases_records(cases: Sequence[Case], results: Mapping[str, Mapping[str, Any]],
@@ -129,12 +139,26 @@ def cases_records(cases: Sequence[Case], results: Mapping[str, Mapping[str, Any]
     return columns, records
 
 
+_SCALARS = {type(None), bool, int, float, str}
+
+
 def _arrow_type(values: Sequence[Any]):
+    """The column's pyarrow type: bool, int64, float64 (ints and floats), else string; all None: string."""
     import pyarrow as pa  # the optional sweep extra
 
-    present = [v for v in values if v is not None]
-    if not present:
+    kinds = set(map(type, values))
+    if kinds <= _SCALARS:  # the types JSON gives, told apart without a test per value
+        kinds.discard(type(None))
+        if not kinds:
+            return pa.string()
+        if kinds == {bool}:
+            return pa.bool_()
+        if kinds == {int}:
+            return pa.int64()
+        if kinds <= {int, float}:
+            return pa.float64()
         return pa.string()
+    present = [v for v in values if v is not None]
     if all(isinstance(v, bool) for v in present):
         return pa.bool_()
     if all(isinstance(v, int) and not isinstance(v, bool) for v in present):
@@ -144,17 +168,18 @@ def _arrow_type(values: Sequence[Any]):
     return pa.string()
 
 
-def arrow_table(columns: Sequence[str], records: Sequence[Mapping[str, Any]]):
+def arrow_table(table: Mapping[str, Sequence[Any]]):
     """A pyarrow Table with one explicitly typed column per name (ints, floats, bools, strings)."""
     import pyarrow as pa  # the optional sweep extra
 
     arrays, fields = [], []
-    for name in columns:
-        values = [r.get(name) for r in records]
+    for name, values in table.items():
+        values = list(values)
         typ = _arrow_type(values)
-        if typ == pa.float64():
+        kinds = set(map(type, values))
+        if typ == pa.float64() and not kinds <= {float, type(None)}:
             values = [None if v is None else float(v) for v in values]
-        elif typ == pa.string():
+        elif typ == pa.string() and not kinds <= {str, type(None)}:
             values = [None if v is None else str(v) for v in values]
         arrays.append(pa.array(values, type=typ))
         fields.append(pa.field(name, typ))
@@ -171,21 +196,43 @@ def _csv_value(v: Any) -> str:
     return str(v)
 
 
-def csv_text(columns: Sequence[str], records: Sequence[Mapping[str, Any]]) -> str:
+#: How a CSV cell writes a value of each type JSON gives (as :func:`_csv_value`, looked up by type).
+_CSV_WRITE = {type(None): lambda v: "", bool: lambda v: "true" if v else "false", float: float.__repr__,
+              int: int.__repr__, str: str}
+
+
+def _csv_column(values: Sequence[Any]) -> Sequence[str]:
+    """A column's CSV cells (:func:`_csv_value` of each value; the usual columns without a call per cell)."""
+    kinds = set(map(type, values))
+    kinds.discard(type(None))
+    if kinds <= {str}:
+        return ["" if v is None else v for v in values]
+    if kinds <= {float} or kinds <= {int}:  # repr is float's and int's CSV form
+        distinct = set(values)
+        if len(distinct) > len(values) // 2:
+            return ["" if v is None else repr(v) for v in values]
+        # a case's parameters repeat on each of its rows: each distinct value written once (not the zeros:
+        # 0.0 == -0.0, whose cells differ; nor None, a miss: both written by the fallback)
+        cell = {v: repr(v) for v in distinct if v}
+        return [cell.get(v) or ("" if v is None else repr(v)) for v in values]
+    return [_CSV_WRITE.get(type(v), _csv_value)(v) for v in values]
+
+
+def csv_text(table: Mapping[str, Sequence[Any]]) -> str:
+    """The table as CSV: a header, then one line per row (None empty, bools true/false, floats as repr)."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(columns)
-    for r in records:
-        w.writerow([_csv_value(r.get(c)) for c in columns])
+    w.writerow(table)
+    w.writerows(zip(*(_csv_column(values) for values in table.values())))
     return buf.getvalue()
 
 
-def parquet_bytes(columns: Sequence[str], records: Sequence[Mapping[str, Any]]) -> bytes:
+def parquet_bytes(table: Mapping[str, Sequence[Any]]) -> bytes:
     import pyarrow as pa  # the optional sweep extra
     import pyarrow.parquet as pq
 
     sink = pa.BufferOutputStream()
-    pq.write_table(arrow_table(columns, records), sink, compression="zstd", write_statistics=False)
+    pq.write_table(arrow_table(table), sink, compression="zstd", write_statistics=False)
     return sink.getvalue().to_pybytes()
 
 
@@ -453,7 +500,7 @@ def figure_csv(job: Mapping[str, Any]) -> str:
             "verdict"]
     recs = [{**q, "source": job["source"], job["parameter"]: q["value"], "max_rel_error": q["error"]}
             for q in job["points"]]
-    return csv_text(cols, recs)
+    return csv_text(by_column(cols, recs))
 
 
 def render_job(job: Mapping[str, Any]) -> dict[str, Any]:
@@ -471,34 +518,32 @@ def render_job(job: Mapping[str, Any]) -> dict[str, Any]:
                         "drawn." + others + (f" Log scale; a zero is drawn at {LOG_FLOOR:g}." if log else ""))}
 
 
-def summary_figures(cases: Sequence[Case], groups: Mapping[Group, Mapping[str, tuple[str, float | None]]],
-                    swept: Sequence[tuple[str, list[Any]]], folder: Path, *, client=None,
-                    max_figures: int = MAX_FIGURES,
-                    meanwhile: Callable[[], None] | None = None) -> tuple[list[dict[str, Any]], list[str]]:
-    """Draw the figures into ``folder`` (on the Dask ``client``'s workers when one is given, one task per
-    figure; else here) -> (figures: name, file, data, title, caption, width, height; notes).
-
-    ``meanwhile``: called once while the workers draw (the sweep's tables are written then, so that the
-    client's work and the workers' overlap; called before drawing when they are drawn here)."""
-    jobs, notes = figure_jobs(cases, groups, swept, max_figures=max_figures)
+def start_summary_figures(outcome: SweepOutcome, *, client=None
+                          ) -> Callable[[], tuple[list[dict[str, Any]], list[str]]]:
+    """Start drawing the summary's figures: on the Dask ``client``'s workers, one task per figure, from now
+    on (queued behind what the workers already have); with no client, here when the result is called.
+    -> a function returning (the drawn figures (:func:`render_job`'s entries), notes)."""
+    jobs, notes = figure_jobs(outcome.cases, group_outcomes(outcome.cases, outcome.results),
+                              swept_parameters(outcome.cases), max_figures=outcome.spec.max_figures)
     if client is not None and len(jobs) > 1:
         futures = client.map(render_job, jobs, key=[f"dynval-figure-{j['name']}" for j in jobs], pure=False)
-        if meanwhile is not None:
-            meanwhile()
-        drawn = client.gather(futures)
-    else:
-        if meanwhile is not None:
-            meanwhile()
-        drawn = [render_job(j) for j in jobs]
+        return lambda: (client.gather(futures), notes)
+    return lambda: ([render_job(j) for j in jobs], notes)
+
+
+def save_figures(drawn: Sequence[dict[str, Any]], folder: Path) -> list[dict[str, Any]]:
+    """Write each drawn figure's PNG and CSV into ``folder`` -> its page entries (name, file, data, title,
+    caption, width, height)."""
     if not drawn:
-        return [], notes
+        return []
     folder.mkdir(parents=True, exist_ok=True)
     figures = []
     for f in drawn:
+        f = dict(f)
         (folder / f"{f['name']}.png").write_bytes(f.pop("png"))
         (folder / f"{f['name']}.csv").write_text(f.pop("csv"), encoding="utf-8")
         figures.append(f)
-    return figures, notes
+    return figures
 
 
 def _slug(text: str) -> str:
@@ -773,32 +818,35 @@ def render_html(d: Mapping[str, Any], folder: Path) -> str:
 def write_metrics_table(outcome: SweepOutcome) -> None:
     """Write metrics.parquet and metrics.csv (each atomically): they depend on the cases' results only, so
     that a sweep writes them while its workers draw the worst cases' reports."""
-    columns, records = metrics_records(outcome.cases, outcome.results)
-    write_atomically(outcome.out / "metrics.parquet", parquet_bytes(columns, records))
-    write_atomically(outcome.out / "metrics.csv", csv_text(columns, records))
+    table = metrics_records(outcome.cases, outcome.results)
+    write_atomically(outcome.out / "metrics.parquet", parquet_bytes(table))
+    write_atomically(outcome.out / "metrics.csv", csv_text(table))
 
 
-def write_outputs(outcome: SweepOutcome, *, figures: bool = True, client=None, metrics: bool = True) -> None:
+def write_outputs(outcome: SweepOutcome, *, figures: bool = True, client=None, metrics: bool = True,
+                  drawing: Callable[[], tuple[list[dict[str, Any]], list[str]]] | None = None) -> None:
     """Write the tables, the figures and the summary pages into the sweep folder (each file atomically);
     the figures are drawn on ``client``'s workers when a Dask client is given. ``metrics``: also the metrics
-    table (False: :func:`write_metrics_table` wrote it already from the same results)."""
+    table (False: :func:`write_metrics_table` wrote it already from the same results). ``drawing``: the
+    figures as :func:`start_summary_figures` started them earlier (None: started here)."""
     out = outcome.out
 
     def tables() -> None:
         if metrics:
             write_metrics_table(outcome)
-        ccols, crecs = cases_records(outcome.cases, outcome.results, outcome.reports)
-        write_atomically(out / "cases.parquet", parquet_bytes(ccols, crecs))
-        write_atomically(out / "cases.csv", csv_text(ccols, crecs))
-        write_atomically(out / "runs.csv", csv_text(*runs_records(outcome.cases, outcome.results)))
+        cases = by_column(*cases_records(outcome.cases, outcome.results, outcome.reports))
+        write_atomically(out / "cases.parquet", parquet_bytes(cases))
+        write_atomically(out / "cases.csv", csv_text(cases))
+        write_atomically(out / "runs.csv", csv_text(by_column(*runs_records(outcome.cases, outcome.results))))
 
     tmp = out / f".figures.tmp-{os.getpid()}"
     shutil.rmtree(tmp, ignore_errors=True)
     try:
         if figures:  # the tables are written while the workers draw
-            groups = group_outcomes(outcome.cases, outcome.results)
-            drawn, notes = summary_figures(outcome.cases, groups, swept_parameters(outcome.cases), tmp / "figures",
-                                           client=client, max_figures=outcome.spec.max_figures, meanwhile=tables)
+            drawing = drawing or start_summary_figures(outcome, client=client)
+            tables()
+            drawn, notes = drawing()
+            drawn = save_figures(drawn, tmp / "figures")
         else:
             tables()
             drawn, notes = [], ["Figures not drawn (--no-figures, or a sweep stopped before its end)."]

@@ -52,7 +52,7 @@ from ..report.files import _sigterm_interrupts
 from ..report.terminal import stderr_is_terminal
 from .case import Case, canonical_json, expand
 from .folder import SweepOutcome, check_sweep_folder, has_report, read_result, store_report, store_result, write_marker
-from .report import worst_case_ids, write_metrics_table, write_outputs
+from .report import start_summary_figures, worst_case_ids, write_metrics_table, write_outputs
 from .spec import SweepSpec, load_sweep
 from .task import compute_after, compute_case, prepare_case, report_files, result_doc, run_case
 
@@ -407,18 +407,23 @@ def run_sweep(spec: SweepSpec | str | os.PathLike[str], out: str | os.PathLike[s
             return clients[0]
 
         studies: dict[str, Any] = {}
-        metrics_written: list[bool] = []
-
-        def metrics_table() -> None:  # final once every case has run: the reports do not change it
-            write_metrics_table(outcome)
-            metrics_written.append(True)
+        metrics_written = False
+        drawing = None  # the summary's figures, once they are being drawn on the workers
 
         try:
             if todo:
                 _compute(client(), todo, outcome, studies, progress=progress, on_result=on_result,
                          keep=spec.worst if summary else 0, on_event=on_event)
-            if summary and spec.worst > 0:  # the metrics table is written while the workers draw them
-                _write_worst_reports(client, outcome, studies, progress, meanwhile=metrics_table)
+            if summary:
+                # the workers draw the worst cases' reports, then the summary's figures (when the cluster is up
+                # anyway), while the metrics table is written here: it depends on the cases' results only
+                reports = _start_worst_reports(client, outcome, studies) if spec.worst > 0 else {}
+                if figures and clients:
+                    drawing = start_summary_figures(outcome, client=clients[0])
+                write_metrics_table(outcome)
+                metrics_written = True
+                if reports:
+                    _gather_worst_reports(clients[0], outcome, reports, progress)
         except ClusterLostError as exc:
             stop, outcome.stopped = exc, str(exc)
         except KeyboardInterrupt:
@@ -433,7 +438,8 @@ def run_sweep(spec: SweepSpec | str | os.PathLike[str], out: str | os.PathLike[s
             # the figures are drawn on the workers when the cluster is up anyway (else here); none
             # after a stop: the point then is to keep what finished, quickly
             alive = clients[0] if clients and stop is None else None
-            write_outputs(outcome, figures=figures and stop is None, client=alive, metrics=not metrics_written)
+            write_outputs(outcome, figures=figures and stop is None, client=alive, metrics=not metrics_written,
+                          drawing=drawing if stop is None else None)
     if stop is not None:
         if isinstance(stop, ClusterLostError):
             raise ClusterLostError(f"{stop}: {len(outcome.results)} of {len(cases)} cases finished and kept, "
@@ -518,33 +524,36 @@ def _report_alone(case: Case, *, figures: bool) -> dict[str, bytes]:
     return report_files(compute_case(case), figures=figures)
 
 
-def _write_worst_reports(client: Callable[[], Any], outcome: SweepOutcome, studies: Mapping[str, Any],
-                         progress: bool | None, meanwhile: Callable[[], None] | None = None) -> None:
-    """The worst cases' report folders: from the studies kept on the workers, else computed again.
-    ``meanwhile``: called once while the workers draw them (not at all when there is none to draw)."""
+def _start_worst_reports(client: Callable[[], Any], outcome: SweepOutcome, studies: Mapping[str, Any]
+                         ) -> dict[Any, Case]:
+    """Submit the worst cases' report folders that are not written yet (future -> case): from the studies
+    kept on the workers, else computed again (the cluster is started for them if need be)."""
     by_id = {c.id: c for c in outcome.cases}
     wanted = [by_id[i] for i in worst_case_ids(outcome.cases, outcome.results, outcome.spec.worst)]
-    todo = [c for c in wanted if not has_report(outcome.out, c)]
-    if not todo:
-        return
     figures = outcome.spec.figures
     futures = {}
-    for c in todo:
+    for c in wanted:
+        if has_report(outcome.out, c):
+            continue
         if c.id in studies:
             fut = client().submit(report_files, studies[c.id], figures=figures, key=f"dynval-report-{c.id}",
                                   pure=False)
         else:
             fut = client().submit(_report_alone, c, figures=figures, key=f"dynval-report-{c.id}", pure=False)
         futures[fut] = c
-    if meanwhile is not None:
-        meanwhile()
-    with _progress(progress, len(todo), f"{outcome.spec.name}: worst-case reports") as advance:
+    return futures
+
+
+def _gather_worst_reports(client: Any, outcome: SweepOutcome, futures: Mapping[Any, Case],
+                          progress: bool | None) -> None:
+    """Write each report folder of :func:`_start_worst_reports` as it arrives."""
+    with _progress(progress, len(futures), f"{outcome.spec.name}: worst-case reports") as advance:
         def done(case: Case, files: Any, exc: BaseException | None) -> None:
             if exc is None and files:
                 store_report(outcome.out, case, files)
             advance(case.id)
 
-        _gather(client(), futures, done)
+        _gather(client, futures, done)
 
 
 def run_one(spec: SweepSpec | str | os.PathLike[str], case_key: str, out: str | os.PathLike[str], *,
