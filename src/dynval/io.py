@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import platform
 from pathlib import Path
@@ -43,13 +44,86 @@ def plain(obj: Any, *, nonfinite_as_null: bool = False) -> Any:
     return obj
 
 
+class _NotPlain(Exception):
+    """A value :func:`_encode` does not write itself (a subclass of a JSON type, an unknown object)."""
+
+
+_STRING = json.encoder.encode_basestring_ascii  # json.dumps' own (C) string escaping, ensure_ascii
+
+
+def _encode(obj: Any, out: list[str], newline: str, step: str, nonfinite_as_null: bool) -> None:
+    """Append ``plain(obj)``'s JSON text to ``out`` as ``json.dumps(indent=..., allow_nan=False)`` writes it
+    (``newline``: a newline and the current indentation; ``step``: one level of it): the same bytes, with
+    plain's conversions made on the way, a few times faster than the json module's indented (pure Python)
+    encoder on a sweep's result documents."""
+    t = type(obj)
+    if t is str:
+        out.append(_STRING(obj))
+    elif t is float:
+        if obj != obj or obj in (math.inf, -math.inf):
+            if not nonfinite_as_null:
+                raise ValueError("Out of range float values are not JSON compliant: " + repr(obj))
+            out.append("null")
+        else:
+            out.append(float.__repr__(obj))
+    elif t is int:
+        out.append(int.__repr__(obj))
+    elif obj is None:
+        out.append("null")
+    elif obj is True:
+        out.append("true")
+    elif obj is False:
+        out.append("false")
+    elif t is dict:
+        if not obj:
+            out.append("{}")
+            return
+        inner = newline + step
+        sep = "{" + inner
+        for k, v in obj.items():
+            out.append(sep)
+            out.append(_STRING(k if type(k) is str else str(k)))
+            out.append(": ")
+            _encode(v, out, inner, step, nonfinite_as_null)
+            sep = "," + inner
+        out.append(newline + "}")
+    elif t is list or t is tuple or t is np.ndarray:
+        items = obj.tolist() if t is np.ndarray else obj
+        if t is np.ndarray and not isinstance(items, list):  # a 0-d array: its scalar
+            _encode(items, out, newline, step, nonfinite_as_null)
+            return
+        if not items:
+            out.append("[]")
+            return
+        inner = newline + step
+        sep = "[" + inner
+        for v in items:
+            out.append(sep)
+            _encode(v, out, inner, step, nonfinite_as_null)
+            sep = "," + inner
+        out.append(newline + "]")
+    elif isinstance(obj, np.generic):
+        _encode(obj.item(), out, newline, step, nonfinite_as_null)
+    else:
+        raise _NotPlain(t)
+
+
 def dumps_json(doc: Any, *, indent: int = 2, nonfinite_as_null: bool = False) -> str:
     """JSON text of ``doc`` (through :func:`plain`): indented, insertion-ordered keys, a final newline.
+
+    The text is ``json.dumps(plain(doc), indent=indent, allow_nan=False)``'s, byte for byte (written by
+    :func:`_encode`; a document holding other types than plain's goes through json.dumps itself).
 
     Raises:
         ValueError: a NaN or an infinity in ``doc`` (an undefined value must be said, not written as a number).
     """
-    return json.dumps(plain(doc, nonfinite_as_null=nonfinite_as_null), indent=indent, allow_nan=False) + "\n"
+    out: list[str] = []
+    try:
+        _encode(doc, out, "\n", " " * indent, nonfinite_as_null)
+    except _NotPlain:
+        return json.dumps(plain(doc, nonfinite_as_null=nonfinite_as_null), indent=indent, allow_nan=False) + "\n"
+    out.append("\n")
+    return "".join(out)
 
 
 def write_atomically(path: str | os.PathLike[str], data: bytes | str) -> Path:
