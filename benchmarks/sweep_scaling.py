@@ -132,11 +132,9 @@ def measure_held_out(n: int, doc: dict, tmp: Path) -> dict:
     from distributed import Client, LocalCluster
 
     from dynval.sweep import parse_sweep, run_sweep
-    from dynval.sweep.run import ONE_THREAD, _ignore_sigint_plugin
+    from dynval.sweep.run import _ignore_sigint_plugin, local_cluster_config
 
-    environ = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}), **ONE_THREAD}
-    with dask.config.set({"distributed.scheduler.worker-saturation": float("inf"),
-                          "distributed.nanny.pre-spawn-environ": environ}):  # as dynval sweep does
+    with dask.config.set(local_cluster_config()):  # as dynval sweep does
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                                silence_logs=logging.CRITICAL + 1)
     client = Client(cluster)
@@ -242,7 +240,9 @@ def measure_cluster(n: int, doc: dict, tmp: Path, saturation: float = float("inf
     import dask
 
     t0 = time.perf_counter()
-    with dask.config.set({"distributed.scheduler.worker-saturation": saturation}):  # as dynval sweep does
+    from dynval.sweep.run import local_cluster_config
+
+    with dask.config.set({**local_cluster_config(), "distributed.scheduler.worker-saturation": saturation}):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                                silence_logs=logging.ERROR)
     client = Client(cluster)

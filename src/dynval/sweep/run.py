@@ -76,6 +76,26 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+#: Dask's periodic monitors, slowed or off on dynval's local clusters: the workers' statistical profiler
+#: (a stack sample of the running case every 10 ms, sent to the scheduler), the GIL monitor, the system monitor
+#: (every 0.5 s) and the event loop's tick check (every 20 ms). Idle, they cost each worker process 4.5 % of a
+#: core and the client (which holds the scheduler) 5.6 %, measured on a two-worker cluster; 1.1 % and 2.3 %
+#: with these settings. They feed Dask's dashboard, which a local sweep does not start.
+QUIET_MONITORS = {"distributed.worker.profile.enabled": False, "distributed.admin.system-monitor.gil.enabled": False,
+                  "distributed.admin.system-monitor.interval": "2s", "distributed.admin.tick.interval": "1s"}
+
+
+def local_cluster_config() -> dict[str, Any]:
+    """The Dask settings of dynval's LocalCluster (set while it starts; its worker processes take them): every
+    task sent to a worker at once (no scheduler-side queue: no idle gap between two cases), one BLAS/OpenMP
+    thread per worker (:data:`ONE_THREAD`), Dask's monitors slowed (:data:`QUIET_MONITORS`)."""
+    import dask  # the optional sweep extra
+
+    environ = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}), **ONE_THREAD}
+    return {"distributed.scheduler.worker-saturation": float("inf"), "distributed.nanny.pre-spawn-environ": environ,
+            **QUIET_MONITORS}
+
+
 def _dask_loggers() -> list[logging.Logger]:
     """Dask's, tornado's and asyncio's loggers, their children too (Dask sets some children's levels itself)."""
     names = set(_LOGGERS) | {n for n in logging.root.manager.loggerDict if n.startswith(tuple(f"{p}." for p in _LOGGERS))}
@@ -170,11 +190,7 @@ def dask_client(scheduler: Any = None, workers: int | None = None, *, verbose: b
             n = default_workers() if workers is None else int(workers)
             if n < 1:
                 raise SettingsError(f"--workers must be >= 1, got {n}", workers=n)
-            environ = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}), **ONE_THREAD}
-            # every task is sent to a worker at once (no scheduler-side queue): no idle gap between two cases
-            with dask.config.set({"distributed.scheduler.worker-saturation": float("inf"),
-                                  "distributed.nanny.pre-spawn-environ": environ}), _sigint_ignored(), \
-                    warnings.catch_warnings():
+            with dask.config.set(local_cluster_config()), _sigint_ignored(), warnings.catch_warnings():
                 if not verbose:  # e.g. "Port 8787 is already in use" when another cluster runs here
                     warnings.simplefilter("ignore")
                 cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
