@@ -192,8 +192,8 @@ def held_out_main(args) -> int:
     trials = []
     with tempfile.TemporaryDirectory(prefix="dynval-sweep-bench-") as tmpdir:
         tmp = Path(tmpdir)
-        for rep in range(args.repeat):
-            for n in counts:
+        for rep in range(args.repeat):  # ABBA: the order alternates, so that a drift of the machine's speed
+            for n in (counts if rep % 2 == 0 else counts[::-1]):  # favours neither count
                 trials.append(measure_held_out(n, doc, tmp / f"r{rep}"))
                 print(json.dumps(trials[-1]), flush=True)
         recompute = measure_recomputed_reports(doc, tmp / "r0" / f"held-{counts[0]}", counts[0])
@@ -210,6 +210,11 @@ def held_out_main(args) -> int:
     if len(counts) > 1:
         print(f"speed-up {counts[-1]} vs {counts[0]} workers (medians): "
               f"{_median([t['wall_s'] for t in trials if t['workers'] == counts[0]]) / _median([t['wall_s'] for t in trials if t['workers'] == counts[-1]]):.2f}x")
+        pairs = [trials[i:i + len(counts)] for i in range(0, len(trials), len(counts))]
+        ratios = [next(t["wall_s"] for t in p if t["workers"] == counts[0]) /
+                  next(t["wall_s"] for t in p if t["workers"] == counts[-1]) for p in pairs]
+        print(f"speed-up of each repeat (run back to back): {', '.join(f'{r:.2f}x' for r in ratios)}; "
+              f"median {_median(ratios):.2f}x")
     print(f"worst-case reports computed again, as before (a rerun into the finished folder of {counts[0]} worker(s), "
           f"cluster start included): {recompute:.1f} s")
     if args.json:

@@ -195,7 +195,9 @@ def _check_rows(name: str, rows: list[dict]) -> int:
         if r["tolerance"] > 1e-6 or (r["rel_tolerance"] or 0) > 1e-6:
             assert r["kind"] == "target", (name, r)
             note = r.get("note", "")
-            if "relative to the motion's size" in note:
+            if "servo's integration error, estimated" in note:  # a servo row beyond its bar, checked by a second run
+                assert r["reference"] == "aba-servo" and "estimate" in note, (name, r)
+            elif "relative to the motion's size" in note:
                 assert r["reference"] == "aba-servo" and r["tolerance"] == pytest.approx(1e-6 * r["scale"]), (name, r)
             else:
                 assert "estimate" in note, (name, r)
@@ -295,6 +297,50 @@ def test_a_heavy_arm_is_judged_like_a_light_one(tmp_path):
                 assert heavy.max_rel_error < 1e-14 and light.max_rel_error < 1e-14, key
             dynamic = heavy.unit in ("N*m", "J", "kg*m^2")  # speeds and accelerations are the same motion's
             assert heavy.scale == pytest.approx((factor if dynamic else 1.0) * light.scale, rel=1e-12), key
+
+
+SWING = {"kind": "fourier", "name": "swing", "duration": 1.0, "samples": 51, "base_frequency": 1.0,
+         "samplings": ["exact"], "offset": {"shoulder": 0.3, "elbow": 0.8},
+         "a": {"shoulder": [0.6, -0.2], "elbow": [-0.5, 0.3]}}
+
+
+def _servo_rows(tmp_path: Path):
+    study = run_study(StudyRequest(robot=scaled_arm(tmp_path, 1.0), trajectory=SWING, methods=(),
+                                   references=("aba-servo",)))
+    rows = [r for r in study.rows if r.kind == "target" and r.reference == "aba-servo"]
+    assert rows
+    return study_verdicts(study).to_dict()["simulations"]["verdict"], rows
+
+
+def test_a_servo_row_off_its_bar_is_checked_by_a_second_run(tmp_path, monkeypatch):
+    """The judged servo's rows that leave their bar (1e-6 of the motion) are checked by a second run, 100 times
+    tighter: integrated loosely (LSODA at rtol 1e-6), the servo drifts ~1e-5 of the motion, which the second run
+    measures (its estimate equals the row's error against the exact plan to a few per cent, the loose run's
+    error being 100 times the tight one's): every row then passes, its note giving the estimate. Valkyrie's eps
+    rows (1.03-1.21e-6 of their size at rtol 1e-10) failed the bar alone."""
+    from dynval.references import aba
+
+    monkeypatch.setitem(aba.INTEGRATORS, "servo", {**aba.INTEGRATORS["servo"], "smooth": ("LSODA", 1e-6, 1e-8)})
+    verdict, rows = _servo_rows(tmp_path)
+    assert verdict == "hold"
+    checked = [r for r in rows if "second run" in r.note]
+    assert checked and any(r.max_abs_error > 1e-6 * r.scale for r in checked)  # beyond the bar alone
+    for r in checked:
+        est = float(re.search(r"\), is ([0-9.e+-]+) ", r.note).group(1))
+        assert r.tolerance == pytest.approx(2 * est, rel=1e-2) and r.max_abs_error <= r.tolerance
+        assert est == pytest.approx(r.max_abs_error, rel=0.1), r.quantity
+
+
+def test_an_engine_error_is_not_hidden_by_the_servo_check(tmp_path, monkeypatch):
+    """ABA's accelerations 1 % too large (in both runs): the servo's rows leave the plan by far more than the
+    integrator's estimate, and the simulation drifts."""
+    from dynval.references import aba
+
+    accel = aba.Arm.accel
+    monkeypatch.setattr(aba.Arm, "accel", lambda self, q, v, tau: 1.01 * accel(self, q, v, tau))
+    verdict, rows = _servo_rows(tmp_path)
+    assert verdict == "drift"
+    assert any(r.verdict == "fail" and "second run" in r.note for r in rows)
 
 
 def test_engines_not_run_says_why_and_what_would_run_them(tmp_path):

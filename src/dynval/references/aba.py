@@ -71,7 +71,9 @@ bar as the replay's does (a second run at :data:`REPLAY_CHECK`, :data:`COAST_HOW
 than judge the engine carry the reason in ``Series.informational`` (:func:`informational`: the open-loop
 replay, the paper's torques, the servo on held set-points or across a velocity jump); the study's
 ``simulations`` verdict is made of the others (the shooting replay, the free coast, the servo on a smooth
-exact motion).
+exact motion). The judged servo's rows are each judged to the study's relative tolerance times the plan's
+size (:func:`servo_targets`); a row beyond it is checked by a second run at :data:`SERVO_CHECK`, whose
+difference from the first bounds the integrator's error (:func:`servo_checked`).
 
 The replay's targets carry their own error bar (``Series.tolerance``, with a ``row_note``): the replay
 is open loop, and an arm without its drives may amplify every step's integration error enormously
@@ -131,6 +133,9 @@ INTEGRATORS = {
 #: The replay's second run, whose difference from the first estimates the first's global integration
 #: error (see :func:`replay_error_bar`): the same method at 100 times tighter tolerances.
 REPLAY_CHECK = {"smooth": ("DOP853", 1e-12, 1e-14)}
+#: The judged servo's second run, made only when one of its rows leaves its bar (:func:`servo_checked`): the
+#: same method at 100 times tighter tolerances.
+SERVO_CHECK = {"smooth": ("LSODA", 1e-12, 1e-14)}
 #: A replay row's own tolerance = this times the estimated global error (the margin covers the second
 #: run's own error, ~1 % of the first's where the error scales with the tolerance).
 REPLAY_MARGIN = 2.0
@@ -863,6 +868,12 @@ def run(robot: Robot, samples: Samples, *, settings: Settings, scenario: str) ->
     why = informational(scenario, samples)
     if scenario == "servo" and not why:  # rows that judge: their tolerance follows the motion's size
         targets = servo_targets(targets, relative=settings.tolerance.relative)
+        beyond = {t.quantity for t in targets if _beyond(series, t, settings)}
+        if beyond:  # the integrator's error, or the engine's?
+            check = simulate(robot, samples, settings=settings, scenario=scenario, integrators=SERVO_CHECK)
+            again = kinematic_series(robot, samples, check.q, check.v, check.a, source=source, variant="",
+                                     defined=check.defined, a_defined=a_ok, why=check.why_undefined)
+            targets = servo_checked(targets, series, again, beyond)
     return series + [dataclasses.replace(s, informational=why) for s in targets] if why else series + targets
 
 
@@ -954,6 +965,58 @@ def servo_targets(plan: list[Series], *, relative: float | None) -> list[Series]
             f"the servo's integration error is relative to the motion's size: the row's tolerance is the larger of "
             f"the study's and its relative tolerance times the plan's largest |{target.quantity}| "
             f"({bar:.3g} {target.unit})")) if np.isfinite(bar) and bar > 0 else target)
+    return out
+
+
+def _beyond(own: list[Series], target: Series, settings: Settings) -> bool:
+    """Whether the reference's series of ``target``'s quantity leaves it by more than the row may: by more than
+    the target's own bar (:func:`servo_targets`: the study's relative tolerance times the plan's size, which is
+    the relative condition on the plan's own scale; a study's family scale is at least that), else by more
+    than the study's absolute tolerance, on the samples both define."""
+    mine = next((s for s in own if s.quantity == target.quantity), None)
+    if mine is None:
+        return False
+    both = mine.defined & target.defined
+    if not np.any(both):
+        return False
+    with np.errstate(over="ignore", invalid="ignore"):
+        err = float(np.max(np.abs(mine.values[both] - target.values[both])))
+    bar = target.tolerance if target.tolerance is not None else settings.tolerance.for_unit(target.unit)
+    return bool(np.isfinite(err)) and err > bar
+
+
+def servo_checked(plan: list[Series], own: list[Series], again: list[Series], beyond: set[str]) -> list[Series]:
+    """The judged servo's targets whose quantity is in ``beyond`` (rows that leave their bar): each bar widened to
+    :data:`REPLAY_MARGIN` times the integrator's global error, estimated as the largest difference from a second
+    run at :data:`SERVO_CHECK` (as the replay's, :func:`replay_error_bar`), where that is larger; the note says
+    which. An engine that is wrong makes both runs leave the plan alike: their difference stays small and the
+    row still fails. The other targets are returned as they are.
+
+    Measured: Valkyrie (58 joints, a 3 s quintic of 31 samples): eps of three joints 1.03-1.21e-6 of their scale
+    from the plan at LSODA rtol 1e-10, where the bar is 1e-6 of it; the second run puts the integrator's error
+    at 6.2-7.3e-8 rad/s^2, the rows' own 6.1-7.2e-8."""
+    mine = {s.quantity: s for s in own}
+    check = {s.quantity: s for s in again}
+    method, rtol, atol = SERVO_CHECK["smooth"]
+    out = []
+    for target in plan:
+        a, b = mine.get(target.quantity), check.get(target.quantity)
+        both = None if a is None or b is None or target.quantity not in beyond else \
+            a.defined & b.defined & target.defined
+        if both is None or not np.any(both):
+            out.append(target)
+            continue
+        est = float(np.max(np.abs(a.values[both] - b.values[both])))
+        bar = REPLAY_MARGIN * est
+        how = (f"{target.row_note}; " if target.row_note else "") + (
+            f"the servo's integration error, estimated as the largest difference from a second run ({method} at "
+            f"rtol {rtol:g}, atol {atol:g}), is {est:.3g} {target.unit}")
+        if not np.isfinite(bar) or bar <= (target.tolerance or 0.0):  # not the integrator's: the bar stays
+            out.append(dataclasses.replace(target, row_note=f"{how}, within the row's tolerance: what is beyond it "
+                                                            "is not the integrator's"))
+            continue
+        out.append(dataclasses.replace(target, tolerance=bar, row_note=(
+            f"{how}: the row's tolerance is {REPLAY_MARGIN:g} x that estimate ({bar:.3g} {target.unit})")))
     return out
 
 
