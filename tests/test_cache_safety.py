@@ -161,3 +161,49 @@ def test_no_usable_home_or_user_is_said_by_name(urdf, places, monkeypatch, env, 
         cache.cache_dir()
     _assert_right_and_refused(urdf, words)
     assert not os.path.exists("/.cache/dynval")
+
+
+def test_the_compiled_code_is_kept_beside_its_source_and_never_taken_from_anyone_else(urdf, places, tmp_path,
+                                                                                        monkeypatch):
+    """A second load runs the entry's compiled code without compiling (and gets the model derived in memory);
+    a code entry that is not this user's (planted: compiled code that writes a marker) never runs, the source
+    is compiled again and dynval's own code entry replaces it."""
+    import base64
+    import builtins
+    import marshal
+
+    from dynval import store
+
+    lagrange.load_model(urdf)  # generated: the source and its compiled code written
+    codes = sorted(places.glob("lagrange-*.code"))
+    assert len(codes) == 1
+    compiled = []
+    real = builtins.compile
+
+    def counting(source, filename, *args, **kwargs):
+        if str(filename).startswith("<dynval-lagrange"):
+            compiled.append(filename)
+        return real(source, filename, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "compile", counting)
+    lagrange.clear_memory_cache()
+    truth = lagrange.load_model(urdf, use_disk=False)
+    assert len(compiled) == 1  # the in-memory derivation compiles
+    lagrange.clear_memory_cache()
+    model = lagrange.load_model(urdf)
+    assert model.cache == "disk" and len(compiled) == 1  # from the disk: nothing compiled
+    for got, want in zip(_reference(model), _reference(truth)):
+        np.testing.assert_array_equal(got, want)
+    lagrange.clear_memory_cache()
+    # planted: the right name and key, signed with another key, holding code that would write a marker
+    marker = tmp_path / "marker"
+    head, _, _ = codes[0].read_bytes().partition(b"\n")
+    ck = head.split(b"key=")[1].split()[0].decode()
+    body = base64.b64encode(marshal.dumps(real(f"open({str(marker)!r}, 'w').write('ran')", "x", "exec"))).decode()
+    mac = store._mac(os.urandom(store.KEY_BYTES), ck, body.encode())
+    codes[0].write_bytes(store._header(cache.CODE_TAG, ck, mac) + body.encode())
+    model = lagrange.load_model(urdf)
+    assert not marker.exists() and model.cache == "disk" and len(compiled) == 2  # the source compiled again
+    for got, want in zip(_reference(model), _reference(truth)):
+        np.testing.assert_array_equal(got, want)
+    assert b"marker" not in codes[0].read_bytes()  # dynval's own code entry back

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -290,8 +291,12 @@ def test_disk_cache_cold_warm_corrupt(tmp_path, monkeypatch):
     try:
         cold = lagrange.load_model(data)
         assert cold.cache == "generated (written)" and cold.generation_s > 0
-        files = list((tmp_path / "cache" / "nested").iterdir())
-        assert [f.name for f in files] == [f"lagrange-{cold.key[:32]}.py"]  # no temporary file left behind
+        folder = tmp_path / "cache" / "nested"
+        # the source and its compiled code (the URDF's reading may be there too), no temporary file left behind
+        names = sorted((f.suffix, f.name) for f in folder.iterdir() if not f.name.startswith("urdf-reading-"))
+        assert len(names) == 2 and names[1][1] == f"lagrange-{cold.key[:32]}.py", names
+        assert re.fullmatch(r"lagrange-[0-9a-f]{32}\.code", names[0][1]), names
+        files = [folder / names[1][1]]
         lagrange.clear_memory_cache()
         warm = lagrange.load_model(data)
         assert warm.cache == "disk" and warm.generation_s == 0.0

@@ -1,7 +1,9 @@
 """The disk cache of the ``lagrange`` reference's generated code, keyed by the URDF's sha256 and the generator's
 own source.
 
-What is cached is Python source, and loading an entry means executing it. So an entry is executed only when
+What is cached is Python source, and loading an entry means executing it (beside each source entry, the code
+it compiles to, signed the same way and keyed by that source's hash and this Python's bytecode format, so that
+a second load does not compile it again: :func:`_code`). So an entry is executed only when
 dynval can tell that this user's own dynval wrote it (:mod:`dynval.store`: signed with a per-user key, owned
 by the user in a folder of the user's, a bounded regular file); anything else is derived again (and said so,
 by a :class:`CacheWarning`), never run. When the cache cannot be used at all (no home folder, an unknown
@@ -13,9 +15,15 @@ This module knows nothing of the generated code's content: it stores, authentica
 
 from __future__ import annotations
 
+import base64
+import contextlib
 import hashlib
+import importlib.util
+import marshal
+import sys
 import warnings
 from pathlib import Path
+from types import CodeType
 from typing import Any
 
 from ...errors import CacheWarning
@@ -32,6 +40,8 @@ ENTRY_FORMAT = "hmac-sha256/1"
 GENERATOR_MODULES = ("tree.py", "symbolic.py", "codegen.py", "../../urdf_reading.py")
 #: The tag of an entry's signed first line.
 TAG = "dynval-lagrange-cache"
+#: ... and of an entry of compiled code (:func:`_code`).
+CODE_TAG = "dynval-lagrange-code"
 
 
 # --------------------------------------------------------------------------------------------------
@@ -77,12 +87,46 @@ def write_entry(folder: Path, key: str, body: str, *, secret: bytes) -> str:
     return write_signed(folder, entry_name(key), key, body, secret=secret, tag=TAG)
 
 
-def _compile(body: str, key: str, points: tuple[str, ...] = ()) -> dict[str, Any] | None:
+def code_key(key: str, body: str) -> str:
+    """The key of the compiled code of one entry's source: the entry's key, the sha256 of that very source, and
+    this Python's bytecode format (its magic number and cache tag: another Python compiles the source again)."""
+    digest = hashlib.sha256(body.encode("utf-8")).hexdigest()
+    return hashlib.sha256(f"dynval-lagrange-code\0{key}\0{digest}\0{importlib.util.MAGIC_NUMBER.hex()}\0"
+                          f"{sys.implementation.cache_tag}".encode()).hexdigest()
+
+
+def _code(body: str, key: str, folder: Path | None, secret: bytes) -> CodeType:
+    """``body`` compiled: from its signed entry of compiled code in ``folder`` (what :func:`marshal.dumps` wrote
+    there, as base64, signed like the source; a Panda's source takes 0.23 s to compile, its code 0.01 s to load),
+    else compiled now and written there (best effort: a cache that cannot take it compiles again next time).
+    Only source that is authenticated or generated here reaches this function, and the code's key hashes it."""
+    name = f"{key[:12]}"
+    if folder is None:
+        return compile(body, f"<dynval-lagrange {name}>", "exec")
+    ck = code_key(key, body)
+    entry = f"lagrange-{ck[:32]}.code"
+    with contextlib.suppress(CacheUnavailable):
+        found = read_signed(folder, entry, ck, secret=secret, tag=CODE_TAG)
+        if found.body is not None:
+            with contextlib.suppress(Exception):  # not this Python's after all: compiled again
+                code = marshal.loads(base64.b64decode(found.body))
+                if isinstance(code, CodeType):
+                    return code
+    code = compile(body, f"<dynval-lagrange {name}>", "exec")
+    with contextlib.suppress(OSError, CacheUnavailable):
+        write_signed(folder, entry, ck, base64.b64encode(marshal.dumps(code)).decode("ascii"), secret=secret,
+                     tag=CODE_TAG)
+    return code
+
+
+def _compile(body: str, key: str, points: tuple[str, ...] = (), *, folder: Path | None = None,
+             secret: bytes = b"") -> dict[str, Any] | None:
     """Execute ``body`` (source this process generated, or an authenticated entry: :func:`read_entry`) and
-    check that it defines what a model needs; None if it does not."""
+    check that it defines what a model needs; None if it does not. With ``folder`` (the cache's) and its
+    ``secret``, the compiled code is read from there or written there (:func:`_code`)."""
     namespace: dict[str, Any] = {}
     try:
-        exec(compile(body, f"<dynval-lagrange {key[:12]}>", "exec"), namespace)
+        exec(_code(body, key, folder, secret), namespace)
     except Exception:
         return None
     if namespace.get("KEY") != key or not callable(namespace.get("dynamics")) or \

@@ -162,7 +162,8 @@ def load_model(data: bytes, *, label: str = "URDF", use_disk: bool = True,
             warn(f"not used: {exc.reason}")
             folder, written = None, f"not written: {exc.reason}"
         else:
-            namespace = _compile(found.body, key, links) if found.body is not None else None
+            namespace = _compile(found.body, key, links, folder=folder, secret=secret) if found.body is not None \
+                else None
             if namespace is not None and namespace.get("COORDINATES") == list(tree.coordinates):
                 model = LagrangeModel(tree, key, sha, namespace, cache="disk")
                 _MEMORY[key] = model
@@ -175,7 +176,7 @@ def load_model(data: bytes, *, label: str = "URDF", use_disk: bool = True,
                 warn(f"{refused}: derived again")
     start = time.perf_counter()
     body = generate_source(tree, key=key, points=links)
-    namespace = _compile(body, key, links)
+    namespace = _compile(body, key, links, folder=folder, secret=secret)
     elapsed = time.perf_counter() - start
     if namespace is None:  # pragma: no cover - a generator bug, not a user error
         raise RuntimeError("lagrange: the generated code does not compile")
