@@ -44,16 +44,14 @@ Measured on the 2-core development machine (shared with other users' test runs; 
 * worker-saturation inf against Dask's 1.1: no difference at low load; under a load average of 5-10
   inf gave 18-21 cases/s against 14-16 (noisy: the runs' spread is printed).
 
-``--held-out`` (16 full cases: 0.95-1.24 s of CPU each, 858-1207 rows; 9 worst-case reports; 8 summary
-figures), measured 2026-12-17 while the machine was shared with other engineers' test runs, load average
-8.9-13.7 on the 2 cores throughout (``benchmarks/results/sweep-held-out.json``): 1 worker 116.1 and 109.7 s,
-2 workers 118.2 and 108.5 s - a speed-up of 1.00x (the issue's goal is >= 1.7x on a quiet machine: not
-shown here, the machine was never quiet). What the numbers do show: a case's CPU time with two workers
-running is 1.15-1.24 s against 0.95-0.98 s alone (1.2x, was 1.45x), its wall time 6.9-7.2 s against
-3.4-3.7 s (each process got about a third of a core under that load); one BLAS/OpenMP/Pinocchio thread per
-worker (checked in the workers' environment). The worst-case reports written from the studies kept on the
-workers instead of computing their 9 cases again: computing them again (the old way) took 78.5 s in the
-same conditions, more than half of a whole run.
+``--held-out`` (16 full cases: 0.95-1.24 s of CPU each, 858-1207 rows; 10 worst-case reports; 8 summary
+figures; repeats in ABBA order), measured 2026-12-17 09:18-09:23 UTC on a quiet machine (load average 1.3-1.9;
+``benchmarks/results/sweep-held-out.json``): 1 worker 34.2, 35.2, 34.9, 35.6 s, 2 workers 21.3, 20.3, 19.9,
+20.8 s - 1.70x on the medians, 1.60-1.75x per repeat (the goal of issue 19: >= 1.7x). A case's CPU time is
+1.07-1.11 s alone and 1.23-1.31 s with two workers running, one BLAS/OpenMP/Pinocchio thread per worker. The
+worst-case reports written from the studies kept on the workers instead of computing their cases again (the old
+way: 23.5 s). The machine's speed drifts (the same run took 34 s and 64 s within an hour): compare repeats whose
+cases' CPU sums agree.
 """
 
 from __future__ import annotations
