@@ -3,10 +3,22 @@
 from __future__ import annotations
 
 import os
+import signal
 
 import pytest
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _ctrl_c_as_in_a_terminal():
+    """A shell that starts the suite in the background (``pytest &``, a non-interactive script) hands it SIGINT
+    ignored, and Python then installs no KeyboardInterrupt; every process a test starts inherits the ignored
+    signal. The tests of Ctrl-C (tests/test_output_safety.py, the sweeps') need what a terminal gives: Python's
+    own handler here, the default action in the children (both measured: six of them failed under ``&``)."""
+    if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
 
 
 @pytest.fixture(scope="session", autouse=True)

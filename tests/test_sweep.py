@@ -257,6 +257,7 @@ def test_an_interrupted_sweep_resumes_and_ends_with_every_case_once(main_sweep, 
         while time.monotonic() < deadline and len(list(out.glob("cases/*/result.json"))) < 2:
             assert proc.poll() is None, proc.stderr.read().decode()
             time.sleep(0.05)
+        assert proc.poll() is None, "the sweep ended before it could be interrupted"
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=60)
     finally:
