@@ -105,7 +105,7 @@ def _code(body: str, key: str, folder: Path | None, secret: bytes) -> CodeType:
         return compile(body, f"<dynval-lagrange {name}>", "exec")
     ck = code_key(key, body)
     entry = f"lagrange-{ck[:32]}.code"
-    with contextlib.suppress(CacheUnavailable):
+    with contextlib.suppress(CacheUnavailable, OSError):  # no usable code entry: the source is compiled
         found = read_signed(folder, entry, ck, secret=secret, tag=CODE_TAG)
         if found.body is not None:
             with contextlib.suppress(Exception):  # not this Python's after all: compiled again
