@@ -40,3 +40,14 @@ def test_a_subclass_of_a_json_type_is_written_as_json_writes_it():
 
     doc = {"r": Ratio(0.5), "zero": np.array(2.5)}
     assert dumps_json(doc) == json.dumps(plain(doc), indent=2) + "\n"
+
+
+@pytest.mark.parametrize("doc", [{1: "a", "1": "b"}, {True: 1, "True": 2}, {"k": {2.5: [1], None: ()}}])
+def test_keys_that_plain_makes_equal_are_one_key_as_in_json_dumps(doc):
+    assert dumps_json(doc) == json.dumps(plain(doc), indent=2, allow_nan=False) + "\n"
+
+
+def test_a_numpy_scalar_without_a_python_type_is_refused_as_json_refuses_it():
+    for doc in (np.longdouble(1.5), [np.array(np.longdouble(1.5))], {"z": np.clongdouble(1)}):
+        with pytest.raises(TypeError, match="not JSON serializable"):
+            dumps_json(doc)

@@ -738,3 +738,13 @@ def test_table_cells_are_written_as_their_values():
     t = arrow_table(table)
     assert [t.column(n).type for n in table] == [pa.float64(), pa.int64(), pa.float64(), pa.bool_(), pa.string()]
     assert t.column("mixed").to_pylist()[:2] == [1.0, 2.5] and str(t.column("x").to_pylist()[1]) == "-0.0"
+
+
+def test_a_nested_cell_of_a_subclass_is_written_as_json():
+    """A tuple or mapping of a subclass (namedtuple, OrderedDict) is a JSON cell, as a plain one is."""
+    from collections import OrderedDict, namedtuple
+
+    from dynval.sweep.report import _cells
+
+    point = namedtuple("point", "a b")
+    assert _cells([point(1, 2), OrderedDict(b=1, a=2), 3.0, None]) == ["[1, 2]", '{"a": 2, "b": 1}', 3.0, None]

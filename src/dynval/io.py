@@ -81,8 +81,10 @@ def _encode(obj: Any, out: list[str], newline: str, step: str, nonfinite_as_null
         inner = newline + step
         sep = "{" + inner
         for k, v in obj.items():
+            if type(k) is not str:  # plain's str(k) may make two keys one: json.dumps(plain(...)) says which
+                raise _NotPlain(type(k))
             out.append(sep)
-            out.append(_STRING(k if type(k) is str else str(k)))
+            out.append(_STRING(k))
             out.append(": ")
             _encode(v, out, inner, step, nonfinite_as_null)
             sep = "," + inner
@@ -103,7 +105,10 @@ def _encode(obj: Any, out: list[str], newline: str, step: str, nonfinite_as_null
             sep = "," + inner
         out.append(newline + "]")
     elif isinstance(obj, np.generic):
-        _encode(obj.item(), out, newline, step, nonfinite_as_null)
+        item = obj.item()
+        if isinstance(item, np.generic):  # e.g. a longdouble, which has no Python type: json.dumps refuses it
+            raise _NotPlain(t)
+        _encode(item, out, newline, step, nonfinite_as_null)
     else:
         raise _NotPlain(t)
 

@@ -873,7 +873,7 @@ def run(robot: Robot, samples: Samples, *, settings: Settings, scenario: str) ->
             check = simulate(robot, samples, settings=settings, scenario=scenario, integrators=SERVO_CHECK)
             again = kinematic_series(robot, samples, check.q, check.v, check.a, source=source, variant="",
                                      defined=check.defined, a_defined=a_ok, why=check.why_undefined)
-            targets = servo_checked(targets, series, again, beyond)
+            targets = servo_checked(targets, series, again, beyond, absolute=settings.tolerance.for_unit)
     return series + [dataclasses.replace(s, informational=why) for s in targets] if why else series + targets
 
 
@@ -985,12 +985,15 @@ def _beyond(own: list[Series], target: Series, settings: Settings) -> bool:
     return bool(np.isfinite(err)) and err > bar
 
 
-def servo_checked(plan: list[Series], own: list[Series], again: list[Series], beyond: set[str]) -> list[Series]:
+def servo_checked(plan: list[Series], own: list[Series], again: list[Series], beyond: set[str], *,
+                  absolute: Callable[[str], float]) -> list[Series]:
     """The judged servo's targets whose quantity is in ``beyond`` (rows that leave their bar): each bar widened to
     :data:`REPLAY_MARGIN` times the integrator's global error, estimated as the largest difference from a second
     run at :data:`SERVO_CHECK` (as the replay's, :func:`replay_error_bar`), where that is larger; the note says
     which. An engine that is wrong makes both runs leave the plan alike: their difference stays small and the
-    row still fails. The other targets are returned as they are.
+    row still fails; so does one whose estimate exceeds :data:`REPLAY_RESOLUTION` of the plan's size (two runs
+    that far apart do not resolve the motion: no bar is given). ``absolute(unit)``: the study's absolute
+    tolerance, below which no bar is needed. The other targets are returned as they are.
 
     Measured: Valkyrie (58 joints, a 3 s quintic of 31 samples): eps of three joints 1.03-1.21e-6 of their scale
     from the plan at LSODA rtol 1e-10, where the bar is 1e-6 of it; the second run puts the integrator's error
@@ -1011,9 +1014,13 @@ def servo_checked(plan: list[Series], own: list[Series], again: list[Series], be
         how = (f"{target.row_note}; " if target.row_note else "") + (
             f"the servo's integration error, estimated as the largest difference from a second run ({method} at "
             f"rtol {rtol:g}, atol {atol:g}), is {est:.3g} {target.unit}")
-        if not np.isfinite(bar) or bar <= (target.tolerance or 0.0):  # not the integrator's: the bar stays
-            out.append(dataclasses.replace(target, row_note=f"{how}, within the row's tolerance: what is beyond it "
-                                                            "is not the integrator's"))
+        size = float(np.max(np.abs(target.values[target.defined]))) if np.any(target.defined) else 0.0
+        if not np.isfinite(bar) or bar > REPLAY_RESOLUTION * size:  # the runs do not resolve the motion
+            out.append(dataclasses.replace(target, row_note=f"{how}, more than {REPLAY_RESOLUTION / REPLAY_MARGIN:g} "
+                                                            "of the plan's size: no bar is given for it"))
+            continue
+        if bar <= max(target.tolerance or 0.0, absolute(target.unit)):  # the row's tolerance stays
+            out.append(dataclasses.replace(target, row_note=f"{how}: no wider than the row's tolerance, which stays"))
             continue
         out.append(dataclasses.replace(target, tolerance=bar, row_note=(
             f"{how}: the row's tolerance is {REPLAY_MARGIN:g} x that estimate ({bar:.3g} {target.unit})")))

@@ -82,7 +82,7 @@ _NESTED = (list, tuple, dict)
 
 def _cells(values: list) -> list:
     """The values with each list, tuple or mapping written as sorted JSON (a table cell holds a scalar)."""
-    if not set(map(type, values)) & set(_NESTED):
+    if not any(issubclass(kind, _NESTED) for kind in set(map(type, values))):
         return values
     return [json.dumps(v, sort_keys=True) if isinstance(v, _NESTED) else v for v in values]
 
@@ -96,10 +96,11 @@ def metrics_records(cases: Sequence[Case], results: Mapping[str, Mapping[str, An
     """The metrics table (module docstring), column by column: one row per result row of each ``ok`` case, in
     case index order, then the rows' own key order."""
     params = param_columns(cases)
+    head = ["case_index", "case_key", "case_id", *(f"case_{p}" for p in params)]
+    # a row's own key that is a head column's name would make two columns of one name: the head's is kept
     extra = sorted({k for c in cases for r in results.get(c.id, {}).get("rows", []) for k in r
-                    if k not in ROW_FIELDS})
-    table: Table = {name: [] for name in ["case_index", "case_key", "case_id", *(f"case_{p}" for p in params),
-                                          *ROW_FIELDS, *extra]}
+                    if k not in ROW_FIELDS and k not in head})
+    table: Table = {name: [] for name in [*head, *ROW_FIELDS, *extra]}
     for c in sorted(cases, key=lambda c: c.index):
         doc = results.get(c.id)
         if doc is None or doc.get("status") != "ok":
