@@ -80,13 +80,17 @@ def runs(request, tmp_path_factory, previous_report):
                 if getattr(item, "originalname", "") == "test_bad_input_is_refused_in_one_line"
                 and hasattr(item, "callspec")}
 
+    # read here, before the threads start: pytest sets and removes PYTEST_CURRENT_TEST in os.environ while they
+    # run, and a thread iterating os.environ then met a KeyError (seen once in a full suite run)
+    env = _clean_env()
+
     def run_case(entry):
         tmp = tmp_path_factory.mktemp(entry["_id"][:40])
         work, places, token = _scratch(tmp, entry, previous_report)
         before = _snapshot(work)
         args = [a.format(**places) for a in entry["command"].split()]
         proc = subprocess.run([sys.executable, "-m", "dynval", *args], cwd=work, capture_output=True, text=True,
-                              timeout=300, env=_clean_env())
+                              timeout=300, env=env)
         return work, before, token, proc
 
     pool = ThreadPoolExecutor(max_workers=max(2, min(4, os.cpu_count() or 2)))

@@ -177,7 +177,7 @@ def _snapshot(root: Path) -> dict[str, bytes | str | None]:
     return out
 
 
-def _run(entry: dict, tmp: Path, previous: Path):
+def _run(entry: dict, tmp: Path, previous: Path, base_env: dict[str, str]):
     work = tmp / "work"
     work.mkdir()
     token = "SECRET-" + secrets.token_hex(16)
@@ -190,7 +190,7 @@ def _run(entry: dict, tmp: Path, previous: Path):
         places["file"] = entry["file"]
     if entry.get("setup"):
         SETUPS[entry["setup"]](work, places)
-    env = {k: v for k, v in os.environ.items() if not k.startswith("DYNVAL_")}
+    env = dict(base_env)
     env.update(PYTHONDONTWRITEBYTECODE="1", DYNVAL_CACHE=places["cache"], XDG_CONFIG_HOME=str(tmp / "config"))
     for name, value in (entry.get("env") or {}).items():
         if value is None:
@@ -209,8 +209,11 @@ def _run(entry: dict, tmp: Path, previous: Path):
 def runs(request, tmp_path_factory, previous_report):
     selected = {item.callspec.params["entry"]["_id"] for item in request.session.items
                 if getattr(item, "originalname", "") == "test_round2_case" and hasattr(item, "callspec")}
+    # os.environ read here, not in the threads: pytest sets and removes PYTEST_CURRENT_TEST while they run (a
+    # thread iterating os.environ then meets a KeyError, seen once in tests/test_bad_inputs.py)
+    base_env = {k: v for k, v in os.environ.items() if not k.startswith("DYNVAL_")}
     pool = ThreadPoolExecutor(max_workers=max(2, min(4, os.cpu_count() or 2)))
-    futures = {e["_id"]: pool.submit(_run, e, tmp_path_factory.mktemp(e["_id"][:40]), previous_report)
+    futures = {e["_id"]: pool.submit(_run, e, tmp_path_factory.mktemp(e["_id"][:40]), previous_report, base_env)
                for e in MANIFEST if e["_id"] in selected}
     yield futures
     pool.shutdown(wait=True, cancel_futures=True)
