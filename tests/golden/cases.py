@@ -7,8 +7,10 @@ installs only ``.[test]``), without figures, and the ``versions`` block is not c
 
 from __future__ import annotations
 
+import functools
 import gzip
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -31,10 +33,39 @@ for robot in ("ur5", "panda"):
 _RUNNER = "import sys; sys.modules['mujoco'] = None; from dynval.cli import main; sys.exit(main(sys.argv[1:]))"
 
 
-def run_case(name: str, out: Path) -> tuple[int, str]:
-    """Run one case into ``out`` (a new folder); the process's exit code and the end of its stderr."""
+@functools.lru_cache(maxsize=1)
+def _kernel_variables() -> tuple[tuple[str, str], ...]:
+    import platform
+
+    if platform.machine().lower() not in ("x86_64", "amd64"):
+        return ()
+    check = [sys.executable, "-c", "from numpy._core._multiarray_umath import __cpu_features__ as f; "
+             "print(int(bool(f.get('X86_V4'))))"]
+    avx512 = subprocess.run(check, capture_output=True, text=True).stdout.strip() == "1"
+    return (("OPENBLAS_CORETYPE", "Haswell"),) + ((("NPY_DISABLE_CPU_FEATURES", "X86_V4"),) if avx512 else ())
+
+
+def kernel_environment() -> dict[str, str]:
+    """The environment that makes the cases' last digits the same on every x86-64 machine with AVX2.
+
+    numpy and OpenBLAS pick their SIMD kernels at run time by CPU: on a machine with AVX-512, numpy's sin,
+    cos, exp (its X86_V4 kernels) and OpenBLAS's SkylakeX dot products round some results one unit in
+    the last place differently from the AVX2 ones, and an integrator turns that into differences in the
+    7th significant digit of a drift. The golden copies were made with the AVX2 kernels, so the cases
+    run with the AVX-512 ones disabled (NPY_DISABLE_CPU_FEATURES, where this numpy has them; and
+    OPENBLAS_CORETYPE=Haswell, OpenBLAS's AVX2 kernels). A user's report is deterministic on one machine;
+    across CPUs its last digits may differ unless the same two variables are set.
+    """
+    return {**os.environ, **dict(_kernel_variables())}
+
+
+def run_case(name: str, out: Path, *, env: dict[str, str] | None = None) -> tuple[int, str]:
+    """Run one case into ``out`` (a new folder); the process's exit code and the end of its stderr.
+
+    ``env``: the process's environment (default :func:`kernel_environment`)."""
     argv = CASES[name] + ["--out", str(out), "--no-figures"]
-    done = subprocess.run([sys.executable, "-c", _RUNNER, *argv], cwd=HERE, capture_output=True, text=True)
+    done = subprocess.run([sys.executable, "-c", _RUNNER, *argv], cwd=HERE, capture_output=True, text=True,
+                          env=kernel_environment() if env is None else env)
     return done.returncode, done.stderr[-2000:]
 
 
