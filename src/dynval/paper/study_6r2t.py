@@ -213,7 +213,7 @@ def findings(study: Study, case: PaperCase = PAPER) -> tuple[list[str], dict[str
                              "success": rep.success}
         lines.append(f"6R2T forward replay (`constraint`, rows xC/yC against `plan`): the exact path's "
                      "constraint-ID forces F3(t), F4(t) applied open loop by pin.constraintDynamics (A and B passive, "
-                     "proximal solver for the planar pins' zero rows), integrated with solve_ivp DOP853 (rtol 1e-10, "
+                     "proximal solver for the planar pins' zero rows), integrated by DOP853 (solve_ivp's scheme; rtol 1e-10, "
                      f"atol 1e-12) on each run of the path from its exact start state, with {rep.baumgarte.describe()}: "
                      f"C stays within {_fmt(rep.max_c_drift)} m of the path and the loop-closure drift stays below "
                      f"{_fmt(rep.max_closure_drift)} m.")

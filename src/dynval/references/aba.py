@@ -1,5 +1,6 @@
-"""Forward dynamics: Pinocchio's ABA integrated in five named scenarios (scipy's ``solve_ivp``; the
-shooting replay by a batched fixed-step Runge-Kutta scheme).
+"""Forward dynamics: Pinocchio's ABA integrated in five named scenarios (DOP853 as scipy's ``solve_ivp``
+steps it, :mod:`dynval.references.dop853`, and scipy's LSODA; the shooting replay by a batched fixed-step
+Runge-Kutta scheme).
 
 One implementation, the scenario as a parameter (:func:`run`); the registry's ``aba-replay``,
 ``aba-shooting``, ``aba-paper-torques``, ``aba-free-coast`` and ``aba-servo`` are :func:`reference` of a
@@ -11,9 +12,11 @@ origin) as its generalized force J^T F - the same as RNEA's ``fext`` on the fram
 :class:`Arm`). Continuous joints (q holds (cos, sin), nq > nv) are integrated on the configuration
 manifold: the state is the displacement from a piece's start, q = integrate(q_start, dq), and the servo's
 errors are Pinocchio's ``difference`` (:class:`Chart`). A model with ``<mimic>`` joints, which Pinocchio's
-ABA does not take, solves M a = tau - h instead. Integrator: scipy's ``solve_ivp`` with the method and tolerances of :data:`INTEGRATORS`
-(DOP853 at rtol 1e-10, atol 1e-12; the servo's smooth runs LSODA at the same tolerances, its held
-intervals DOP853 at rtol 1e-8, atol 1e-10), output at the sample times. Where a torque is discontinuous
+ABA does not take, solves M a = tau - h instead. Integrators (:func:`solve_piece`), with the methods and
+tolerances of :data:`INTEGRATORS`: DOP853 at rtol 1e-10, atol 1e-12 (:func:`dynval.references.dop853.solve`:
+solve_ivp's steps and numbers, bit for bit, without solve_ivp's per-step cost); the servo's smooth runs
+scipy's ``solve_ivp`` LSODA at the same tolerances, its held intervals DOP853 at rtol 1e-8, atol 1e-10;
+output at the sample times. Where a torque is discontinuous
 (a segment boundary, a held torque changing at a sample) the integration is restarted there, so the
 integrator never steps across a jump.
 
@@ -116,7 +119,7 @@ from .rnea import joint_torques
 
 SCENARIOS = ("replay", "shooting", "paper-torques", "free-coast", "servo")
 
-#: scipy ``solve_ivp`` (method, rtol, atol) per scenario and kind of piece (atol on q in rad, v in rad/s):
+#: The integrator (method, rtol, atol; :func:`solve_piece`) per scenario and kind of piece (atol on q in rad, v in rad/s):
 #: ``smooth`` = a segment of a continuous motion or a coast, ``held`` = one sample interval under a held
 #: torque or set-point. The servo's closed loop is mildly stiff (with gains diag(M)*omega_n^2 the coupled
 #: loop frequencies are up to ~2.3*omega_n on the paper's arm), where LSODA (switching to BDF) needs a
@@ -172,9 +175,9 @@ Torque = Callable[[float, np.ndarray, np.ndarray], np.ndarray]
 
 #: What the report says about the forward-dynamics references (the paper's study prints them).
 REPORT_NOTES = (
-    "Forward dynamics (`aba-*`): Pinocchio's ABA with gravity and the load at C, integrated by scipy's "
-    "solve_ivp (DOP853, rtol 1e-10, atol 1e-12; the servo: LSODA at the same tolerances on smooth runs, "
-    "DOP853 at rtol 1e-8, atol 1e-10 on held intervals), restarted wherever the "
+    "Forward dynamics (`aba-*`): Pinocchio's ABA with gravity and the load at C, integrated by DOP853 "
+    "(scipy solve_ivp's scheme and step control, rtol 1e-10, atol 1e-12; the servo: scipy's LSODA at the same "
+    "tolerances on smooth runs, DOP853 at rtol 1e-8, atol 1e-10 on held intervals), restarted wherever the "
     "torque jumps. omega, eps are the ABSOLUTE link speeds (as the methods' omega^D); eps at a sample is the "
     "acceleration under the torque acting up to it.",
     "`aba-replay` (on `exact` only): the exact path's RNEA torque evaluated at the integrator's t, open loop, "
@@ -340,6 +343,21 @@ class Simulation:
     why_undefined: str = ""
 
 
+def solve_piece(rhs: Callable[[float, np.ndarray], np.ndarray], t0: float, t1: float, y0: np.ndarray, *,
+                method: str, rtol: float, atol: float, t_eval: np.ndarray | None, first_step: float | None = None):
+    """One run of an integrator from t0 to t1 (s): ``DOP853`` by :func:`dynval.references.dop853.solve`
+    (solve_ivp's steps and numbers, without importing scipy.integrate), any other ``method`` by scipy's
+    ``solve_ivp``. The result has solve_ivp's fields ``t``, ``y``, ``status``, ``message``."""
+    if method == "DOP853":
+        from .dop853 import solve
+
+        return solve(rhs, t0, t1, y0, rtol=rtol, atol=atol, t_eval=t_eval, first_step=first_step)
+    from scipy.integrate import solve_ivp
+
+    options = {} if first_step is None else {"first_step": first_step}
+    return solve_ivp(rhs, (t0, t1), y0, method=method, rtol=rtol, atol=atol, t_eval=t_eval, **options)
+
+
 def integrate(arm: Arm, pieces: Sequence[Piece], t: np.ndarray, nv: int,
               integrators: dict[str, tuple[str, float, float]]) -> Simulation:
     """Integrate the pieces in order (``integrators[piece.kind]`` = solve_ivp's method, rtol, atol); the
@@ -352,8 +370,6 @@ def integrate(arm: Arm, pieces: Sequence[Piece], t: np.ndarray, nv: int,
     and hands its last step size on as the next piece's first step; others use dense output at the
     sample times.
     """
-    from scipy.integrate import solve_ivp
-
     budget = EVALUATIONS.value()
     spent = 0
     n = len(t)
@@ -385,7 +401,7 @@ def integrate(arm: Arm, pieces: Sequence[Piece], t: np.ndarray, nv: int,
                     raise _Budget(time)
                 qq, vv = point(state[:nv]), state[nv:]
                 acc = arm.accel(qq, vv, torque(time, qq, vv))
-                if not np.all(np.isfinite(acc)):  # scipy's step control would loop on NaN: stop here
+                if not np.isfinite(acc).all():  # scipy's step control would loop on NaN: stop here
                     raise _NotFinite(time)
                 return np.concatenate((vv, acc))
 
@@ -393,15 +409,15 @@ def integrate(arm: Arm, pieces: Sequence[Piece], t: np.ndarray, nv: int,
 
             span = abs(piece.t1 - piece.t0)
             end_only = len(ks) == 1 and t[ks[0]] == piece.t1
-            options = {"first_step": min(step, span)} if step else {}
             y0 = y if base is None else np.concatenate((np.zeros(nv), y[nq:]))
             between = f"the integrator ({method}) failed between t = {piece.t0:.6g} s and {piece.t1:.6g} s"
             try:  # the solver's own warnings (LSODA's, numpy's on a diverging state) end the piece, said in why
                 with warnings.catch_warnings(record=True) as heard, \
                         np.errstate(over="warn", invalid="warn", divide="warn", under="ignore"):
                     warnings.simplefilter("always")
-                    sol = solve_ivp(rhs, (piece.t0, piece.t1), y0, method=method, rtol=rtol, atol=atol,
-                                    t_eval=None if end_only else t[ks], **options)
+                    sol = solve_piece(rhs, piece.t0, piece.t1, y0, method=method, rtol=rtol, atol=atol,
+                                      t_eval=None if end_only else t[ks],
+                                      first_step=min(step, span) if step else None)
             except _NotFinite as exc:
                 why = f"{between}: the state's derivative is not finite at t = {exc.args[0]:.6g} s"
                 break
@@ -788,8 +804,8 @@ def simulate(robot: Robot, samples: Samples, *, settings: Settings, scenario: st
              integrators: dict[str, tuple[str, float, float]] | None = None) -> Simulation | None:
     """The scenario's motion at the samples (relative coordinates), or None where it has none (see module).
 
-    ``integrators``: solve_ivp's (method, rtol, atol) per kind of piece instead of :data:`INTEGRATORS`'
-    (the replay's error estimate runs with :data:`REPLAY_CHECK`).
+    ``integrators``: the integrators' (method, rtol, atol; :func:`solve_piece`) per kind of piece instead of
+    :data:`INTEGRATORS`' (the replay's error estimate runs with :data:`REPLAY_CHECK`).
     """
     if scenario not in SCENARIOS:
         raise SettingsError(f"unknown ABA scenario {scenario!r}: choose {', '.join(SCENARIOS)}", scenario=scenario)

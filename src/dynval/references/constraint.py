@@ -23,8 +23,8 @@ Forward (samples that carry their exact motion between samples, ``Samples.motion
 sampling of the paper's path on the 6R2T arm): the inverse-dynamics forces of the exact motion,
 evaluated at the solver's time t (continuous, not held between samples), applied
 open-loop by ``pin.constraintDynamics`` (proximal solver; Baumgarte stabilisation
-:class:`dynval.closures.Baumgarte`), integrated with scipy's ``solve_ivp`` (DOP853, rtol 1e-10,
-atol 1e-12) on each straight run of the path from its exact start state. Series ``xC``, ``yC`` of
+:class:`dynval.closures.Baumgarte`), integrated by DOP853 (:mod:`dynval.references.dop853`: solve_ivp's
+scheme and numbers; rtol 1e-10, atol 1e-12) on each straight run of the path from its exact start state. Series ``xC``, ``yC`` of
 the simulated motion, with their targets (source ``plan``, variant ``path``: the planned C), which the
 study turns into drift rows; :func:`forward_replay` also returns the closure drift (max |residual|,
 m), which the 6R2T report states.
@@ -168,7 +168,7 @@ class ReplayResult:
         c: (N, 2) simulated end point (m); c_plan: (N, 2) planned end point (m).
         closure_drift: (N,) max |closure residual| (m) at each sample. max_closure_drift: its max (m).
         max_c_drift: max |C - C_plan| (m). baumgarte: the stabilisation used. nfev: right-hand sides.
-        success: the integrator reached the end of every run; message: its messages.
+        success: the integrator reached the end of every run; message: its failure messages ("" when none).
     """
 
     k: np.ndarray
@@ -199,7 +199,7 @@ def forward_replay(robot: Robot, samples: Samples, *, settings: Settings, baumga
     Raises:
         NotApplicableError: no continuous motion in the samples.
     """
-    from scipy.integrate import solve_ivp
+    from .dop853 import solve
 
     motion = samples.motion
     if motion is None or not hasattr(motion, "state"):
@@ -235,12 +235,12 @@ def forward_replay(robot: Robot, samples: Samples, *, settings: Settings, baumga
         sel = (k_all > k0) & (k_all <= k1) & ~done
         if seg == 0:
             sel |= k_all == k0
-        sol = solve_ivp(rhs, (t0, t1), np.concatenate([q0, v0]), method="DOP853", t_eval=t_all[sel], rtol=rtol,
-                        atol=atol)
-        nfev += int(sol.nfev)
-        ok &= bool(sol.success)
-        messages.append(str(sol.message))
-        if sol.success:
+        sol = solve(rhs, t0, t1, np.concatenate([q0, v0]), t_eval=t_all[sel], rtol=rtol, atol=atol)
+        nfev += sol.nfev
+        ok &= sol.status == 0
+        if sol.message:
+            messages.append(sol.message)
+        if sol.status == 0:
             q_out[sel] = sol.y[:nq].T
             done |= sel
     drift = np.array([np.max(np.abs(loop.residual(q))) for q in q_out])

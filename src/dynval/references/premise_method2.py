@@ -12,8 +12,8 @@ Decisions (stated in the report):
   sampling (for ``paper-fd`` omega_1 = FV*(phi_1 - phi_0), for ``exact`` the path's exact speed),
   since ``paper-fd`` starts from a standstill the path does not have. Earlier samples (k = 0) are
   reached by integrating backwards from k = 1.
-* Integrator: scipy ``solve_ivp``, DOP853, rtol = :data:`RTOL`, atol = :data:`ATOL`, evaluated at the
-  sample times.
+* Integrator: DOP853 as scipy's ``solve_ivp`` steps it (:func:`dynval.references.dop853.solve`),
+  rtol = :data:`RTOL`, atol = :data:`ATOL`, evaluated at the sample times.
 * Singularity: det E = A1*B2*sin(phi2 - phi1) vanishes where the arm is stretched or folded, which the
   free-falling centre of mass reaches in finite time. A terminal event stops the integration where
   the condition number of E exceeds :data:`COND_MAX`; the samples beyond are undefined and
@@ -56,7 +56,7 @@ START_INDEX = 1
 
 #: What the report states about this premise.
 REPORT_NOTES = (
-    f"Method 2's premise (`premise`, series variant `method2`): eq. 3 integrated by solve_ivp ({METHOD}, "
+    f"Method 2's premise (`premise`, series variant `method2`): eq. 3 integrated by {METHOD} (solve_ivp's scheme, "
     f"rtol {RTOL:g}, atol {ATOL:g}) from each sampling's own state at k = {START_INDEX} (backwards to k = 0); it "
     f"stops where the condition number of eq. 3's matrix exceeds {COND_MAX:g}, and the samples after are undefined.",
 )
@@ -113,16 +113,16 @@ def _rhs_factory(a1: float, b2: float, g: float):
 
 
 def _leg(rhs, event, y0: np.ndarray, t0: float, t_eval: np.ndarray):
-    from scipy.integrate import solve_ivp
-
     """One integration leg: (states at the reached t_eval (M, 4), t_stop or None, state at t_stop, message)."""
+    from .dop853 import solve
+
     if len(t_eval) == 0:
         return np.empty((0, 4)), None, None, ""
-    sol = solve_ivp(rhs, (t0, float(t_eval[-1])), y0, method=METHOD, t_eval=t_eval, rtol=RTOL, atol=ATOL,
-                    events=event)
-    y = np.asarray(sol.y, dtype=float).reshape(len(y0), -1).T  # scipy gives [] when no t_eval was reached
+    sol = solve(rhs, t0, float(t_eval[-1]), y0, t_eval=t_eval, rtol=RTOL, atol=ATOL, event=event,
+                event_direction=event.direction)
+    y = sol.y.T
     if sol.status == 1:
-        return y, float(sol.t_events[0][0]), np.asarray(sol.y_events[0][0]), SINGULAR
+        return y, sol.t_event, sol.y_event, SINGULAR
     if sol.status != 0:
         y_last = y[-1] if len(y) else y0
         t_last = float(sol.t[-1]) if len(sol.t) else t0
