@@ -112,6 +112,7 @@ class Partial(list):
 #: size. It matters only from scales of 1e7 up, where the default 1e-6 absolute tolerance is below it, or where
 #: a user's tolerance asks for less than float64 holds (2e-9 N on the 6R2T's forces of ~1e4 N is still above it).
 ROUNDOFF = 1e-13
+_TINY = float(np.finfo(float).tiny)
 
 
 @dataclass(frozen=True)
@@ -248,8 +249,8 @@ def compare(method: Series, reference: Series, tolerance: Tolerance | None = Non
     tolerance = tolerance or Tolerance()
     if method.quantity != reference.quantity or method.coordinates != reference.coordinates:
         raise ValueError(f"cannot compare {method.key} with {reference.key}")
-    if len(method.k) == len(reference.k) and np.array_equal(method.k, reference.k) and \
-            (len(method.k) < 2 or bool(np.all(method.k[1:] > method.k[:-1]))):
+    if len(method.k) == len(reference.k) and bool((method.k == reference.k).all()) and \
+            (len(method.k) < 2 or bool((method.k[1:] > method.k[:-1]).all())):
         common = method.k  # the same samples (the usual case): what intersect1d gives, without sorting
         im = ir = np.arange(len(common))
     else:
@@ -262,7 +263,7 @@ def compare(method: Series, reference: Series, tolerance: Tolerance | None = Non
     if isinstance(scale, str):
         values = reference.values[reference.defined]
         scale = float(np.max(np.abs(values))) if len(values) else None
-    if scale is not None and not (np.isfinite(scale) and scale >= np.finfo(float).tiny):
+    if scale is not None and not (np.isfinite(scale) and scale >= _TINY):
         scale = None  # none, or subnormal: a quantity that is zero to within float64 (no relative error exists)
     own = [float(s.tolerance) for s in (method, reference) if s.tolerance is not None]
     tol = max([tolerance.for_unit(method.unit), *own])  # a series' own error bar never tightens the study's
@@ -271,28 +272,28 @@ def compare(method: Series, reference: Series, tolerance: Tolerance | None = Non
     rel_tol = (None if scale is None or tolerance.relative is None
                else max([float(tolerance.relative), *(b / scale for b in own)]))
     informational = "; ".join(dict.fromkeys(s.informational for s in (method, reference) if s.informational))
-    undefined = tuple(int(k) for k in common[~both])
+    undefined = tuple(common[~both].astype(np.int64, copy=False).tolist())
     notes = [note] if note else []
     notes += [s.row_note for s in (method, reference) if s.row_note]
     why = "; ".join(dict.fromkeys(s for s in (method.why_undefined, reference.why_undefined) if s))
     if undefined and why:
         notes.append(why)
-    if np.any(overflow):
+    if overflow.any():
         notes.append("the difference overflows a double at k = " + ", ".join(str(int(k)) for k in common[overflow]))
     judged = dict(kind=kind, scale=scale, rel_tolerance=rel_tol, informational=informational)
-    if not np.any(both):
+    if not both.any():
         return Row(method.quantity, method.unit, method.source, method.variant, reference.source,
                    reference.sampling, method.coordinates, None, None, None, None, tol, "undefined", 0,
                    undefined, None, "; ".join(notes), **judged)
     err = diff[both]
     ks = common[both]
     abs_err = np.abs(err)
-    i = int(np.argmax(abs_err))
+    i = int(abs_err.argmax())
     max_abs = float(abs_err[i])
     rel = max_abs / scale if scale is not None else None
     if rel is not None and not np.isfinite(rel):
         rel = None
-    rms = max_abs * float(np.sqrt(np.mean((abs_err / max_abs) ** 2))) if max_abs > 0 else 0.0
+    rms = max_abs * float(np.sqrt(((abs_err / max_abs) ** 2).mean())) if max_abs > 0 else 0.0
     within = max_abs <= tol and (rel_tol is None or (rel is not None and rel <= rel_tol))
     verdict_defined = "pass" if within else "fail"
     verdict = "undefined" if undefined else verdict_defined
