@@ -10,7 +10,7 @@ import ast
 import numpy as np
 import sympy
 
-from dynval.references.lagrange.codegen import _Printer
+from dynval.references.lagrange.codegen import _UFUNCS, _Printer
 from dynval.references.lagrange.symbolic import _Graph
 
 
@@ -38,14 +38,16 @@ def one_node_per_line(G, outputs):
 
 
 def printed(G, outputs):
-    ops, assigned, used = _Printer(G).program([(f"out[{i}]", e) for i, e in enumerate(outputs)])
+    lines, used = _Printer(G).program([(f"out[{i}]", e) for i, e in enumerate(outputs)])
     assert used <= {"a", "b", "c", "d"}
-    return "def f(a, b, c, d, out):\n" + "\n".join(ops + assigned) + "\n"
+    return "def f(a, b, c, d, out):\n    N = len(a)\n" + "\n".join(lines) + "\n"
 
 
 def operations(source: str) -> int:
-    """Floating-point operations a program performs (binary and unary operators)."""
-    return sum(isinstance(n, (ast.BinOp, ast.UnaryOp)) for n in ast.walk(ast.parse(source)))
+    """Floating-point operations a program performs (binary and unary operators, calls of the printer's numpy
+    functions)."""
+    return sum(isinstance(n, (ast.BinOp, ast.UnaryOp)) or isinstance(n, ast.Call) and isinstance(n.func, ast.Name)
+               and n.func.id in _UFUNCS.values() for n in ast.walk(ast.parse(source)))
 
 
 def random_graph(rng, n_nodes=60, n_out=25):
@@ -79,7 +81,7 @@ def test_printed_program_has_the_bits_of_the_node_per_line_program():
     before = after = 0
     for _ in range(12):
         G, outputs = random_graph(rng)
-        ns_ref, ns_new = {}, {}
+        ns_ref, ns_new = {}, {"np": np}
         exec(one_node_per_line(G, outputs), ns_ref)  # noqa: S102 - code printed here
         exec(printed(G, outputs), ns_new)  # noqa: S102
         want = np.zeros((len(outputs), inputs.shape[1]))

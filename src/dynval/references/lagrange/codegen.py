@@ -29,6 +29,9 @@ def generate_source(tree: Tree, *, key: str = "", points: tuple[str, ...] = ()) 
     link axes -> world), Jacobian J = dP/dq (N, np, 3, n; m/rad or m/m) and the convective acceleration
     A = d^2 P/dt^2 at qdd = 0 (N, np, 3, m/s^2; the point's acceleration is ``J qdd + A``), all exact
     derivatives of the graph (d/dq_k node by node, d/dt twice along the motion), no cross products.
+
+    The functions compute with the samples last (each input column copied into a contiguous row, each output
+    a row of an array (..., N): :class:`_Printer`) and return views (N, ...) of those arrays.
     """
     G = _Graph()
     sp = G.sp
@@ -153,39 +156,44 @@ def generate_source(tree: Tree, *, key: str = "", points: tuple[str, ...] = ()) 
 
     def unpack(used: set[str], with_qd: bool) -> list[str]:
         out = ["    N = len(c)"]
-        for i in range(n):
-            for name, arr in ((f"c{i}", "c"), (f"s{i}", "s"), (f"x{i}", "x")):
-                if name in used:
-                    out.append(f"    {name} = {arr}[:, {i}]")
-            if with_qd and f"qd{i}" in used:
-                out.append(f"    qd{i} = qd[:, {i}]")
+        names = [(f"{arr}{i}", arr, i) for i in range(n) for arr in ("c", "s", "x") + (("qd",) if with_qd else ())]
+        for arr in dict.fromkeys(arr for name, arr, _ in names if name in used):  # rows: contiguous per input
+            out.append(f"    {arr}T = {arr}.T.copy()")
+        out += [f"    {name} = {arr}T[{i}]" for name, arr, i in names if name in used]
         for a, name in enumerate(("gx", "gy", "gz")):
             if name in used:
                 out.append(f"    {name} = float(g[{a}])")
         return out
 
-    def body(outputs: list[tuple[str, Any]], with_qd: bool, allocate: list[str]) -> list[str]:
-        code, assigned, used = _Printer(G).program(outputs)
-        return unpack(used, with_qd) + code + allocate + assigned
+    def body(outputs: list[tuple[str, Any]], with_qd: bool, arrays: dict[str, tuple[int, ...]],
+             mirrors: dict[str, list[str]] | None = None) -> list[str]:
+        """The function body: ``arrays`` (name -> shape per sample) are computed as ``<name>T`` (shape, N) and
+        returned, in order, as views (N, shape) (:func:`dynval.references.lagrange.model._by_blocks` gathers
+        them into C-ordered arrays)."""
+        code, used = _Printer(G).program(outputs, mirrors)
+        allocate = [f"    {name}T = np.zeros(({', '.join(map(str, shape))}, N))" for name, shape in arrays.items()]
+        back = [f"{name}T.transpose({len(shape)}, {', '.join(map(str, range(len(shape))))})" if len(shape) > 1
+                else f"{name}T.T" for name, shape in arrays.items()]
+        return unpack(used, with_qd) + allocate + code + [f"    return {', '.join(back)}"]
 
-    outs = []
+    outs, mirrors = [], {}
     for a in range(n):
         for b in range(a, n):
-            outs.append((f"M[:, {a}, {b}]" if a == b else f"M[:, {a}, {b}] = M[:, {b}, {a}]", M(a, b)))
-        outs += [(f"Cqd[:, {a}]", cqd[a]), (f"G[:, {a}]", grav[a])]
+            outs.append((f"MT[{a}, {b}]", M(a, b)))
+            if a != b:
+                mirrors[f"MT[{a}, {b}]"] = [f"MT[{b}, {a}]"]
+        outs += [(f"CqdT[{a}]", cqd[a]), (f"GT[{a}]", grav[a])]
     lines += ["def dynamics(c, s, x, qd, g):",
               '    """(M (N, n, n), C qd (N, n), g(q) (N, n)) at the samples (see generate_source)."""']
-    lines += body(outs, True, [f"    M = np.zeros((N, {n}, {n}))", f"    Cqd = np.zeros((N, {n}))",
-                               f"    G = np.zeros((N, {n}))"])
-    lines += ["    return M, Cqd, G", ""]
-    kin = [(f"P[:, {i}, {a}]", frames[link][1][a]) for i, link in enumerate(tree.links) for a in range(3)]
-    kin += [(f"{arr}[:, {k}, {a}]", vec[a]) for k in range(n) for a in range(3)
+    lines += body(outs, True, {"M": (n, n), "Cqd": (n,), "G": (n,)}, mirrors)
+    lines += [""]
+    kin = [(f"PT[{i}, {a}]", frames[link][1][a]) for i, link in enumerate(tree.links) for a in range(3)]
+    kin += [(f"{arr}T[{k}, {a}]", vec[a]) for k in range(n) for a in range(3)
             for arr, vec in (("Z", axes[k][0]), ("O", axes[k][1]))]
     lines += ["def kinematics(c, s, x):",
               '    """Link origins P (N, links, 3), coordinate axes Z and joint origins O (N, n, 3), world, m."""']
-    lines += body(kin, False, [f"    P = np.zeros((N, {len(tree.links)}, 3))", f"    Z = np.zeros((N, {n}, 3))",
-                               f"    O = np.zeros((N, {n}, 3))"])
-    lines += ["    return P, Z, O", "", f"LINKS = {list(tree.links)!r}", f"CHAINS = {chains!r}",
+    lines += body(kin, False, {"P": (len(tree.links), 3), "Z": (n, 3), "O": (n, 3)})
+    lines += ["", f"LINKS = {list(tree.links)!r}", f"CHAINS = {chains!r}",
               f"POINTS = {list(points)!r}"]
     if points:
         lines += [""] + _points_source(G, frames, points, n, body)
@@ -200,19 +208,17 @@ def _points_source(G: _Graph, frames: dict, points: tuple[str, ...], n: int, bod
         R, p, _ = frames[link]
         for a in range(3):
             pa = p[a]
-            outputs.append((f"P[:, {i}, {a}]", pa))
+            outputs.append((f"PT[{i}, {a}]", pa))
             for b in range(3):
-                outputs.append((f"R[:, {i}, {a}, {b}]", R[a][b]))
+                outputs.append((f"RT[{i}, {a}, {b}]", R[a][b]))
             for k in range(n):
-                outputs.append((f"J[:, {i}, {a}, {k}]", G.let(G.d(pa, k))))
+                outputs.append((f"JT[{i}, {a}, {k}]", G.let(G.d(pa, k))))
             velocity = G.let(G.d(pa, TIME))  # J qd: d/dt along the motion at fixed qd
-            outputs.append((f"A[:, {i}, {a}]", G.let(G.d(velocity, TIME))))  # qd^T (d J/dq) qd
+            outputs.append((f"AT[{i}, {a}]", G.let(G.d(velocity, TIME))))  # qd^T (d J/dq) qd
     m = len(points)
     lines = ["def points(c, s, x, qd):",
              '    """Point links\' origins: P (N, np, 3), R (N, np, 3, 3), J (N, np, 3, n), A (N, np, 3); world, SI."""']
-    lines += body(outputs, True, [f"    P = np.zeros((N, {m}, 3))", f"    R = np.zeros((N, {m}, 3, 3))",
-                                  f"    J = np.zeros((N, {m}, 3, {n}))", f"    A = np.zeros((N, {m}, 3))"])
-    lines.append("    return P, R, J, A")
+    lines += body(outputs, True, {"P": (m, 3), "R": (m, 3, 3), "J": (m, 3, n), "A": (m, 3)})
     return lines
 
 
@@ -220,8 +226,11 @@ def _points_source(G: _Graph, frames: dict, points: tuple[str, ...], n: int, bod
 # Printing: the graph as a straight-line program of single floating-point operations
 # --------------------------------------------------------------------------------------------------
 
-#: Operations nested in one expression at most (Python's parser refuses ~200 nested parentheses).
-_INLINE_DEPTH = 40
+#: The numpy functions the printed program calls (each with its result array as last argument; ``**k``, k > 2, is
+#: ``_pow(x, k, out)``, what numpy's ``x**k`` calls).
+_UFUNCS = {"+": "_add", "-": "_sub", "*": "_mul", "neg": "_neg", "**2": "_sq", "**": "_pow"}
+#: ... bound to local names at the start of the program (a local's lookup is the cheapest).
+_UFUNC_LINE = "    _add, _sub, _mul, _neg, _sq, _pow = np.add, np.subtract, np.multiply, np.negative, np.square, np.power"
 
 
 class _Printer:
@@ -236,8 +245,11 @@ class _Printer:
       be -0 where the sum is +0);
     * every binary operation is computed once: the same operation on the same operands (either order for
       ``+`` and ``*``, which commute exactly) anywhere in the program is shared;
-    * an operation used once is written inside its user's expression (no name, and numpy frees its
-      temporary at once; at most :data:`_INLINE_DEPTH` deep); the others get a name (``t<i>``).
+    * every operation is one numpy call writing into a preallocated array (``_mul(a, b, w3)``, numpy's ``out``):
+      a row of one scratch array ``_W`` (rows reused once their value is dead, the most recently freed first, so
+      that they are still in the CPU cache), or the output row it is the value of. No temporaries are allocated,
+      and a block of samples touches only the rows live at once (``x**2`` is ``np.square``, what numpy's
+      ``x**2`` calls; an operation whose result array is one of its operands is elementwise in place, exact).
 
     Operands are ``(ref, negative)``: ref an input name, a number's repr, or an operation's index.
     """
@@ -294,50 +306,74 @@ class _Printer:
             return self._op(f"**{int(e.exp)}", ref, None), False
         raise TypeError(f"lagrange: cannot print {type(e).__name__}")  # a generator bug
 
-    def program(self, outputs: list[tuple[str, Any]]) -> tuple[list[str], list[str], set[str]]:
-        """Code computing the outputs ``(target, expression)``: the lines naming the shared operations, the
-        lines assigning each target its value (zero outputs are skipped), and the input names they read."""
+    def program(self, outputs: list[tuple[str, Any]], mirrors: dict[str, list[str]] | None = None
+                ) -> tuple[list[str], set[str]]:
+        """Code computing the outputs ``(target, expression)``, targets being rows (contiguous 1-d arrays of the
+        samples, e.g. ``MT[0, 1]``) that the code writes (zero outputs are skipped); ``mirrors[target]``: rows
+        that get a copy of ``target``'s value. Returns the lines (they use ``np`` and ``N``, the samples) and the
+        input names they read."""
         finals = [(target, self.operand(e)) for target, e in outputs if e != 0]
-        uses: dict[int, int] = {}
         need: set[int] = set()
         stack = [ref for _, (ref, _) in finals if isinstance(ref, int)]
-        for ref in stack:
-            uses[ref] = uses.get(ref, 0) + 1
         while stack:
             i = stack.pop()
-            if i in need:
-                continue
-            need.add(i)
-            _, a, b = self.ops[i]
-            for r in (a, b):
+            if i not in need:
+                need.add(i)
+                stack += [r for r in self.ops[i][1:] if isinstance(r, int)]
+        order = sorted(need)  # operations are recorded after their operands: this order computes them first
+        last: dict[int, int] = {}  # operation -> the position of its last user
+        for at, i in enumerate(order):
+            for r in self.ops[i][1:]:
                 if isinstance(r, int):
-                    uses[r] = uses.get(r, 0) + 1
-                    stack.append(r)
-        names: dict[int, str] = {}
+                    last[r] = at
+        home: dict[int, str] = {}  # operation -> the output row it is computed into
+        after: dict[int, list[str]] = {}  # operation -> lines assigning outputs its value, once computed
+        tail: list[str] = []  # outputs that are inputs or numbers
         inputs: set[str] = set()
-        lines: list[str] = []
 
         def text(ref: Any) -> str:
-            if not isinstance(ref, int):
-                if ref[0].isalpha():
-                    inputs.add(ref)
-                return ref
-            if ref in names:
-                return names[ref]
-            op, a, b = self.ops[ref]
-            if op == "neg":
-                return f"(-{text(a)})"
-            if op.startswith("**"):
-                return f"{text(a)}{op}"
-            return f"({text(a)} {op} {text(b)})"
+            if isinstance(ref, int):
+                return home.get(ref) or f"w{slot[ref]}"
+            if ref[0].isalpha():
+                inputs.add(ref)
+            return ref
 
-        depth: dict[int, int] = {}
-        for i in sorted(need):  # operations are recorded after their operands: this order computes them first
-            _, a, b = self.ops[i]
-            depth[i] = 1 + max((depth[r] for r in (a, b) if isinstance(r, int) and r not in names), default=0)
-            if uses[i] > 1 or depth[i] > _INLINE_DEPTH:
-                expr = text(i)
-                names[i] = f"t{i}"
-                lines.append(f"    t{i} = {expr}")
-        assigned = [f"    {target} = {'-' if neg else ''}{text(ref)}" for target, (ref, neg) in finals]
-        return lines, assigned, inputs
+        for target, (ref, neg) in finals:
+            if not isinstance(ref, int):
+                tail.append(f"    {target}[...] = {'-' if neg else ''}{text(ref)}")
+            elif not neg and ref not in home:
+                home[ref] = target
+            else:
+                after.setdefault(ref, []).append((target, neg))
+        slot: dict[int, int] = {}
+        free: list[int] = []
+        rows = 0
+        lines: list[str] = []
+        for at, i in enumerate(order):
+            op, a, b = self.ops[i]
+            args = [text(r) for r in (a, b) if r is not None]
+            power = op.startswith("**") and op != "**2"  # np.power: never in place (its loops are not exact)
+            if power:
+                args.append(op[2:])
+            dead = [slot[r] for r in dict.fromkeys((a, b)) if isinstance(r, int) and r in slot and last[r] == at]
+            if not power:
+                free += dead  # operands dead after this operation: their rows may hold its result
+            if i not in home:
+                if free:
+                    slot[i] = free.pop()
+                else:
+                    slot[i], rows = rows, rows + 1
+            if power:
+                free += dead
+            lines.append(f"    {_UFUNCS['**' if power else op]}({', '.join(args)}, {text(i)})")
+            for target, neg in after.pop(i, []):
+                lines.append(f"    _neg({text(i)}, {target})" if neg else f"    np.copyto({target}, {text(i)})")
+            if i in slot and last.get(i, -1) <= at:
+                free.append(slot[i])  # used by outputs only (copied now)
+        lines += tail
+        for target, _ in finals:
+            lines += [f"    np.copyto({m}, {target})" for m in (mirrors or {}).get(target, [])]
+        head = [_UFUNC_LINE]
+        if rows:
+            head += [f"    _W = np.empty(({rows}, N))", "    " + ", ".join(f"w{k}" for k in range(rows)) + ", = _W"]
+        return head + lines, inputs

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import time
 from dataclasses import dataclass, field
@@ -11,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from ...blocks import BLOCK, blocks
+from ...blocks import blocks
 from ...errors import ModelError, NotApplicableError, SettingsError
 from ...quantities import energy_coordinates  # noqa: F401  (re-exported for the loops module)
 from ...robots import Robot, urdf_bytes
@@ -58,20 +59,10 @@ class LagrangeModel:
         """M (N, n, n), C(q, qd) qd (N, n) and g(q) (N, n) (SI; the URDF's coordinate order).
 
         The generated code is per sample; long trajectories are evaluated on cache-sized blocks
-        (:mod:`dynval.blocks`: its many temporaries then stay in the CPU cache).
+        (:mod:`dynval.blocks`: its working rows then stay in the CPU cache).
         """
 
-        fn, gravity = self.namespace["dynamics"], np.asarray(gravity, dtype=float)
-        if len(c) <= BLOCK:
-            return fn(c, s, x, qd, gravity)
-        out = None
-        for sl in blocks(len(c)):
-            part = fn(c[sl], s[sl], x[sl], qd[sl], gravity)
-            if out is None:
-                out = tuple(np.empty((len(c),) + p.shape[1:]) for p in part)
-            for whole, p in zip(out, part):
-                whole[sl] = p
-        return out
+        return _by_blocks(self.namespace["dynamics"], (c, s, x, qd), np.asarray(gravity, dtype=float))
 
     @_DEFECT_IF_NOT_FINITE
     def frame(self, link: str, c: np.ndarray, s: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -80,7 +71,7 @@ class LagrangeModel:
         Column k: ``z_k x (p - o_k)`` for a rotational ancestor coordinate k (world axis z_k through
         the joint origin o_k), ``z_k`` for a prismatic one, zero for the others.
         """
-        P, Z, O = self.namespace["kinematics"](c, s, x)
+        P, Z, O = _by_blocks(self.namespace["kinematics"], (c, s, x))
         p = P[:, self.namespace["LINKS"].index(link)]
         J = np.zeros((len(p), 3, self.n))
         for k in self.namespace["CHAINS"][link]:
@@ -101,7 +92,23 @@ class LagrangeModel:
         """
         if not self.namespace.get("POINTS"):
             raise NotApplicableError("this lagrange model was generated without point links")
-        return self.namespace["points"](c, s, x, qd)
+        return _by_blocks(self.namespace["points"], (c, s, x, qd))
+
+
+def _by_blocks(fn, per_sample: tuple[np.ndarray, ...], *rest: Any) -> tuple[np.ndarray, ...]:
+    """``fn(*per_sample, *rest)`` of generated code (arrays (N, ...) out, row k from row k of ``per_sample``),
+    evaluated on blocks of :data:`dynval.blocks.BLOCK` samples and gathered into C-ordered arrays (the generated
+    code returns views of arrays that hold the samples last): the same values, with the working rows in the
+    CPU cache."""
+    n = len(per_sample[0])
+    out = None
+    for sl in blocks(n):
+        part = fn(*(a[sl] for a in per_sample), *rest)
+        if out is None:
+            out = tuple(np.empty((n,) + p.shape[1:]) for p in part)
+        for whole, p in zip(out, part):
+            whole[sl] = p
+    return out
 
 
 _MEMORY: dict[str, LagrangeModel] = {}
@@ -257,7 +264,7 @@ class Bound:
         """A generalized force (N, n) in the URDF's order -> Pinocchio's v order, S^T w (N, nv)."""
         out = np.zeros((len(w), self.nv))
         if self.coupled:
-            np.add.at(out, (slice(None), list(self.idx_v)), np.asarray(w) * self._factors())
+            _add_at(out, _scaled(np.asarray(w), self._factors()), self.idx_v)
         else:
             out[:, list(self.idx_v)] = w
         return out
@@ -267,15 +274,19 @@ class Bound:
         out = np.zeros((len(m), self.nv, self.nv))
         idx = np.asarray(self.idx_v)
         if self.coupled:
-            f = self._factors()
-            np.add.at(out, (slice(None), idx[:, None], idx[None, :]), np.asarray(m) * np.outer(f, f))
+            f, n = self._factors(), len(idx)
+            values = _scaled(np.asarray(m), np.outer(f, f)).reshape(len(m), n * n)
+            _add_at(out.reshape(len(m), self.nv * self.nv), values,
+                    tuple(int(a) * self.nv + int(b) for a in idx for b in idx))
         else:
             out[:, idx[:, None], idx[None, :]] = m
         return out
 
-    def terms(self, q: np.ndarray, v: np.ndarray, gravity: np.ndarray) -> dict[str, np.ndarray]:
-        """M (N, nv, nv), C qd, g (N, nv), T (N,), in Pinocchio's order (SI)."""
-        c, s, x = self.split(q)
+    def terms(self, q: np.ndarray, v: np.ndarray, gravity: np.ndarray, *,
+              split: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> dict[str, np.ndarray]:
+        """M (N, nv, nv), C qd, g (N, nv), T (N,), in Pinocchio's order (SI); ``split``: ``self.split(q)`` when
+        the caller has it."""
+        c, s, x = self.split(q) if split is None else split
         qd = self.to_urdf_v(v)
         M, cqd, g = self.model.dynamics(c, s, x, qd, gravity)
         energy = 0.5 * np.einsum("ni,nij,nj->n", qd, M, qd)
@@ -287,10 +298,12 @@ class Bound:
             energy = energy + 0.5 * np.einsum("ni,i,ni->n", vv, arm, vv)
         return {"M": mass, "Cqd": self.to_pin_v(cqd), "g": self.to_pin_v(g), "T": energy}
 
-    def load_torque(self, q: np.ndarray, frame: str, force: np.ndarray) -> np.ndarray:
+    def load_torque(self, q: np.ndarray, frame: str, force: np.ndarray, *,
+                    split: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> np.ndarray:
         """J_p(q)^T F (N, nv): the generalized force of a world force F (N) at a frame's origin.
 
-        ``frame`` is a link name, or a joint name (its child link's origin, as Pinocchio's joint frames).
+        ``frame`` is a link name, or a joint name (its child link's origin, as Pinocchio's joint frames);
+        ``split``: ``self.split(q)`` when the caller has it.
 
         Raises:
             SettingsError: no such link or joint.
@@ -299,9 +312,52 @@ class Bound:
         link = link_of(tree, frame)
         if link is None:
             raise SettingsError(f"{tree.name}: no frame {frame!r} for the load", frame=frame)
-        c, s, x = self.split(q)
+        c, s, x = self.split(q) if split is None else split
         _, J = self.model.frame(link, c, s, x)
         return self.to_pin_v(np.einsum("nak,a->nk", J, np.asarray(force, dtype=float)))
+
+
+@functools.lru_cache(maxsize=64)
+def _layers(targets: tuple[int, ...]) -> tuple[tuple[slice, np.ndarray], ...]:
+    """The additions of :func:`_add_at` as whole-column steps (target columns, source columns): step k adds the
+    k-th source of some targets (sources in order), so a target's sources come in source order; each step's
+    targets are an arithmetic progression (a slice: numpy's column fancy-indexing is slow)."""
+    seen: dict[int, int] = {}
+    layers: list[list[tuple[int, int]]] = []
+    for source, target in enumerate(targets):
+        k = seen[target] = seen.get(target, -1) + 1
+        if k == len(layers):
+            layers.append([])
+        layers[k].append((target, source))
+    steps: list[tuple[slice, np.ndarray]] = []
+
+    def flush(run: list[tuple[int, int]]) -> None:
+        stride = run[1][0] - run[0][0] if len(run) > 1 else 1
+        steps.append((slice(run[0][0], run[-1][0] + 1, stride), np.asarray([f for _, f in run], dtype=np.intp)))
+
+    for layer in layers:  # a layer's targets are distinct: its additions may come in any order
+        run: list[tuple[int, int]] = []
+        for target, source in sorted(layer):
+            if len(run) >= 2 and target - run[-1][0] != run[1][0] - run[0][0]:
+                flush(run)
+                run = []
+            run.append((target, source))
+        flush(run)
+    return tuple(steps)
+
+
+def _scaled(values: np.ndarray, factors: np.ndarray) -> np.ndarray:
+    """``values * factors`` (broadcast over the samples); ``values`` itself when every factor is 1.0 (x * 1.0 is x,
+    bit for bit, signed zeros and NaN included)."""
+    return values if np.all(factors == 1.0) else values * factors
+
+
+def _add_at(out: np.ndarray, values: np.ndarray, targets: tuple[int, ...]) -> None:
+    """``np.add.at(out, (slice(None), targets), values)`` on 2-d arrays (N, *): the same additions in the same
+    order (each target's sources in source order, starting from ``out``), so the same bits, as a few whole-column
+    operations instead of numpy's per-element loop (5 us per sample for a Panda's 81 mass-matrix entries)."""
+    for cols, sources in _layers(tuple(targets)):
+        out[:, cols] += np.take(values, sources, axis=1)
 
 
 _BOUND: dict[tuple[Any, ...], Bound] = {}
@@ -370,13 +426,14 @@ def inverse_dynamics(robot: Robot, q: np.ndarray, v: np.ndarray, a: np.ndarray, 
     Rows where ``defined`` is False get tau = 0 (the caller marks them undefined).
     """
     bound = bind(robot) if bound is None else bound
-    terms = bound.terms(q, v, settings.gravity_vector)
+    split = bound.split(q)
+    terms = bound.terms(q, v, settings.gravity_vector, split=split)
     a = np.asarray(a, dtype=float)
     if defined is not None:
         a = np.where(np.asarray(defined, bool)[:, None], a, 0.0)
     tau = np.einsum("nij,nj->ni", terms["M"], a) + terms["Cqd"] + terms["g"]
     if settings.load is not None:
-        tau = tau - bound.load_torque(q, settings.load.frame, settings.load_force)
+        tau = tau - bound.load_torque(q, settings.load.frame, settings.load_force, split=split)
     if defined is not None:
         tau = np.where(np.asarray(defined, bool)[:, None], tau, 0.0)
     return tau, terms
