@@ -38,9 +38,9 @@ def one_node_per_line(G, outputs):
 
 
 def printed(G, outputs):
-    lines, used = _Printer(G).program([(f"out[{i}]", e) for i, e in enumerate(outputs)])
+    lines, used, rows = _Printer(G).program([(f"out[{i}]", e) for i, e in enumerate(outputs)])
     assert used <= {"a", "b", "c", "d"}
-    return "def f(a, b, c, d, out):\n    N = len(a)\n" + "\n".join(lines) + "\n"
+    return f"def f(a, b, c, d, out):\n    W = np.empty(({rows}, len(a)))\n" + "\n".join(lines) + "\n"
 
 
 def operations(source: str) -> int:

@@ -32,7 +32,7 @@ from ...store import (KEY_BYTES, MAX_ENTRY_BYTES, CacheUnavailable, Lookup, _mac
                       read_signed, signing_key, write_signed)
 
 #: Bump when the generated code's meaning changes (the cache key also hashes the generator's source).
-CODE_VERSION = "2"
+CODE_VERSION = "3"
 #: The entries' file format (header, signature); part of every key, so entries of another format are never read.
 ENTRY_FORMAT = "hmac-sha256/1"
 #: The modules whose source decides what the generated code means (hashed into every cache key): paths
@@ -130,7 +130,8 @@ def _compile(body: str, key: str, points: tuple[str, ...] = (), *, folder: Path 
     except Exception:
         return None
     if namespace.get("KEY") != key or not callable(namespace.get("dynamics")) or \
-            not callable(namespace.get("kinematics")) or not isinstance(namespace.get("CHAINS"), dict):
+            not callable(namespace.get("kinematics")) or not isinstance(namespace.get("CHAINS"), dict) or \
+            not isinstance(namespace.get("ROWS"), dict) or not isinstance(namespace.get("SHAPES"), dict):
         return None
     if namespace.get("POINTS", []) != list(points) or (points and not callable(namespace.get("points"))):
         return None

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from ...blocks import blocks
+from ...blocks import BLOCK, blocks
 from ...errors import ModelError, NotApplicableError, SettingsError
 from ...quantities import energy_coordinates  # noqa: F401  (re-exported for the loops module)
 from ...robots import Robot, urdf_bytes
@@ -58,11 +58,10 @@ class LagrangeModel:
                  gravity: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """M (N, n, n), C(q, qd) qd (N, n) and g(q) (N, n) (SI; the URDF's coordinate order).
 
-        The generated code is per sample; long trajectories are evaluated on cache-sized blocks
-        (:mod:`dynval.blocks`: its working rows then stay in the CPU cache).
+        The generated code is per sample, evaluated on cache-sized blocks of samples (:func:`_evaluate`).
         """
 
-        return _by_blocks(self.namespace["dynamics"], (c, s, x, qd), np.asarray(gravity, dtype=float))
+        return _evaluate(self.namespace, "dynamics", (c, s, x, qd), np.asarray(gravity, dtype=float))
 
     @_DEFECT_IF_NOT_FINITE
     def frame(self, link: str, c: np.ndarray, s: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -71,7 +70,7 @@ class LagrangeModel:
         Column k: ``z_k x (p - o_k)`` for a rotational ancestor coordinate k (world axis z_k through
         the joint origin o_k), ``z_k`` for a prismatic one, zero for the others.
         """
-        P, Z, O = _by_blocks(self.namespace["kinematics"], (c, s, x))
+        P, Z, O = _evaluate(self.namespace, "kinematics", (c, s, x))
         p = P[:, self.namespace["LINKS"].index(link)]
         J = np.zeros((len(p), 3, self.n))
         for k in self.namespace["CHAINS"][link]:
@@ -92,23 +91,27 @@ class LagrangeModel:
         """
         if not self.namespace.get("POINTS"):
             raise NotApplicableError("this lagrange model was generated without point links")
-        return _by_blocks(self.namespace["points"], (c, s, x, qd))
+        return _evaluate(self.namespace, "points", (c, s, x, qd))
 
 
-def _by_blocks(fn, per_sample: tuple[np.ndarray, ...], *rest: Any) -> tuple[np.ndarray, ...]:
-    """``fn(*per_sample, *rest)`` of generated code (arrays (N, ...) out, row k from row k of ``per_sample``),
-    evaluated on blocks of :data:`dynval.blocks.BLOCK` samples and gathered into C-ordered arrays (the generated
-    code returns views of arrays that hold the samples last): the same values, with the working rows in the
-    CPU cache."""
+def _evaluate(namespace: dict[str, Any], name: str, per_sample: tuple[np.ndarray, ...], *rest: Any
+              ) -> tuple[np.ndarray, ...]:
+    """The outputs (N, ...) of the generated function ``name`` (see :func:`generate_source`) at the samples
+    ``per_sample`` (arrays (N, n); ``rest``: the same for all samples), C-ordered.
+
+    The generated code computes with the samples last (inputs, outputs and its scratch rows contiguous per
+    value: one numpy call per operation, into preallocated rows), on blocks of :data:`dynval.blocks.BLOCK`
+    samples, so that the rows live at once stay in the CPU cache; the scratch rows are allocated once per
+    call, not per block (each fresh page of memory costs a page fault).
+    """
+    fn, rows, shapes = namespace[name], namespace["ROWS"][name], namespace["SHAPES"][name]
     n = len(per_sample[0])
-    out = None
-    for sl in blocks(n):
-        part = fn(*(a[sl] for a in per_sample), *rest)
-        if out is None:
-            out = tuple(np.empty((n,) + p.shape[1:]) for p in part)
-        for whole, p in zip(out, part):
-            whole[sl] = p
-    return out
+    inputs = [np.ascontiguousarray(np.asarray(a, dtype=float).T) for a in per_sample]
+    outputs = [np.zeros(tuple(shape) + (n,)) for shape in shapes]
+    work = np.empty((rows, min(n, BLOCK)))
+    for sl in blocks(n, BLOCK):
+        fn(*(a[:, sl] for a in inputs), *rest, *(o[..., sl] for o in outputs), work[:, :sl.stop - sl.start])
+    return tuple(np.ascontiguousarray(np.moveaxis(o, -1, 0)) for o in outputs)
 
 
 _MEMORY: dict[str, LagrangeModel] = {}
