@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from ...blocks import BLOCK, blocks
+from ...blocks import blocks
 from ...errors import ModelError, NotApplicableError, SettingsError
 from ...quantities import energy_coordinates  # noqa: F401  (re-exported for the loops module)
 from ...robots import Robot, urdf_bytes
@@ -70,15 +70,15 @@ class LagrangeModel:
         Column k: ``z_k x (p - o_k)`` for a rotational ancestor coordinate k (world axis z_k through
         the joint origin o_k), ``z_k`` for a prismatic one, zero for the others.
         """
-        P, Z, O = _evaluate(self.namespace, "kinematics", (c, s, x))
-        p = P[:, self.namespace["LINKS"].index(link)]
-        J = np.zeros((len(p), 3, self.n))
+        P, Z, O = _evaluate(self.namespace, "kinematics", (c, s, x), samples_last=True)
+        p = P[self.namespace["LINKS"].index(link)]
+        J = np.zeros((3, self.n, p.shape[1]))
         for k in self.namespace["CHAINS"][link]:
             if self.tree.kinds[k] == "prismatic":
-                J[:, :, k] = Z[:, k]
+                J[:, k] = Z[k]
             else:
-                J[:, :, k] = np.cross(Z[:, k], p - O[:, k])
-        return p, J
+                _cross(Z[k], p - O[k], J[:, k])
+        return np.ascontiguousarray(p.T), np.ascontiguousarray(J.transpose(2, 0, 1))
 
     @_DEFECT_IF_NOT_FINITE
     def points(self, c: np.ndarray, s: np.ndarray, x: np.ndarray, qd: np.ndarray
@@ -94,24 +94,43 @@ class LagrangeModel:
         return _evaluate(self.namespace, "points", (c, s, x, qd))
 
 
-def _evaluate(namespace: dict[str, Any], name: str, per_sample: tuple[np.ndarray, ...], *rest: Any
-              ) -> tuple[np.ndarray, ...]:
+#: The most memory (bytes) the generated code's scratch rows take in one call (its blocks of samples are as large
+#: as this allows: a Panda's 1156 rows, 128 MiB: 14500 samples).
+SCRATCH_BYTES = 128 * 2**20
+#: ... but blocks of at least this many samples.
+_MIN_BLOCK = 1024
+
+
+def _cross(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
+    """``out = a x b`` for arrays (3, N) (the samples last), with ``np.cross``'s operations (a1 b2 - a2 b1, ...)."""
+    tmp = np.empty_like(out[0])
+    for i, j, k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+        np.multiply(a[j], b[k], out=out[i])
+        np.subtract(out[i], np.multiply(a[k], b[j], out=tmp), out=out[i])
+
+
+def _evaluate(namespace: dict[str, Any], name: str, per_sample: tuple[np.ndarray, ...], *rest: Any,
+              samples_last: bool = False) -> tuple[np.ndarray, ...]:
     """The outputs (N, ...) of the generated function ``name`` (see :func:`generate_source`) at the samples
-    ``per_sample`` (arrays (N, n); ``rest``: the same for all samples), C-ordered.
+    ``per_sample`` (arrays (N, n); ``rest``: the same for all samples), C-ordered; ``samples_last``: as the
+    code computes them, (..., N).
 
     The generated code computes with the samples last (inputs, outputs and its scratch rows contiguous per
-    value: one numpy call per operation, into preallocated rows), on blocks of :data:`dynval.blocks.BLOCK`
-    samples, so that the rows live at once stay in the CPU cache; the scratch rows are allocated once per
-    call, not per block (each fresh page of memory costs a page fault).
+    value: one numpy call per operation, into preallocated rows), on equal blocks of samples, as few as
+    :data:`SCRATCH_BYTES` allows (each block costs a numpy call per operation: for a Panda's 16000 about 25 ms,
+    measured on a loaded 2-core machine, 2.5 us per sample of a 10^4-sample block); the scratch rows are
+    allocated once per call, not per block (each fresh page of memory costs a page fault).
     """
     fn, rows, shapes = namespace[name], namespace["ROWS"][name], namespace["SHAPES"][name]
     n = len(per_sample[0])
     inputs = [np.ascontiguousarray(np.asarray(a, dtype=float).T) for a in per_sample]
     outputs = [np.zeros(tuple(shape) + (n,)) for shape in shapes]
-    work = np.empty((rows, min(n, BLOCK)))
-    for sl in blocks(n, BLOCK):
+    most = max(_MIN_BLOCK, SCRATCH_BYTES // (8 * max(rows, 1)))
+    block = -(-n // -(-n // most)) if n else 1  # ceil(n / ceil(n / most))
+    work = np.empty((rows, min(n, block)))
+    for sl in blocks(n, block):
         fn(*(a[:, sl] for a in inputs), *rest, *(o[..., sl] for o in outputs), work[:, :sl.stop - sl.start])
-    return tuple(np.ascontiguousarray(np.moveaxis(o, -1, 0)) for o in outputs)
+    return tuple(outputs) if samples_last else tuple(np.ascontiguousarray(np.moveaxis(o, -1, 0)) for o in outputs)
 
 
 _MEMORY: dict[str, LagrangeModel] = {}
