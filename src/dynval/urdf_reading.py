@@ -140,11 +140,18 @@ def clear_memory_cache() -> None:
     _MEMORY.clear()
 
 
+#: The versions read in this process (package name -> version; importlib.metadata takes ~7 ms a package, and
+#: every lagrange call makes its cache key: what this process imported does not change while it runs).
+_VERSIONS: dict[str, str] = {}
+
+
 def _version(name: str) -> str:
-    try:
-        return metadata.version(name)
-    except metadata.PackageNotFoundError:
-        return "absent"
+    if name not in _VERSIONS:
+        try:
+            _VERSIONS[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            _VERSIONS[name] = "absent"
+    return _VERSIONS[name]
 
 
 def _read_with_yourdfpy(data: bytes, *, label: str, path: str) -> Reading:
