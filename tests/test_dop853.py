@@ -92,6 +92,17 @@ def test_a_step_below_float_spacing_fails_with_solve_ivps_message():
     assert got.t[-1] == want.t[-1] < 1.0
 
 
+def test_an_empty_span_as_solve_ivp():
+    """t0 = t_bound: no step; without t_eval the start state is the one output, with t_eval there is none
+    (solve_ivp's behaviour; the references never integrate an empty span, aba.integrate holds the state)."""
+    fun, y0 = _system(3, 4)
+    for t_eval in (None, np.array([1.0, 1.0])):
+        want = solve_ivp(fun, (1.0, 1.0), y0, method="DOP853", t_eval=t_eval)
+        got = dop853.solve(fun, 1.0, 1.0, y0, rtol=1e-10, atol=1e-12, t_eval=t_eval)
+        assert got.status == want.status == 0
+        assert np.array_equal(got.t, want.t) and np.array_equal(got.y, want.y)
+
+
 def test_coefficients_are_scipys():
     from scipy.integrate._ivp import dop853_coefficients as theirs
 

@@ -209,6 +209,9 @@ def solve(fun: Rhs, t0: float, t_bound: float, y0: np.ndarray, *, rtol: float, a
     status, message = 0, ""
     g = event(t, y) if event is not None else None
     t_event = y_event = None
+    if t == t_bound and t_eval is None:  # no step: solve_ivp's one "finished" step reports the start again
+        ts.append(t)
+        ys.append(y)
     while t != t_bound:
         min_step = 10 * np.abs(np.nextafter(t, direction * np.inf) - t)
         if h_abs < min_step:
