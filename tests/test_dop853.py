@@ -100,7 +100,9 @@ def test_an_empty_span_as_solve_ivp():
         want = solve_ivp(fun, (1.0, 1.0), y0, method="DOP853", t_eval=t_eval)
         got = dop853.solve(fun, 1.0, 1.0, y0, rtol=1e-10, atol=1e-12, t_eval=t_eval)
         assert got.status == want.status == 0
-        assert np.array_equal(got.t, want.t) and np.array_equal(got.y, want.y)
+        assert np.array_equal(got.t, want.t)
+        # the same states; with no output, an empty (n, 0) array where solve_ivp gives a bare []
+        assert np.array_equal(got.y, np.asarray(want.y).reshape(len(y0), -1))
 
 
 def test_coefficients_are_scipys():
