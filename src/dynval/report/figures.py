@@ -81,6 +81,10 @@ STYLE: dict[str, Any] = {
     "svg.fonttype": "path",
     "pdf.compression": 6,
     "path.simplify": False,
+    # glyphs unhinted, as matplotlib's own test images: the same text to the eye at these sizes, and FreeType
+    # then runs no hinting program per glyph (matplotlib sets the font size before each glyph, which with
+    # hinting re-runs the font's size program): the figures' drawing ~15 % less CPU (measured alternately)
+    "text.hinting": "no_hinting",
 }
 
 #: Figure sets: ``study.meta.figure_set`` -> "module:function" returning the set's FigureJobs.
