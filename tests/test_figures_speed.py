@@ -169,3 +169,96 @@ def test_a_reused_layout_gets_its_tick_labels_back(tmp_path):
             assert fig2 is fig1  # the layout was reused
             F.save_png(fig2, tmp_path / "reused.png")
     assert (tmp_path / "reused.png").read_bytes() == (tmp_path / "fresh.png").read_bytes()
+
+
+# --- drawing processes started before the study (Drawing) -----------------------------------------
+
+#: The figure set of the Drawing tests' study: registered only after its drawing processes started.
+EARLY_SET = "drawing-test"
+#: Its paper figures (drawn with the study's one method and one reference; A2 and A4 share a layout).
+EARLY_NAMES = ("A1", "A2", "A4", "A6", "A9")
+
+
+def _early_jobs(study) -> list[F.FigureJob]:
+    """Five paper figures of ``study`` and one skipped, one broken and, when the study's title says so, one
+    that ends its drawing process."""
+    from dynval.paper.figures import figure_jobs as paper_jobs
+
+    def skip():
+        raise F.SkipFigure("not in this study")
+
+    def broken():
+        raise ValueError("a bug")
+
+    def die():
+        os._exit(3)
+
+    chosen = [j for j in paper_jobs(study) if j.name in EARLY_NAMES]
+    extra = [F.FigureJob("skipped", "paper", "skipped", skip), F.FigureJob("broken", "paper", "broken", broken)]
+    if study.meta.title == "dies":
+        extra.append(F.FigureJob("dies", "paper", "dies", die))
+    return chosen[:2] + extra + chosen[2:]
+
+
+@pytest.fixture(scope="module")
+def small_study():
+    from dataclasses import replace
+
+    study = paper_study(methods=("kinetostatics",), references=("rnea",))
+    return replace(study, meta=replace(study.meta, figure_set=EARLY_SET))
+
+
+@pytest.fixture
+def early_set():
+    F.FIGURE_SETS[EARLY_SET] = f"{__name__}:_early_jobs"
+    yield
+    del F.FIGURE_SETS[EARLY_SET]
+
+
+def _pngs(folder: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(folder.glob("*.png"))}
+
+
+def test_processes_started_before_the_study_draw_what_one_process_draws(small_study, tmp_path, request):
+    drawing = F.start_drawing(workers=2)  # before the figure set is registered: the registry goes with the study
+    request.getfixturevalue("early_set")
+    seen = []
+    with drawing:
+        early = F.write_figures(small_study, tmp_path / "early", drawing=drawing,
+                                progress=lambda name, done, total: seen.append((name, done, total)))
+    serial = F.render(F.figure_jobs(small_study), tmp_path / "serial", workers=1)
+    assert early == serial  # same results, in job order
+    assert _pngs(tmp_path / "early") == _pngs(tmp_path / "serial")
+    drawn = [r for r in serial if isinstance(r, F.FigureFile)]
+    assert sorted(r.name for r in drawn) == sorted(EARLY_NAMES)
+    assert sorted(n for n, _, _ in seen) == sorted(r.name for r in serial)
+    assert [d for _, d, _ in seen] == list(range(1, len(serial) + 1))
+    assert next(r for r in early if r.name == "broken").reason.startswith(F.FAILED)
+    assert not drawing._proc.is_alive()
+
+
+def test_a_study_that_does_not_pickle_is_drawn_by_processes_forked_then(small_study, tmp_path, early_set):
+    from dataclasses import replace
+
+    study = replace(small_study, notes={**small_study.notes, "own": lambda: "not picklable"})
+    with F.start_drawing(workers=2) as drawing:
+        early = F.write_figures(study, tmp_path / "early", drawing=drawing)
+        assert not drawing._proc.is_alive()  # ended before the others were forked
+    assert early == F.render(F.figure_jobs(small_study), tmp_path / "serial", workers=1)
+
+
+def test_drawing_processes_end_when_no_study_comes(tmp_path):
+    drawing = F.start_drawing(workers=2)
+    drawing.close()
+    assert not drawing._proc.is_alive()
+
+
+def test_drawing_errors_reach_the_caller(small_study, tmp_path, early_set):
+    from dataclasses import replace
+
+    unknown = replace(small_study, meta=replace(small_study.meta, figure_set="no-such-set"))
+    with F.start_drawing(workers=2) as drawing, pytest.raises(KeyError, match="no-such-set"):
+        F.write_figures(unknown, tmp_path / "unknown", drawing=drawing)
+    dies = replace(small_study, meta=replace(small_study.meta, title="dies"))
+    with F.start_drawing(workers=2) as drawing, pytest.raises(RuntimeError, match="figure-drawing process died"):
+        F.write_figures(dies, tmp_path / "dies", drawing=drawing)

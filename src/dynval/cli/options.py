@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 import warnings
+from contextlib import nullcontext
 from pathlib import Path
 from typing import Callable
 
@@ -12,7 +13,7 @@ from .. import limits
 from ..arguments import Parser, csv_list, number, whole_number_option  # noqa: F401  (the commands' parsers)
 from ..errors import SettingsError
 from ..report import write_report
-from ..report.figures import FIGURE_CHOICES
+from ..report.figures import FIGURE_CHOICES, figure_choice, start_drawing
 from ..report.files import check_target
 from ..report.terminal import progress
 from ..robots import LoadOptions
@@ -134,7 +135,9 @@ def study_and_report(args: argparse.Namespace, compute: Callable[[], Study], *, 
 
     out = Path(args.out)
     check_target(out, force=args.force)  # fail before computing anything
-    with progress() as (status, advance):  # on stderr, and only on a terminal
+    # the figures' first drawing process imports matplotlib while the study is computed (on the other CPU)
+    drawing = start_drawing() if figure_choice(args.figures) != "none" else None
+    with drawing or nullcontext(), progress() as (status, advance):  # on stderr, and only on a terminal
         status(f"computing {what}")
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", JointLimitWarning)
@@ -146,5 +149,5 @@ def study_and_report(args: argparse.Namespace, compute: Callable[[], Study], *, 
                 warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         print_robot_warnings(study.robot)
         status("writing the report")
-        path = write_report(study, out, force=args.force, figures=args.figures, progress=advance)
+        path = write_report(study, out, force=args.force, figures=args.figures, progress=advance, drawing=drawing)
     return study, path

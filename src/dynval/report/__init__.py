@@ -12,7 +12,7 @@ from .pages import render_html
 
 
 def write_report(study, out: str | Path, *, force: bool = False, figures: str | bool = "default", html: bool = True,
-                 workers: int | None = None, progress=None) -> Path:
+                 workers: int | None = None, progress=None, drawing=None) -> Path:
     """Write the report folder ``out`` for ``study``; returns its path.
 
     The folder is filled as a temporary sibling and renamed into place. Refuses (OutputError) a path
@@ -26,6 +26,8 @@ def write_report(study, out: str | Path, *, force: bool = False, figures: str | 
         html: write ``report.html`` (one self-contained page) next to ``report.md``.
         workers: processes drawing the figures (default: the CPUs available, at most 4).
         progress: ``progress(label, done, total)`` after each figure (e.g. a progress bar).
+        drawing: drawing processes started before the study (:func:`~dynval.report.figures.start_drawing`),
+            which then draw the figures (``workers`` is theirs); None: processes forked when the figures are drawn.
     """
 
     which = figure_choice(figures)
@@ -36,7 +38,8 @@ def write_report(study, out: str | Path, *, force: bool = False, figures: str | 
         drawn = None
         if which != "none":
 
-            drawn = write_figures(study, tmp / "figures", workers=workers, which=which, progress=progress)
+            drawn = write_figures(study, tmp / "figures", workers=workers, which=which, progress=progress,
+                                  drawing=drawing)
         write_text(tmp / "report.md", render_markdown(study, drawn))
         if html:
 

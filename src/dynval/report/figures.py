@@ -774,10 +774,8 @@ def _die_with(parent: int) -> None:
 _PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
 
 
-def _lane(lane: int, folder: str, bounds, lock, conn, parent: int) -> None:
-    """A drawing process: the jobs of its own lane in order, then one at a time from the far end of the
-    lane with the most jobs left; sends ``(index, result)`` per figure, then ``(None, None)``."""
-    global _REUSE
+def _become_drawing_process(parent: int) -> None:
+    """Set up a process forked to draw: it dies with ``parent`` and leaves the stop signals to it."""
     _die_with(parent)
     # Ctrl-C, a closed terminal (SIGHUP) or a kill of the process group reach this process too: the parent
     # stops the drawing (and ends this process), so this process ignores them (started with them blocked,
@@ -785,6 +783,18 @@ def _lane(lane: int, folder: str, bounds, lock, conn, parent: int) -> None:
     for name in _STOP_SIGNALS:
         signal.signal(getattr(signal, name), signal.SIG_IGN)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {getattr(signal, name) for name in _STOP_SIGNALS})
+
+
+def _lane(lane: int, folder: str, bounds, lock, conn, parent: int) -> None:
+    """A drawing process (forked from ``parent``): :func:`_take_jobs` of its lane."""
+    _become_drawing_process(parent)
+    _take_jobs(lane, folder, bounds, lock, conn)
+
+
+def _take_jobs(lane: int, folder: str, bounds, lock, conn) -> None:
+    """Draw the jobs of lane ``lane`` in order, then one at a time from the far end of the lane with the
+    most jobs left; sends ``(index, result)`` per figure, then ``(None, None)`` (or ``(None, error)``)."""
+    global _REUSE
     _REUSE = {}  # each layout's figure is reused for the life of the process
     lanes = len(bounds) // 2
     try:
@@ -802,12 +812,23 @@ def _lane(lane: int, folder: str, bounds, lock, conn, parent: int) -> None:
             conn.send((i, _run_one(i, folder)))
         conn.send((None, None))
     except BaseException as exc:  # say it to the parent, which raises it
-        try:
-            conn.send((None, exc))
-        except Exception:
-            conn.send((None, RuntimeError(f"{type(exc).__name__}: {exc}")))
+        _send_error(conn, exc)
     finally:
         conn.close()
+
+
+def _send_error(conn, exc: BaseException) -> None:
+    try:
+        conn.send((None, exc))
+    except Exception:
+        conn.send((None, RuntimeError(f"{type(exc).__name__}: {exc}")))
+
+
+def _set_lanes(bounds, total: int, lanes: int) -> None:
+    """Cut jobs 0..total into ``lanes`` contiguous lanes in ``bounds`` (start, end per lane; the rest empty)."""
+    cuts = [round(total * w / lanes) for w in range(lanes + 1)]
+    for w in range(len(bounds) // 2):
+        bounds[2 * w], bounds[2 * w + 1] = (cuts[w], cuts[w + 1]) if w < lanes else (0, 0)
 
 
 def _draw_in_lanes(folder: str, workers: int) -> Iterator[tuple[int, FigureFile | SkippedFigure]]:
@@ -818,48 +839,63 @@ def _draw_in_lanes(folder: str, workers: int) -> Iterator[tuple[int, FigureFile 
     whose lane is done takes jobs from the end of the longest lane left.
     """
     import multiprocessing
-    from multiprocessing.connection import wait
 
     ctx = multiprocessing.get_context("fork")
     _prepare_fork()
-    total = len(_JOBS)
-    cuts = [round(total * w / workers) for w in range(workers + 1)]
-    bounds = ctx.RawArray("l", [x for w in range(workers) for x in (cuts[w], cuts[w + 1])])
+    bounds = ctx.RawArray("l", 2 * workers)
+    _set_lanes(bounds, len(_JOBS), workers)
     lock = ctx.Lock()
     procs, readers = [], {}
     try:
         for w in range(workers):
             reader, writer = ctx.Pipe(duplex=False)
             proc = ctx.Process(target=_lane, args=(w, folder, bounds, lock, writer, os.getpid()), daemon=True)
-            # forked with the stop signals blocked, so that one before the child ignores them cannot end
-            # the child with a traceback; here it is delivered (e.g. as KeyboardInterrupt) once unblocked
-            blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {getattr(signal, name) for name in _STOP_SIGNALS})
-            try:
-                proc.start()
-            finally:
-                signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+            _start_blocked(proc)
             writer.close()
             procs.append(proc)
             readers[reader] = proc
-        while readers:
-            for reader in wait(list(readers)):
-                try:
-                    i, result = reader.recv()
-                except EOFError:  # the process ended without saying it was done
-                    proc = readers.pop(reader)
-                    proc.join()
-                    raise RuntimeError(f"a figure-drawing process died (exit code {proc.exitcode})") from None
-                if i is not None:
-                    yield i, result
-                    continue
-                readers.pop(reader).join()
-                if result is not None:
-                    raise result
+        yield from _collect(readers)
     finally:
         for proc in procs:
             if proc.is_alive():
                 proc.kill()  # they ignore the stop signals (see _lane)
             proc.join()
+
+
+def _start_blocked(proc) -> None:
+    """Start ``proc`` forked with the stop signals blocked, so that one before the child ignores them
+    cannot end the child with a traceback; here it is delivered (e.g. as KeyboardInterrupt) once unblocked."""
+    blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {getattr(signal, name) for name in _STOP_SIGNALS})
+    try:
+        proc.start()
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+
+
+def _collect(readers: dict) -> Iterator[tuple[int, FigureFile | SkippedFigure]]:
+    """Yield ``(index, result)`` from the drawing processes' pipes (``readers``: pipe -> its process, joined
+    when it is done, or None for one that is not this process's child) until each says it is done; raise
+    an error a process sent, or a RuntimeError when one ended without saying it was done."""
+    from multiprocessing.connection import wait
+
+    while readers:
+        for reader in wait(list(readers)):
+            try:
+                i, result = reader.recv()
+            except EOFError:  # the process ended without saying it was done
+                proc = readers.pop(reader)
+                if proc is None:
+                    raise RuntimeError("a figure-drawing process died") from None
+                proc.join()
+                raise RuntimeError(f"a figure-drawing process died (exit code {proc.exitcode})") from None
+            if i is not None:
+                yield i, result
+                continue
+            proc = readers.pop(reader)
+            if proc is not None:
+                proc.join()
+            if result is not None:
+                raise result
 
 
 def default_workers() -> int:
@@ -908,9 +944,165 @@ def render(jobs: Sequence[FigureJob], folder: Path, *, workers: int | None = Non
 
 
 def write_figures(study, folder: Path, *, workers: int | None = None, which: str | bool = "default",
-                  progress: Callable[[str, int, int], None] | None = None) -> list[FigureFile | SkippedFigure]:
-    """Build the study's figure jobs (``which``: :data:`FIGURE_CHOICES`) and draw them into ``folder``."""
+                  progress: Callable[[str, int, int], None] | None = None,
+                  drawing: "Drawing | None" = None) -> list[FigureFile | SkippedFigure]:
+    """Build the study's figure jobs (``which``: :data:`FIGURE_CHOICES`) and draw them into ``folder``: in the
+    processes of ``drawing`` (started before the study, :func:`start_drawing`) when given, else in
+    ``workers`` processes forked now."""
+    if drawing is not None:
+        return drawing.draw(study, folder, which=which, progress=progress)
     return render(figure_jobs(study, which=which), folder, workers=workers, progress=progress)
+
+
+# --- drawing processes started before the study -----------------------------------------------------
+#
+# A command that will draw figures starts its first drawing process before it computes the study
+# (:func:`start_drawing`): that process imports matplotlib and loads the font on the CPU the study leaves
+# idle. When the study is done it is sent there (pickled, ~0.6 MB and ~30 ms for the paper's), the process
+# builds the figure jobs from it and forks the other lanes, which inherit matplotlib and the jobs: the
+# command's own process imports no matplotlib, and matplotlib is imported once. The figures are those of
+# :func:`render` (the same jobs from the same data, drawn by the same lanes: tested).
+
+class Drawing:
+    """Figure-drawing processes started before the study exists (:func:`start_drawing`); a context manager
+    that ends them. :meth:`draw` is used once."""
+
+    def __init__(self, workers: int) -> None:
+        import multiprocessing
+
+        ctx = multiprocessing.get_context("fork")
+        self.workers = workers
+        self._bounds = ctx.RawArray("l", 2 * workers)
+        self._lock = ctx.Lock()
+        pipes = [ctx.Pipe(duplex=False) for _ in range(workers)]
+        self._readers = [r for r, _ in pipes]
+        writers = [w for _, w in pipes]
+        self._inbox, outbox = ctx.Pipe(duplex=False)
+        self._outbox = outbox
+        self._proc = ctx.Process(target=_first_lane, args=(self._inbox, outbox, self._readers, writers, self._bounds,
+                                                            self._lock, os.getpid()), daemon=True)
+        _start_blocked(self._proc)
+        self._inbox.close()
+        for w in writers:
+            w.close()
+        self._used = False
+
+    def draw(self, study, folder: Path, *, which: str | bool = "default",
+             progress: Callable[[str, int, int], None] | None = None) -> list[FigureFile | SkippedFigure]:
+        """Draw the study's figure jobs into ``folder`` (as :func:`write_figures`); results in job order."""
+        import pickle
+
+        if self._used:
+            raise RuntimeError("a Drawing draws one study")
+        self._used = True
+        which = figure_choice(which)
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        try:  # the figure sets' registry too: a set registered after the fork (by a module the study imported)
+            payload = pickle.dumps((study, which, str(folder), dict(FIGURE_SETS), list(EVERY_REPORT)),
+                                   protocol=pickle.HIGHEST_PROTOCOL)
+        except Exception:  # e.g. a user's own method object that does not pickle: draw as without this
+            self.close()
+            return render(figure_jobs(study, which=which), folder, workers=self.workers, progress=progress)
+        try:
+            self._outbox.send_bytes(payload)
+        except OSError:  # the process is gone
+            pass
+        self._outbox.close()
+        first = self._readers[0]
+        try:
+            names = first.recv()
+        except EOFError:
+            self._proc.join()
+            raise RuntimeError(f"a figure-drawing process died (exit code {self._proc.exitcode})") from None
+        if isinstance(names, BaseException):
+            raise names
+        total = len(names)
+        results: list[FigureFile | SkippedFigure | None] = [None] * total
+        readers = {r: None for r in self._readers[:max(1, min(self.workers, total))]}
+        for r in self._readers[len(readers):]:
+            r.close()
+        done = 0
+        for i, result in _collect(readers):
+            results[i] = result
+            done += 1
+            if progress:
+                progress(names[i], done, total)
+        self._proc.join()
+        return [r for r in results if r is not None]
+
+    def close(self) -> None:
+        """End the drawing processes (those forked by the first end with it)."""
+        if self._proc.is_alive():
+            self._proc.kill()  # it ignores the stop signals (see _lane); its lanes die with it
+        self._proc.join()
+        for conn in (self._outbox, *self._readers):
+            conn.close()
+
+    def __enter__(self) -> "Drawing":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+def start_drawing(*, workers: int | None = None) -> Drawing | None:
+    """Start the figure-drawing processes of a report now, before its study is computed (see above); None
+    where the platform has no ``fork``."""
+    import multiprocessing
+
+    if "fork" not in multiprocessing.get_all_start_methods():
+        return None
+    return Drawing(default_workers() if workers is None else max(1, int(workers)))
+
+
+def _first_lane(inbox, outbox, readers, writers, bounds, lock, parent: int) -> None:
+    """The process :class:`Drawing` starts: import the drawing code, wait for the study, build its jobs, say
+    their names, fork the other lanes, draw lane 0 and wait for the lanes it forked."""
+    import pickle
+
+    global _JOBS
+    _become_drawing_process(parent)
+    outbox.close()
+    for r in readers:
+        r.close()
+    _prepare_fork()
+    try:
+        payload = inbox.recv_bytes()
+    except (EOFError, OSError):  # the command ended before its report (an error, no figures)
+        return
+    inbox.close()
+    first = writers[0]
+    try:
+        study, which, folder, sets, every = pickle.loads(payload)
+        FIGURE_SETS.update(sets)
+        EVERY_REPORT[:] = every
+        _JOBS = figure_jobs(study, which=which)
+    except BaseException as exc:  # e.g. an unknown figure set: raised by the command's process
+        first.send(exc)
+        return
+    first.send([job.name for job in _JOBS])
+    lanes = max(1, min(len(writers), len(_JOBS)))
+    _set_lanes(bounds, len(_JOBS), lanes)
+    me = os.getpid()
+    forked = []
+    for w in range(1, lanes):
+        pid = os.fork()
+        if pid == 0:  # a lane: its own pipe only (a copy of another's would hide that one's end)
+            try:
+                for v, conn in enumerate(writers):
+                    if v != w:
+                        conn.close()
+                _die_with(me)
+                _take_jobs(w, folder, bounds, lock, writers[w])
+            finally:
+                os._exit(0)
+        forked.append(pid)
+    for conn in writers[1:]:
+        conn.close()
+    _take_jobs(0, folder, bounds, lock, first)
+    for pid in forked:
+        os.waitpid(pid, 0)
 
 
 @dataclass(frozen=True)
