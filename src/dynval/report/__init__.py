@@ -33,13 +33,16 @@ def write_report(study, out: str | Path, *, force: bool = False, figures: str | 
     which = figure_choice(figures)
 
     def fill(tmp: Path) -> None:
+        early = drawing is not None and which != "none"
+        if early:  # drawn while the tables are written
+            drawing.start(study, tmp / "figures", which=which)
         write_text(tmp / "metrics.json", dumps_json(metrics_document(study)))
         write_text(tmp / "series.csv", series_csv_chunks(study.series))
         drawn = None
-        if which != "none":
-
-            drawn = write_figures(study, tmp / "figures", workers=workers, which=which, progress=progress,
-                                  drawing=drawing)
+        if early:
+            drawn = drawing.results(progress)
+        elif which != "none":
+            drawn = write_figures(study, tmp / "figures", workers=workers, which=which, progress=progress)
         write_text(tmp / "report.md", render_markdown(study, drawn))
         if html:
 

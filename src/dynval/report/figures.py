@@ -965,7 +965,7 @@ def write_figures(study, folder: Path, *, workers: int | None = None, which: str
 
 class Drawing:
     """Figure-drawing processes started before the study exists (:func:`start_drawing`); a context manager
-    that ends them. :meth:`draw` is used once."""
+    that ends them. It draws one study (:meth:`draw`, or :meth:`start` and later :meth:`results`)."""
 
     def __init__(self, workers: int) -> None:
         import multiprocessing
@@ -985,30 +985,45 @@ class Drawing:
         self._inbox.close()
         for w in writers:
             w.close()
-        self._used = False
+        self._started = False
+        self._fallback: tuple[list[FigureJob], Path] | None = None
 
     def draw(self, study, folder: Path, *, which: str | bool = "default",
              progress: Callable[[str, int, int], None] | None = None) -> list[FigureFile | SkippedFigure]:
         """Draw the study's figure jobs into ``folder`` (as :func:`write_figures`); results in job order."""
+        self.start(study, folder, which=which)
+        return self.results(progress)
+
+    def start(self, study, folder: Path, *, which: str | bool = "default") -> None:
+        """Send the study: the figures are drawn from now on, while the caller does other work
+        (:meth:`results` waits for them)."""
         import pickle
 
-        if self._used:
+        if self._started:
             raise RuntimeError("a Drawing draws one study")
-        self._used = True
+        self._started = True
         which = figure_choice(which)
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)
         try:  # the figure sets' registry too: a set registered after the fork (by a module the study imported)
             payload = pickle.dumps((study, which, str(folder), dict(FIGURE_SETS), list(EVERY_REPORT)),
                                    protocol=pickle.HIGHEST_PROTOCOL)
-        except Exception:  # e.g. a user's own method object that does not pickle: draw as without this
+        except Exception:  # e.g. a user's own method object that does not pickle: drawn as without this
             self.close()
-            return render(figure_jobs(study, which=which), folder, workers=self.workers, progress=progress)
+            self._fallback = (figure_jobs(study, which=which), folder)
+            return
         try:
             self._outbox.send_bytes(payload)
-        except OSError:  # the process is gone
+        except OSError:  # the process is gone: results() says so
             pass
         self._outbox.close()
+
+    def results(self, progress: Callable[[str, int, int], None] | None = None) -> list[FigureFile | SkippedFigure]:
+        """Wait for the figures :meth:`start` asked for; results in job order. ``progress(label, done, total)``
+        after each figure."""
+        if self._fallback is not None:
+            jobs, folder = self._fallback
+            return render(jobs, folder, workers=self.workers, progress=progress)
         first = self._readers[0]
         try:
             names = first.recv()
