@@ -23,7 +23,8 @@ state), under a fixed rc context (:data:`STYLE`: DejaVu Sans, the font matplotli
 dpi, colours; ``svg.hashsalt``), and saved as PNG with ``metadata={"Software": None}`` (no software
 tag, and matplotlib writes no timestamp into a PNG). Figures are drawn in a pool of forked worker
 processes where the platform has ``fork``; each figure is drawn independently, so the bytes do not
-depend on the number of workers.
+depend on the number of workers. A command starts the first of them before it computes the study
+(:func:`start_drawing`), so that matplotlib is imported meanwhile, once, and not in the command's process.
 """
 
 from __future__ import annotations
