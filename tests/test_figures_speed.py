@@ -79,6 +79,23 @@ def test_shared_renderers_give_matplotlibs_own_pixels(jobs, tmp_path):
             assert np.array_equal(fast, own), f"{job.name}: {(fast != own).any(-1).sum()} pixels differ"
 
 
+def test_fast_path_gives_matplotlibs_pixels_on_figures_of_their_own(jobs, tmp_path):
+    # each side on a Figure of its own (the labels without text are not placed on the fast side: a first
+    # draw by savefig must not place them for it)
+    with F.figure_style():
+        for job in jobs:
+            fig, _ = job.make()
+            F.thin_ticks(fig)
+            buf = io.BytesIO()
+            fig.savefig(buf, format="png", dpi=F.DPI)
+            own = _pixels(buf.getvalue())
+            fig, _ = job.make()
+            F.save_png(fig, tmp_path / "fast.png")
+            fast = _pixels((tmp_path / "fast.png").read_bytes())
+            assert fast.shape == own.shape, job.name
+            assert np.array_equal(fast, own), f"{job.name}: {(fast != own).any(-1).sum()} pixels differ"
+
+
 def test_png_is_opaque_rgb_with_resolution_and_no_text_chunks(jobs, tmp_path):
     from PIL import Image
 

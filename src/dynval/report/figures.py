@@ -236,7 +236,8 @@ def reusing_figures() -> Iterator[None]:
 def _axes_state(ax) -> dict[str, Any]:
     """What a layout sets on an Axes and a figure may change: restored before the Axes is reused."""
     return {"labelsize": (ax.xaxis.label.get_fontsize(), ax.yaxis.label.get_fontsize()),
-            "axison": ax.axison, "aspect": (ax.get_aspect(), ax.get_adjustable()), "ticklabels": _tick_labels(ax)}
+            "axison": ax.axison, "aspect": (ax.get_aspect(), ax.get_adjustable()), "ticklabels": _tick_labels(ax),
+            "autolabelpos": tuple(getattr(axis, _AUTO_LABEL, None) for axis in (ax.xaxis, ax.yaxis))}
 
 
 def _tick_labels(ax) -> dict[str, bool]:
@@ -253,9 +254,11 @@ def _reset_axes(ax, state: Mapping[str, Any]) -> None:
         ax.legend_.remove()
     for loc in ("center", "left", "right"):
         ax.set_title("", loc=loc)
-    for axis, size in zip((ax.xaxis, ax.yaxis), state["labelsize"]):
+    for axis, size, auto in zip((ax.xaxis, ax.yaxis), state["labelsize"], state["autolabelpos"]):
         axis.label.set_text("")
         axis.label.set_fontsize(size)
+        if auto is not None:
+            setattr(axis, _AUTO_LABEL, auto)
     ax.set_xscale("linear")  # also the default locators and formatters again
     ax.set_yscale("linear")
     ax.set_prop_cycle(None)
@@ -313,6 +316,21 @@ def thin_ticks(fig, nbins: int = 5) -> None:
                 axis.set_major_locator(MaxNLocator(nbins=nbins, steps=[1, 2, 2.5, 5, 10]))
 
 
+#: matplotlib's Axis attribute that says the axis label is placed by the tick labels' extents (at every
+#: draw: the tick labels of the axis and its siblings measured again); False after ``set_label_coords``.
+_AUTO_LABEL = "_autolabelpos"
+
+
+def fix_empty_labels(fig) -> None:
+    """Stop matplotlib from placing the axis labels that have no text: placing one measures the tick labels
+    of its axis and their siblings at every draw (~7 % of the figures' drawing), for a label not drawn. The
+    pixels are the same (tested); a reused layout gets the attribute back (:func:`_reset_axes`)."""
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            if getattr(axis, _AUTO_LABEL, False) and not axis.label.get_text():
+                setattr(axis, _AUTO_LABEL, False)
+
+
 # --- drawing with Agg: one renderer per pixel size -----------------------------------------------
 #
 # matplotlib's ``savefig`` makes a new Agg renderer for every file, so its text-size cache starts cold
@@ -362,6 +380,7 @@ def save_png(fig, path: Path) -> tuple[int, int]:
     from PIL import Image
 
     thin_ticks(fig)
+    fix_empty_labels(fig)
     canvas_class = _canvas_class()
     canvas = fig.canvas if isinstance(fig.canvas, canvas_class) else canvas_class(fig)
     canvas.draw()
