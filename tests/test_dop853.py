@@ -110,3 +110,27 @@ def test_coefficients_are_scipys():
 
     for name in ("A", "B", "C", "D", "E3", "E5"):
         assert np.array_equal(getattr(dop853._C, name), getattr(theirs, name)), name
+
+
+def test_a_non_finite_start_fails_without_evaluating():
+    """solve_ivp refuses a NaN start (ValueError); here the run fails at once and says why (it used to loop)."""
+    got = dop853.solve(lambda t, y: -y, 0.0, 1.0, np.array([np.nan, 1.0]), rtol=1e-8, atol=1e-10)
+    assert got.status == -1 and got.nfev == 0 and "not finite" in got.message
+
+
+def test_a_division_by_zero_in_the_right_hand_side_warns_as_in_solve_ivp():
+    """The stage times are numpy floats, as solve_ivp's: 1/(t - 1) at t = 1 warns and the run fails, no exception."""
+    import warnings
+
+    def fun(t, y):
+        return np.array([1.0 / (t - 1.0)])
+
+    outcomes = []
+    for run in (lambda: solve_ivp(fun, (0.0, 2.0), [0.0], method="DOP853", first_step=1.0),
+                lambda: dop853.solve(fun, 0.0, 2.0, np.array([0.0]), rtol=1e-3, atol=1e-6, first_step=1.0)):
+        with warnings.catch_warnings(record=True) as heard, np.errstate(divide="warn", invalid="warn"):
+            warnings.simplefilter("always")
+            sol = run()
+        outcomes.append((sol.status, bool(heard)))
+    assert outcomes[0] == outcomes[1]
+    assert outcomes[1][1]

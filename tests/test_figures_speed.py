@@ -279,3 +279,13 @@ def test_drawing_errors_reach_the_caller(small_study, tmp_path, early_set):
     dies = replace(small_study, meta=replace(small_study.meta, title="dies"))
     with F.start_drawing(workers=2) as drawing, pytest.raises(RuntimeError, match="figure-drawing process died"):
         F.write_figures(dies, tmp_path / "dies", drawing=drawing)
+
+
+def test_a_drawing_never_closed_does_not_hang_the_exit():
+    """A Drawing left open (a library caller's, or one a Ctrl-C interrupted) is ended at interpreter exit."""
+    import subprocess
+    import sys
+
+    code = "from dynval.report.figures import start_drawing; d = start_drawing(workers=2)"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr[-500:]

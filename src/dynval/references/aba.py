@@ -114,6 +114,7 @@ from ..metrics import TARGET_SOURCE, Series
 from ..robots import Robot, with_gravity
 from ..settings import Settings
 from ..trajectories import Samples
+from .dop853 import solve as dop853_solve
 from .batched import aba_batch, has_mimic, kinetic_energy, load_model, rnea_batch
 from .rnea import joint_torques
 
@@ -349,10 +350,8 @@ def solve_piece(rhs: Callable[[float, np.ndarray], np.ndarray], t0: float, t1: f
     (solve_ivp's steps and numbers, without importing scipy.integrate), any other ``method`` by scipy's
     ``solve_ivp``. The result has solve_ivp's fields ``t``, ``y``, ``status``, ``message``."""
     if method == "DOP853":
-        from .dop853 import solve
-
-        return solve(rhs, t0, t1, y0, rtol=rtol, atol=atol, t_eval=t_eval, first_step=first_step)
-    from scipy.integrate import solve_ivp
+        return dop853_solve(rhs, t0, t1, y0, rtol=rtol, atol=atol, t_eval=t_eval, first_step=first_step)
+    from scipy.integrate import solve_ivp  # 0.6 s to import (scipy.special, optimize): only for LSODA
 
     options = {} if first_step is None else {"first_step": first_step}
     return solve_ivp(rhs, (t0, t1), y0, method=method, rtol=rtol, atol=atol, t_eval=t_eval, **options)

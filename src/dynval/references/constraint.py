@@ -44,6 +44,7 @@ from ..profiles import profile_of
 from ..robots import Robot, with_gravity
 from ..settings import Settings
 from ..trajectories import Samples
+from .dop853 import solve
 
 #: The integrator's tolerances for the forward replay.
 RTOL, ATOL = 1e-10, 1e-12
@@ -199,8 +200,6 @@ def forward_replay(robot: Robot, samples: Samples, *, settings: Settings, baumga
     Raises:
         NotApplicableError: no continuous motion in the samples.
     """
-    from .dop853 import solve
-
     motion = samples.motion
     if motion is None or not hasattr(motion, "state"):
         raise NotApplicableError("forward replay needs the exact motion between samples (Samples.motion)")

@@ -182,7 +182,8 @@ def solve(fun: Rhs, t0: float, t_bound: float, y0: np.ndarray, *, rtol: float, a
     """
     y = np.asarray(y0, dtype=float)
     t = float(t0)
-    direction = float(np.sign(t_bound - t)) if t_bound != t else 1.0
+    # a numpy float (as solve_ivp's): the stage times are numpy floats, so a division by zero in fun warns
+    direction = np.sign(np.float64(t_bound) - t) if t_bound != t else np.float64(1.0)
     if t_eval is not None:
         t_eval = np.asarray(t_eval, dtype=float)
         if direction < 0:
@@ -197,6 +198,10 @@ def solve(fun: Rhs, t0: float, t_bound: float, y0: np.ndarray, *, rtol: float, a
 
     ts: list = [] if t_eval is not None else [t]
     ys: list = [] if t_eval is not None else [y]
+    if not np.isfinite(y).all():  # solve_ivp refuses it (ValueError); here a failed run, before any evaluation
+        return Solution(np.array([t]) if t_eval is None else np.zeros(0),
+                        y[:, None] if t_eval is None else np.zeros((len(y), 0)), -1,
+                        "the initial state is not finite", 0, None)
     f = f_of(t, y)
     if first_step is None:
         h_abs = initial_step(f_of, t, y, t_bound, f, direction, rtol, atol)
@@ -220,6 +225,9 @@ def solve(fun: Rhs, t0: float, t_bound: float, y0: np.ndarray, *, rtol: float, a
         while True:
             if h_abs < min_step:
                 status, message = -1, TOO_SMALL_STEP
+                break
+            if not np.isfinite(h_abs):  # a NaN derivative at the start: no step size exists
+                status, message = -1, "the step size is not finite (the state's derivative is not finite)"
                 break
             t_new = t + h_abs * direction
             if direction * (t_new - t_bound) > 0:
@@ -248,7 +256,7 @@ def solve(fun: Rhs, t0: float, t_bound: float, y0: np.ndarray, *, rtol: float, a
         if event is not None:
             g_new = event(t, y)
             if _crosses(g, g_new, event_direction):
-                from scipy.optimize import brentq
+                from scipy.optimize import brentq  # scipy.optimize's import is heavy: only where an event fires
 
                 F = _interpolant(f_of, K, t_old, h, y_old, y, f)
 

@@ -40,6 +40,7 @@ from ..metrics import Series
 from ..robots import Robot
 from ..settings import Settings
 from ..trajectories import Samples
+from .dop853 import solve
 
 RTOL = 1e-10
 ATOL = 1e-12
@@ -114,8 +115,6 @@ def _rhs_factory(a1: float, b2: float, g: float):
 
 def _leg(rhs, event, y0: np.ndarray, t0: float, t_eval: np.ndarray):
     """One integration leg: (states at the reached t_eval (M, 4), t_stop or None, state at t_stop, message)."""
-    from .dop853 import solve
-
     if len(t_eval) == 0:
         return np.empty((0, 4)), None, None, ""
     sol = solve(rhs, t0, float(t_eval[-1]), y0, t_eval=t_eval, rtol=RTOL, atol=ATOL, event=event,

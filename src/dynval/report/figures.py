@@ -29,6 +29,7 @@ depend on the number of workers. A command starts the first of them before it co
 
 from __future__ import annotations
 
+import atexit
 import importlib
 import os
 import re
@@ -1002,6 +1003,8 @@ class Drawing:
         self._proc = ctx.Process(target=_first_lane, args=(self._inbox, outbox, self._readers, writers, self._bounds,
                                                             self._lock, os.getpid()), daemon=True)
         _start_blocked(self._proc)
+        atexit.register(self.close)  # a Drawing never closed must not hang the interpreter's exit (multiprocessing
+        # joins its daemon children at exit; this one ignores SIGTERM and waits for a study): killed first
         self._inbox.close()
         for w in writers:
             w.close()
@@ -1068,6 +1071,7 @@ class Drawing:
 
     def close(self) -> None:
         """End the drawing processes (those forked by the first end with it)."""
+        atexit.unregister(self.close)
         if self._proc.is_alive():
             self._proc.kill()  # it ignores the stop signals (see _lane); its lanes die with it
         self._proc.join()
