@@ -93,7 +93,8 @@ def test_shots_agree_with_dop853_shot_by_shot(ur5_shots):
         np.testing.assert_allclose(own.a[k], want_a, rtol=0, atol=1e-9)
     assert own.defined.all() and again.defined.all()
     np.testing.assert_array_equal(own.q[0], samples.q[0])  # the first sample is the exact start state
-    assert 1 <= steps <= aba.SHOOTING_MAX_STEPS
+    # the doubling loop (1, 2, 4, ... steps per shot) stopped before its cap
+    assert steps in {2 ** i for i in range(7)} and steps <= aba.SHOOTING_MAX_STEPS
 
 
 def test_rows_pass_with_the_estimated_bar(ur5_shots):
