@@ -14,7 +14,7 @@ manifold: the state is the displacement from a piece's start, q = integrate(q_st
 errors are Pinocchio's ``difference`` (:class:`Chart`). A model with ``<mimic>`` joints, which Pinocchio's
 ABA does not take, solves M a = tau - h instead. Integrators (:func:`solve_piece`), with the methods and
 tolerances of :data:`INTEGRATORS`: DOP853 at rtol 1e-10, atol 1e-12 (:func:`dynval.references.dop853.solve`:
-solve_ivp's steps and numbers, bit for bit, without solve_ivp's per-step cost); the servo's smooth runs
+solve_ivp's steps and numbers, bit for bit, 1.25-1.3x cheaper per run); the servo's smooth runs
 scipy's ``solve_ivp`` LSODA at the same tolerances, its held intervals DOP853 at rtol 1e-8, atol 1e-10;
 output at the sample times. Where a torque is discontinuous
 (a segment boundary, a held torque changing at a sample) the integration is restarted there, so the

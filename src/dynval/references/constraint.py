@@ -24,7 +24,8 @@ sampling of the paper's path on the 6R2T arm): the inverse-dynamics forces of th
 evaluated at the solver's time t (continuous, not held between samples), applied
 open-loop by ``pin.constraintDynamics`` (proximal solver; Baumgarte stabilisation
 :class:`dynval.closures.Baumgarte`), integrated by DOP853 (:mod:`dynval.references.dop853`: solve_ivp's
-scheme and numbers; rtol 1e-10, atol 1e-12) on each straight run of the path from its exact start state. Series ``xC``, ``yC`` of
+scheme and numbers; rtol 1e-10, atol 1e-12) on each straight run of the path from its exact start state.
+Series ``xC``, ``yC`` of
 the simulated motion, with their targets (source ``plan``, variant ``path``: the planned C), which the
 study turns into drift rows; :func:`forward_replay` also returns the closure drift (max |residual|,
 m), which the 6R2T report states.
